@@ -1,0 +1,659 @@
+"""The fast engine: a compiled hybrid integrator for one throw, and its batch driver.
+
+Integration is the Dormand-Prince 8(5,3) method (the method of scipy's
+``DOP853``) with its 7th-order dense output; every guard of the hybrid
+machine (:mod:`pitchbot.hybrid`) is checked on entering a mode and located
+to the root on the dense output by the Illinois method (bracket width below
+``1e-14 s``).  After release the link goes on alone under the command until
+``t_end`` and the gap between link and disk is sampled for re-contact.
+
+The engine knows nothing of the robot beyond the packed vector ``P`` and
+the model functions; nothing here imports matplotlib, scipy's integrators
+or the CLI.
+
+Outputs of one throw are written into a float64 row ``out`` (indices
+``O_*``), the mode sequence into ``seq`` (mode ids, -1 = unused) and
+``seq_t`` (entry times, s).  A trajectory of accepted steps can be recorded
+into ``rec`` rows ``(t, mode, theta, q2, dtheta, dq2)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
+from pitchbot.models import finger_link, fingertip, free_link, stopper
+from pitchbot.models.common import (
+    FINGER_LINK,
+    FINGERTIP,
+    FREE_LINK,
+    P_D,
+    P_G,
+    P_GAIN,
+    P_HOLD,
+    P_L,
+    P_L0,
+    P_R,
+    P_TEND,
+    P_THETA0,
+    STOPPER,
+)
+from pitchbot.torque import torque
+
+# ---- outcome codes (mirror pitchbot.hybrid.Status) -------------------------
+ST_REL_STOPPER = 0
+ST_REL_FINGER_LINK = 1
+ST_REL_FINGERTIP = 2
+ST_NO_RELEASE = 3
+ST_WRAPPED = 4
+ST_ROLLED_BACK = 5
+ST_CHATTER = 6
+ST_STEP_FAILURE = 7
+
+MAX_SEGMENTS = 32
+
+# ---- output row layout ------------------------------------------------------
+O_STATUS = 0
+O_T_RELEASE = 1
+O_X = 2
+O_Y = 3
+O_VX = 4
+O_VY = 5
+O_SPIN = 6  # CCW, rad/s
+O_PEAK_RATIO = 7
+O_RECONTACT = 8
+O_N_SEG = 9
+O_THETA_REL = 10
+O_DTHETA_REL = 11
+O_N_STEPS = 12
+O_FN_MAX = 13
+O_MIN_GAP = 14
+O_T_RECONTACT = 15
+O_T_CHECKED = 16  # time up to which re-contact was checked, s
+N_OUT = 17
+
+# ---- options vector -----------------------------------------------------------
+OPT_RTOL = 0
+OPT_ATOL = 1
+OPT_HMAX = 2
+OPT_FRICTION_FLOOR = 3  # ratio counted where f_n >= floor * running max f_n
+OPT_RECONTACT_TOL = 4  # penetration, m, that counts as re-contact
+OPT_RECONTACT = 5  # 1: run the post-release re-contact check
+N_OPT = 6
+
+N_STATE = 4
+N_GUARD = 3
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERR_EXP = -1.0 / 8.0
+HALF_PI = 0.5 * math.pi
+ROOT_XTOL = 1e-14
+RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
+
+
+def default_options(
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    h_max: float = 0.02,
+    friction_floor: float = 0.05,
+    recontact_tol: float = 1e-6,
+    recontact: bool = True,
+) -> np.ndarray:
+    """Options vector for the engine.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Local error tolerances of the integrator (atol in state units).
+    h_max : float, s
+        Largest step, so that no torque pulse is stepped over.
+    friction_floor : float
+        The peak friction ratio |f_t| / f_n is taken only where f_n is at
+        least this fraction of the throw's running peak normal force (the ratio
+        diverges as f_n falls to zero at release).
+    recontact_tol : float, m
+        Penetration of the link into the disk that counts as re-contact.
+    recontact : bool
+        Whether to run the post-release re-contact check.
+    """
+    o = np.zeros(N_OPT)
+    o[OPT_RTOL] = rtol
+    o[OPT_ATOL] = atol
+    o[OPT_HMAX] = h_max
+    o[OPT_FRICTION_FLOOR] = friction_floor
+    o[OPT_RECONTACT_TOL] = recontact_tol
+    o[OPT_RECONTACT] = 1.0 if recontact else 0.0
+    return o
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs(mode, t, y, dy, w, basis, P):
+    """State derivative in a mode; y = (theta, q2, dtheta, dq2)."""
+    tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    th = y[0]
+    q = y[1]
+    dth = y[2]
+    dq = y[3]
+    if mode == STOPPER:
+        ddth = stopper.acceleration(th, dth, tau, P)
+        dq = 0.0
+        ddq = 0.0
+    elif mode == FINGER_LINK:
+        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+    elif mode == FINGERTIP:
+        ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
+    else:
+        ddth = free_link.acceleration(th, dth, tau, P)
+        dq = 0.0
+        ddq = 0.0
+    dy[0] = dth
+    dy[1] = dq
+    dy[2] = ddth
+    dy[3] = ddq
+
+
+@njit(cache=True, error_model="numpy")
+def forces(mode, y, dy, P):
+    """(normal, friction, stopper reaction) on the disk in a contact mode, N."""
+    if mode == STOPPER:
+        return stopper.contact_forces(y[0], y[2], dy[2], P)
+    if mode == FINGER_LINK:
+        fn, ft = finger_link.contact_forces(y[0], y[1], y[2], y[3], dy[2], dy[3], P)
+        return fn, ft, 0.0
+    fn, ft = fingertip.contact_forces(y[0], y[1], y[2], y[3], dy[2], dy[3], P)
+    return fn, ft, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def guards(mode, y, dy, P, g):
+    """Guard values of a mode into g[0..2]; an event fires when one is < 0."""
+    fn, _, reaction = forces(mode, y, dy, P)
+    g[0] = fn
+    if mode == STOPPER:
+        g[1] = reaction
+        g[2] = 1.0
+    elif mode == FINGER_LINK:
+        g[1] = P[P_L] - y[1]
+        g[2] = y[1] - P[P_L0]
+    else:
+        g[1] = y[1]
+        g[2] = HALF_PI - y[1]
+
+
+@njit(cache=True, error_model="numpy")
+def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
+    """One DOP853 step of size h from (t, y) with f = y'; returns the error norm."""
+    n = N_STATE
+    for j in range(n):
+        K[0, j] = f[j]
+    for s in range(1, 12):
+        for j in range(n):
+            acc = 0.0
+            for k in range(s):
+                acc += A[s, k] * K[k, j]
+            tmp[j] = y[j] + h * acc
+        rhs(mode, t + C[s] * h, tmp, K[s], w, basis, P)
+    for j in range(n):
+        acc = 0.0
+        for k in range(12):
+            acc += B[k] * K[k, j]
+        y_new[j] = y[j] + h * acc
+    rhs(mode, t + h, y_new, f_new, w, basis, P)
+    for j in range(n):
+        K[12, j] = f_new[j]
+    err5 = 0.0
+    err3 = 0.0
+    for j in range(n):
+        sc = atol + rtol * max(abs(y[j]), abs(y_new[j]))
+        e5 = 0.0
+        e3 = 0.0
+        for k in range(13):
+            e5 += E5[k] * K[k, j]
+            e3 += E3[k] * K[k, j]
+        e5 /= sc
+        e3 /= sc
+        err5 += e5 * e5
+        err3 += e3 * e3
+    if err5 == 0.0 and err3 == 0.0:
+        return 0.0
+    denom = err5 + 0.01 * err3
+    return abs(h) * err5 / math.sqrt(denom * n)
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_setup(mode, t, y, f, h, y_new, f_new, K, F, w, basis, P, tmp):
+    """Fill F (7 x n) with the DOP853 interpolant of the last step."""
+    n = N_STATE
+    for s in range(13, 16):
+        row = s - 13
+        for j in range(n):
+            acc = 0.0
+            for k in range(s):
+                acc += A_EXTRA[row, k] * K[k, j]
+            tmp[j] = y[j] + h * acc
+        rhs(mode, t + C_EXTRA[row] * h, tmp, K[s], w, basis, P)
+    for j in range(n):
+        dlt = y_new[j] - y[j]
+        F[0, j] = dlt
+        F[1, j] = h * f[j] - dlt
+        F[2, j] = 2.0 * dlt - h * (f_new[j] + f[j])
+        for i in range(4):
+            acc = 0.0
+            for k in range(16):
+                acc += D[i, k] * K[k, j]
+            F[3 + i, j] = h * acc
+
+
+@njit(cache=True, error_model="numpy")
+def _dense_eval(t_old, h, y_old, F, t, out):
+    x = (t - t_old) / h
+    n = N_STATE
+    for j in range(n):
+        acc = 0.0
+        for i in range(7):
+            acc += F[6 - i, j]
+            if i % 2 == 0:
+                acc *= x
+            else:
+                acc *= 1.0 - x
+        out[j] = acc + y_old[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _guard_at(mode, t_old, h, y_old, F, t, which, w, basis, P, ys, dys, g):
+    _dense_eval(t_old, h, y_old, F, t, ys)
+    rhs(mode, t, ys, dys, w, basis, P)
+    guards(mode, ys, dys, P, g)
+    return g[which]
+
+
+@njit(cache=True, error_model="numpy")
+def _locate(mode, t_old, h, y_old, F, a, b, ga, gb, which, w, basis, P, ys, dys, g):
+    """Root of guard `which` on [a, b] with ga >= 0 > gb (Illinois, bisection fallback).
+
+    Returns the end of the final bracket on the negative side, so that the
+    guard condition holds at the returned time.
+    """
+    side = 0
+    width = b - a
+    for it in range(200):
+        if b - a <= ROOT_XTOL * max(1.0, abs(b)):
+            break
+        if it % 4 == 3 and (b - a) > 0.5 * width:
+            c = 0.5 * (a + b)  # Illinois is not shrinking the bracket: bisect
+        else:
+            c = (a * gb - b * ga) / (gb - ga)
+            if not (a < c < b):
+                c = 0.5 * (a + b)
+        if it % 4 == 3:
+            width = b - a
+        gc = _guard_at(mode, t_old, h, y_old, F, c, which, w, basis, P, ys, dys, g)
+        if gc < 0.0:
+            b = c
+            gb = gc
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        else:
+            a = c
+            ga = gc
+            if side == 1:
+                gb *= 0.5
+            side = 1
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def _track_friction(mode, y, dy, P, floor, state):
+    """Update running max normal force state[0] and peak ratio state[1]."""
+    fn, ft, _ = forces(mode, y, dy, P)
+    if fn > state[0]:
+        state[0] = fn
+    if fn > 0.0 and fn >= floor * state[0]:
+        ratio = abs(ft) / fn
+        if ratio > state[1]:
+            state[1] = ratio
+
+
+@njit(cache=True, error_model="numpy")
+def _record(rec, nrec, t, mode, y):
+    if nrec < rec.shape[0]:
+        rec[nrec, 0] = t
+        rec[nrec, 1] = mode
+        rec[nrec, 2] = y[0]
+        rec[nrec, 3] = y[1]
+        rec[nrec, 4] = y[2]
+        rec[nrec, 5] = y[3]
+        return nrec + 1
+    return nrec
+
+
+@njit(cache=True, error_model="numpy")
+def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec):
+    """Integrate one contact mode until a guard fires or t_stop.
+
+    Returns (event, t, h, nrec, nsteps): event = index of the guard that
+    fired (0..2), -1 when t_stop was reached, -2 on step-size underflow.
+    On return y holds the state at t.
+    """
+    rtol = opts[OPT_RTOL]
+    atol = opts[OPT_ATOL]
+    hmax = opts[OPT_HMAX]
+    floor = opts[OPT_FRICTION_FLOOR]
+    K = work[0:16]
+    F = work[16:23]
+    f = work[23]
+    y_new = work[24]
+    f_new = work[25]
+    tmp = work[26]
+    ys = work[27]
+    dys = work[28]
+    g_old = work[29]
+    g_new = work[30]
+    gtmp = work[31]
+    nsteps = 0
+
+    rhs(mode, t, y, f, w, basis, P)
+    guards(mode, y, f, P, g_old)
+    # entry check: a guard already negative fires at once
+    for i in range(N_GUARD):
+        if g_old[i] < 0.0:
+            return i, t, h, nrec, nsteps
+    _track_friction(mode, y, f, P, floor, fstate)
+
+    step_rejected = False
+    while True:
+        if t >= t_stop:
+            return -1, t, h, nrec, nsteps
+        h_eff = min(h, hmax, t_stop - t)
+        last = h_eff == t_stop - t
+        err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        nsteps += 1
+        if err < 1.0:
+            if err == 0.0:
+                factor = MAX_FACTOR
+            else:
+                factor = min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+            if step_rejected:
+                factor = min(1.0, factor)
+            step_rejected = False
+            t_new = t_stop if last else t + h_eff
+            guards(mode, y_new, f_new, P, g_new)
+            fired = -1
+            t_fire = t_new
+            dense = False
+            for i in range(N_GUARD):
+                if g_old[i] >= 0.0 and g_new[i] < 0.0:
+                    if not dense:
+                        _dense_setup(mode, t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
+                        dense = True
+                    root = _locate(
+                        mode, t, h_eff, y, F, t, t_new, g_old[i], g_new[i], i,
+                        w, basis, P, ys, dys, gtmp,
+                    )  # fmt: skip
+                    if root < t_fire or fired < 0:
+                        t_fire = root
+                        fired = i
+            if fired >= 0:
+                _dense_eval(t, h_eff, y, F, t_fire, ys)
+                for j in range(N_STATE):
+                    y[j] = ys[j]
+                rhs(mode, t_fire, y, dys, w, basis, P)
+                _track_friction(mode, y, dys, P, floor, fstate)
+                nrec = _record(rec, nrec, t_fire, mode, y)
+                return fired, t_fire, max(h_eff, 1e-6), nrec, nsteps
+            t = t_new
+            for j in range(N_STATE):
+                y[j] = y_new[j]
+                f[j] = f_new[j]
+            for i in range(N_GUARD):
+                g_old[i] = g_new[i]
+            _track_friction(mode, y, f, P, floor, fstate)
+            nrec = _record(rec, nrec, t, mode, y)
+            h = h_eff * factor if not last else h
+        else:
+            h = h_eff * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
+            step_rejected = True
+            if h < 1e-14 * max(1.0, abs(t)):
+                return -2, t, h, nrec, nsteps
+
+
+@njit(cache=True, error_model="numpy")
+def ball_from_state(mode, y, P):
+    """Disk centre, velocity and CCW spin in a contact mode."""
+    if mode == STOPPER:
+        return stopper.ball_state(y[0], y[2], P)
+    if mode == FINGER_LINK:
+        return finger_link.ball_state(y[0], y[1], y[2], y[3], P)
+    return fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+
+
+@njit(cache=True, error_model="numpy")
+def link_gap(theta, bx, by, P):
+    """Distance from the disk's rim to the link's rectangle, m (< 0: overlap).
+
+    The link occupies 0 <= s <= L along e and -d/2 <= w <= d/2 across it.
+    """
+    c = math.cos(theta)
+    s = math.sin(theta)
+    sb = bx * c + by * s
+    wb = -bx * s + by * c
+    hd = 0.5 * P[P_D]
+    L = P[P_L]
+    dx = max(0.0, sb - L, -sb)
+    dw = max(0.0, wb - hd, -hd - wb)
+    if dx == 0.0 and dw == 0.0:
+        # centre inside the bar: depth of the deepest point
+        return -min(L - sb, sb, hd - wb, wb + hd) - P[P_R]
+    return math.sqrt(dx * dx + dw * dw) - P[P_R]
+
+
+@njit(cache=True, error_model="numpy")
+def _ball_flight(t, t_rel, x, y, vx, vy, g):
+    tau = t - t_rel
+    return x + vx * tau, y + vy * tau - 0.5 * g * tau * tau
+
+
+@njit(cache=True, error_model="numpy")
+def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
+    """Integrate the link alone after release and sample the link-disk gap."""
+    t_end = P[P_TEND]
+    g = P[P_G]
+    tol = opts[OPT_RECONTACT_TOL]
+    rtol = max(opts[OPT_RTOL], 1e-9)
+    atol = max(opts[OPT_ATOL], 1e-11)
+    hmax = opts[OPT_HMAX]
+    reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
+    K = work[0:16]
+    f = work[23]
+    y_new = work[24]
+    f_new = work[25]
+    tmp = work[26]
+    y = work[27]
+    y[0] = th
+    y[1] = 0.0
+    y[2] = dth
+    y[3] = 0.0
+    t = t_rel
+    h = 1e-3
+    min_gap = 1e300
+    t_hit = -1.0
+    rhs(FREE_LINK, t, y, f, w, basis, P)
+    separated = False
+    while t < t_end:
+        # can the disk still be reached?
+        px, py = _ball_flight(t, t_rel, bx, by, bvx, bvy, g)
+        qx = bvx
+        qy = bvy - g * (t - t_rel)
+        if g == 0.0:
+            # straight line: once outside the reach and receding, never back
+            if px * px + py * py > reach * reach and px * qx + py * qy > 0.0:
+                break
+        else:
+            # parabola: below the reach and falling, or beyond it sideways and receding
+            if py < -reach and qy < 0.0:
+                break
+            if abs(px) > reach and px * qx > 0.0:
+                break
+        h_eff = min(h, hmax, t_end - t)
+        err = _step(FREE_LINK, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        if err >= 1.0:
+            h = h_eff * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
+            if h < 1e-14:
+                break
+            continue
+        factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+        # Sample the gap along the step, no further apart than RECONTACT_DS of
+        # relative motion (the disk's travel plus the link's sweep at its reach);
+        # theta comes from the cubic Hermite interpolant of the step.
+        v_ball = math.sqrt(bvx * bvx + bvy * bvy) + g * (t + h_eff - t_rel)
+        sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
+        nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
+        for k in range(1, nsub + 1):
+            s = k / nsub
+            tk = t + s * h_eff
+            px, py = _ball_flight(tk, t_rel, bx, by, bvx, bvy, g)
+            rho2 = px * px + py * py
+            if rho2 > reach * reach:
+                gap = math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
+            else:
+                s2 = s * s
+                s3 = s2 * s
+                thk = (
+                    (2 * s3 - 3 * s2 + 1) * y[0]
+                    + (s3 - 2 * s2 + s) * h_eff * f[0]
+                    + (-2 * s3 + 3 * s2) * y_new[0]
+                    + (s3 - s2) * h_eff * f_new[0]
+                )
+                gap = link_gap(thk, px, py, P)
+            if gap > tol:
+                separated = True
+            if separated and gap < min_gap:
+                min_gap = gap
+            if separated and gap < -tol:
+                t_hit = tk
+                break
+        nrec = _record(rec, nrec, t + h_eff, FREE_LINK, y_new)
+        t = t + h_eff
+        for j in range(N_STATE):
+            y[j] = y_new[j]
+            f[j] = f_new[j]
+        h = h_eff * factor
+        if t_hit >= 0.0:
+            break
+    out[O_MIN_GAP] = min_gap
+    out[O_T_RECONTACT] = t_hit
+    out[O_T_CHECKED] = t
+    out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
+    return nrec
+
+
+@njit(cache=True, error_model="numpy")
+def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
+    """Simulate one throw through the hybrid machine; returns recorded rows."""
+    for i in range(out.shape[0]):
+        out[i] = 0.0
+    for i in range(seq.shape[0]):
+        seq[i] = -1
+        seq_t[i] = 0.0
+    out[O_MIN_GAP] = 1e300
+    out[O_T_RECONTACT] = -1.0
+    work = np.zeros((32, N_STATE))
+    fstate = np.zeros(2)
+    y = np.zeros(N_STATE)
+    t = 0.0
+    y[0] = P[P_THETA0]
+    y[1] = P[P_L0]
+    t_end = P[P_TEND]
+    mode = STOPPER
+    nseg = 0
+    seq[0] = mode
+    seq_t[0] = 0.0
+    nseg = 1
+    h = 1e-3
+    nrec = _record(rec, 0, t, mode, y)
+    status = ST_NO_RELEASE
+    total_steps = 0
+    released = False
+    while True:
+        event, t, h, nrec, nsteps = _integrate_mode(
+            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec
+        )
+        total_steps += nsteps
+        if event == -1:
+            status = ST_NO_RELEASE
+            break
+        if event == -2:
+            status = ST_STEP_FAILURE
+            break
+        if event == 0:
+            released = True
+            status = mode  # ST_REL_* equal the mode ids
+            break
+        # mode switch
+        if mode == STOPPER:
+            new_mode = FINGER_LINK
+            y[1] = P[P_L0]
+            y[3] = 0.0
+        elif mode == FINGER_LINK:
+            if event == 1:
+                new_mode = FINGERTIP
+                dl = y[3]
+                y[1] = HALF_PI
+                y[3] = -dl / P[P_R]
+            else:
+                # plastic impact on the stopper; joint momentum kept
+                new_mode = STOPPER
+                m11, m12, _ = finger_link.mass_matrix(y[1], P)
+                m11s, _, _ = finger_link.mass_matrix(P[P_L0], P)
+                y[2] = (m11 * y[2] + m12 * y[3]) / m11s
+                y[1] = P[P_L0]
+                y[3] = 0.0
+        else:
+            status = ST_WRAPPED if event == 1 else ST_ROLLED_BACK
+            break
+        if nseg >= MAX_SEGMENTS:
+            status = ST_CHATTER
+            break
+        mode = new_mode
+        seq[nseg] = mode
+        seq_t[nseg] = t
+        nseg += 1
+        nrec = _record(rec, nrec, t, mode, y)
+    out[O_STATUS] = status
+    out[O_N_SEG] = nseg
+    out[O_N_STEPS] = total_steps
+    out[O_PEAK_RATIO] = fstate[1]
+    out[O_FN_MAX] = fstate[0]
+    out[O_T_RELEASE] = t
+    if released:
+        bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+        out[O_X] = bx
+        out[O_Y] = by
+        out[O_VX] = bvx
+        out[O_VY] = bvy
+        out[O_SPIN] = spin
+        out[O_THETA_REL] = y[0]
+        out[O_DTHETA_REL] = y[2]
+        if opts[OPT_RECONTACT] != 0.0:
+            nrec = _recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+    else:
+        out[O_X] = math.nan
+        out[O_Y] = math.nan
+        out[O_VX] = math.nan
+        out[O_VY] = math.nan
+        out[O_SPIN] = math.nan
+    return nrec
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def simulate_many(W, basis, P, opts, out, seq, seq_t):
+    """Simulate every row of W (N x n_weights) in parallel into out/seq/seq_t."""
+    n = W.shape[0]
+    for i in prange(n):
+        rec = np.zeros((0, 6))
+        simulate_one(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec)

@@ -1,0 +1,89 @@
+"""Finger-link contact model (paper eqs. 1-3, Fig. 4).
+
+Generalised coordinates q = (theta, l): link angle and the disk's
+displacement along the link.  The disk rolls without slip on the +n face,
+its centre at p = l e + (r + d/2) n, spin (CCW) = dtheta - dl / r.
+"""
+
+import math
+
+from numba import njit
+
+from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_R, P_RG1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def mass_matrix(l, P):
+    """Mass matrix entries (M11, M12, M22), kg m^2, kg m, kg."""
+    m2 = P[P_M2]
+    r = P[P_R]
+    a = r + 0.5 * P[P_D]
+    I2 = P[P_I2]
+    m11 = P[P_I1] + I2 + P[P_M1] * P[P_RG1] ** 2 + m2 * (a * a + l * l)
+    m12 = -(m2 * a + I2 / r)
+    m22 = m2 + I2 / (r * r)
+    return m11, m12, m22
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def bias(l, dtheta, dl, P):
+    """Coriolis/centrifugal terms (h1, h2), N m and N."""
+    m2 = P[P_M2]
+    return 2.0 * m2 * l * dl * dtheta, -m2 * l * dtheta * dtheta
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def gravity(theta, l, P):
+    """Gravity terms dV/dq (G1, G2), N m and N; V = g (m1 r_g1 sin th + m2 p_y)."""
+    g = P[P_G]
+    if g == 0.0:
+        return 0.0, 0.0
+    m2 = P[P_M2]
+    a = P[P_R] + 0.5 * P[P_D]
+    c = math.cos(theta)
+    s = math.sin(theta)
+    return g * (P[P_M1] * P[P_RG1] * c + m2 * (l * c - a * s)), g * m2 * s
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def accelerations(theta, l, dtheta, dl, tau, P):
+    """Solve M qdd + h + G = (tau, 0) for (ddtheta, ddl), rad/s^2 and m/s^2."""
+    m11, m12, m22 = mass_matrix(l, P)
+    h1, h2 = bias(l, dtheta, dl, P)
+    g1, g2 = gravity(theta, l, P)
+    b1 = tau - h1 - g1
+    b2 = -h2 - g2
+    det = m11 * m22 - m12 * m12
+    return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
+    """Force of the link face on the disk: (normal f_h along n, friction along e), N."""
+    m2 = P[P_M2]
+    a = P[P_R] + 0.5 * P[P_D]
+    g = P[P_G]
+    acc_n = l * ddtheta + 2.0 * dl * dtheta - a * dtheta * dtheta
+    acc_e = ddl - l * dtheta * dtheta - a * ddtheta
+    fn = m2 * acc_n
+    ft = m2 * acc_e
+    if g != 0.0:
+        fn += m2 * g * math.cos(theta)
+        ft += m2 * g * math.sin(theta)
+    return fn, ft
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def ball_state(theta, l, dtheta, dl, P):
+    """Disk centre (x, y) m, velocity (vx, vy) m/s and CCW spin rad/s."""
+    a = P[P_R] + 0.5 * P[P_D]
+    c = math.cos(theta)
+    s = math.sin(theta)
+    x = l * c - a * s
+    y = l * s + a * c
+    # p_dot = dl e + l dth n - a dth e
+    ve = dl - a * dtheta
+    vn = l * dtheta
+    vx = ve * c - vn * s
+    vy = ve * s + vn * c
+    return x, y, vx, vy, dtheta - dl / P[P_R]

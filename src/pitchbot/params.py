@@ -1,0 +1,459 @@
+"""Robot parameters: the paper's Table 1 plus the values the paper left out.
+
+All values are SI (kg, m, s, rad, N m).  A :class:`RobotParams` is frozen and
+validated when it is built; change it with :meth:`RobotParams.replace` (which
+re-validates) or build one from a mapping / TOML file with
+:meth:`RobotParams.from_mapping` and :func:`load_params`.
+
+Canonical names (MODEL.md section 2) are the field names below.  ``I1`` and
+``I2`` may be left unset (``None``): they are then derived from the uniform
+bar ``m1 (L^2 + d^2) / 12`` and the uniform disk ``m2 r^2 / 2``, so that
+changing ``L`` also changes the link inertia.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "PLANES",
+    "ParameterError",
+    "RobotParams",
+    "PARAM_DOCS",
+    "load_params",
+    "parse_assignment",
+    "params_to_toml",
+]
+
+PLANES = ("horizontal", "vertical")
+
+
+class ParameterError(ValueError):
+    """Bad robot parameters or torque-family settings given by a user."""
+
+
+@dataclass(frozen=True)
+class ParamDoc:
+    unit: str
+    source: str
+
+
+# Where each value comes from, shown by ``pitchbot params``.
+PARAM_DOCS: dict[str, ParamDoc] = {
+    "m1": ParamDoc("kg", "paper, Table 1 (mass of finger, 96.0 g)"),
+    "m2": ParamDoc("kg", "paper, Table 1 (mass of disk, 7.5 g)"),
+    "L": ParamDoc(
+        "m",
+        "our choice: the value was lost from Table 1; 0.165 m puts the paper's base "
+        "point (1.23 m/s, 195.0 deg, 868.4 deg/s) inside the paper's weight grid",
+    ),
+    "d": ParamDoc("m", "paper, Table 1 (width of finger, 15 mm)"),
+    "r_g1": ParamDoc("m", "paper, Table 1 (joint to finger centre of gravity, 72.5 mm)"),
+    "r": ParamDoc("m", "paper, Table 1 (radius of disk, 36.5 mm)"),
+    "I1": ParamDoc(
+        "kg m^2",
+        "our choice: not in the paper; uniform bar about its centre of gravity, "
+        "m1 (L^2 + d^2) / 12, unless set",
+    ),
+    "I2": ParamDoc("kg m^2", "our choice: not in the paper; uniform disk, m2 r^2 / 2, unless set"),
+    "theta0": ParamDoc("rad", "paper, Table 1 (initial finger angle, pi/4)"),
+    "l0": ParamDoc("m", "paper, Table 1 (initial displacement of disk, 60 mm)"),
+    "torque_gain": ParamDoc(
+        "N m per unit weight",
+        "our choice: the paper's weights are dimensionless here; 0.025 N m per unit "
+        "weight stands in for the motor, belt and losses the paper does not list and "
+        "puts the base point inside the paper's grid",
+    ),
+    "g": ParamDoc("m/s^2", "standard gravity; used only in the vertical plane"),
+    "t_end": ParamDoc("s", "paper, section 4.2 (torque command from 0.0 s to 1.0 s)"),
+    "hold_torque": ParamDoc(
+        "bool",
+        "our addition: in the vertical plane the motor adds the constant torque that "
+        "holds the initial pose (link and disk on the stopper)",
+    ),
+    "mu": ParamDoc(
+        "-",
+        "our addition: link-disk friction coefficient for the slip flag; inf = the "
+        "paper's assumption that the disk never slips",
+    ),
+    "rbf_centers": ParamDoc("s", "paper, section 4.2 (c_i = 2/7, 3/7, 4/7, 5/7 s)"),
+    "rbf_widths": ParamDoc("s", "paper, section 4.2 (sigma_i = 0.08 s)"),
+}
+
+_FLOAT_NAMES = (
+    "m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "theta0", "l0",
+    "torque_gain", "g", "t_end", "mu",
+)  # fmt: skip
+_OPTIONAL_NAMES = ("I1", "I2")
+_TUPLE_NAMES = ("rbf_centers", "rbf_widths")
+_BOOL_NAMES = ("hold_torque",)
+CANONICAL_NAMES: tuple[str, ...] = tuple(PARAM_DOCS)
+
+
+def _fmt_allowed() -> str:
+    return ", ".join(CANONICAL_NAMES)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of the one-joint pitching robot and its torque family.
+
+    Parameters
+    ----------
+    m1 : float, kg
+        Link (finger) mass.
+    m2 : float, kg
+        Disk (ball) mass.
+    L : float, m
+        Link length: the fingertip corner is at ``L`` along the link.
+    d : float, m
+        Link width; the disk rolls on the face ``d/2`` from the centre line.
+    r_g1 : float, m
+        Joint to link centre of gravity.
+    r : float, m
+        Disk radius.
+    I1 : float or None, kg m^2
+        Link inertia about its centre of gravity (None: uniform bar).
+    I2 : float or None, kg m^2
+        Disk inertia about its centre (None: uniform disk).
+    theta0 : float, rad
+        Initial link angle from +x, counter-clockwise.
+    l0 : float, m
+        Initial disk displacement along the link (set by the stopper).
+    torque_gain : float, N m per unit weight
+        Scale of the RBF weights.
+    g : float, m/s^2
+        Gravity, applied only in the vertical plane (along -y).
+    t_end : float, s
+        End of the torque command; a throw not released by then fails.
+    hold_torque : bool
+        Vertical plane: add the constant torque that holds the initial pose.
+    mu : float
+        Friction coefficient for the slip flag (inf: never slips).
+    rbf_centers, rbf_widths : tuple of float, s
+        Centres c_i and widths sigma_i of the Gaussian basis functions; their
+        number is the number of weights.
+    """
+
+    m1: float = 0.096
+    m2: float = 0.0075
+    L: float = 0.165
+    d: float = 0.015
+    r_g1: float = 0.0725
+    r: float = 0.0365
+    I1: float | None = None
+    I2: float | None = None
+    theta0: float = math.pi / 4
+    l0: float = 0.060
+    torque_gain: float = 0.025
+    g: float = 9.81
+    t_end: float = 1.0
+    hold_torque: bool = True
+    mu: float = math.inf
+    rbf_centers: tuple[float, ...] = (2 / 7, 3 / 7, 4 / 7, 5 / 7)
+    rbf_widths: tuple[float, ...] = (0.08, 0.08, 0.08, 0.08)
+    # names the user set explicitly (for provenance in `pitchbot params`)
+    user_set: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name in _TUPLE_NAMES:
+            value = getattr(self, name)
+            try:
+                object.__setattr__(self, name, tuple(float(x) for x in value))
+            except (TypeError, ValueError):
+                raise ParameterError(
+                    f"{name} = {value!r} is not a list of numbers; allowed: a list of "
+                    "finite numbers, e.g. [0.2, 0.4]"
+                ) from None
+        self._validate()
+
+    # ------------------------------------------------------------------ checks
+    def _validate(self) -> None:
+        def bad(name: str, value: Any, allowed: str) -> ParameterError:
+            return ParameterError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+
+        for name in _FLOAT_NAMES:
+            value = getattr(self, name)
+            if value is None and name in _OPTIONAL_NAMES:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise bad(name, value, "a number")
+            if math.isnan(value) or (math.isinf(value) and name != "mu"):
+                raise bad(name, value, "a finite number")
+        for name in ("m1", "m2", "L", "d", "r", "t_end"):
+            if getattr(self, name) <= 0:
+                raise bad(name, getattr(self, name), "a number > 0")
+        for name in ("I1", "I2"):
+            value = getattr(self, name)
+            if value is not None and value <= 0:
+                raise bad(name, value, "a number > 0 (or leave unset for the uniform body)")
+        if self.r_g1 < 0:
+            raise bad("r_g1", self.r_g1, "a number >= 0")
+        if self.g < 0:
+            raise bad("g", self.g, "a number >= 0 (gravity acts along -y)")
+        if self.mu < 0:
+            raise bad("mu", self.mu, "a number >= 0, or inf for no slip check")
+        if not 0 < self.l0 < self.L:
+            raise bad("l0", self.l0, f"0 < l0 < L = {self.L!r} m (the disk starts on the face)")
+        if not isinstance(self.hold_torque, bool):
+            raise bad("hold_torque", self.hold_torque, "true or false")
+        n = len(self.rbf_centers)
+        if n == 0:
+            raise bad("rbf_centers", list(self.rbf_centers), "at least one centre")
+        if len(self.rbf_widths) != n:
+            raise ParameterError(
+                f"rbf_widths has {len(self.rbf_widths)} values but rbf_centers has {n}; "
+                "allowed: one width per centre"
+            )
+        for c in self.rbf_centers:
+            if not math.isfinite(c):
+                raise bad("rbf_centers", list(self.rbf_centers), "finite numbers (s)")
+        for s in self.rbf_widths:
+            if not (math.isfinite(s) and s > 0):
+                raise bad("rbf_widths", list(self.rbf_widths), "finite numbers > 0 (s)")
+
+    # --------------------------------------------------------------- derived
+    @property
+    def n_weights(self) -> int:
+        """Number of torque weights (basis functions)."""
+        return len(self.rbf_centers)
+
+    @property
+    def I1_value(self) -> float:
+        """Link inertia about its centre of gravity, kg m^2 (resolved)."""
+        if self.I1 is not None:
+            return float(self.I1)
+        return self.m1 * (self.L**2 + self.d**2) / 12.0
+
+    @property
+    def I2_value(self) -> float:
+        """Disk inertia about its centre, kg m^2 (resolved)."""
+        if self.I2 is not None:
+            return float(self.I2)
+        return 0.5 * self.m2 * self.r**2
+
+    def hold_torque_value(self, plane: str) -> float:
+        """Constant holding torque, N m, added to the command in the given plane.
+
+        The torque that balances gravity on link and disk at the initial pose
+        with the disk on the stopper; zero in the horizontal plane or when
+        ``hold_torque`` is false.
+        """
+        check_plane(plane)
+        if plane != "vertical" or not self.hold_torque:
+            return 0.0
+        a = self.r + self.d / 2
+        th = self.theta0
+        return self.g * (
+            self.m1 * self.r_g1 * math.cos(th) + self.m2 * (self.l0 * math.cos(th) - a * math.sin(th))
+        )
+
+    def gravity(self, plane: str) -> float:
+        """Gravity in force for a plane, m/s^2 (0 in the horizontal plane)."""
+        check_plane(plane)
+        return self.g if plane == "vertical" else 0.0
+
+    def replace(self, **changes: Any) -> RobotParams:
+        """A copy with some values changed (validated); the names count as user-set."""
+        unknown = set(changes) - set(CANONICAL_NAMES)
+        if unknown:
+            name = sorted(unknown)[0]
+            raise ParameterError(f"unknown parameter {name!r}; allowed: {_fmt_allowed()}")
+        return dataclasses.replace(self, **changes, user_set=self.user_set | set(changes))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Canonical names and resolved values (I1, I2 filled in), JSON-friendly."""
+        out: dict[str, Any] = {}
+        for name in CANONICAL_NAMES:
+            if name == "I1":
+                out[name] = self.I1_value
+            elif name == "I2":
+                out[name] = self.I2_value
+            elif name in _TUPLE_NAMES:
+                out[name] = list(getattr(self, name))
+            else:
+                out[name] = getattr(self, name)
+        return out
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any], base: RobotParams | None = None) -> RobotParams:
+        """Build from canonical names (e.g. a parsed TOML table) over ``base``."""
+        base = base or cls()
+        changes: dict[str, Any] = {}
+        for name, value in values.items():
+            if name not in CANONICAL_NAMES:
+                raise ParameterError(f"unknown parameter {name!r}; allowed: {_fmt_allowed()}")
+            changes[name] = _coerce(name, value)
+        return base.replace(**changes)
+
+
+def check_plane(plane: str) -> str:
+    """Return ``plane`` if it is one of :data:`PLANES`, else raise ParameterError."""
+    if plane not in PLANES:
+        raise ParameterError(f"plane {plane!r} is not allowed; allowed: {', '.join(PLANES)}")
+    return plane
+
+
+def _coerce(name: str, value: Any) -> Any:
+    if name in _BOOL_NAMES:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.strip().lower() in ("true", "false"):
+            return value.strip().lower() == "true"
+        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: true or false")
+    if name in _TUPLE_NAMES:
+        if isinstance(value, str):
+            text = value.strip().strip("[]")
+            items: Iterable[Any] = [x for x in text.replace(",", " ").split() if x]
+        elif isinstance(value, (list, tuple)):
+            items = value
+        else:
+            raise ParameterError(
+                f"{name} = {value!r} is not allowed; allowed: a list of numbers, e.g. 0.2,0.4"
+            )
+        try:
+            return tuple(float(x) for x in items)
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"{name} = {value!r} is not allowed; allowed: a list of numbers, e.g. 0.2,0.4"
+            ) from None
+    if name in _OPTIONAL_NAMES and (value is None or (isinstance(value, str) and value == "")):
+        return None
+    if isinstance(value, bool):
+        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: a number")
+    if isinstance(value, (int, float)):
+        return float(value)
+    if isinstance(value, str):
+        text = value.strip()
+        try:
+            return float(_eval_number(text))
+        except ValueError:
+            raise ParameterError(
+                f"{name} = {value!r} is not a number; allowed: a number such as 0.17, 1e-3, pi/4"
+            ) from None
+    raise ParameterError(f"{name} = {value!r} is not allowed; allowed: a number")
+
+
+def _eval_number(text: str) -> float:
+    """Parse a number, also ``pi``, ``pi/4``, ``2*pi/3``, ``inf`` (no eval)."""
+    t = text.lower().replace(" ", "")
+    try:
+        return float(t)
+    except ValueError:
+        pass
+    num, _, den = t.partition("/")
+    factors = num.split("*")
+    value = 1.0
+    for f in factors:
+        value *= math.pi if f == "pi" else float(f)
+    if den:
+        value /= float(den)
+    return value
+
+
+def parse_assignment(text: str) -> tuple[str, str]:
+    """Split a ``NAME=VALUE`` command-line assignment."""
+    name, sep, value = text.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise ParameterError(f"--set {text!r} is not NAME=VALUE; allowed names: {_fmt_allowed()}")
+    if name not in CANONICAL_NAMES:
+        raise ParameterError(f"unknown parameter {name!r}; allowed: {_fmt_allowed()}")
+    return name, value.strip()
+
+
+def load_params(
+    config: str | Path | None = None,
+    assignments: Iterable[str] = (),
+    base: RobotParams | None = None,
+) -> RobotParams:
+    """Parameters from defaults, then a TOML file, then ``NAME=VALUE`` overrides.
+
+    The TOML file holds canonical names at top level, or under a
+    ``[robot]`` table.
+    """
+    params = base or RobotParams()
+    if config is not None:
+        path = Path(config)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+        if "robot" in data and isinstance(data["robot"], dict):
+            data = data["robot"]
+        params = RobotParams.from_mapping(data, base=params)
+    changes: dict[str, Any] = {}
+    for item in assignments:
+        name, value = parse_assignment(item)
+        changes[name] = value
+    if changes:
+        params = RobotParams.from_mapping(changes, base=params)
+    return params
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    return repr(value)
+
+
+def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
+    """The parameters in force as TOML, each with its unit and source as a comment."""
+    lines = [
+        "# pitchbot robot parameters (SI units); load with --config FILE",
+        f"# plane: {plane}; gravity in force {params.gravity(plane)} m/s^2; "
+        f"hold torque in force {params.hold_torque_value(plane):.6g} N m",
+    ]
+    values = params.to_dict()
+    for name in CANONICAL_NAMES:
+        doc = PARAM_DOCS[name]
+        source = "set by you" if name in params.user_set else doc.source
+        if name in ("I1", "I2") and getattr(params, name) is None:
+            source = doc.source
+        lines.append(f"# [{doc.unit}] {source}")
+        lines.append(f"{name} = {_toml_value(values[name])}")
+    return "\n".join(lines) + "\n"
+
+
+def as_array(params: RobotParams, plane: str) -> np.ndarray:
+    """Pack parameters into the float64 vector the compiled engine reads.
+
+    The layout is fixed by the ``P_*`` indices in :mod:`pitchbot.models.common`.
+    """
+    from pitchbot.models import common as c
+
+    p = np.zeros(c.P_SIZE)
+    p[c.P_M1] = params.m1
+    p[c.P_M2] = params.m2
+    p[c.P_L] = params.L
+    p[c.P_D] = params.d
+    p[c.P_RG1] = params.r_g1
+    p[c.P_R] = params.r
+    p[c.P_I1] = params.I1_value
+    p[c.P_I2] = params.I2_value
+    p[c.P_THETA0] = params.theta0
+    p[c.P_L0] = params.l0
+    p[c.P_GAIN] = params.torque_gain
+    p[c.P_G] = params.gravity(plane)
+    p[c.P_TEND] = params.t_end
+    p[c.P_HOLD] = params.hold_torque_value(plane)
+    p[c.P_MU] = params.mu
+    return p

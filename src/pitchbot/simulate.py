@@ -1,0 +1,489 @@
+"""Simulate throws: one weight vector -> :class:`ThrowResult`, many -> :class:`BatchResult`.
+
+This is the public face of the engine.  A throw starts in the stopper mode
+at ``theta0`` at rest, runs through the hybrid machine (:mod:`pitchbot.hybrid`)
+and ends with a :class:`~pitchbot.hybrid.Status`.  Failures of a throw are
+results, not exceptions; bad input raises :class:`~pitchbot.params.ParameterError`.
+
+Reported release values follow MODEL.md section 1: speed ``v`` (m/s),
+direction ``direction_deg`` = atan2(vy, vx) in [0, 360) deg, and angular
+velocity ``omega_deg_s`` positive *clockwise* seen from above.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from pitchbot.engine import core
+from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
+from pitchbot.models import finger_link, fingertip, stopper
+from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER
+from pitchbot.params import RobotParams, as_array, check_plane
+from pitchbot.torque import RBFBasis, check_weights, torque_profile
+
+__all__ = [
+    "EngineOptions",
+    "Release",
+    "ThrowResult",
+    "Trajectory",
+    "BatchResult",
+    "simulate",
+    "simulate_batch",
+    "release_values",
+]
+
+TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+
+
+@dataclass(frozen=True)
+class EngineOptions:
+    """Numerical settings of the fast engine (defaults meet the issue's accuracy).
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Local error tolerances of the DOP853 integrator.
+    h_max : float, s
+        Largest step.
+    friction_floor : float
+        Peak friction ratio is taken where f_n >= friction_floor * peak f_n.
+    recontact_tol : float, m
+        Penetration that counts as the link touching the disk again.
+    recontact : bool
+        Run the re-contact check after release.
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    h_max: float = 0.02
+    friction_floor: float = 0.05
+    recontact_tol: float = 1e-6
+    recontact: bool = True
+
+    def as_array(self) -> np.ndarray:
+        return core.default_options(
+            self.rtol, self.atol, self.h_max, self.friction_floor, self.recontact_tol, self.recontact
+        )
+
+
+@dataclass(frozen=True)
+class Release:
+    """State of the disk at release.
+
+    Attributes
+    ----------
+    t : float, s
+    v : float, m/s
+    direction_deg : float, deg in [0, 360)
+    omega_deg_s : float, deg/s, positive clockwise
+    position : (float, float), m
+    velocity : (float, float), m/s
+    mode : Mode
+        The contact mode the disk left from.
+    link_angle : float, rad
+    link_rate : float, rad/s
+    """
+
+    t: float
+    v: float
+    direction_deg: float
+    omega_deg_s: float
+    position: tuple[float, float]
+    velocity: tuple[float, float]
+    mode: Mode
+    link_angle: float
+    link_rate: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "t": self.t,
+            "v": self.v,
+            "direction_deg": self.direction_deg,
+            "omega_deg_s": self.omega_deg_s,
+            "position": list(self.position),
+            "velocity": list(self.velocity),
+        }
+
+
+@dataclass
+class Trajectory:
+    """Accepted integrator steps of one throw, with derived quantities.
+
+    Arrays have one entry per recorded point (events included, so a time may
+    repeat across a mode switch).  ``mode`` uses :class:`~pitchbot.hybrid.Mode`
+    ids; after release (``mode == Mode.FLIGHT``) the disk fields describe its
+    free flight and the force fields are zero.
+
+    Attributes
+    ----------
+    t : (n,) s;  mode : (n,) int;  theta, dtheta : (n,) rad, rad/s
+    q2, dq2 : (n,) m or rad, the mode's second coordinate
+    ball_x, ball_y, ball_vx, ball_vy : (n,) m, m/s
+    spin : (n,) rad/s CCW;  ball_angle : (n,) rad CCW (orientation of a marker)
+    torque : (n,) N m;  normal_force, friction_force : (n,) N
+    """
+
+    t: np.ndarray
+    mode: np.ndarray
+    theta: np.ndarray
+    q2: np.ndarray
+    dtheta: np.ndarray
+    dq2: np.ndarray
+    ball_x: np.ndarray
+    ball_y: np.ndarray
+    ball_vx: np.ndarray
+    ball_vy: np.ndarray
+    spin: np.ndarray
+    ball_angle: np.ndarray
+    torque: np.ndarray
+    normal_force: np.ndarray
+    friction_force: np.ndarray
+
+
+@dataclass
+class ThrowResult:
+    """Outcome of one simulated throw.
+
+    Attributes
+    ----------
+    weights : (n_weights,) array
+    plane : str
+    status : Status
+    modes : list of (Mode, float)
+        Mode sequence with entry times, s; always starts with (STOPPER, 0).
+    release : Release or None
+    peak_friction_ratio : float
+        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`).
+    slip : bool
+        peak_friction_ratio > mu.
+    recontact : bool
+        The link touches the disk again after release, before t_end.
+    recontact_time : float or None, s
+    end_time : float, s
+        Release time, or when the throw failed.
+    params : RobotParams
+    trajectory : Trajectory or None
+    """
+
+    weights: np.ndarray
+    plane: str
+    status: Status
+    modes: list[tuple[Mode, float]]
+    release: Release | None
+    peak_friction_ratio: float
+    slip: bool
+    recontact: bool
+    recontact_time: float | None
+    end_time: float
+    params: RobotParams
+    trajectory: Trajectory | None = field(default=None, repr=False)
+
+    @property
+    def message(self) -> str:
+        return self.status.message
+
+    @property
+    def released(self) -> bool:
+        return self.release is not None
+
+    def to_dict(self, include_params: bool = True) -> dict[str, Any]:
+        """The JSON object of ``pitchbot simulate --json``."""
+        out: dict[str, Any] = {
+            "status": self.status.label,
+            "message": self.status.message,
+            "modes": [m.label for m, _ in self.modes],
+            "mode_times": [t for _, t in self.modes],
+            "release": None if self.release is None else self.release.to_dict(),
+            "flags": {
+                "slip": self.slip,
+                "recontact": self.recontact,
+                "peak_friction_ratio": self.peak_friction_ratio,
+            },
+            "weights": [float(x) for x in self.weights],
+            "plane": self.plane,
+        }
+        if include_params:
+            out["params"] = self.params.to_dict()
+        return out
+
+
+def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
+    """(v m/s, direction deg in [0, 360), omega deg/s clockwise) from velocity and CCW spin."""
+    v = np.hypot(vx, vy)
+    d = np.degrees(np.arctan2(vy, vx)) % 360.0
+    return v, d, -np.degrees(spin)
+
+
+def _engine_inputs(params: RobotParams, plane: str):
+    check_plane(plane)
+    basis = RBFBasis(params)
+    return basis, as_array(params, plane)
+
+
+def simulate(
+    weights: Sequence[float] | np.ndarray,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    options: EngineOptions | None = None,
+    trajectory: bool = False,
+) -> ThrowResult:
+    """Simulate one throw with the fast engine.
+
+    Parameters
+    ----------
+    weights : sequence of float, shape (n_weights,)
+        RBF weights W (dimensionless; torque = torque_gain * sum w_i psi_i).
+    params : RobotParams, optional
+        Robot parameters (default: the built-in robot).
+    plane : {"horizontal", "vertical"}
+    options : EngineOptions, optional
+    trajectory : bool
+        Also record the accepted steps (for plots and animations).
+    """
+    params = params or RobotParams()
+    options = options or EngineOptions()
+    basis, P = _engine_inputs(params, plane)
+    w = check_weights(weights, basis.size)
+    if w.ndim != 1:
+        raise ValueError("simulate() takes one weight vector; use simulate_batch() for many")
+    out = np.zeros(core.N_OUT)
+    seq = np.full(MAX_SEGMENTS, -1, dtype=np.int64)
+    seq_t = np.zeros(MAX_SEGMENTS)
+    core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 6)))
+    result = _result_from_row(w, plane, params, out, seq, seq_t)
+    if trajectory:
+        # a second run with short steps gives a smooth record for plots; the
+        # result above stays the one the batch engine gives for these weights
+        fine = replace(options, h_max=min(options.h_max, TRAJECTORY_H_MAX))
+        rec = np.zeros((200_000, 6))
+        out2, seq2, seq_t2 = np.zeros_like(out), np.zeros_like(seq), np.zeros_like(seq_t)
+        nrec = core.simulate_one(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec)
+        result.trajectory = _trajectory(rec[:nrec], w, params, plane, result)
+    return result
+
+
+def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
+    status = Status(int(out[core.O_STATUS]))
+    nseg = int(out[core.O_N_SEG])
+    modes = [(Mode(int(seq[i])), float(seq_t[i])) for i in range(nseg)]
+    release = None
+    if status.released:
+        v, d, om = release_values(out[core.O_VX], out[core.O_VY], out[core.O_SPIN])
+        release = Release(
+            t=float(out[core.O_T_RELEASE]),
+            v=float(v),
+            direction_deg=float(d),
+            omega_deg_s=float(om),
+            position=(float(out[core.O_X]), float(out[core.O_Y])),
+            velocity=(float(out[core.O_VX]), float(out[core.O_VY])),
+            mode=modes[-1][0],
+            link_angle=float(out[core.O_THETA_REL]),
+            link_rate=float(out[core.O_DTHETA_REL]),
+        )
+        assert RELEASE_STATUS_OF_MODE[release.mode] == status
+    peak = float(out[core.O_PEAK_RATIO])
+    t_hit = float(out[core.O_T_RECONTACT])
+    return ThrowResult(
+        weights=np.array(w, dtype=float),
+        plane=plane,
+        status=status,
+        modes=modes,
+        release=release,
+        peak_friction_ratio=peak,
+        slip=bool(peak > params.mu),
+        recontact=bool(out[core.O_RECONTACT] != 0.0),
+        recontact_time=t_hit if t_hit >= 0 else None,
+        end_time=float(out[core.O_T_RELEASE]),
+        params=params,
+    )
+
+
+def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: ThrowResult) -> Trajectory:
+    P = as_array(params, plane)
+    t = rec[:, 0].copy()
+    mode = rec[:, 1].astype(np.int64)
+    th, q2, dth, dq2 = (rec[:, k].copy() for k in range(2, 6))
+    n = len(t)
+    bx = np.zeros(n)
+    by = np.zeros(n)
+    bvx = np.zeros(n)
+    bvy = np.zeros(n)
+    spin = np.zeros(n)
+    fn = np.zeros(n)
+    ft = np.zeros(n)
+    tau = torque_profile(w, params, t, plane)
+    rel = result.release
+    g = params.gravity(plane)
+    for i in range(n):
+        m = mode[i]
+        if m == STOPPER:
+            ddth = stopper.acceleration(th[i], dth[i], tau[i], P)
+            bx[i], by[i], bvx[i], bvy[i], spin[i] = stopper.ball_state(th[i], dth[i], P)
+            fn[i], ft[i], _ = stopper.contact_forces(th[i], dth[i], ddth, P)
+        elif m == FINGER_LINK:
+            ddth, ddl = finger_link.accelerations(th[i], q2[i], dth[i], dq2[i], tau[i], P)
+            bx[i], by[i], bvx[i], bvy[i], spin[i] = finger_link.ball_state(th[i], q2[i], dth[i], dq2[i], P)
+            fn[i], ft[i] = finger_link.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddl, P)
+        elif m == FINGERTIP:
+            ddth, ddp = fingertip.accelerations(th[i], q2[i], dth[i], dq2[i], tau[i], P)
+            bx[i], by[i], bvx[i], bvy[i], spin[i] = fingertip.ball_state(th[i], q2[i], dth[i], dq2[i], P)
+            fn[i], ft[i] = fingertip.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddp, P)
+        elif m == FREE_LINK and rel is not None:
+            s = t[i] - rel.t
+            bx[i] = rel.position[0] + rel.velocity[0] * s
+            by[i] = rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s
+            bvx[i] = rel.velocity[0]
+            bvy[i] = rel.velocity[1] - g * s
+            spin[i] = -math.radians(rel.omega_deg_s)
+    # disk orientation: integrate the spin exactly from the rolling constraints
+    angle = np.zeros(n)
+    r = params.r
+    for i in range(1, n):
+        m = mode[i]
+        if m == mode[i - 1] and m == FINGER_LINK:
+            angle[i] = angle[i - 1] + (th[i] - th[i - 1]) - (q2[i] - q2[i - 1]) / r
+        elif m == mode[i - 1] and m == FINGERTIP:
+            angle[i] = angle[i - 1] + (th[i] - th[i - 1]) + (q2[i] - q2[i - 1])
+        elif m == mode[i - 1] and m == STOPPER:
+            angle[i] = angle[i - 1] + (th[i] - th[i - 1])
+        elif m == FREE_LINK and mode[i - 1] == FREE_LINK:
+            angle[i] = angle[i - 1] + spin[i] * (t[i] - t[i - 1])
+        else:
+            angle[i] = angle[i - 1]  # a switch: same instant, same orientation
+    return Trajectory(
+        t=t, mode=mode, theta=th, q2=q2, dtheta=dth, dq2=dq2,
+        ball_x=bx, ball_y=by, ball_vx=bvx, ball_vy=bvy, spin=spin, ball_angle=angle,
+        torque=tau, normal_force=fn, friction_force=ft,
+    )  # fmt: skip
+
+
+@dataclass
+class BatchResult:
+    """Outcomes of N throws as arrays (row i = weights[i]).
+
+    Attributes
+    ----------
+    weights : (N, n_weights)
+    status : (N,) int8, :class:`~pitchbot.hybrid.Status` values
+    t_release : (N,) s (end time when not released)
+    v, direction_deg, omega_deg_s : (N,) m/s, deg, deg/s clockwise (NaN if not released)
+    x, y, vx, vy : (N,) m, m/s release position and velocity (NaN if not released)
+    final_mode : (N,) int8, last contact mode
+    n_modes : (N,) int8;  modes : (N, MAX_SEGMENTS) int8 (-1 unused);  mode_times : (N, MAX_SEGMENTS) s
+    peak_friction_ratio : (N,);  slip, recontact : (N,) bool
+    """
+
+    weights: np.ndarray
+    plane: str
+    status: np.ndarray
+    t_release: np.ndarray
+    v: np.ndarray
+    direction_deg: np.ndarray
+    omega_deg_s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    final_mode: np.ndarray
+    n_modes: np.ndarray
+    modes: np.ndarray
+    mode_times: np.ndarray
+    peak_friction_ratio: np.ndarray
+    slip: np.ndarray
+    recontact: np.ndarray
+    params: RobotParams
+
+    def __len__(self) -> int:
+        return int(self.status.shape[0])
+
+    @property
+    def released(self) -> np.ndarray:
+        return self.status <= int(Status.RELEASED_FINGERTIP)
+
+    def row(self, i: int) -> ThrowResult:
+        """Row i as a :class:`ThrowResult` (no trajectory)."""
+        out = np.zeros(core.N_OUT)
+        out[core.O_STATUS] = self.status[i]
+        out[core.O_T_RELEASE] = self.t_release[i]
+        out[core.O_X] = self.x[i]
+        out[core.O_Y] = self.y[i]
+        out[core.O_VX] = self.vx[i]
+        out[core.O_VY] = self.vy[i]
+        out[core.O_SPIN] = -math.radians(self.omega_deg_s[i]) if self.released[i] else math.nan
+        out[core.O_PEAK_RATIO] = self.peak_friction_ratio[i]
+        out[core.O_RECONTACT] = float(self.recontact[i])
+        out[core.O_T_RECONTACT] = -1.0
+        out[core.O_N_SEG] = self.n_modes[i]
+        res = _result_from_row(
+            self.weights[i], self.plane, self.params, out, self.modes[i], self.mode_times[i]
+        )
+        if res.release is not None:
+            # exact values, not round-tripped through the spin conversion
+            res.release = Release(
+                t=res.release.t, v=float(self.v[i]), direction_deg=float(self.direction_deg[i]),
+                omega_deg_s=float(self.omega_deg_s[i]), position=res.release.position,
+                velocity=res.release.velocity, mode=res.release.mode,
+                link_angle=math.nan, link_rate=math.nan,
+            )  # fmt: skip
+        return res
+
+
+def simulate_batch(
+    weights: np.ndarray,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    options: EngineOptions | None = None,
+) -> BatchResult:
+    """Simulate many throws in parallel on all cores (numba threads).
+
+    Parameters
+    ----------
+    weights : array, shape (N, n_weights)
+    params, plane, options : as in :func:`simulate`
+
+    Returns
+    -------
+    BatchResult
+        Row i is identical to ``simulate(weights[i])``.
+    """
+    params = params or RobotParams()
+    options = options or EngineOptions()
+    basis, P = _engine_inputs(params, plane)
+    W = np.ascontiguousarray(check_weights(np.atleast_2d(weights), basis.size), dtype=np.float64)
+    n = W.shape[0]
+    out = np.zeros((n, core.N_OUT))
+    seq = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
+    seq_t = np.zeros((n, MAX_SEGMENTS))
+    if n:
+        core.simulate_many(W, basis.table, P, options.as_array(), out, seq, seq_t)
+    status = out[:, core.O_STATUS].astype(np.int8)
+    v, d, om = release_values(out[:, core.O_VX], out[:, core.O_VY], out[:, core.O_SPIN])
+    nseg = out[:, core.O_N_SEG].astype(np.int8)
+    final_mode = seq[np.arange(n), np.maximum(nseg.astype(np.int64) - 1, 0)].astype(np.int8)
+    peak = out[:, core.O_PEAK_RATIO].copy()
+    return BatchResult(
+        weights=W,
+        plane=plane,
+        status=status,
+        t_release=out[:, core.O_T_RELEASE].copy(),
+        v=v,
+        direction_deg=d,
+        omega_deg_s=om,
+        x=out[:, core.O_X].copy(),
+        y=out[:, core.O_Y].copy(),
+        vx=out[:, core.O_VX].copy(),
+        vy=out[:, core.O_VY].copy(),
+        final_mode=final_mode,
+        n_modes=nseg,
+        modes=seq.astype(np.int8),
+        mode_times=seq_t,
+        peak_friction_ratio=peak,
+        slip=peak > params.mu,
+        recontact=out[:, core.O_RECONTACT] != 0.0,
+        params=params,
+    )
