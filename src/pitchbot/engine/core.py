@@ -34,9 +34,12 @@ from pitchbot.models.common import (
     P_G,
     P_GAIN,
     P_HOLD,
+    P_I1,
     P_L,
     P_L0,
+    P_M1,
     P_R,
+    P_RG1,
     P_TEND,
     P_THETA0,
     STOPPER,
@@ -92,6 +95,8 @@ MAX_FACTOR = 10.0
 ERR_EXP = -1.0 / 8.0
 HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
+SQRT2 = math.sqrt(2.0)
+SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
 RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
 
 
@@ -459,6 +464,99 @@ def _ball_flight(t, t_rel, x, y, vx, vy, g):
 
 
 @njit(cache=True, error_model="numpy")
+def _free_link_closed_form(t, t_rel, th, dth, w, basis, P, f1r, f2r):
+    """Link angle and rate at t after release in the horizontal plane, exactly.
+
+    Without gravity the link alone obeys I theta'' = tau(t); integrating each
+    Gaussian twice gives erf terms:  F1(u) = s sqrt(pi/2) erf(z),
+    F2(u) = s sqrt(pi/2) (u - c) erf(z) + s^2 exp(-z^2), z = (u - c) / (s sqrt 2).
+    f1r, f2r hold F1, F2 at the release time.
+    """
+    inertia = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
+    k = P[P_GAIN] / inertia
+    ang = 0.0
+    rate = 0.0
+    tau_ = t - t_rel
+    for i in range(w.shape[0]):
+        sig = 1.0 / math.sqrt(2.0 * basis[1, i])
+        c = basis[0, i]
+        z = (t - c) / (sig * SQRT2)
+        ez = math.erf(z)
+        f1 = sig * SQRT_HALF_PI * ez
+        f2 = sig * SQRT_HALF_PI * (t - c) * ez + sig * sig * math.exp(-z * z)
+        ang += w[i] * (f2 - f2r[i] - tau_ * f1r[i])
+        rate += w[i] * (f1 - f1r[i])
+    return th + dth * tau_ + k * ang, dth + k * rate
+
+
+@njit(cache=True, error_model="numpy")
+def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec):
+    """Re-contact check in the horizontal plane on the closed-form link motion.
+
+    The gap is sampled with strides of max(gap, RECONTACT_DS) of relative
+    motion (disk speed plus the link's sweep speed at its reach), so samples
+    crowd where the link is near the disk and thin out where it is far.
+    """
+    t_end = P[P_TEND]
+    tol = opts[OPT_RECONTACT_TOL]
+    reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
+    n = w.shape[0]
+    f1r = np.empty(n)
+    f2r = np.empty(n)
+    for i in range(n):
+        sig = 1.0 / math.sqrt(2.0 * basis[1, i])
+        c = basis[0, i]
+        z = (t_rel - c) / (sig * SQRT2)
+        ez = math.erf(z)
+        f1r[i] = sig * SQRT_HALF_PI * ez
+        f2r[i] = sig * SQRT_HALF_PI * (t_rel - c) * ez + sig * sig * math.exp(-z * z)
+    v_ball = math.sqrt(bvx * bvx + bvy * bvy)
+    min_gap = 1e300
+    t_hit = -1.0
+    separated = False
+    t = t_rel
+    ys = np.zeros(N_STATE)
+    while True:
+        px = bx + bvx * (t - t_rel)
+        py = by + bvy * (t - t_rel)
+        rho2 = px * px + py * py
+        if rho2 > reach * reach:
+            if px * bvx + py * bvy > 0.0:
+                break  # outside the reach and receding: never back
+            gap = math.sqrt(rho2) - reach
+            stride = max(gap, RECONTACT_DS) / (v_ball + 1e-9)
+            separated = True
+            if gap < min_gap:
+                min_gap = gap
+        else:
+            thk, dthk = _free_link_closed_form(t, t_rel, th, dth, w, basis, P, f1r, f2r)
+            gap = link_gap(thk, px, py, P)
+            if gap > tol:
+                separated = True
+            if separated and gap < min_gap:
+                min_gap = gap
+            if separated and gap < -tol:
+                t_hit = t
+                break
+            stride = max(gap, RECONTACT_DS) / (v_ball + 1.5 * abs(dthk) * reach + 1e-9)
+        if t >= t_end:
+            break
+        t = min(t_end, t + stride)
+    if rec.shape[0] > 0:
+        # a coarse record of the link after release, for plots
+        m = 50
+        for k in range(1, m + 1):
+            tk = t_rel + (t - t_rel) * k / m
+            ys[0], ys[2] = _free_link_closed_form(tk, t_rel, th, dth, w, basis, P, f1r, f2r)
+            nrec = _record(rec, nrec, tk, FREE_LINK, ys)
+    out[O_MIN_GAP] = min_gap
+    out[O_T_RECONTACT] = t_hit
+    out[O_T_CHECKED] = t
+    out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
+    return nrec
+
+
+@njit(cache=True, error_model="numpy")
 def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
     """Integrate the link alone after release and sample the link-disk gap."""
     t_end = P[P_TEND]
@@ -639,7 +737,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         out[O_SPIN] = spin
         out[O_THETA_REL] = y[0]
         out[O_DTHETA_REL] = y[2]
-        if opts[OPT_RECONTACT] != 0.0:
+        if opts[OPT_RECONTACT] != 0.0 and P[P_G] == 0.0 and P[P_HOLD] == 0.0:
+            nrec = _recontact_horizontal(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
+        elif opts[OPT_RECONTACT] != 0.0:
             nrec = _recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
     else:
         out[O_X] = math.nan
