@@ -116,7 +116,7 @@ def check_weights(weights: Sequence[float] | np.ndarray, n_weights: int) -> np.n
     if bad.any():
         row, col = np.argwhere(bad)[0]
         where = f"w{col + 1}" if single else f"row {row + 1}, w{col + 1}"
-        raise ParameterError(f"weight {where} = {w2[row, col]!r}; allowed: finite numbers")
+        raise ParameterError(f"weight {where} = {float(w2[row, col])}; allowed: finite numbers")
     return w if single else w2
 
 
