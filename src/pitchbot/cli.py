@@ -87,7 +87,12 @@ __all__ = [
 ]
 
 # Modules that define more commands (each has a module-level ``COMMANDS`` list).
-COMMAND_MODULES: tuple[str, ...] = ()
+COMMAND_MODULES: tuple[str, ...] = (
+    "pitchbot.cli_search",
+    "pitchbot.cli_measure",
+    "pitchbot.cli_plan",
+    "pitchbot.cli_goal",
+)
 
 # One-line help of command groups (the first word of nested commands).
 GROUP_HELP: dict[str, str] = {
