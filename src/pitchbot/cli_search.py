@@ -1,0 +1,361 @@
+"""CLI commands of the global search: ``search``, ``atlas info``, ``plot atlas``.
+
+Registered in :mod:`pitchbot.cli` through :data:`COMMANDS` (see that module's
+docs).  The commands only parse, call :mod:`pitchbot.search` and print.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+from pitchbot.cli import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.params import PLANES, ParameterError
+
+__all__ = ["COMMANDS", "register"]
+
+_GRID_HELP = (
+    "what to search (default: %(default)s). "
+    "'paper': the paper's coarse grid, 0<=w1<=1 and -1<=w2..w4<=1 in steps of 0.1 (101,871 throws). "
+    "'paper-fine': the coarse grid plus the paper's 0.01 refinement; the paper's text lost the "
+    "refinement's bounds, so by default the 0.01 grid covers the 0.1-wide box (+-0.05 per weight, "
+    "shifted inward at the edge of the coarse range; 11^4 = 14,641 points less the coarse ones in it) "
+    "around the coarse throw nearest under J (eq. 9) "
+    "to the base point 1.23 m/s, 195.0 deg, 868.4 deg/s (--refine-near moves it). "
+    "SPEC: one axis per weight, comma-separated: LO:HI:STEP (grid), LO:HI (with --samples), VALUE "
+    "(fixed), each optionally *K to repeat it K times; e.g. 0:1:0.1,-1:1:0.1*3 is the paper's grid, "
+    "and 0:1:0.1,-1:1:0.2*5 a 6-weight family (set rbf_centers/rbf_widths to match)"
+)
+
+_SEARCH_EPILOG = """\
+The result is a Parquet atlas (pandas.read_parquet(FILE) opens it): one row per throw with the
+weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise],
+release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
+metadata holds the robot parameters, torque family, spec, plane, version and date.
+
+Finished chunks are kept in FILE.parts/ while the search runs: after Ctrl-C, a crash or a kill,
+run the same command again to resume; the atlas is identical to an uninterrupted run.
+
+examples:
+  pitchbot search --out paper.parquet
+  pitchbot search --grid paper-fine --out fine.parquet
+  pitchbot search --grid paper-fine --refine-near 1.0,190,700 --out fine2.parquet
+  pitchbot search --grid 0:1,-1:1*3 --samples 1000000 --sampler sobol --seed 1 --out sobol.parquet
+  pitchbot search --plane vertical --out vertical.parquet
+  pitchbot atlas info paper.parquet
+  pitchbot plot atlas paper.parquet --out fig7.png
+"""
+
+
+def _triple(text: str, option: str = "--refine-near") -> tuple[float, float, float]:
+    parts = [p for p in text.replace(" ", "").split(",") if p]
+    try:
+        vals = tuple(float(p) for p in parts)
+    except ValueError:
+        vals = ()
+    if len(vals) != 3 or not all(math.isfinite(x) for x in vals):
+        raise ParameterError(
+            f"{option} {text!r}; allowed: V,D,OMEGA (m/s, deg, deg/s clockwise), e.g. 1.23,195.0,868.4"
+        )
+    return vals  # type: ignore[return-value]
+
+
+def _search_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("search")
+    g.add_argument("--grid", default="paper", metavar="paper|paper-fine|SPEC", help=_GRID_HELP)
+    g.add_argument(
+        "--samples",
+        type=int,
+        metavar="N",
+        default=None,
+        help="sample N weight vectors in the box of --grid instead of gridding it (steps ignored) "
+        "(default: grid)",
+    )
+    g.add_argument(
+        "--sampler",
+        choices=("sobol", "random"),
+        default="sobol",
+        help="sampler for --samples: scrambled Sobol (scipy.stats.qmc) or uniform random "
+        "(default: %(default)s)",
+    )
+    g.add_argument("--seed", type=int, default=0, help="seed of the sampler (default: %(default)s)")
+    g.add_argument(
+        "--refine-near",
+        metavar="V,D,OMEGA",
+        default=None,
+        help="add a 0.01 grid over the 0.1-wide box around the coarse throws nearest (under J) to this "
+        "target: v [m/s], d_b [deg], omega [deg/s, clockwise] (default with paper-fine: 1.23,195.0,868.4)",
+    )
+    g.add_argument(
+        "--refine-k",
+        type=int,
+        default=1,
+        metavar="K",
+        help="refine around the K nearest coarse throws (default: %(default)s)",
+    )
+    o = parser.add_argument_group("output")
+    o.add_argument(
+        "--out", default="atlas.parquet", metavar="FILE", help="atlas file to write (default: %(default)s)"
+    )
+    o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
+    o.add_argument(
+        "--fresh",
+        action="store_true",
+        help="discard the finished chunks of a different search found in FILE.parts/ (default: refuse)",
+    )
+    o.add_argument(
+        "--chunk-size",
+        type=int,
+        default=None,
+        metavar="N",
+        help="throws per chunk (does not change the result; default: 20000)",
+    )
+    add_robot_options(parser)
+
+
+def _search_run(args: argparse.Namespace) -> int:
+    from pitchbot.search.grids import make_search_spec
+    from pitchbot.search.run import DEFAULT_CHUNK, SearchInterrupted, run_search
+
+    params = robot_from_args(args)
+    refine_near = None if args.refine_near is None else _triple(args.refine_near)
+    spec = make_search_spec(
+        grid=args.grid,
+        n_weights=params.n_weights,
+        samples=args.samples,
+        sampler=args.sampler,
+        seed=args.seed,
+        refine_near=refine_near,
+        refine_k=args.refine_k,
+    )
+    progress = not args.quiet and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    try:
+        out = run_search(
+            spec,
+            params=params,
+            plane=args.plane,
+            out=args.out,
+            progress=progress,
+            chunk_size=args.chunk_size or DEFAULT_CHUNK,
+            fresh=args.fresh,
+        )
+    except SearchInterrupted as exc:
+        print(
+            f"pitchbot search: interrupted; {exc.done:,} throws kept in {exc.parts_dir}; run the same "
+            "command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    dt = time.perf_counter() - t0
+    from pitchbot.search.atlas import read_meta
+
+    meta = read_meta(out)
+    n = int(meta["n_throws"])
+    print(f"atlas      {out}")
+    print(f"throws     {n:,} in {dt:.1f} s ({n / dt:,.0f} throws/s, this run incl. resume and merge)")
+    refine = meta["spec"].get("refine")
+    if refine:
+        print(f"refinement {refine['result']['n_points']:,} throws: {refine['rule']}")
+    print(f"see        pitchbot atlas info {out}")
+    return 0
+
+
+def _check_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("check (optional)")
+    g.add_argument(
+        "--plane",
+        choices=PLANES,
+        default=None,
+        help="fail unless the atlas is of this plane (default: no check)",
+    )
+    add_robot_options(parser, plane=False)
+
+
+def _asked_params(args: argparse.Namespace):
+    if args.config is None and not args.assignments:
+        return None
+    return robot_from_args(args)
+
+
+def _info_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument(
+        "--near",
+        metavar="V,D,OMEGA",
+        default=None,
+        help="also list the 5 throws nearest under J (eq. 9) to v [m/s], d_b [deg], omega [deg/s]",
+    )
+    _check_arguments(parser)
+
+
+def _r(x: float) -> str:
+    return "n/a" if not math.isfinite(x) else f"{x:+.3f}"
+
+
+def _info_run(args: argparse.Namespace) -> int:
+    from pitchbot.search.atlas import atlas_info, load_atlas
+
+    atlas = load_atlas(args.file, params=_asked_params(args), plane=args.plane)
+    info = atlas_info(atlas)
+    near = None
+    if args.near is not None:
+        target = _triple(args.near, "--near")
+        idx, J = atlas.nearest(target, k=5)
+        near = [
+            {
+                "row": int(i),
+                "J": float(j),
+                "weights": atlas.weights[i].tolist(),
+                "v": float(atlas.v[i]),
+                "direction_deg": float(atlas.direction_deg[i]),
+                "omega_deg_s": float(atlas.omega_deg_s[i]),
+            }
+            for i, j in zip(idx, J, strict=True)
+        ]
+        info["nearest"] = {"target": list(target), "throws": near}
+    if args.json:
+        print_json(info)
+        return 0
+    m = info["meta"]
+    rng = info["ranges"]
+    c = info["correlations"]
+    lines = [
+        f"atlas        {info['path']}",
+        f"made         pitchbot {m['version']}, {m['date']}; {m['plane']} plane; {m['n_weights']} weights",
+        f"search       {m['spec']}: {m['first_stage']}",
+    ]
+    if m["refine"]:
+        lines.append(f"refinement   {m['refine']}")
+    lines += [
+        f"throws       {info['n_throws']:,} ({info['n_released']:,} released)",
+        "status       " + ", ".join(f"{k} {v:,}" for k, v in info["status_counts"].items()),
+        "final mode   " + ", ".join(f"{k} {v:,}" for k, v in info["final_mode_counts"].items()),
+        f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
+        "ranges over released throws that move:",
+        f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
+        f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",
+        f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
+        f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
+        f"that move; {info['n_at_rest']:,} released at rest left out):",
+        f"  all         v-d_b {_r(c['v-d'])}   omega-d_b {_r(c['w-d'])}   v-omega {_r(c['v-w'])}",
+    ]
+    for mode, cm in info["correlations_by_release_mode"].items():
+        lines.append(
+            f"  {mode:<11} v-d_b {_r(cm['v-d'])}   omega-d_b {_r(cm['w-d'])}   v-omega {_r(cm['v-w'])}"
+            f"   ({cm['n']:,} released from the {mode})"
+        )
+    sl = info["slices"]
+    at, hw = sl["at"], sl["half_widths"]
+    units = {"v": "m/s", "direction_deg": "deg", "omega_deg_s": "deg/s"}
+    short = {"v": "v", "direction_deg": "d_b", "omega_deg_s": "omega"}
+    lines.append("slices (the paper: v and omega tied, d_b free of both):")
+    for k, (name, entry) in enumerate((n, sl[n]) for n in ("v", "direction_deg", "omega_deg_s")):
+        parts = []
+        for other, o in entry.items():
+            if other == "n" or entry["n"] == 0:
+                continue
+            parts.append(
+                f"{short[other]} spans {o['range'][0]:.4g}..{o['range'][1]:.4g} {units[other]} "
+                f"({100 * o['fraction_of_full_span']:.0f}% of its full span)"
+            )
+        where = f"{short[name]} = {at[k]:.4g} +- {hw[k]:g} {units[name]}"
+        lines.append(f"  {where:<28} {entry['n']:>7,} throws: " + ("; ".join(parts) or "none"))
+    if near is not None:
+        t = info["nearest"]["target"]
+        lines.append(f"nearest to   v={t[0]:g} m/s, d_b={t[1]:g} deg, omega={t[2]:g} deg/s (J, eq. 9):")
+        for row in near:
+            w = " ".join(f"{x:.4g}" for x in row["weights"])
+            lines.append(
+                f"  row {row['row']:>9}  J={row['J']:8.3f}  W=({w})  v={row['v']:.4f} "
+                f"d_b={row['direction_deg']:.2f} omega={row['omega_deg_s']:.1f}"
+            )
+    print("\n".join(lines))
+    return 0
+
+
+def _plot_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument(
+        "--out",
+        required=True,
+        metavar="FIG",
+        help="figure file; format from the extension (png, svg, pdf, ...)",
+    )
+    parser.add_argument(
+        "--max-points",
+        type=int,
+        default=200_000,
+        metavar="N",
+        help="draw at most N released throws (a seeded random subset beyond; default: %(default)s)",
+    )
+    parser.add_argument("--no-mark", action="store_true", help="do not mark the paper's base point")
+    _check_arguments(parser)
+
+
+def _plot_run(args: argparse.Namespace) -> int:
+    from pitchbot.plots import PLOT_FORMATS
+
+    check_output_path(args.out, PLOT_FORMATS, "--out")
+    if args.max_points < 1:
+        raise ParameterError(f"--max-points {args.max_points}; allowed: an integer >= 1")
+    from pitchbot.search.atlas import load_atlas
+
+    atlas = load_atlas(args.file, params=_asked_params(args), plane=args.plane)
+    from pitchbot.search.plots import plot_atlas
+
+    try:
+        plot_atlas(
+            atlas, args.out, max_points=args.max_points, mark=None if args.no_mark else (1.23, 195.0, 868.4)
+        )
+    except OSError as exc:
+        raise ParameterError(f"cannot write --out {args.out!r}: {exc.strerror or exc}") from None
+    print(f"figure     {args.out}")
+    return 0
+
+
+COMMANDS = [
+    Command(
+        "search",
+        "the paper's global search of the torque weights (and beyond) into an atlas",
+        _search_arguments,
+        _search_run,
+        description="Run the preliminary global search (paper section 4.3): simulate every weight vector "
+        "of a grid or sample\non all cores, in resumable chunks, into a Parquet atlas of release states.",
+        epilog=_SEARCH_EPILOG,
+    ),
+    Command(
+        "atlas info",
+        "summarise an atlas: counts by status and mode, ranges, correlations",
+        _info_arguments,
+        _info_run,
+        description="Summarise an atlas: counts by status and final mode, slip and re-contact flags, the "
+        "ranges of v, d_b and omega\nover released throws and their correlations (Pearson r).",
+    ),
+    Command(
+        "plot atlas",
+        "the paper's Fig. 7 (Fig. 20 for a vertical atlas) from an atlas",
+        _plot_arguments,
+        _plot_run,
+        description="Draw the paper's Fig. 7 (vertical plane: Fig. 20): a 3-D scatter of (v, d_b, omega) "
+        "over released throws\nand its projections v-d_b, omega-d_b, omega-v.",
+    ),
+]
+
+
+def register(subparsers) -> None:  # noqa: ANN001
+    """Add the commands to an argparse subparsers object (for front ends other than pitchbot.cli)."""
+    for cmd in COMMANDS:
+        words = cmd.name.split()
+        sub = subparsers.add_parser("-".join(words), help=cmd.help, description=cmd.description)
+        cmd.add_arguments(sub)
+        sub.set_defaults(_run=cmd.run, _name=cmd.name)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    from pitchbot.cli import main
+
+    sys.exit(main())

@@ -1,0 +1,555 @@
+"""The atlas: the global search's table of throws, on disk as Parquet.
+
+One row per throw, in search order.  Columns (units):
+
+============================ ======== ==============================================
+``w1`` .. ``wn``             -        torque weights (n = the torque family's size)
+``status``                   int8     :class:`pitchbot.Status` value
+``t_release``                s        release time (end time when not released)
+``v``                        m/s      release speed (NaN if not released)
+``direction_deg``            deg      release direction d_b in [0, 360)
+``omega_deg_s``              deg/s    spin, positive clockwise
+``x``, ``y``                 m        release position of the disk centre
+``vx``, ``vy``               m/s      release velocity
+``final_mode``               int8     last contact mode (:class:`pitchbot.Mode`)
+``n_modes``                  int8     length of the mode sequence
+``peak_friction_ratio``      -        largest |f_t| / f_n the throw needs
+``slip``                     bool     peak_friction_ratio > mu
+``recontact``                bool     the link touches the disk again after release
+``stage``                    int8     0 first stage, 1 refinement
+============================ ======== ==============================================
+
+The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
+parameters, plane, torque family, search spec, engine options, pitchbot
+version and date, so an atlas describes itself; pandas and pyarrow open it
+directly (``pandas.read_parquet(path)``).
+
+Planners query it with :meth:`Atlas.nearest`, which ranks throws by the
+paper's criterion (eq. 9)::
+
+    J = K_v |v_d - v| + K_d |d_d - d_b| + K_w |w_d - w|,  K = (100, 10, 0.1)
+
+an L1 distance on the scaled coordinates (100 v, 10 d_b, 0.1 w), hence a
+:class:`scipy.spatial.cKDTree` with ``p=1``.  The direction difference is
+taken on the circle (wrapped to [-180, 180)): the tree is queried at the
+target and at its copies shifted by +-360 deg and the best J per throw is
+kept, which is exact.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pitchbot.hybrid import Mode, Status
+from pitchbot.params import ParameterError, RobotParams, check_plane
+
+__all__ = [
+    "Atlas",
+    "J_WEIGHTS",
+    "META_KEY",
+    "COLUMNS",
+    "atlas_info",
+    "criterion",
+    "load_atlas",
+    "read_meta",
+    "batch_table",
+    "atlas_schema",
+]
+
+#: The paper's criterion weights (eq. 9): K_v per m/s, K_d per deg, K_w per deg/s.
+J_WEIGHTS: tuple[float, float, float] = (100.0, 10.0, 0.1)
+
+META_KEY = b"pitchbot.atlas"
+FORMAT = "pitchbot-atlas"
+FORMAT_VERSION = 1
+
+#: Result columns after the weights, with their Arrow types and units.
+COLUMNS: dict[str, tuple[pa.DataType, str]] = {
+    "status": (pa.int8(), "pitchbot.Status"),
+    "t_release": (pa.float64(), "s"),
+    "v": (pa.float64(), "m/s"),
+    "direction_deg": (pa.float64(), "deg"),
+    "omega_deg_s": (pa.float64(), "deg/s clockwise"),
+    "x": (pa.float64(), "m"),
+    "y": (pa.float64(), "m"),
+    "vx": (pa.float64(), "m/s"),
+    "vy": (pa.float64(), "m/s"),
+    "final_mode": (pa.int8(), "pitchbot.Mode"),
+    "n_modes": (pa.int8(), "-"),
+    "peak_friction_ratio": (pa.float64(), "-"),
+    "slip": (pa.bool_(), "-"),
+    "recontact": (pa.bool_(), "-"),
+    "stage": (pa.int8(), "0 first stage, 1 refinement"),
+}
+
+
+def weight_names(n_weights: int) -> list[str]:
+    return [f"w{i + 1}" for i in range(n_weights)]
+
+
+def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schema:
+    """The Arrow schema of an atlas with ``n_weights`` weights (and its metadata)."""
+    fields = [pa.field(n, pa.float64()) for n in weight_names(n_weights)]
+    fields += [pa.field(n, t) for n, (t, _) in COLUMNS.items()]
+    schema = pa.schema(fields)
+    if meta is not None:
+        schema = schema.with_metadata({META_KEY: json.dumps(meta).encode()})
+    return schema
+
+
+def batch_table(batch: Any, stage: int = 0) -> pa.Table:
+    """A :class:`pitchbot.BatchResult` as atlas rows (no metadata)."""
+    n_w = batch.weights.shape[1]
+    cols: dict[str, np.ndarray] = {n: batch.weights[:, i] for i, n in enumerate(weight_names(n_w))}
+    for name in COLUMNS:
+        if name == "stage":
+            cols[name] = np.full(len(batch), stage, dtype=np.int8)
+        else:
+            cols[name] = np.asarray(getattr(batch, name))
+    return pa.Table.from_pydict({n: pa.array(cols[n]) for n in cols}, schema=atlas_schema(n_w))
+
+
+def criterion(
+    v: np.ndarray | float,
+    direction_deg: np.ndarray | float,
+    omega_deg_s: np.ndarray | float,
+    target: tuple[float, float, float],
+) -> np.ndarray:
+    """The paper's J (eq. 9) of throws against a target, direction difference on the circle.
+
+    Parameters
+    ----------
+    v : m/s;  direction_deg : deg;  omega_deg_s : deg/s clockwise
+    target : (v_d m/s, d_d deg, omega_d deg/s)
+
+    Returns
+    -------
+    J : array (NaN where a throw was not released)
+    """
+    kv, kd, kw = J_WEIGHTS
+    dd = (np.asarray(direction_deg, dtype=float) - target[1] + 180.0) % 360.0 - 180.0
+    return (
+        kv * np.abs(np.asarray(v, dtype=float) - target[0])
+        + kd * np.abs(dd)
+        + kw * np.abs(np.asarray(omega_deg_s, dtype=float) - target[2])
+    )
+
+
+@dataclass
+class Atlas:
+    """An atlas in memory: one array per column, row i = throw i.
+
+    Attributes
+    ----------
+    weights : (N, n_weights) array
+    status, final_mode, n_modes, stage : (N,) int8
+    t_release, v, direction_deg, omega_deg_s, x, y, vx, vy, peak_friction_ratio : (N,) float
+        s, m/s, deg, deg/s (clockwise), m, m, m/s, m/s, -
+    slip, recontact : (N,) bool
+    meta : dict
+        params, plane, torque_family, spec, engine_options, version, date, ...
+    path : Path or None
+    """
+
+    weights: np.ndarray
+    status: np.ndarray
+    t_release: np.ndarray
+    v: np.ndarray
+    direction_deg: np.ndarray
+    omega_deg_s: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    vx: np.ndarray
+    vy: np.ndarray
+    final_mode: np.ndarray
+    n_modes: np.ndarray
+    peak_friction_ratio: np.ndarray
+    slip: np.ndarray
+    recontact: np.ndarray
+    stage: np.ndarray
+    meta: dict[str, Any]
+    path: Path | None = None
+    _trees: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __len__(self) -> int:
+        return int(self.status.shape[0])
+
+    @property
+    def released(self) -> np.ndarray:
+        """(N,) bool: the disk left the link."""
+        return self.status <= int(Status.RELEASED_FINGERTIP)
+
+    @property
+    def n_weights(self) -> int:
+        return int(self.weights.shape[1])
+
+    @property
+    def plane(self) -> str:
+        return str(self.meta["plane"])
+
+    @property
+    def params(self) -> RobotParams:
+        """The robot parameters the atlas was made with."""
+        return RobotParams.from_mapping(self.meta["params"])
+
+    @property
+    def release_state(self) -> np.ndarray:
+        """(N, 3) array of (v m/s, d_b deg, omega deg/s)."""
+        return np.stack([self.v, self.direction_deg, self.omega_deg_s], axis=1)
+
+    def _tree(self, released_only: bool, exclude_recontact: bool):
+        key = (released_only, exclude_recontact)
+        if key not in self._trees:
+            from scipy.spatial import cKDTree
+
+            mask = self.released & np.isfinite(self.v)
+            if exclude_recontact:
+                mask &= ~self.recontact
+            idx = np.flatnonzero(mask)
+            kv, kd, kw = J_WEIGHTS
+            pts = np.stack(
+                [kv * self.v[idx], kd * self.direction_deg[idx], kw * self.omega_deg_s[idx]], axis=1
+            )
+            self._trees[key] = (cKDTree(pts) if idx.size else None, idx)
+        return self._trees[key]
+
+    def nearest(
+        self,
+        target: tuple[float, float, float],
+        k: int = 5,
+        released_only: bool = True,
+        exclude_recontact: bool = False,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The ``k`` throws with the smallest J (eq. 9) to a target.
+
+        Parameters
+        ----------
+        target : (v_d m/s, d_d deg, omega_d deg/s clockwise)
+        k : int
+            How many throws (fewer if the atlas holds fewer candidates).
+        released_only : bool
+            Only released throws (a throw that was not released has no release
+            state, so it is never returned either way; kept for clarity).
+        exclude_recontact : bool
+            Leave out throws whose disk the link touches again after release.
+
+        Returns
+        -------
+        idx : (m,) int array
+            Row numbers in the atlas, best first.
+        J : (m,) float array
+            Their criterion values, ascending.
+        """
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1:
+            raise ParameterError(f"k = {k!r}; allowed: an integer >= 1")
+        v_d, d_d, w_d = (float(x) for x in target)
+        if not all(math.isfinite(x) for x in (v_d, d_d, w_d)):
+            raise ParameterError(f"target {target!r}; allowed: three finite numbers (v, d_b, omega)")
+        tree, idx = self._tree(released_only, exclude_recontact)
+        if tree is None:
+            return np.zeros(0, dtype=np.int64), np.zeros(0)
+        kq = int(min(k, idx.size))
+        kv, kd, kw = J_WEIGHTS
+        d0 = d_d % 360.0
+        best: dict[int, float] = {}
+        for shift in (0.0, -360.0, 360.0):
+            q = np.array([kv * v_d, kd * (d0 + shift), kw * w_d])
+            dist, pos = tree.query(q, k=kq, p=1)
+            for dj, pj in zip(np.atleast_1d(dist), np.atleast_1d(pos), strict=True):
+                if np.isfinite(dj):
+                    row = int(idx[pj])
+                    if dj < best.get(row, math.inf):
+                        best[row] = float(dj)
+        rows = sorted(best, key=lambda r: (best[r], r))[:kq]
+        out_idx = np.array(rows, dtype=np.int64)
+        # recompute exactly (the tree's sums may differ in the last bit)
+        J = criterion(self.v[out_idx], self.direction_deg[out_idx], self.omega_deg_s[out_idx], (v_d, d0, w_d))
+        order = np.lexsort((out_idx, J))
+        return out_idx[order], J[order]
+
+    def within(
+        self,
+        target: tuple[float, float, float],
+        J_max: float,
+        exclude_recontact: bool = False,
+    ) -> np.ndarray:
+        """Row numbers of the released throws with J < ``J_max`` (sorted by row)."""
+        tree, idx = self._tree(True, exclude_recontact)
+        if tree is None:
+            return np.zeros(0, dtype=np.int64)
+        kv, kd, kw = J_WEIGHTS
+        v_d, d_d, w_d = (float(x) for x in target)
+        found: set[int] = set()
+        for shift in (0.0, -360.0, 360.0):
+            q = np.array([kv * v_d, kd * (d_d % 360.0 + shift), kw * w_d])
+            found.update(tree.query_ball_point(q, r=float(J_max), p=1))
+        rows = np.array(sorted(int(idx[p]) for p in found), dtype=np.int64)
+        if rows.size:
+            J = criterion(self.v[rows], self.direction_deg[rows], self.omega_deg_s[rows], (v_d, d_d, w_d))
+            rows = rows[J < J_max]
+        return rows
+
+    def to_pandas(self):  # pragma: no cover - convenience
+        """The atlas as a pandas DataFrame (needs pandas)."""
+        import pandas as pd
+
+        data = {n: self.weights[:, i] for i, n in enumerate(weight_names(self.n_weights))}
+        for name in COLUMNS:
+            data[name] = getattr(self, name)
+        return pd.DataFrame(data)
+
+
+def read_meta(path: str | Path) -> dict[str, Any]:
+    """The metadata of an atlas file, without reading its rows.
+
+    Raises
+    ------
+    ParameterError
+        The file is missing, not Parquet, or not a pitchbot atlas.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ParameterError(f"atlas file {str(path)!r} does not exist; allowed: a file from pitchbot search")
+    try:
+        schema = pq.read_schema(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise ParameterError(
+            f"{str(path)!r} is not an atlas: not a Parquet file ({str(exc).splitlines()[0][:80]})"
+        ) from None
+    raw = (schema.metadata or {}).get(META_KEY)
+    if raw is None:
+        raise ParameterError(f"{str(path)!r} is not an atlas: a Parquet file without pitchbot metadata")
+    try:
+        meta = json.loads(raw)
+    except ValueError:
+        raise ParameterError(f"{str(path)!r} is not an atlas: its pitchbot metadata is not JSON") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ParameterError(f"{str(path)!r} is not an atlas: unknown metadata format")
+    if meta.get("format_version", 0) > FORMAT_VERSION:
+        raise ParameterError(
+            f"atlas {str(path)!r} has format version {meta.get('format_version')}; "
+            f"allowed: <= {FORMAT_VERSION} (upgrade pitchbot)"
+        )
+    return meta
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, list):
+        return "[" + ", ".join(_fmt(v) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:g}"
+    return str(value)
+
+
+def check_meta(meta: dict[str, Any], path: str | Path, params: RobotParams | None, plane: str | None) -> None:
+    """Raise ParameterError if the atlas was made with other parameters or another plane."""
+    if plane is not None:
+        check_plane(plane)
+        if meta.get("plane") != plane:
+            raise ParameterError(
+                f"atlas {str(path)!r} was made in the {meta.get('plane')} plane, not the {plane} plane "
+                "asked for; rebuild it with pitchbot search --plane " + plane
+            )
+    if params is not None:
+        asked = json.loads(json.dumps(params.to_dict()))
+        made = meta.get("params", {})
+        for name, value in asked.items():
+            if made.get(name) != value:
+                raise ParameterError(
+                    f"atlas {str(path)!r} was made with {name} = {_fmt(made.get(name))}, not "
+                    f"{_fmt(value)} as asked; rebuild it with pitchbot search or drop the --config/--set"
+                )
+
+
+def load_atlas(
+    path: str | Path,
+    params: RobotParams | None = None,
+    plane: str | None = None,
+) -> Atlas:
+    """Open an atlas file.
+
+    Parameters
+    ----------
+    path : str or Path
+    params : RobotParams, optional
+        If given, the atlas must have been made with exactly these parameters.
+    plane : {"horizontal", "vertical"}, optional
+        If given, the atlas must be of this plane.
+
+    Raises
+    ------
+    ParameterError
+        Not an atlas, or made with other parameters / another plane.
+    """
+    path = Path(path)
+    meta = read_meta(path)
+    check_meta(meta, path, params, plane)
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
+    n_w = int(meta["torque_family"]["n_weights"])
+    names = weight_names(n_w)
+    missing = [n for n in names + list(COLUMNS) if n not in table.column_names]
+    if missing:
+        raise ParameterError(f"{str(path)!r} is not an atlas: column {missing[0]!r} is missing")
+    weights = (
+        np.stack([table.column(n).to_numpy() for n in names], axis=1) if len(table) else np.zeros((0, n_w))
+    )
+    cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in COLUMNS}
+    return Atlas(weights=weights, meta=meta, path=path, **cols)
+
+
+def _unwrap_deg(d: np.ndarray) -> np.ndarray:
+    """Directions unwrapped round their circular mean (for statistics across the 0/360 seam)."""
+    if d.size == 0:
+        return d
+    rad = np.radians(d)
+    mean = math.degrees(math.atan2(np.sin(rad).mean(), np.cos(rad).mean())) % 360.0
+    return mean + (d - mean + 180.0) % 360.0 - 180.0
+
+
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    if a.size < 2 or np.std(a) == 0 or np.std(b) == 0:
+        return math.nan
+    return float(np.corrcoef(a, b)[0, 1])
+
+
+#: Released throws slower than this (m/s) have no meaningful direction (atan2(0, 0)) and are
+#: left out of the correlations and slices of :func:`atlas_info`: e.g. a torque that starts
+#: negative swings the link away from the disk, which is "released" at rest at t = 0.
+V_MOVING = 1e-3
+
+#: Half-widths of the slices of :func:`atlas_info`: m/s, deg, deg/s.
+SLICE_HALF_WIDTHS: tuple[float, float, float] = (0.01, 0.5, 10.0)
+
+
+def _correlations(v: np.ndarray, d: np.ndarray, w: np.ndarray) -> dict[str, float]:
+    d = _unwrap_deg(d)
+    return {"v-d": _pearson(v, d), "w-d": _pearson(w, d), "v-w": _pearson(v, w)}
+
+
+def _slices(v: np.ndarray, d: np.ndarray, w: np.ndarray, at: tuple[float, float, float]) -> dict[str, Any]:
+    """Spans of two variables among throws whose third lies within a narrow window of ``at``."""
+    hv, hd, hw = SLICE_HALF_WIDTHS
+    dd = np.abs((d - at[1] + 180.0) % 360.0 - 180.0)
+    out: dict[str, Any] = {}
+    for name, mask, others in (
+        ("v", np.abs(v - at[0]) <= hv, ("direction_deg", "omega_deg_s")),
+        ("direction_deg", dd <= hd, ("v", "omega_deg_s")),
+        ("omega_deg_s", np.abs(w - at[2]) <= hw, ("v", "direction_deg")),
+    ):
+        cols = {"v": v, "direction_deg": _unwrap_deg(d), "omega_deg_s": w}
+        entry: dict[str, Any] = {"n": int(mask.sum())}
+        for o in others:
+            x = cols[o][mask]
+            full = cols[o]
+            span = float(x.max() - x.min()) if x.size else math.nan
+            full_span = float(full.max() - full.min()) if full.size else math.nan
+            entry[o] = {
+                "range": [float(x.min()), float(x.max())] if x.size else [math.nan, math.nan],
+                "span": span,
+                "fraction_of_full_span": span / full_span if full_span > 0 else math.nan,
+            }
+        out[name] = entry
+    return out
+
+
+def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> dict[str, Any]:
+    """A summary of an atlas.
+
+    Parameters
+    ----------
+    atlas : Atlas
+    at : (v m/s, d_b deg, omega deg/s), optional
+        Centre of the slices (default: the paper's base point for a
+        horizontal-plane atlas, else the medians of the released throws).
+
+    Returns
+    -------
+    dict
+        ``n_throws``, ``n_released``, ``status_counts`` (label -> count),
+        ``final_mode_counts`` (all throws) and ``release_mode_counts``
+        (released throws), ``slip`` and ``recontact`` counts, ``ranges``
+        (min, max of v m/s, direction_deg deg, omega_deg_s deg/s over released
+        throws that move), ``correlations`` (Pearson r of ``v-d``, ``w-d``, ``v-w`` over
+        released throws that move, v >= :data:`V_MOVING`; directions unwrapped
+        round their circular mean), ``n_at_rest`` (released throws left out of
+        them), ``correlations_by_release_mode``, ``slices`` (for throws with v,
+        d_b or omega within :data:`SLICE_HALF_WIDTHS` of ``at``, the ranges of
+        the other two: the paper's finding is that at a fixed v, d_b still
+        spans a range while omega is tied to v), and ``meta`` (plane, spec,
+        version, date, n_weights).
+    """
+    rel = atlas.released & np.isfinite(atlas.v)
+    moving = rel & (atlas.v >= V_MOVING)
+    status_counts = {
+        Status(int(s)).label: int(n)
+        for s, n in zip(*np.unique(atlas.status, return_counts=True), strict=True)
+    }
+    mode_counts = {
+        Mode(int(m)).label: int(n)
+        for m, n in zip(*np.unique(atlas.final_mode, return_counts=True), strict=True)
+    }
+    rel_modes = {
+        Mode(int(m)).label: int(n)
+        for m, n in zip(*np.unique(atlas.final_mode[rel], return_counts=True), strict=True)
+    }
+    v = atlas.v[moving]
+    d = atlas.direction_deg[moving]
+    w = atlas.omega_deg_s[moving]
+    if at is None:
+        if atlas.meta.get("plane", "horizontal") == "horizontal" or v.size == 0:
+            at = (1.23, 195.0, 868.4)
+        else:
+            at = (float(np.median(v)), float(np.median(_unwrap_deg(d)) % 360.0), float(np.median(w)))
+
+    def rng(a: np.ndarray) -> list[float]:
+        return [float(a.min()), float(a.max())] if a.size else [math.nan, math.nan]
+
+    d_range = rng(_unwrap_deg(d))
+    if d.size:
+        d_range = [d_range[0] % 360.0, d_range[1] % 360.0]
+    by_mode = {}
+    for m in (Mode.STOPPER, Mode.FINGER_LINK, Mode.FINGERTIP):
+        sel = atlas.final_mode[moving] == int(m)
+        if sel.sum() >= 3:
+            by_mode[m.label] = {"n": int(sel.sum()), **_correlations(v[sel], d[sel], w[sel])}
+    meta = atlas.meta
+    spec = meta.get("spec", {})
+    return {
+        "path": None if atlas.path is None else str(atlas.path),
+        "n_throws": len(atlas),
+        "n_released": int(rel.sum()),
+        "n_at_rest": int((rel & ~moving).sum()),
+        "status_counts": status_counts,
+        "final_mode_counts": mode_counts,
+        "release_mode_counts": rel_modes,
+        "slip": int(atlas.slip.sum()),
+        "recontact": int(atlas.recontact.sum()),
+        "ranges": {
+            "v": rng(v),
+            "direction_deg": d_range,
+            "omega_deg_s": rng(w),
+        },
+        "correlations": _correlations(v, d, w),
+        "correlations_by_release_mode": by_mode,
+        "slices": {"at": list(at), "half_widths": list(SLICE_HALF_WIDTHS), **_slices(v, d, w, at)},
+        "meta": {
+            "plane": meta.get("plane"),
+            "spec": spec.get("label"),
+            "first_stage": spec.get("first", {}).get("spec"),
+            "refine": (spec.get("refine") or {}).get("rule"),
+            "n_weights": meta.get("torque_family", {}).get("n_weights"),
+            "version": meta.get("version"),
+            "date": meta.get("date"),
+        },
+    }

@@ -1,0 +1,517 @@
+"""The chunked, resumable runner of the global search.
+
+:func:`run_search` cuts the search's ordered points into chunks, simulates
+each chunk with :func:`pitchbot.simulate_batch` (all cores) and writes it as a
+*part* file into a sidecar directory ``OUT.parts/`` (written to a temporary
+name, then renamed, so a part either exists complete or not at all).  When
+every row is done, the parts are streamed into the final Parquet atlas
+(again a temporary file and :func:`os.replace`) and the sidecar is removed.
+
+Interrupting (Ctrl-C, a crash, SIGKILL) keeps every finished part; running
+the same search again finds the sidecar, checks from its manifest that it
+belongs to the same search (spec, parameters, plane, engine options,
+version), and simulates only the missing rows.  Rows are a pure function of
+the search (each throw depends only on its weights, and the points of any
+row range can be regenerated on their own), so the atlas is identical to an
+uninterrupted run; only the ``date`` in its metadata differs.
+
+Two processes asked for the same atlas at once (e.g. parallel tests filling
+a cache) take turns on a lock file ``.OUT.lock``; the second one finds the
+atlas built and returns it.
+
+Memory stays bounded by the chunk size: no stage holds all its results.
+The refinement stage reads only the first stage's release values, part by
+part, to pick its centres.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import hashlib
+import json
+import os
+import re
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from pitchbot.params import ParameterError, RobotParams, check_plane
+from pitchbot.search.atlas import COLUMNS, FORMAT, FORMAT_VERSION, atlas_schema, batch_table, criterion
+from pitchbot.search.grids import GridSpec, SearchSpec
+from pitchbot.simulate import EngineOptions, simulate_batch
+
+__all__ = ["run_search", "DEFAULT_CHUNK", "parts_dir_for", "search_key", "SearchInterrupted"]
+
+#: Rows per chunk (about 0.5-1 s of simulation on two cores).
+DEFAULT_CHUNK = 20_000
+
+_PART_RE = re.compile(r"^s(\d)-(\d{12})-(\d{12})\.parquet$")
+MANIFEST = "manifest.json"
+
+
+class SearchInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a search; finished chunks are kept in ``parts_dir``."""
+
+    def __init__(self, parts_dir: Path, done: int, total: int) -> None:
+        super().__init__(f"interrupted with {done:,} of {total:,} throws kept in {parts_dir}")
+        self.parts_dir = parts_dir
+        self.done = done
+        self.total = total
+
+
+def parts_dir_for(out: str | Path) -> Path:
+    """The sidecar directory that holds the finished chunks of a search into ``out``."""
+    out = Path(out)
+    return out.with_name(out.name + ".parts")
+
+
+def _version() -> str:
+    from pitchbot import __version__
+
+    return __version__
+
+
+def search_key(spec: SearchSpec, params: RobotParams, plane: str, options: EngineOptions) -> dict[str, Any]:
+    """What identifies a search's results (the manifest and the atlas both record it)."""
+    return {
+        "format_version": FORMAT_VERSION,
+        "spec": spec.to_dict(),
+        "params": json.loads(json.dumps(params.to_dict())),
+        "plane": plane,
+        "engine_options": asdict(options),
+        "version": _version(),
+    }
+
+
+def _hash(key: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _check_out(out: Path) -> None:
+    parent = out.parent if str(out.parent) else Path(".")
+    if out.is_dir():
+        raise ParameterError(f"--out {str(out)!r} is a directory; allowed: a file path such as atlas.parquet")
+    if not parent.is_dir():
+        raise ParameterError(f"cannot write {str(out)!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ParameterError(f"cannot write {str(out)!r}: directory {str(parent)!r} is not writable")
+    if out.exists():
+        if not os.access(out, os.W_OK):
+            raise ParameterError(f"cannot write {str(out)!r}: the file is not writable")
+        from pitchbot.search.atlas import read_meta
+
+        try:
+            read_meta(out)
+        except ParameterError:
+            raise ParameterError(
+                f"--out {str(out)!r} exists and is not a pitchbot atlas; allowed: a new path, or an "
+                "atlas to replace"
+            ) from None
+
+
+def _open_parts(out: Path, key: dict[str, Any], fresh: bool) -> Path:
+    parts = parts_dir_for(out)
+    digest = _hash(key)
+    if parts.exists():
+        try:
+            manifest = json.loads((parts / MANIFEST).read_text(encoding="utf-8"))
+            same = manifest.get("hash") == digest
+        except (OSError, ValueError):
+            same = False
+        if not same:
+            if not fresh:
+                raise ParameterError(
+                    f"{str(parts)!r} holds the parts of a different search; allowed: the same "
+                    "command to resume it, --fresh to discard it, or another --out"
+                )
+            shutil.rmtree(parts)
+    if not parts.exists():
+        try:
+            parts.mkdir()
+        except OSError as exc:
+            raise ParameterError(f"cannot create {str(parts)!r}: {exc.strerror}") from None
+        started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+        _atomic_write_text(
+            parts / MANIFEST, json.dumps({"hash": digest, "started": started, "key": key}, indent=1)
+        )
+    # leftovers of a killed write
+    for p in parts.glob(".*.tmp-*"):
+        with contextlib.suppress(OSError):
+            p.unlink()
+    return parts
+
+
+def _done_parts(parts: Path, stage: int) -> list[tuple[int, int, Path]]:
+    """Finished parts of a stage as (start, stop, path), sorted; unreadable ones are deleted."""
+    found = []
+    for p in parts.iterdir():
+        m = _PART_RE.match(p.name)
+        if not m or int(m.group(1)) != stage:
+            continue
+        a, b = int(m.group(2)), int(m.group(3))
+        try:
+            ok = pq.read_metadata(p).num_rows == b - a
+        except (pa.ArrowException, OSError):
+            ok = False
+        if not ok:
+            p.unlink()
+            continue
+        found.append((a, b, p))
+    found.sort()
+    # keep a non-overlapping cover (overlaps cannot arise from this runner; be safe)
+    kept: list[tuple[int, int, Path]] = []
+    end = 0
+    for a, b, p in found:
+        if a >= end:
+            kept.append((a, b, p))
+            end = b
+    return kept
+
+
+def _missing(done: list[tuple[int, int, Path]], n: int, chunk: int) -> Iterator[tuple[int, int]]:
+    """Row ranges not yet done, cut into chunks aligned to multiples of ``chunk``."""
+    pos = 0
+    for a, b, _ in done + [(n, n, None)]:
+        while pos < a:
+            stop = min(a, (pos // chunk + 1) * chunk)
+            yield pos, stop
+            pos = stop
+        pos = max(pos, b)
+
+
+def _write_part(parts: Path, stage: int, start: int, stop: int, table: pa.Table) -> None:
+    final = parts / f"s{stage}-{start:012d}-{stop:012d}.parquet"
+    tmp = parts / f".{final.name}.tmp-{os.getpid()}"
+    pq.write_table(table, tmp, compression="zstd")
+    os.replace(tmp, final)
+
+
+class _Progress:
+    """A rich progress bar (throws done, throws/s, time left), or nothing."""
+
+    def __init__(self, enabled: bool, total: int, done: int, label: str) -> None:
+        self.bar = None
+        if not enabled:
+            return
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+        from rich.text import Text
+
+        class Speed(ProgressColumn):
+            def render(self, task):  # noqa: ANN001, ANN202
+                s = task.finished_speed or task.speed
+                return Text("-- throws/s" if s is None else f"{s:,.0f} throws/s")
+
+        self.bar = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("throws"),
+            Speed(),
+            TextColumn("elapsed"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            transient=False,
+        )
+        self.bar.start()
+        self.task = self.bar.add_task(label, total=total, completed=done)
+
+    def advance(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.advance(self.task, n)
+
+    def grow(self, extra: int, label: str) -> None:
+        if self.bar is not None:
+            t = self.bar.tasks[0]
+            self.bar.update(self.task, total=(t.total or 0) + extra, description=label)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _run_stage(
+    parts: Path,
+    stage: int,
+    n: int,
+    points: Callable[[int, int], np.ndarray],
+    params: RobotParams,
+    plane: str,
+    options: EngineOptions,
+    chunk: int,
+    bar: _Progress,
+    on_chunk: Callable[[int, int, int], None] | None,
+) -> None:
+    done = _done_parts(parts, stage)
+    for a, b in _missing(done, n, chunk):
+        W = points(a, b)
+        batch = simulate_batch(W, params=params, plane=plane, options=options)
+        _write_part(parts, stage, a, b, batch_table(batch, stage=stage))
+        bar.advance(b - a)
+        if on_chunk is not None:
+            on_chunk(stage, a, b)
+
+
+def _stage_rows(parts: Path, stage: int) -> int:
+    return sum(b - a for a, b, _ in _done_parts(parts, stage))
+
+
+def _refine_centres(parts: Path, spec: SearchSpec, n_w: int) -> np.ndarray:
+    """Weights of the first-stage throws nearest the refinement target (streamed, exact top-k)."""
+    refine = spec.refine
+    assert refine is not None
+    names = [f"w{i + 1}" for i in range(n_w)]
+    best_J = np.zeros(0)
+    best_W = np.zeros((0, n_w))
+    best_row = np.zeros(0, dtype=np.int64)
+    for a, _, p in _done_parts(parts, 0):
+        t = pq.read_table(p, columns=names + ["status", "v", "direction_deg", "omega_deg_s"])
+        v = t.column("v").to_numpy()
+        J = criterion(
+            v, t.column("direction_deg").to_numpy(), t.column("omega_deg_s").to_numpy(), refine.target
+        )
+        ok = (t.column("status").to_numpy() <= 2) & np.isfinite(J)
+        rows = np.flatnonzero(ok)
+        W = np.stack([t.column(n).to_numpy() for n in names], axis=1)[rows]
+        best_J = np.concatenate([best_J, J[rows]])
+        best_W = np.concatenate([best_W, W])
+        best_row = np.concatenate([best_row, a + rows])
+        order = np.lexsort((best_row, best_J))[: refine.k]
+        best_J, best_W, best_row = best_J[order], best_W[order], best_row[order]
+    return best_W
+
+
+def _merge(out: Path, parts: Path, n_w: int, meta: dict[str, Any], stages: int) -> None:
+    schema = atlas_schema(n_w, meta)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    try:
+        with pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
+            for stage in range(stages):
+                for _, _, p in _done_parts(parts, stage):
+                    writer.write_table(pq.read_table(p).replace_schema_metadata(schema.metadata))
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+def run_search(
+    spec: SearchSpec,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    out: str | Path = "atlas.parquet",
+    progress: bool = True,
+    chunk_size: int = DEFAULT_CHUNK,
+    options: EngineOptions | None = None,
+    fresh: bool = False,
+    on_chunk: Callable[[int, int, int], None] | None = None,
+) -> Path:
+    """Run a global search into a Parquet atlas, resumably.
+
+    Parameters
+    ----------
+    spec : SearchSpec
+        What to search (see :func:`pitchbot.search.grids.make_search_spec`).
+    params : RobotParams, optional
+        Robot parameters (default robot if None); its torque family must have
+        ``spec.n_weights`` weights.
+    plane : {"horizontal", "vertical"}
+    out : str or Path
+        The atlas file to write.  Finished chunks live in ``OUT.parts/`` until
+        the atlas is complete.
+    progress : bool
+        Show a progress bar (throws done, throws/s, time left) on stderr.
+    chunk_size : int
+        Rows per chunk (does not change the result).
+    options : EngineOptions, optional
+    fresh : bool
+        Discard the parts of a *different* search found in ``OUT.parts/``
+        (without it, that is an error).  Parts of the same search are always
+        reused.
+    on_chunk : callable(stage, start, stop), optional
+        Called after each chunk is on disk.
+
+    Returns
+    -------
+    Path
+        The atlas file.
+
+    Raises
+    ------
+    ParameterError
+        Bad spec/parameters, an unwritable path, or a sidecar of another search.
+    SearchInterrupted
+        On Ctrl-C; every finished chunk is kept, and the same call resumes.
+    """
+    params = params or RobotParams()
+    options = options or EngineOptions()
+    check_plane(plane)
+    if spec.n_weights != params.n_weights:
+        raise ParameterError(
+            f"the search has {spec.n_weights} weights but the torque family has {params.n_weights} "
+            "(rbf_centers); allowed: one axis per basis function"
+        )
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+        raise ParameterError(f"chunk size {chunk_size!r}; allowed: an integer >= 1")
+    out = Path(out)
+    _check_out(out)
+    key = search_key(spec, params, plane, options)
+    with _search_lock(out) as waited:
+        if waited and _up_to_date(out, _hash(key)):
+            return out  # another process just built this very atlas
+        return _run(spec, params, plane, out, progress, chunk_size, options, fresh, on_chunk, key)
+
+
+@contextlib.contextmanager
+def _search_lock(out: Path) -> Iterator[bool]:
+    """Hold an exclusive lock on ``.OUT.lock`` (POSIX); yields True if another process held it first.
+
+    Two processes building the same atlas (e.g. parallel tests filling a
+    cache) then take turns instead of sharing one sidecar directory.  The
+    empty lock file is left in place (removing it would race).
+    """
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield False
+        return
+    lock = out.with_name(f".{out.name}.lock")
+    try:
+        fh = open(lock, "a")
+    except OSError as exc:
+        raise ParameterError(f"cannot write {str(out)!r}: {exc.strerror}") from None
+    with fh:
+        waited = False
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            waited = True
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield waited
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _up_to_date(out: Path, digest: str) -> bool:
+    from pitchbot.search.atlas import read_meta
+
+    try:
+        return out.is_file() and read_meta(out).get("search_hash") == digest
+    except ParameterError:
+        return False
+
+
+def _run(
+    spec: SearchSpec,
+    params: RobotParams,
+    plane: str,
+    out: Path,
+    progress: bool,
+    chunk_size: int,
+    options: EngineOptions,
+    fresh: bool,
+    on_chunk: Callable[[int, int, int], None] | None,
+    key: dict[str, Any],
+) -> Path:
+    parts = _open_parts(out, key, fresh)
+    manifest = json.loads((parts / MANIFEST).read_text(encoding="utf-8"))
+    n_w = spec.n_weights
+    n0 = spec.first.n_points
+    stages = 1 if spec.refine is None else 2
+    done0 = _stage_rows(parts, 0)
+    bar = _Progress(progress, n0, done0, "search" if stages == 1 else "search (coarse)")
+    t0 = time.perf_counter()
+    refine_meta: dict[str, Any] | None = None
+    try:
+        _run_stage(parts, 0, n0, spec.first.points, params, plane, options, chunk_size, bar, on_chunk)
+        if spec.refine is not None:
+            centres = _refine_centres(parts, spec, n_w)
+            lows, highs = spec.ranges()
+            assert isinstance(spec.first, GridSpec)
+            pts = spec.refine.box_points(
+                centres, lows, highs, _grid_points_in_boxes(spec.first, centres, spec)
+            )
+            n1 = int(pts.shape[0])
+            bar.grow(n1, "search (0.01 refinement)")
+            bar.advance(_stage_rows(parts, 1))
+            _run_stage(parts, 1, n1, lambda a, b: pts[a:b], params, plane, options, chunk_size, bar, on_chunk)
+            refine_meta = {
+                "centres": centres.tolist(),
+                "boxes": [spec.refine.box_bounds(c, lows, highs) for c in centres],
+                "n_points": n1,
+            }
+    except KeyboardInterrupt:
+        bar.close()
+        total = _stage_rows(parts, 0) + _stage_rows(parts, 1)
+        raise SearchInterrupted(parts, total, n0) from None
+    bar.close()
+    spec_meta = spec.to_dict()
+    if refine_meta is not None:
+        spec_meta["refine"]["result"] = refine_meta
+    n_rows = n0 + (0 if refine_meta is None else refine_meta["n_points"])
+    meta = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "params": key["params"],
+        "plane": plane,
+        "torque_family": {
+            "kind": "rbf",
+            "n_weights": n_w,
+            "centers_s": list(params.rbf_centers),
+            "widths_s": list(params.rbf_widths),
+            "torque_gain_Nm": params.torque_gain,
+            "t_end_s": params.t_end,
+        },
+        "spec": spec_meta,
+        "engine_options": key["engine_options"],
+        "version": key["version"],
+        "search_hash": manifest["hash"],
+        "started": manifest.get("started"),
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "n_throws": n_rows,
+        "wall_time_s_last_run": round(time.perf_counter() - t0, 3),
+        "columns": {name: unit for name, (_, unit) in COLUMNS.items()},
+    }
+    _merge(out, parts, n_w, meta, stages)
+    shutil.rmtree(parts, ignore_errors=True)
+    return out
+
+
+def _grid_points_in_boxes(grid: GridSpec, centres: np.ndarray, spec: SearchSpec) -> np.ndarray:
+    """First-stage grid points inside the refinement boxes (to leave them out of stage 1)."""
+    refine = spec.refine
+    assert refine is not None
+    lows, highs = spec.ranges()
+    out = []
+    for c in np.atleast_2d(centres):
+        axes = []
+        for a, (lo, hi) in zip(grid.axes, refine.box_bounds(c, lows, highs), strict=True):
+            vals = a.values()
+            axes.append(vals[(vals >= lo - 1e-9) & (vals <= hi + 1e-9)])
+        mesh = np.meshgrid(*axes, indexing="ij")
+        out.append(np.stack([m.ravel() for m in mesh], axis=1))
+    return np.concatenate(out) if out else np.zeros((0, grid.n_weights))
