@@ -1,0 +1,383 @@
+"""CLI commands of the planners and studies: ``plan``, ``study independent``, ``study two-variable``.
+
+Registered in :mod:`pitchbot.cli` through :data:`COMMANDS`.  The commands only
+parse, call :mod:`pitchbot.plan` / :mod:`pitchbot.studies` and print.
+
+Exit codes: 0 planned (every throw verified), 1 a target was not reached (the
+nearest throw found is printed with its errors) or a re-simulation disagreed,
+2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from pitchbot.cli import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.params import ParameterError
+
+__all__ = ["COMMANDS", "register"]
+
+_CACHE_NOTE = (
+    "Without --atlas the planners use a cached atlas of the paper's grid (101,871 throws) for the "
+    "parameters and plane in force, built on first use (a few seconds to a minute) at "
+    "$PITCHBOT_CACHE/atlas-<hash>.parquet, default ~/.cache/pitchbot/atlas-<hash>.parquet; the hash "
+    "covers the parameters, plane, grid, engine options and version."
+)
+
+_ANNEAL_NOTE = (
+    "anneal (the paper's method): simulated annealing on J = 100|dv| + 10|dd_b| + 0.1|domega| "
+    "(eq. 9) from the nearest atlas throw; N = --iterations steps (default 3000), one throw each; "
+    "geometric cooling from T0 = 0.2 J_start to 1e-4; Gaussian neighbour step starting at 0.02 "
+    "(weight units), adapted every 50 steps (x1.5 above 40%% acceptance, /1.5 below 15%%, within "
+    "[1e-7, 0.02]), reflected into the weight bounds; Metropolis acceptance; the best throw visited is "
+    "the answer; J is recorded at every iteration; same --seed, same result. "
+    "exact (default, beyond the paper): bounded damped Gauss-Newton on the three release equations, "
+    "residuals scaled by the tolerances, from --seeds nearest atlas throws (default 8, at least 0.15 "
+    "apart), each answer re-simulated; solutions closer than 0.02 in weights are one; the one with the "
+    "smallest peak torque is chosen."
+)
+
+
+def _target_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("target (the release state wanted)")
+    g.add_argument("--v", type=float, default=None, metavar="V", help="speed [m/s] (omit to leave it free)")
+    g.add_argument(
+        "--direction",
+        type=float,
+        default=None,
+        metavar="D",
+        help="direction d_b [deg], atan2(vy, vx) in [0, 360) (omit to leave it free)",
+    )
+    g.add_argument(
+        "--omega",
+        type=float,
+        default=None,
+        metavar="W",
+        help="angular velocity [deg/s], positive clockwise (omit to leave it free)",
+    )
+
+
+def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -> None:
+    g = parser.add_argument_group("planner")
+    g.add_argument(
+        "--method",
+        choices=("exact", "anneal"),
+        default="exact",
+        help="exact: solve the release equations (default); anneal: the paper's simulated annealing",
+    )
+    g.add_argument("--atlas", metavar="FILE", default=None, help="atlas from `pitchbot search` to seed from "
+                   "(must match the parameters and plane; default: the cached atlas, see below)")  # fmt: skip
+    g.add_argument("--seed", type=int, default=0, help="random seed of the annealing (default: %(default)s)")
+    g.add_argument(
+        "--iterations",
+        type=int,
+        default=3000,
+        metavar="N",
+        help="annealing iterations (default: %(default)s)",
+    )
+    g.add_argument(
+        "--seeds", type=int, default=8, metavar="K", help="exact: atlas seeds tried (default: %(default)s)"
+    )
+    g.add_argument(
+        "--bounds",
+        default=None,
+        metavar="LO:HI,...",
+        help="bounds on the weights, one LO:HI for all or one per weight "
+        "(default: the paper's 0:1,-1:1,-1:1,-1:1)",
+    )
+    g.add_argument("--tol-v", type=float, default=1e-4, metavar="DV",
+                   help="tolerance on v [m/s] (default: %(default)s)")  # fmt: skip
+    g.add_argument("--tol-direction", type=float, default=0.01, metavar="DD",
+                   help="tolerance on d_b [deg] (default: %(default)s)")  # fmt: skip
+    g.add_argument("--tol-omega", type=float, default=0.1, metavar="DW",
+                   help="tolerance on omega [deg/s] (default: %(default)s)")  # fmt: skip
+    g.add_argument(
+        "--allow-recontact",
+        action="store_true",
+        help="accept throws whose disk the link touches again after release (default: rejected)",
+    )
+    g.add_argument(
+        "--allow-slip",
+        action="store_true",
+        help="accept throws that need more friction than mu (default: rejected when mu is set)",
+    )
+
+
+def _common(args: argparse.Namespace):
+    from pitchbot.plan import AnnealSchedule, Bounds, ExactOptions, Tolerance
+
+    params = robot_from_args(args)
+    if args.iterations < 1:
+        raise ParameterError(f"--iterations {args.iterations}; allowed: an integer >= 1")
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds {args.seeds}; allowed: an integer >= 1")
+    bounds = Bounds.parse(args.bounds, params.n_weights) if args.bounds else Bounds.paper(params.n_weights)
+    tol = Tolerance(args.tol_v, args.tol_direction, args.tol_omega)
+    return params, bounds, tol, AnnealSchedule(iterations=args.iterations), ExactOptions(n_seeds=args.seeds)
+
+
+def _load_seeds(args: argparse.Namespace, params, plane: str):
+    """(Seeds, atlas path, note) from --atlas or the cache."""
+    from pitchbot.plan import seeds_from_atlas
+
+    if args.atlas:
+        from pitchbot.search.atlas import load_atlas
+
+        atlas = load_atlas(args.atlas, params=params, plane=plane)
+        path, note = args.atlas, "given"
+    else:
+        from pitchbot.plan.cache import cached_atlas, cached_atlas_path
+
+        path = cached_atlas_path(params, plane)
+        if not path.exists():
+            print(f"building the atlas cache {path} (once for these parameters)", file=sys.stderr)
+        atlas, path, built = cached_atlas(params, plane, progress=sys.stderr.isatty())
+        note = "cached, built now" if built else "cached"
+    seeds = seeds_from_atlas(atlas, args.allow_recontact, args.allow_slip)
+    if len(seeds) == 0:
+        raise ParameterError(
+            f"atlas {str(path)!r} has no usable released throws; allowed: an atlas with some"
+        )
+    return seeds, str(path), note
+
+
+# ----------------------------------------------------------------------------- plan
+def _plan_arguments(parser: argparse.ArgumentParser) -> None:
+    _target_arguments(parser)
+    _planner_arguments(parser)
+    add_robot_options(parser)
+    out = parser.add_argument_group("output")
+    out.add_argument("--json", action="store_true", help="print JSON: weights, achieved {v [m/s], "
+                     "direction_deg [deg], omega_deg_s [deg/s]}, errors (achieved - target, same units), J, "
+                     "method, iterations, status (ok | unreachable), and more")  # fmt: skip
+    out.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="draw the paper's per-throw figure: trajectory snapshots [m], J against iteration, "
+        "torque command [N m] against time [s] (png, svg, pdf, ...)",
+    )
+    out.add_argument(
+        "--export",
+        metavar="DIR",
+        help="write DIR/torque.csv (time_s, torque_Nm at --rate) and DIR/plan.json (weights, "
+        "parameters, predicted release state) for a motor controller",
+    )
+    out.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
+                     help="control rate of --export [Hz] (default: %(default)s)")  # fmt: skip
+
+
+def _fmt_err(x: float, digits: int = 2) -> str:
+    import math
+
+    return "-" if not math.isfinite(x) else f"{x:+.{digits}e}"
+
+
+def _plan_run(args: argparse.Namespace) -> int:
+    from pitchbot.plan import Target, export_command, plan
+
+    params, bounds, tol, schedule, exact = _common(args)
+    target = Target(args.v, args.direction, args.omega)
+    if args.plot:
+        from pitchbot.plots import PLOT_FORMATS
+
+        check_output_path(args.plot, PLOT_FORMATS, "--plot")
+    if not args.rate > 0:
+        raise ParameterError(f"--rate {args.rate!r}; allowed: a number > 0 (Hz)")
+    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    result = plan(
+        target, seeds, args.method, params, args.plane, bounds, tol, seed=args.seed, schedule=schedule,
+        exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+    )  # fmt: skip
+    files = []
+    if args.plot:
+        from pitchbot.plan.plots import plot_plan
+
+        files.append(str(plot_plan(result, args.plot)))
+    if args.export:
+        written = export_command(result, args.export, args.rate)
+        files += [str(written["csv"]), str(written["json"])]
+    if args.json:
+        d = result.to_dict()
+        d["atlas"] = atlas_path
+        d["files"] = files
+        print_json(d)
+    else:
+        a, e = result.achieved, result.errors
+        tv, td, tw = target.values()
+        print(f"status     {result.status}: {result.message}")
+        print(f"method     {result.method}, {result.iterations} iterations, {result.n_throws} throws, "
+              f"{result.time_s:.3f} s")  # fmt: skip
+        print(f"atlas      {atlas_path} ({note})")
+        print("weights    " + " ".join(f"{w:.6f}" for w in result.weights))
+        print(f"{'':11}{'target':>12}{'achieved':>14}{'error':>12}{'tolerance':>11}")
+        rows = [("v [m/s]", tv, a[0], e[0], tol.v, 6), ("d_b [deg]", td, a[1], e[1], tol.direction_deg, 4),
+                ("omega [deg/s]", tw, a[2], e[2], tol.omega_deg_s, 3)]  # fmt: skip
+        for name, t, x, err, tl, dg in rows:
+            ts = "free" if t is None else f"{t:.{dg}f}"
+            print(f"{name:<13}{ts:>10}{x:>14.{dg}f}{(_fmt_err(err) if t is not None else '-'):>12}{tl:>11g}")
+        print(f"J          {result.J:.4g}")
+        if result.throw is not None:
+            th = result.throw
+            print(f"release    {th.status.label}, t = {th.end_time:.4f} s; recontact: "
+                  f"{'yes' if th.recontact else 'no'}; peak torque {result.peak_torque:.4f} N m")  # fmt: skip
+        if result.method == "exact":
+            print(
+                f"solutions  {result.n_solutions} distinct (weights >= 0.02 apart), "
+                f"chosen by {result.selection}"
+            )
+        for f in files:
+            print(f"wrote      {f}")
+    return 0 if result.ok else 1
+
+
+# ----------------------------------------------------------------------------- studies
+def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
+    _planner_arguments(parser, studies=True)
+    add_robot_options(parser)
+    g = parser.add_argument_group("study")
+    if independent:
+        g.add_argument("--dv", type=float, default=0.26, help="full width of the velocity change of throws "
+                       "1-2 [m/s] (default: the paper's %(default)s)")  # fmt: skip
+        g.add_argument("--dd", type=float, default=9.8, help="full width of the direction change of throws "
+                       "3-4 [deg] (default: the paper's %(default)s)")  # fmt: skip
+        g.add_argument("--domega", type=float, default=40.0, help="full width of the spin change of throws "
+                       "5-6 [deg/s] (default: %(default)s, inside the default robot's range)")  # fmt: skip
+        g.add_argument("--at-range", type=float, default=None, metavar="F",
+                       help="measure the ranges first and plan throws 1-6 at the fraction F of them "
+                       "(e.g. 0.9) instead of --dv/--dd/--domega")  # fmt: skip
+        g.add_argument("--no-ranges", action="store_true",
+                       help="skip the search for the widest symmetric change of each variable")  # fmt: skip
+    out = parser.add_argument_group("output")
+    out.add_argument("--json", action="store_true", help="print the study as JSON")
+    out.add_argument("--plot-dir", metavar="DIR", help="write the study's figures into DIR (png)")
+
+
+def _check_dir(path: str) -> None:
+    from pathlib import Path
+
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ParameterError(f"--plot-dir {path!r} is a file; allowed: a folder (created if missing)")
+
+
+def _study_finish(args, study, figures) -> int:
+    if args.json:
+        d = study.to_dict()
+        d["figures"] = figures
+        print_json(d)
+    else:
+        print(study.table())
+        for f in figures:
+            print(f"wrote {f}")
+    return 0 if all(t.verified for t in study.throws) else 1
+
+
+def _independent_run(args: argparse.Namespace) -> int:
+    from pitchbot.studies import study_independent
+
+    params, bounds, tol, schedule, exact = _common(args)
+    if args.plot_dir:
+        _check_dir(args.plot_dir)
+    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    if not args.json:
+        print(f"atlas {atlas_path} ({note}); method {args.method}")
+    study = study_independent(
+        seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
+        ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
+        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+    )  # fmt: skip
+    figures: list[str] = []
+    if args.plot_dir:
+        from pathlib import Path
+
+        from pitchbot.plan.plots import plot_independent, plot_study_throws
+
+        Path(args.plot_dir).mkdir(parents=True, exist_ok=True)
+        figures.append(str(plot_independent(study, Path(args.plot_dir) / "fig9-independent.png")))
+        figures += [str(p) for p in plot_study_throws(study, args.plot_dir, prefix="throw")]
+    return _study_finish(args, study, figures)
+
+
+def _two_variable_run(args: argparse.Namespace) -> int:
+    from pitchbot.studies import study_two_variable
+
+    params, bounds, tol, schedule, exact = _common(args)
+    if args.plot_dir:
+        _check_dir(args.plot_dir)
+    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    if not args.json:
+        print(f"atlas {atlas_path} ({note}); method {args.method}; spin free")
+    study = study_two_variable(
+        seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
+        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+    )  # fmt: skip
+    figures: list[str] = []
+    if args.plot_dir:
+        from pathlib import Path
+
+        from pitchbot.plan.plots import plot_study_throws, plot_two_variable
+
+        Path(args.plot_dir).mkdir(parents=True, exist_ok=True)
+        figures.append(str(plot_two_variable(study, Path(args.plot_dir) / "fig8-two-variable.png", seeds)))
+        figures += [str(p) for p in plot_study_throws(study, args.plot_dir, prefix="throw")]
+    return _study_finish(args, study, figures)
+
+
+_PLAN_EPILOG = (
+    "methods:\n  " + _ANNEAL_NOTE.replace("%%", "%") + "\n\n" + _CACHE_NOTE + "\n\n"
+    "exit codes: 0 planned within tolerance; 1 unreachable (the nearest throw found and its errors are "
+    "printed); 2 bad input.\n\n"
+    "examples:\n"
+    "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4\n"
+    "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4 --method anneal --seed 1 --plot throw.png\n"
+    "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4 --json --export out/\n"
+    "  pitchbot plan --v 1.0 --direction 190 --atlas paper.parquet   # spin free\n"
+)
+
+_STUDY_NOTE = (
+    "Every planned throw is simulated again from scratch (column 'verified'). "
+    "Exit code 0 when every throw verified (unreachable targets are findings, not errors), 1 otherwise.\n\n"
+    + _CACHE_NOTE
+)
+
+COMMANDS = [
+    Command(
+        "plan",
+        "find the torque command (weights) for a wanted release v, direction, spin",
+        _plan_arguments,
+        _plan_run,
+        description="Plan a throw: find RBF weights whose throw releases the disk at the wanted speed, "
+        "direction and\nangular velocity, within tolerance (default |dv| <= 1e-4 m/s, |dd_b| <= 0.01 deg, "
+        "|domega| <= 0.1 deg/s).",
+        epilog=_PLAN_EPILOG,
+    ),
+    Command(
+        "study independent",
+        "the paper's three-variable study: base point, throws 1-6, ranges (Table 3, Fig. 9)",
+        lambda p: _study_arguments(p, True),
+        _independent_run,
+        description="Plan the paper's base point (1.23 m/s, 195.0 deg, 868.4 deg/s) and throws 1-6, each "
+        "changing one variable\n(velocity by --dv, direction by --dd, spin by --domega, full widths) and "
+        "holding the other two;\nthen find, for each variable, the widest symmetric change that can "
+        "still be planned (exact planner).",
+        epilog=_STUDY_NOTE,
+    ),
+    Command(
+        "study two-variable",
+        "the paper's two-variable study: throws A-E (Figs. 8, 15, 16)",
+        lambda p: _study_arguments(p, False),
+        _two_variable_run,
+        description="Plan throws A-C (1.23 m/s at 190, 192.5, 195 deg) and C-E (195 deg at 1.23, 1.0, "
+        "0.8 m/s), spin free,\nchosen from the default robot's atlas (see pitchbot.studies).",
+        epilog=_STUDY_NOTE,
+    ),
+]
+
+
+def register(subparsers) -> None:  # noqa: ANN001
+    """Add the commands to an argparse subparsers object (for front ends other than pitchbot.cli)."""
+    for cmd in COMMANDS:
+        sub = subparsers.add_parser("-".join(cmd.name.split()), help=cmd.help, description=cmd.description)
+        cmd.add_arguments(sub)
+        sub.set_defaults(_run=cmd.run, _name=cmd.name)

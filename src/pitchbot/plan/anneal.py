@@ -1,0 +1,230 @@
+"""The paper's planner: simulated annealing on the criterion J (eq. 9).
+
+The paper gives only the criterion, J = K_v |v_d - v| + K_d |d_d - d_b| +
+K_omega |omega_d - omega| with K_v = 100, K_d = 10, K_omega = 0.1, and that the
+search starts from the closest global-search throw.  The schedule here is our
+choice (:class:`AnnealSchedule`, defaults in brackets):
+
+* **start**: the seed of smallest J (the nearest atlas throw), W_0, J_0.
+* **iterations**: N [3000]; one proposal, one simulated throw per iteration.
+* **temperature**: geometric cooling T_k = T_0 (T_N / T_0)^(k / N) from
+  T_0 = ``t0_fraction`` * J_0 [0.2 J_0] to T_N = ``t_final`` [1e-4, in units of J].
+* **neighbour**: W' = W + sigma_k z, z ~ N(0, I) from a seeded
+  :class:`numpy.random.Generator`, reflected back into the weight bounds
+  (paper bounds 0 <= w1 <= 1, -1 <= w2..wn <= 1 unless changed).  The step
+  starts at sigma_0 = ``step`` [0.02, a fifth of the paper's grid step] and
+  adapts every ``adapt_every`` [50] iterations: times ``adapt_factor`` [1.5]
+  when more than 40 % of the proposals were accepted, divided by it when
+  fewer than 15 % were, kept within [``step_min``, ``step``] = [1e-7, 0.02].
+* **acceptance**: Metropolis: always when J' <= J, else with probability
+  exp(-(J' - J) / T_k).  A proposal that does not release the disk, has
+  re-contact (or slip when mu is set), unless allowed, has J' = inf and is refused.
+* **answer**: the best throw visited.  J of the current state is recorded at
+  every iteration (``history``, N + 1 values with the start) together with
+  the best so far (``best_history``).
+
+Same seed, same numbers: all randomness comes from ``numpy.random.default_rng(seed)``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from pitchbot.params import ParameterError, RobotParams
+from pitchbot.plan.criterion import (
+    Bounds,
+    Evaluator,
+    Gains,
+    PlanResult,
+    Seeds,
+    Target,
+    Tolerance,
+    criterion,
+    release_errors,
+    verify_plan,
+)
+from pitchbot.simulate import EngineOptions
+
+__all__ = ["AnnealSchedule", "plan_anneal"]
+
+
+@dataclass(frozen=True)
+class AnnealSchedule:
+    """Schedule of the simulated annealing (see the module docstring).
+
+    Parameters
+    ----------
+    iterations : int
+    t0_fraction : float
+        Start temperature as a fraction of the start J.
+    t_final : float
+        Final temperature, units of J.
+    step : float
+        Initial (and largest) neighbour step, weight units.
+    step_min : float
+        Smallest neighbour step.
+    adapt_every : int
+        Iterations between step adaptations.
+    adapt_factor : float
+        Factor of one adaptation.
+    stop_J : float
+        Stop early when the best J falls below this (0: never).
+    """
+
+    iterations: int = 3000
+    t0_fraction: float = 0.2
+    t_final: float = 1e-4
+    step: float = 0.02
+    step_min: float = 1e-7
+    adapt_every: int = 50
+    adapt_factor: float = 1.5
+    stop_J: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.iterations < 1:
+            raise ParameterError(f"iterations = {self.iterations!r}; allowed: an integer >= 1")
+        if not (self.t0_fraction > 0 and self.t_final > 0 and self.step > self.step_min > 0):
+            raise ParameterError(
+                "annealing schedule: allowed t0_fraction > 0, t_final > 0, step > step_min > 0"
+            )
+        if self.adapt_every < 1 or self.adapt_factor <= 1:
+            raise ParameterError("annealing schedule: allowed adapt_every >= 1 and adapt_factor > 1")
+
+
+def _reflect(w: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Reflect a point back into the box [lo, hi]."""
+    span = hi - lo
+    u = np.mod(w - lo, 2 * span)
+    return lo + np.where(u > span, 2 * span - u, u)
+
+
+def plan_anneal(
+    target: Target,
+    seeds: Seeds,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    bounds: Bounds | None = None,
+    tolerance: Tolerance | None = None,
+    gains: Gains | None = None,
+    schedule: AnnealSchedule | None = None,
+    seed: int | np.random.Generator | None = 0,
+    engine: EngineOptions | None = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+) -> PlanResult:
+    """Simulated annealing on J (the paper's method), from the nearest seed.
+
+    Parameters
+    ----------
+    target : Target
+        Wanted (v m/s, direction deg, omega deg/s); None entries are free (left out of J).
+    seeds : Seeds
+        Start candidates; the one of smallest J is the start.
+    params, plane, bounds, tolerance : as in :func:`pitchbot.plan.plan_exact`
+    gains : Gains, optional
+        K_v, K_d, K_omega (default the paper's 100, 10, 0.1).
+    schedule : AnnealSchedule, optional
+    seed : int or numpy.random.Generator
+        Randomness of the proposals and of the Metropolis test.
+    engine : EngineOptions, optional
+    allow_recontact, allow_slip : bool
+
+    Returns
+    -------
+    PlanResult
+        With ``history`` (J of the current state per iteration) and ``best_history``;
+        ``status`` "ok" when the best throw is within tolerance, else "unreachable".
+    """
+    t_start = time.perf_counter()
+    params = params or RobotParams()
+    bounds = bounds or Bounds.paper(params.n_weights)
+    tolerance = tolerance or Tolerance()
+    gains = gains or Gains()
+    schedule = schedule or AnnealSchedule()
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip)
+    lo, hi = bounds.lo, bounds.hi
+
+    start = seeds.nearest(target, 1, gains)
+    if len(start) == 0:
+        raise ParameterError("no seeds to start from; allowed: an atlas with released throws")
+    w = bounds.clip(start.weights[0])
+    vals, valid, _ = ev(w[None])
+    J = float(criterion(vals[0], target, gains)) if valid[0] else math.inf
+    if not math.isfinite(J):
+        raise ParameterError("the start throw does not release the disk validly; try another atlas")
+    best_w, best_J = w.copy(), J
+    T0 = schedule.t0_fraction * max(J, 10 * schedule.t_final)
+    ratio = schedule.t_final / T0
+    sigma = schedule.step
+    n = schedule.iterations
+    history = np.empty(n + 1)
+    best_history = np.empty(n + 1)
+    history[0] = best_history[0] = J
+    accepted = 0
+    k = 0
+    for k in range(1, n + 1):
+        T = T0 * ratio ** (k / n)
+        w_new = _reflect(w + sigma * rng.standard_normal(w.size), lo, hi)
+        u = rng.random()  # drawn every iteration, so the stream does not depend on outcomes
+        v_new, ok_new, _ = ev(w_new[None])
+        J_new = float(criterion(v_new[0], target, gains)) if ok_new[0] else math.inf
+        if J_new <= J or (math.isfinite(J_new) and u < math.exp(-(J_new - J) / T)):
+            w, J = w_new, J_new
+            accepted += 1
+            if J < best_J:
+                best_w, best_J = w.copy(), J
+        history[k] = J
+        best_history[k] = best_J
+        if k % schedule.adapt_every == 0:
+            rate = accepted / schedule.adapt_every
+            if rate > 0.4:
+                sigma = min(sigma * schedule.adapt_factor, schedule.step)
+            elif rate < 0.15:
+                sigma = max(sigma / schedule.adapt_factor, schedule.step_min)
+            accepted = 0
+        if best_J < schedule.stop_J:
+            break
+    history, best_history = history[: k + 1], best_history[: k + 1]
+
+    throw, ach, err, Jv, ok = verify_plan(
+        best_w, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+    )
+    if ok:
+        status, msg = "ok", f"annealing reached the target within tolerance (best J = {Jv:.4g})"
+    else:
+        worst = np.nanmax(np.abs(release_errors(ach, target)) / tolerance.as_array())
+        status, msg = (
+            "unreachable",
+            (
+                f"annealing ended {worst:.3g} tolerances off in its worst variable (best J = {Jv:.4g}); "
+                "try --method exact or more iterations"
+            ),
+        )
+    return PlanResult(
+        target=target,
+        weights=best_w,
+        achieved=ach,
+        errors=err,
+        J=Jv,
+        method="anneal",
+        iterations=k,
+        status=status,
+        within_tolerance=ok,
+        throw=throw,
+        params=params,
+        plane=plane,
+        tolerance=tolerance,
+        history=history,
+        best_history=best_history,
+        n_solutions=1 if ok else 0,
+        n_throws=ev.n_throws + 1,
+        time_s=time.perf_counter() - t_start,
+        selection="best visited",
+        message=msg,
+        seed_weights=start.weights[0].copy(),
+    )

@@ -1,0 +1,74 @@
+"""One entry point for both planners, and seeds from an atlas."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pitchbot.params import ParameterError, RobotParams
+from pitchbot.plan.anneal import AnnealSchedule, plan_anneal
+from pitchbot.plan.criterion import Bounds, Gains, PlanResult, Seeds, Target, Tolerance
+from pitchbot.plan.exact import ExactOptions, plan_exact
+from pitchbot.simulate import EngineOptions
+
+__all__ = ["METHODS", "plan", "seeds_from_atlas"]
+
+METHODS = ("exact", "anneal")
+
+
+def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
+    """All usable throws of an atlas as :class:`Seeds`.
+
+    Parameters
+    ----------
+    atlas : pitchbot.search.atlas.Atlas, or any object with ``weights`` (N, n_w),
+        ``v``, ``direction_deg``, ``omega_deg_s``, ``status`` and optionally
+        ``recontact``, ``slip`` arrays.
+    allow_recontact, allow_slip : bool
+        Keep throws with re-contact / slip.
+    """
+    v = np.asarray(atlas.v, dtype=float)
+    status = np.asarray(atlas.status).astype(int)
+    ok = (status >= 0) & (status <= 2) & np.isfinite(v) & (v > 0)
+    recontact = getattr(atlas, "recontact", None)
+    slip = getattr(atlas, "slip", None)
+    if recontact is not None and not allow_recontact:
+        ok &= ~np.asarray(recontact, dtype=bool)
+    if slip is not None and not allow_slip:
+        ok &= ~np.asarray(slip, dtype=bool)
+    values = np.column_stack(
+        [v, np.asarray(atlas.direction_deg, float), np.asarray(atlas.omega_deg_s, float)]
+    )
+    return Seeds(np.asarray(atlas.weights, dtype=float)[ok], values[ok], status[ok])
+
+
+def plan(
+    target: Target,
+    seeds: Seeds,
+    method: str = "exact",
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    bounds: Bounds | None = None,
+    tolerance: Tolerance | None = None,
+    gains: Gains | None = None,
+    seed: int | np.random.Generator | None = 0,
+    schedule: AnnealSchedule | None = None,
+    exact: ExactOptions | None = None,
+    engine: EngineOptions | None = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+) -> PlanResult:
+    """Plan a throw with ``method`` "exact" (default) or "anneal".
+
+    See :func:`~pitchbot.plan.plan_exact` and :func:`~pitchbot.plan.plan_anneal` for the parameters.
+    """
+    common = dict(
+        params=params, plane=plane, bounds=bounds, tolerance=tolerance, gains=gains, engine=engine,
+        allow_recontact=allow_recontact, allow_slip=allow_slip,
+    )  # fmt: skip
+    if method == "exact":
+        return plan_exact(target, seeds, options=exact, **common)
+    if method == "anneal":
+        return plan_anneal(target, seeds, schedule=schedule, seed=seed, **common)
+    raise ParameterError(f"method {method!r} is not allowed; allowed: {', '.join(METHODS)}")
