@@ -1,0 +1,358 @@
+"""CLI commands for throwing into a box: ``plan-goal`` and ``study vertical``.
+
+Registered in :mod:`pitchbot.cli` through :data:`COMMANDS`.  The commands parse,
+call :mod:`pitchbot.goal` and print.
+
+Robot parameters: these commands start from the vertical-plane defaults
+(:func:`pitchbot.goal.vertical_defaults`: theta0 = 0, torque_gain = 0.25 N m,
+hold_torque = true) -- or from the horizontal defaults with ``--base horizontal``
+-- then apply ``--config FILE``, then ``--set NAME=VALUE``.  A config file written
+by ``pitchbot params`` holds every parameter, so it replaces the base entirely.
+
+Exit codes: 0 planned (the pick enters the box and passed the independent check),
+1 unreachable goal (the nearest miss is printed) or a pick the independent check
+rejected, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from pitchbot.cli import Command, check_output_path, print_json
+from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+
+__all__ = ["COMMANDS", "register"]
+
+_PICK_HELP = (
+    "which solution to return when several throws reach the goal: fastest = the shortest time from the "
+    "start of the command to entering the box (release time + flight time; the paper's choice), "
+    "slowest = the longest, safest = the largest smaller rim margin (default: %(default)s)"
+)
+
+_NOTE = """\
+The box: an open-top box whose opening is centred at (x, y) (y = rim level, the top of the walls),
+inner width --width, walls --wall-height tall and --wall-thickness thick, with a floor.  The disk
+enters when its centre comes down through the rim level with the whole disk inside the opening,
+without touching a wall or rim from outside first and without being struck again by the link.
+Margins (m): the smaller of the clearance at that crossing and the closest approach to each wall.
+
+Planner: seeds from the atlas (the paper's grid, 101,871 throws, cached in $PITCHBOT_CACHE or
+~/.cache/pitchbot unless --atlas is given), annealing then bounded least squares on the landing
+error, re-simulation with the closed-form box test, then the independent check of the pick: the
+whole throw again with the scipy reference simulator and the flight and the link integrated
+numerically (solve_ivp with events).
+
+Robot: the vertical defaults (theta0 = 0, torque_gain = 0.25 N m, hold_torque = true; others as
+the horizontal robot), or --base horizontal; then --config, then --set.
+"""
+
+
+def _robot_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("robot")
+    g.add_argument(
+        "--plane", choices=PLANES, default="vertical", help="plane of the throw (default: %(default)s)"
+    )
+    g.add_argument(
+        "--base",
+        choices=("vertical", "horizontal"),
+        default="vertical",
+        help="defaults to start from before --config/--set: the vertical-plane set-up "
+        "(theta0 = 0, torque_gain = 0.25 N m, hold_torque = true) or the horizontal robot "
+        "(default: %(default)s)",
+    )
+    g.add_argument(
+        "--config",
+        metavar="FILE",
+        default=None,
+        help="TOML file of robot parameters (canonical names, SI units), applied over --base",
+    )
+    g.add_argument(
+        "--set",
+        dest="assignments",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="set one parameter after --config; repeatable. Names [units]: "
+        + ", ".join(f"{n} [{d.unit}]" for n, d in PARAM_DOCS.items()),
+    )
+
+
+def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
+    from pitchbot.flight import DEFAULT_BOX
+
+    g = parser.add_argument_group("goal box")
+    if goal:
+        g.add_argument(
+            "--goal",
+            nargs=2,
+            type=float,
+            metavar=("X", "Y"),
+            required=True,
+            help="centre of the box opening [m]; Y is the rim level (joint at the origin)",
+        )
+    g.add_argument(
+        "--width",
+        type=float,
+        default=DEFAULT_BOX["width"],
+        metavar="W",
+        help="inner width of the opening [m] (default: %(default)s)",
+    )
+    g.add_argument(
+        "--wall-height",
+        type=float,
+        default=DEFAULT_BOX["wall_height"],
+        metavar="H",
+        help="wall height below the rim [m] (default: %(default)s)",
+    )
+    g.add_argument(
+        "--wall-thickness",
+        type=float,
+        default=DEFAULT_BOX["wall_thickness"],
+        metavar="T",
+        help="wall and floor thickness [m] (default: %(default)s)",
+    )
+
+
+def _planner_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("planner")
+    g.add_argument("--pick", choices=("fastest", "slowest", "safest"), default="fastest", help=_PICK_HELP)
+    g.add_argument(
+        "--atlas",
+        metavar="FILE",
+        default=None,
+        help="atlas from `pitchbot search` (same parameters and plane) to seed from "
+        "(default: the cached atlas of the paper's grid)",
+    )
+    g.add_argument(
+        "--seeds", type=int, default=10, metavar="K", help="atlas throws refined (default: %(default)s)"
+    )
+    g.add_argument(
+        "--iterations",
+        type=int,
+        default=60,
+        metavar="N",
+        help="annealing iterations, all seeds in parallel (0: skip) (default: %(default)s)",
+    )
+    g.add_argument("--seed", type=int, default=0, help="random seed of the annealing (default: %(default)s)")
+    g.add_argument(
+        "--verify",
+        choices=("pick", "all", "none"),
+        default="pick",
+        help="which solutions get the independent check (default: %(default)s)",
+    )
+
+
+def robot_for_goal(args: argparse.Namespace):
+    """RobotParams from --base, --config and --set."""
+    from pitchbot.goal import base_params
+    from pitchbot.params import load_params
+
+    return load_params(args.config, args.assignments, base=base_params(args.base))
+
+
+def _options(args: argparse.Namespace):
+    from pitchbot.goal import GoalOptions
+
+    if args.seeds < 1:
+        raise ParameterError(f"--seeds {args.seeds}; allowed: an integer >= 1")
+    if args.iterations < 0:
+        raise ParameterError(f"--iterations {args.iterations}; allowed: an integer >= 0")
+    return GoalOptions(
+        n_seeds=args.seeds, anneal_iterations=args.iterations, seed=args.seed, verify=args.verify
+    )
+
+
+def _atlas(args: argparse.Namespace, params, plane: str):
+    from pitchbot.goal import cached_atlas
+
+    if args.atlas:
+        from pitchbot.search import load_atlas
+
+        return load_atlas(args.atlas, params=params, plane=plane)
+    return cached_atlas(params, plane, progress=True)
+
+
+def _box(args: argparse.Namespace, x: float, y: float, params):
+    from pitchbot.flight import GoalBox
+
+    for name, value in (
+        ("--goal X", x),
+        ("--goal Y", y),
+        ("--width", args.width),
+        ("--wall-height", args.wall_height),
+        ("--wall-thickness", args.wall_thickness),
+    ):
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} = {value!r}; allowed: a finite number (m)")
+    box = GoalBox(x, y, args.width, args.wall_height, args.wall_thickness)
+    return box.check_for(params)
+
+
+def _mm(x: float) -> str:
+    return f"{x * 1000:.1f} mm" if math.isfinite(x) else str(x)
+
+
+def format_plan(plan) -> str:
+    """A readable summary of a :class:`~pitchbot.goal.GoalPlan`."""
+    b = plan.goal
+    lines = [
+        f"goal       box opening at ({b.x:g}, {b.y:g}) m, width {b.width:g} m, walls {b.wall_height:g} m "
+        f"x {b.wall_thickness:g} m ({plan.plane} plane)",
+        f"status     {plan.status}: {plan.message}",
+    ]
+    ch = plan.chosen
+    if ch is not None:
+        rel = ch.throw.release
+        lm = ch.landing
+        lines.append("weights    " + " ".join(f"{w:.6f}" for w in ch.weights))
+        if rel is not None:
+            lines.append(
+                f"release    t = {rel.t:.4f} s from the {rel.mode.label}, v = {rel.v:.4f} m/s, "
+                f"direction {rel.direction_deg:.2f} deg, omega {rel.omega_deg_s:.1f} deg/s, at "
+                f"({rel.position[0]:.4f}, {rel.position[1]:.4f}) m"
+            )
+        lines.append(
+            f"landing    {lm.reason}: rim level crossed at x = {lm.x:.4f} m after {lm.t_flight:.4f} s "
+            f"(enters {lm.t_enter:.4f} s after the start), margins left {_mm(lm.margins['left'])}, "
+            f"right {_mm(lm.margins['right'])}"
+        )
+        if ch.check is not None:
+            c = ch.check
+            lines.append(
+                f"check      {c.reason} (reference simulator + solve_ivp flight): x = {c.x:.4f} m, "
+                f"t_flight = {c.t_flight:.4f} s, margins {_mm(c.margins['left'])} / {_mm(c.margins['right'])}"
+            )
+    sols = plan.solutions
+    if sols:
+        lines.append(f"solutions  {len(sols)} distinct (t_enter [s], min margin [mm], weights):")
+        for c in sorted(sols, key=lambda c: c.landing.t_enter):
+            mark = "*" if c is ch else " "
+            lines.append(
+                f"  {mark} {c.landing.t_enter:.4f}  {c.landing.min_margin * 1000:6.1f}  "
+                + " ".join(f"{w:+.4f}" for w in c.weights)
+            )
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- plan-goal
+def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
+    _box_arguments(parser, goal=True)
+    _planner_arguments(parser)
+    _robot_arguments(parser)
+    out = parser.add_argument_group("output")
+    out.add_argument(
+        "--json",
+        action="store_true",
+        help="print JSON: status, message, goal, weights, release (as in simulate), landing "
+        "{x [m], t_flight [s], t_enter [s], margins {left, right} [m], ...}, check, pick, "
+        "candidates (every distinct solution), params",
+    )
+    out.add_argument(
+        "--plot",
+        metavar="FILE",
+        help="draw Figs. 22-23: link and disk snapshots, the flight, the box, the torque "
+        "(format from the extension)",
+    )
+    out.add_argument(
+        "--export", metavar="DIR", help="write torque.csv (time_s, torque_Nm at 1 kHz) and plan.json into DIR"
+    )
+
+
+def _plan_goal_run(args: argparse.Namespace) -> int:
+    from pitchbot.goal import export_goal_plan, plan_goal
+
+    params = robot_for_goal(args)
+    box = _box(args, args.goal[0], args.goal[1], params)
+    options = _options(args)
+    if args.plot:
+        from pitchbot.plots import PLOT_FORMATS
+
+        check_output_path(args.plot, PLOT_FORMATS, "--plot")
+    atlas = _atlas(args, params, args.plane)
+    plan = plan_goal(box, params, args.plane, atlas, args.pick, options)
+    if args.plot:
+        from pitchbot.goal.plots import plot_goal_plan
+
+        plot_goal_plan(plan, args.plot)
+    if args.export and plan.chosen is not None:
+        export_goal_plan(plan, args.export)
+    if args.json:
+        print_json(plan.to_dict())
+    else:
+        print(format_plan(plan))
+        if args.plot:
+            print(f"plot       {args.plot}")
+        if args.export and plan.chosen is not None:
+            print(f"export     {args.export}/torque.csv, {args.export}/plan.json")
+    return 0 if plan.ok else 1
+
+
+# ----------------------------------------------------------------------------- study vertical
+def _study_arguments(parser: argparse.ArgumentParser) -> None:
+    _planner_arguments(parser)
+    _robot_arguments(parser)
+    out = parser.add_argument_group("output")
+    out.add_argument(
+        "--out",
+        metavar="DIR",
+        default=None,
+        help="write v1.png, v2.png (Figs. 22-23), fig20.png (the atlas) and v1/, v2/ "
+        "(torque.csv, plan.json) into DIR",
+    )
+    out.add_argument("--json", action="store_true", help="print the study as JSON")
+
+
+def _study_run(args: argparse.Namespace) -> int:
+    from pitchbot.goal import run_vertical_study
+
+    params = robot_for_goal(args)
+    options = _options(args)
+    atlas = _atlas(args, params, args.plane)
+    study = run_vertical_study(params, atlas, args.out, args.plane, args.pick, options)
+    if args.json:
+        print_json(study.to_dict())
+    else:
+        for name, plan in study.plans.items():
+            print(f"== Throw {name}")
+            print(format_plan(plan))
+            print()
+        print("reachable region (downward rim crossings of valid atlas throws, box outside the swing):")
+        print("  rim y [m]   throws   x 5%..95% [m]       x min..max [m]")
+        for row in study.region:
+            print(
+                f"  {row['y']:+8.2f}  {row['n']:7d}   {row['x_p5']:+.3f} .. {row['x_p95']:+.3f}   "
+                f"{row['x_min']:+.3f} .. {row['x_max']:+.3f}"
+            )
+        for name, files in study.files.items():
+            print(f"files {name}: " + ", ".join(str(f) for f in files))
+    return 0 if all(p.ok for p in study.plans.values()) else 1
+
+
+COMMANDS = [
+    Command(
+        "plan-goal",
+        "plan a throw that lands the disk in an open-top box (vertical plane)",
+        _plan_goal_arguments,
+        _plan_goal_run,
+        description="Plan a torque command that throws the disk into an open-top box at --goal X Y "
+        "(paper section 6).",
+        epilog=_NOTE + "\nexamples:\n  pitchbot plan-goal --goal -0.7 -0.1\n"
+        "  pitchbot plan-goal --goal -1.3 -0.3 --pick safest --json\n"
+        "  pitchbot plan-goal --goal -0.7 -0.1 --plot v.png --export out/\n",
+    ),
+    Command(
+        "study vertical",
+        "throws V1 and V2 into a box in the vertical plane (Figs. 20, 22, 23)",
+        _study_arguments,
+        _study_run,
+        description="Plan, draw and export throws V1 (box at (-0.70, -0.10) m) and V2 (box at (-1.30, -0.30) "
+        "m), and print the reachable region.",
+        epilog=_NOTE,
+    ),
+]
+
+
+def register(subparsers=None) -> list[Command]:
+    """The commands of this module (the CLI reads :data:`COMMANDS`)."""
+    return COMMANDS
