@@ -89,6 +89,9 @@ N_OPT = 6
 
 N_STATE = 4
 N_GUARD = 3
+N_WORK = 34  # rows of the work array of _integrate_mode (simulate_one allocates it)
+GUARD_SAMPLES = 7  # interior dense-output points where the guards are checked in a screened step
+GUARD_SCREEN = 0.25  # screened step: its normal force falls below this fraction of the running peak
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
@@ -360,6 +363,8 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
     g_old = work[29]
     g_new = work[30]
     gtmp = work[31]
+    ga = work[32]
+    gb = work[33]
     nsteps = 0
 
     rhs(mode, t, y, f, w, basis, P)
@@ -390,19 +395,45 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             guards(mode, y_new, f_new, P, g_new)
             fired = -1
             t_fire = t_new
-            dense = False
+            # A normal force can dip below zero and back inside one step (seen
+            # in the vertical plane), unseen at the step ends.  In a step where
+            # it comes near zero (below GUARD_SCREEN of its running peak) the
+            # guards are also checked at GUARD_SAMPLES interior points of the
+            # dense output; the first sub-interval with a crossing is searched.
+            nsub = GUARD_SAMPLES if min(g_old[0], g_new[0]) < GUARD_SCREEN * fstate[0] else 0
+            crossing = False
             for i in range(N_GUARD):
                 if g_old[i] >= 0.0 and g_new[i] < 0.0:
-                    if not dense:
-                        _dense_setup(mode, t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
-                        dense = True
-                    root = _locate(
-                        mode, t, h_eff, y, F, t, t_new, g_old[i], g_new[i], i,
-                        w, basis, P, ys, dys, gtmp,
-                    )  # fmt: skip
-                    if root < t_fire or fired < 0:
-                        t_fire = root
-                        fired = i
+                    crossing = True
+            if nsub > 0 or crossing:
+                _dense_setup(mode, t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
+            ta = t
+            for i in range(N_GUARD):
+                ga[i] = g_old[i]
+            for k in range(1, nsub + 2):
+                if k <= nsub:
+                    tb = t + h_eff * k / (nsub + 1)
+                    _dense_eval(t, h_eff, y, F, tb, ys)
+                    rhs(mode, tb, ys, dys, w, basis, P)
+                    guards(mode, ys, dys, P, gb)
+                else:
+                    tb = t_new
+                    for i in range(N_GUARD):
+                        gb[i] = g_new[i]
+                for i in range(N_GUARD):
+                    if ga[i] >= 0.0 and gb[i] < 0.0:
+                        root = _locate(
+                            mode, t, h_eff, y, F, ta, tb, ga[i], gb[i], i,
+                            w, basis, P, ys, dys, gtmp,
+                        )  # fmt: skip
+                        if root < t_fire or fired < 0:
+                            t_fire = root
+                            fired = i
+                if fired >= 0:
+                    break
+                ta = tb
+                for i in range(N_GUARD):
+                    ga[i] = gb[i]
             if fired >= 0:
                 _dense_eval(t, h_eff, y, F, t_fire, ys)
                 for j in range(N_STATE):
@@ -511,6 +542,11 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
         f1r[i] = sig * SQRT_HALF_PI * ez
         f2r[i] = sig * SQRT_HALF_PI * (t_rel - c) * ez + sig * sig * math.exp(-z * z)
     v_ball = math.sqrt(bvx * bvx + bvy * bvy)
+    # largest angular acceleration the command can give the link (each Gaussian <= 1)
+    acc_max = 0.0
+    for i in range(n):
+        acc_max += abs(w[i])
+    acc_max *= P[P_GAIN] / (P[P_I1] + P[P_M1] * P[P_RG1] ** 2)
     min_gap = 1e300
     t_hit = -1.0
     separated = False
@@ -538,7 +574,11 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             if separated and gap < -tol:
                 t_hit = t
                 break
-            stride = max(gap, RECONTACT_DS) / (v_ball + 1.5 * abs(dthk) * reach + 1e-9)
+            # the stride may move the two by at most max(gap, RECONTACT_DS), the link
+            # speeding up within it included (a link at rest turning round was skipped)
+            vrel = v_ball + 1.5 * abs(dthk) * reach + 1e-9
+            dist = max(gap, RECONTACT_DS)
+            stride = 2.0 * dist / (vrel + math.sqrt(vrel * vrel + 3.0 * acc_max * reach * dist))
         if t >= t_end:
             break
         t = min(t_end, t + stride)
@@ -660,7 +700,7 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         seq_t[i] = 0.0
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
-    work = np.zeros((32, N_STATE))
+    work = np.zeros((N_WORK, N_STATE))
     fstate = np.zeros(2)
     y = np.zeros(N_STATE)
     t = 0.0

@@ -1,0 +1,761 @@
+"""A slow, independent reference simulator built on :func:`scipy.integrate.solve_ivp`.
+
+It walks the hybrid machine of MODEL.md section 4 (:mod:`pitchbot.hybrid`)
+with scipy's ``DOP853`` (or ``Radau``) at tight tolerances, using only the
+contact models of :mod:`pitchbot.models` and the torque command of
+:mod:`pitchbot.torque`; none of the fast engine's integrator, dense output,
+root finder or re-contact code (:mod:`pitchbot.engine.core`) is used.  Its
+purpose is to check the fast engine, not to be fast (a throw takes about
+0.1-0.3 s).
+
+Per mode it integrates with ``dense_output=True`` and one terminal event per
+guard (``direction=-1``), located by scipy's own bracketing root finder
+(Brent's method on the dense output, to about 1e-15 s).  Every guard is
+checked on entering a mode, as in the table:
+
+=========== ================================ ============ ==================================
+mode        guard (event when < 0)           next         reset
+=========== ================================ ============ ==================================
+stopper     normal force f_h                 released     none
+stopper     stopper reaction                 finger-link  l = l0, dl = 0
+finger-link normal force f_h                 released     none
+finger-link L - l                            fingertip    phi = pi/2, dphi = -dl / r
+finger-link l - l0                           stopper      plastic impact: dl = 0,
+                                                          M11 dth + M12 dl kept
+fingertip   normal force f_f                 released     none
+fingertip   phi                              wrapped      -
+fingertip   pi/2 - phi                       rolled back  -
+any         t reaches t_end                  no release   -
+=========== ================================ ============ ==================================
+
+Differences from the fast engine, all inside the engine's tolerances: the
+reference's event time is scipy's root (either side of the zero, within
+~1e-15 s), where the engine returns the end of its bracket on the negative
+side; the peak friction ratio is sampled on the dense output (2,000 points a
+mode segment plus the segment ends) instead of at the accepted steps; as in
+the engine, a mode left on entry does not count.
+
+Re-contact after release: the link alone (:func:`pitchbot.models.free_link.acceleration`)
+is integrated with ``solve_ivp`` from the release to ``t_end`` or to the
+last instant the disk's path (a straight line, or a parabola under gravity)
+is within the link's reach (the largest root of a polynomial), and the gap
+between the disk and the link rectangle ``0 <= s <= L, |w| <= d/2`` is
+sampled no further apart than ``RECONTACT_DS`` of relative motion (far finer
+than the engine's 1 mm); the first penetration deeper than
+``recontact_tol`` after the gap first exceeded ``recontact_tol`` counts and
+is refined by Brent's method.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq, minimize_scalar
+
+from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
+from pitchbot.models import finger_link, fingertip, free_link, stopper
+from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_RG1
+from pitchbot.params import ParameterError, RobotParams, as_array, check_plane
+from pitchbot.simulate import Release, ThrowResult, release_values
+from pitchbot.torque import check_weights, torque_profile
+
+__all__ = [
+    "ReferenceResult",
+    "ReferenceSegment",
+    "integrate_mode_reference",
+    "kinetic_energy",
+    "joint_momentum",
+    "potential_energy",
+    "reference_batch",
+    "reference_torque",
+    "simulate_reference",
+]
+
+HALF_PI = 0.5 * math.pi
+BRENT_RTOL = 4 * np.finfo(float).eps
+GUARD_DT = 1e-4  # s between guard samples on the dense output (dips inside a step)
+RECONTACT_DS = 2e-5  # m of relative link-disk motion between gap samples
+FRICTION_SAMPLES = 2000  # dense-output samples per segment for the peak friction ratio
+FRICTION_FLOOR = 0.05  # as the engine's default: ratio counted where f_n >= floor * running max
+METHODS = ("DOP853", "Radau")
+
+
+# ---------------------------------------------------------------------------
+# torque, energy
+# ---------------------------------------------------------------------------
+def reference_torque(
+    weights: Sequence[float] | np.ndarray, params: RobotParams, plane: str = "horizontal"
+) -> Callable[[float], float]:
+    """Scalar torque command tau(t), N m, as a plain-Python closure.
+
+    The direct sum of paper eq. 7 (no recurrence), plus the holding torque;
+    checked on creation against :func:`pitchbot.torque.torque_profile` at a
+    few times (relative 1e-12), so it is that function, only fast for
+    scalar ``t`` in the integrator's loop.
+
+    Parameters
+    ----------
+    weights : (n_weights,) float
+    params : RobotParams
+    plane : {"horizontal", "vertical"}
+    """
+    w = [float(x) for x in check_weights(weights, params.n_weights)]
+    cs = [float(c) for c in params.rbf_centers]
+    ks = [1.0 / (2.0 * float(s) ** 2) for s in params.rbf_widths]
+    gain = float(params.torque_gain)
+    t_end = float(params.t_end)
+    hold = float(params.hold_torque_value(plane))
+    terms = list(zip(w, cs, ks, strict=True))
+    exp = math.exp
+
+    def tau(t: float) -> float:
+        if 0.0 <= t <= t_end:
+            acc = 0.0
+            for wi, ci, ki in terms:
+                u = t - ci
+                acc += wi * exp(-ki * u * u)
+            return gain * acc + hold
+        return hold
+
+    ts = np.linspace(0.0, t_end, 9)
+    expect = torque_profile(w, params, ts, plane)
+    got = np.array([tau(float(x)) for x in ts])
+    scale = max(1.0, float(np.max(np.abs(expect))))
+    if not np.allclose(got, expect, rtol=1e-12, atol=1e-15 * scale):  # pragma: no cover
+        raise AssertionError("reference torque disagrees with torque_profile")
+    return tau
+
+
+def _mass(mode: int, q2: float, P: np.ndarray) -> tuple[float, float, float]:
+    if mode == Mode.STOPPER:
+        m11, _, _ = finger_link.mass_matrix(P[P_L0], P)
+        return m11, 0.0, 0.0
+    if mode == Mode.FINGER_LINK:
+        return finger_link.mass_matrix(q2, P)
+    if mode == Mode.FINGERTIP:
+        return fingertip.mass_matrix(q2, P)
+    raise ParameterError(f"mode {mode!r} has no disk; allowed: stopper, finger-link, fingertip")
+
+
+def kinetic_energy(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray) -> float:
+    """Kinetic energy T = 1/2 qd^T M qd of link and disk in a contact mode, J.
+
+    Parameters
+    ----------
+    mode : Mode
+    q2 : float, m or rad
+        l (finger-link) or phi (fingertip); ignored in the stopper mode.
+    dtheta : float, rad/s
+    dq2 : float, m/s or rad/s (ignored in the stopper mode)
+    P : packed parameters (:func:`pitchbot.params.as_array`)
+    """
+    m11, m12, m22 = _mass(mode, q2, P)
+    if mode == Mode.STOPPER:
+        return 0.5 * m11 * dtheta * dtheta
+    return 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dq2 + m22 * dq2 * dq2)
+
+
+def joint_momentum(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray) -> float:
+    """Joint momentum dT/d(dtheta) = M11 dtheta + M12 dq2, kg m^2/s."""
+    m11, m12, _ = _mass(mode, q2, P)
+    if mode == Mode.STOPPER:
+        return m11 * dtheta
+    return m11 * dtheta + m12 * dq2
+
+
+def potential_energy(mode: int, theta: float, q2: float, P: np.ndarray) -> float:
+    """Gravity potential V = g (m1 r_g1 sin theta + m2 p_y), J (0 in the horizontal plane)."""
+    g = P[P_G]
+    if mode == Mode.STOPPER:
+        _, by, _, _, _ = stopper.ball_state(theta, 0.0, P)
+    elif mode == Mode.FINGER_LINK:
+        _, by, _, _, _ = finger_link.ball_state(theta, q2, 0.0, 0.0, P)
+    elif mode == Mode.FINGERTIP:
+        _, by, _, _, _ = fingertip.ball_state(theta, q2, 0.0, 0.0, P)
+    else:
+        by = 0.0
+    return g * (P[P_M1] * P[P_RG1] * math.sin(theta) + P[P_M2] * by)
+
+
+# ---------------------------------------------------------------------------
+# one mode
+# ---------------------------------------------------------------------------
+def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool):
+    """State derivative of y = (theta, q2, dtheta, dq2[, work]) in a mode."""
+    if mode == Mode.STOPPER:
+
+        def f(t, y):
+            tq = tau(t)
+            dd = stopper.acceleration(y[0], y[2], tq, P)
+            return [y[2], 0.0, dd, 0.0, tq * y[2]] if work else [y[2], 0.0, dd, 0.0]
+
+    elif mode == Mode.FINGER_LINK or mode == Mode.FINGERTIP:
+        acc = finger_link.accelerations if mode == Mode.FINGER_LINK else fingertip.accelerations
+
+        def f(t, y):
+            tq = tau(t)
+            a1, a2 = acc(y[0], y[1], y[2], y[3], tq, P)
+            return [y[2], y[3], a1, a2, tq * y[2]] if work else [y[2], y[3], a1, a2]
+
+    else:
+
+        def f(t, y):
+            tq = tau(t)
+            dd = free_link.acceleration(y[0], y[2], tq, P)
+            return [y[2], 0.0, dd, 0.0, tq * y[2]] if work else [y[2], 0.0, dd, 0.0]
+
+    return f
+
+
+def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray):
+    """(normal, friction, stopper reaction) on the disk, N."""
+    tq = tau(t)
+    if mode == Mode.STOPPER:
+        dd = stopper.acceleration(y[0], y[2], tq, P)
+        return stopper.contact_forces(y[0], y[2], dd, P)
+    if mode == Mode.FINGER_LINK:
+        a1, a2 = finger_link.accelerations(y[0], y[1], y[2], y[3], tq, P)
+        fn, ft = finger_link.contact_forces(y[0], y[1], y[2], y[3], a1, a2, P)
+        return fn, ft, 0.0
+    a1, a2 = fingertip.accelerations(y[0], y[1], y[2], y[3], tq, P)
+    fn, ft = fingertip.contact_forces(y[0], y[1], y[2], y[3], a1, a2, P)
+    return fn, ft, 0.0
+
+
+def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray) -> list[Callable]:
+    """Guard functions g(t, y) of a mode in the engine's order (event when < 0)."""
+    L = float(P[P_L])
+    l0 = float(P[P_L0])
+
+    def force_guard(k: int):
+        def g(t, y):
+            return _forces(mode, t, y, tau, P)[k]
+
+        def many(ts, ys):
+            return np.array([_forces(mode, float(t), ys[:, j], tau, P)[k] for j, t in enumerate(ts)])
+
+        g.many = many
+        return g
+
+    def coord_guard(sign: float, offset: float):
+        def g(t, y):
+            return sign * y[1] + offset
+
+        g.many = lambda ts, ys: sign * ys[1] + offset
+        return g
+
+    if mode == Mode.STOPPER:
+        gs = [force_guard(0), force_guard(2)]
+    elif mode == Mode.FINGER_LINK:
+        gs = [force_guard(0), coord_guard(-1.0, L), coord_guard(1.0, -l0)]
+    else:
+        gs = [force_guard(0), coord_guard(1.0, 0.0), coord_guard(-1.0, HALF_PI)]
+    for g in gs:
+        g.terminal = True
+        g.direction = -1
+    return gs
+
+
+@dataclass
+class ReferenceSegment:
+    """One mode of a reference throw.
+
+    Attributes
+    ----------
+    mode : Mode
+    t0, t1 : float, s
+        Entry and exit times.
+    y0, y1 : (4,) or (5,) array
+        State (theta, q2, dtheta, dq2[, work J]) at entry and exit.
+    event : int
+        Guard index that ended the segment (-1: t_end reached).
+    solution : scipy OdeSolution or None
+        Dense output over [t0, t1] (None for a zero-length segment).
+    """
+
+    mode: Mode
+    t0: float
+    t1: float
+    y0: np.ndarray
+    y1: np.ndarray
+    event: int
+    solution: object | None = field(default=None, repr=False)
+
+    def state(self, t: float | np.ndarray) -> np.ndarray:
+        """State at time(s) t in [t0, t1] from the dense output."""
+        if self.solution is None:
+            return self.y0.copy() if np.ndim(t) == 0 else np.repeat(self.y0[:, None], np.size(t), axis=1)
+        return self.solution(t)
+
+
+def integrate_mode_reference(
+    mode: int,
+    t0: float,
+    y0: Sequence[float] | np.ndarray,
+    t_stop: float,
+    tau: Callable[[float], float],
+    P: np.ndarray,
+    rtol: float = 1e-11,
+    atol: float = 1e-13,
+    method: str = "DOP853",
+    max_step: float = 0.02,
+    work: bool = False,
+    guard_dt: float = GUARD_DT,
+) -> ReferenceSegment:
+    """Integrate one contact mode from (t0, y0) until a guard fires or t_stop.
+
+    Parameters
+    ----------
+    mode : Mode
+        STOPPER, FINGER_LINK or FINGERTIP (FLIGHT integrates the link alone, no guards).
+    t0 : float, s
+    y0 : (4,) float
+        (theta rad, q2 m or rad, dtheta rad/s, dq2 m/s or rad/s); a fifth entry (work, J)
+        is added when ``work`` is true and y0 has four.
+    t_stop : float, s
+    tau : callable
+        Scalar torque command tau(t), N m (:func:`reference_torque`).
+    P : packed parameters (:func:`pitchbot.params.as_array`)
+    rtol, atol : float
+        Tolerances of ``solve_ivp``.
+    method : {"DOP853", "Radau"}
+    max_step : float, s
+        Largest step (so that no torque pulse is stepped over).
+    work : bool
+        Also integrate the work of the motor, integral of tau dtheta dt, J.
+    guard_dt : float, s
+        Guards are also sampled on the dense output this far apart, so that one
+        dipping below zero and back inside a step is not missed (0: off).
+
+    Returns
+    -------
+    ReferenceSegment
+        Its ``event`` is the index of the guard that fired (0 normal force,
+        1 and 2 the mode's others, as :mod:`pitchbot.hybrid`), -1 at t_stop.
+    """
+    if method not in METHODS:
+        raise ParameterError(f"method {method!r}; allowed: {', '.join(METHODS)}")
+    y0 = np.array(y0, dtype=float)
+    if work and y0.size == 4:
+        y0 = np.append(y0, 0.0)
+    mode = Mode(int(mode))
+    fun = _rhs(mode, tau, P, work)
+    if mode == Mode.FLIGHT:
+        guards: list[Callable] = []
+    else:
+        guards = _guards(mode, tau, P)
+        # entry check: a guard already negative fires at once
+        for i, g in enumerate(guards):
+            if g(t0, y0) < 0.0:
+                return ReferenceSegment(mode, t0, t0, y0, y0.copy(), i, None)
+    if t0 >= t_stop:
+        return ReferenceSegment(mode, t0, t0, y0, y0.copy(), -1, None)
+    sol = solve_ivp(
+        fun, (t0, t_stop), y0, method=method, rtol=rtol, atol=atol,
+        dense_output=True, events=guards or None, max_step=max_step,
+    )  # fmt: skip
+    if sol.status < 0:
+        raise RuntimeError(f"solve_ivp failed in mode {mode.label} at t={sol.t[-1]}: {sol.message}")
+    if sol.status == 1:
+        hits = [(te[0], i) for i, te in enumerate(sol.t_events) if len(te)]
+        t1, event = min(hits)
+        y1 = np.asarray(sol.y_events[event][0], dtype=float)
+    else:
+        t1, event = float(sol.t[-1]), -1
+        y1 = sol.y[:, -1].copy()
+    if guards and guard_dt > 0.0:
+        # solve_ivp sees a sign change only between step ends: look for a guard
+        # that dips below zero and back inside a step on the dense output
+        early = _interior_crossing(sol.sol, guards, t0, float(t1), guard_dt)
+        if early is not None:
+            t1, event = early
+            y1 = sol.sol(t1)
+    return ReferenceSegment(mode, t0, float(t1), y0, y1, event, sol.sol)
+
+
+def _interior_crossing(dense, guards: list[Callable], t0: float, t1: float, dt: float):
+    """Earliest (root, guard index) of a guard crossing below zero strictly inside (t0, t1).
+
+    Samples every guard on the dense output no further apart than ``dt`` (s)
+    and locates the first negative sample's crossing with Brent's method; None
+    when no sample is negative.
+    """
+    n = max(2, math.ceil((t1 - t0) / dt))
+    ts = np.linspace(t0, t1, n + 1)[1:-1]
+    if ts.size == 0:
+        return None
+    ys = dense(ts)
+    best = None
+    for i, g in enumerate(guards):
+        vals = g.many(ts, ys)
+        neg = np.nonzero(vals < 0.0)[0]
+        if neg.size == 0:
+            continue
+        j = int(neg[0])
+        if best is not None and ts[j] >= best[0]:
+            continue
+        a = t0 if j == 0 else float(ts[j - 1])
+        root = brentq(lambda t, g=g: g(t, dense(t)), a, float(ts[j]), xtol=1e-15, rtol=BRENT_RTOL)
+        if best is None or root < best[0]:
+            best = (root, i)
+    return best
+
+
+# ---------------------------------------------------------------------------
+# re-contact
+# ---------------------------------------------------------------------------
+def _gap(theta: np.ndarray, bx: np.ndarray, by: np.ndarray, L: float, d: float, r: float) -> np.ndarray:
+    """Disk-rim to link-rectangle distance, m (< 0: overlap depth), vectorised."""
+    c = np.cos(theta)
+    s = np.sin(theta)
+    sb = bx * c + by * s
+    wb = -bx * s + by * c
+    hd = 0.5 * d
+    dx = np.maximum.reduce([np.zeros_like(sb), sb - L, -sb])
+    dw = np.maximum.reduce([np.zeros_like(wb), wb - hd, -hd - wb])
+    outside = np.hypot(dx, dw) - r
+    inside = -np.minimum.reduce([L - sb, sb, hd - wb, wb + hd]) - r
+    return np.where((dx == 0.0) & (dw == 0.0), inside, outside)
+
+
+def _last_in_reach(x0: float, y0: float, vx: float, vy: float, g: float, reach: float) -> float:
+    """Largest s >= 0 with |p(s)| = reach, p(s) = p0 + v s - g s^2 / 2 y-hat (0 if none)."""
+    h = 0.5 * g
+    coeffs = [h * h, -2.0 * vy * h, vx * vx + vy * vy - 2.0 * y0 * h, 2.0 * (x0 * vx + y0 * vy)]
+    coeffs.append(x0 * x0 + y0 * y0 - reach * reach)
+    roots = np.roots(np.trim_zeros(np.array(coeffs), "f"))
+    real = [z.real for z in roots if abs(z.imag) <= 1e-9 * max(1.0, abs(z))]
+    pos = [s for s in real if s > 0.0]
+    return max(pos) if pos else 0.0
+
+
+def _recontact(
+    t_rel: float,
+    theta: float,
+    dtheta: float,
+    ball: tuple[float, float, float, float],
+    tau: Callable[[float], float],
+    P: np.ndarray,
+    params: RobotParams,
+    plane: str,
+    tol: float,
+    rtol: float,
+    atol: float,
+    method: str,
+) -> tuple[bool, float | None, float]:
+    """(re-contact?, its time s or None, smallest gap m after separation)."""
+    bx, by, bvx, bvy = ball
+    g = params.gravity(plane)
+    L, d, r = params.L, params.d, params.r
+    reach = math.hypot(L, 0.5 * d) + r
+    s_last = _last_in_reach(bx, by, bvx, bvy, g, reach)
+    t_stop = min(params.t_end, t_rel + s_last * (1.0 + 1e-9) + 1e-12)
+    if t_stop <= t_rel:
+        return False, None, math.inf
+    seg = integrate_mode_reference(
+        Mode.FLIGHT, t_rel, [theta, 0.0, dtheta, 0.0], t_stop, tau, P, rtol=max(rtol, 1e-12),
+        atol=atol, method=method,
+    )  # fmt: skip
+    sol = seg.solution
+    # sample spacing from the fastest relative motion over the solver's points
+    ts_solver = np.linspace(t_rel, t_stop, 64)
+    w_max = float(np.max(np.abs(sol(ts_solver)[2])))
+    v_max = math.hypot(bvx, bvy) + g * (t_stop - t_rel)
+    speed = 1.5 * (w_max * reach + v_max) + 1e-9
+    n = int(min(2_000_000, max(16, math.ceil((t_stop - t_rel) * speed / RECONTACT_DS))))
+    ts = np.linspace(t_rel, t_stop, n + 1)
+
+    def gap_at(t):
+        s = t - t_rel
+        th = sol(t)[0]
+        return _gap(th, bx + bvx * s, by + bvy * s - 0.5 * g * s * s, L, d, r)
+
+    gaps = gap_at(ts)
+    sep = np.nonzero(gaps > tol)[0]
+    if sep.size == 0:
+        return False, None, math.inf
+    k0 = int(sep[0])
+    after = gaps[k0:]
+    first = np.nonzero(after < -tol)[0]
+    if first.size:
+        # the disk flies on through the link after a hit: look only at the first
+        # penetration, up to where the gap comes back above -tol
+        back = np.nonzero(after[first[0] :] >= -tol)[0]
+        after = after[: first[0] + (int(back[0]) if back.size else after.size - first[0])]
+
+    def gap1(t):
+        return float(gap_at(np.array([t]))[0])
+
+    # deepest approach after separation, refined between the neighbouring samples
+    k = k0 + int(np.argmin(after))
+    lo, hi = ts[max(k - 1, k0)], ts[min(k + 1, n)]
+    gmin, t_min = float(after.min()), float(ts[k])
+    if hi > lo:
+        res = minimize_scalar(gap1, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
+        if res.fun < gmin:
+            gmin, t_min = float(res.fun), float(res.x)
+    hit = np.nonzero(after < -tol)[0]
+    if hit.size:
+        j = k0 + int(hit[0])
+        t_hit = brentq(lambda t: gap1(t) + tol, ts[j - 1], ts[j], xtol=1e-15)
+        return True, float(t_hit), gmin
+    if gmin < -tol:  # the refined minimum dips below -tol between two samples
+        t_hit = brentq(lambda t: gap1(t) + tol, float(ts[max(k - 1, k0)]), t_min, xtol=1e-15)
+        return True, float(t_hit), gmin
+    return False, None, gmin
+
+
+# ---------------------------------------------------------------------------
+# a throw
+# ---------------------------------------------------------------------------
+@dataclass
+class ReferenceResult(ThrowResult):
+    """A :class:`~pitchbot.simulate.ThrowResult` with the reference's extra detail.
+
+    Attributes
+    ----------
+    segments : list of ReferenceSegment
+        One per entry of ``modes`` (dense output of each).
+    min_gap : float, m
+        Smallest link-disk gap after the disk first separated by more than
+        ``recontact_tol``: over the whole checked window, or, after a re-contact, the
+        depth of its first penetration (inf if never separated or not checked).
+    """
+
+    segments: list[ReferenceSegment] = field(default_factory=list, repr=False)
+    min_gap: float = math.inf
+
+
+def _peak_friction(segments: list[ReferenceSegment], tau, P, floor: float = FRICTION_FLOOR) -> float:
+    fmax = 0.0
+    peak = 0.0
+    for seg in segments:
+        if seg.solution is None:
+            continue  # left at once on entry: no contact to hold (as the engine)
+        else:
+            ts = np.linspace(seg.t0, seg.t1, FRICTION_SAMPLES + 1)
+            ys = seg.solution(ts)
+            ys[:, 0] = seg.y0
+            ys[:, -1] = seg.y1
+        for j in range(ts.size):
+            fn, ft, _ = _forces(seg.mode, float(ts[j]), ys[:, j], tau, P)
+            if fn > fmax:
+                fmax = fn
+            if fn > 0.0 and fn >= floor * fmax:
+                peak = max(peak, abs(ft) / fn)
+    return peak
+
+
+def simulate_reference(
+    weights: Sequence[float] | np.ndarray,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    rtol: float = 1e-11,
+    atol: float = 1e-13,
+    *,
+    method: str = "DOP853",
+    max_step: float = 0.02,
+    recontact: bool = True,
+    recontact_tol: float = 1e-6,
+    work: bool = False,
+) -> ReferenceResult:
+    """Simulate one throw with scipy's ``solve_ivp`` (slow, for checking the fast engine).
+
+    Parameters
+    ----------
+    weights : (n_weights,) float
+        RBF weights W.
+    params : RobotParams, optional
+        Robot (default: the built-in robot).
+    plane : {"horizontal", "vertical"}
+    rtol, atol : float
+        ``solve_ivp`` tolerances (atol in state units: rad, m, rad/s, m/s).
+    method : {"DOP853", "Radau"}
+    max_step : float, s
+        Largest step.
+    recontact : bool
+        Run the post-release re-contact check.
+    recontact_tol : float, m
+        Penetration that counts as re-contact.
+    work : bool
+        Integrate the motor's work as a fifth state (segments' y[4], J).
+
+    Returns
+    -------
+    ReferenceResult
+        Same fields as :func:`pitchbot.simulate` (no trajectory), plus the
+        dense output of every mode segment.
+    """
+    params = params or RobotParams()
+    check_plane(plane)
+    w = check_weights(weights, params.n_weights)
+    if w.ndim != 1:
+        raise ParameterError(f"simulate_reference takes one weight vector, got shape {w.shape}; allowed: 1-D")
+    P = as_array(params, plane)
+    tau = reference_torque(w, params, plane)
+    t_end = params.t_end
+    y = np.array([params.theta0, params.l0, 0.0, 0.0] + ([0.0] if work else []))
+    t = 0.0
+    mode = Mode.STOPPER
+    modes: list[tuple[Mode, float]] = [(mode, 0.0)]
+    segments: list[ReferenceSegment] = []
+    status = Status.NO_RELEASE
+    released = False
+    while True:
+        seg = integrate_mode_reference(mode, t, y, t_end, tau, P, rtol, atol, method, max_step, work)
+        segments.append(seg)
+        t = seg.t1
+        y = seg.y1.copy()
+        if seg.event == -1:
+            status = Status.NO_RELEASE
+            break
+        if seg.event == 0:
+            released = True
+            status = RELEASE_STATUS_OF_MODE[mode]
+            break
+        if mode == Mode.STOPPER:
+            new_mode = Mode.FINGER_LINK
+            y[1] = params.l0
+            y[3] = 0.0
+        elif mode == Mode.FINGER_LINK:
+            if seg.event == 1:
+                new_mode = Mode.FINGERTIP
+                dl = y[3]
+                y[1] = HALF_PI
+                y[3] = -dl / params.r
+            else:
+                new_mode = Mode.STOPPER
+                p = joint_momentum(Mode.FINGER_LINK, y[1], y[2], y[3], P)
+                m11s, _, _ = finger_link.mass_matrix(params.l0, P)
+                y[2] = p / m11s
+                y[1] = params.l0
+                y[3] = 0.0
+        else:
+            status = Status.WRAPPED if seg.event == 1 else Status.ROLLED_BACK
+            break
+        if len(modes) >= MAX_SEGMENTS:
+            status = Status.CHATTER
+            break
+        mode = new_mode
+        modes.append((mode, t))
+    release = None
+    hit, t_hit, min_gap = False, None, math.inf
+    if released:
+        if mode == Mode.STOPPER:
+            bx, by, bvx, bvy, spin = stopper.ball_state(y[0], y[2], P)
+        elif mode == Mode.FINGER_LINK:
+            bx, by, bvx, bvy, spin = finger_link.ball_state(y[0], y[1], y[2], y[3], P)
+        else:
+            bx, by, bvx, bvy, spin = fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+        v, d, om = release_values(np.float64(bvx), np.float64(bvy), np.float64(spin))
+        release = Release(
+            t=float(t), v=float(v), direction_deg=float(d), omega_deg_s=float(om),
+            position=(float(bx), float(by)), velocity=(float(bvx), float(bvy)), mode=mode,
+            link_angle=float(y[0]), link_rate=float(y[2]),
+        )  # fmt: skip
+        if recontact:
+            hit, t_hit, min_gap = _recontact(
+                t, float(y[0]), float(y[2]), (bx, by, bvx, bvy), tau, P, params, plane,
+                recontact_tol, rtol, atol, method,
+            )  # fmt: skip
+    peak = _peak_friction(segments, tau, P)
+    return ReferenceResult(
+        weights=np.array(w, dtype=float),
+        plane=plane,
+        status=status,
+        modes=modes,
+        release=release,
+        peak_friction_ratio=float(peak),
+        slip=bool(peak > params.mu),
+        recontact=bool(hit),
+        recontact_time=t_hit,
+        end_time=float(t),
+        params=params,
+        segments=segments,
+        min_gap=float(min_gap),
+    )
+
+
+# ---------------------------------------------------------------------------
+# many throws
+# ---------------------------------------------------------------------------
+def _summary_row(args) -> dict:
+    w, params, plane, kw = args
+    res = simulate_reference(w, params, plane, **kw)
+    rel = res.release
+    nan = math.nan
+    return {
+        "status": int(res.status),
+        "modes": [int(m) for m, _ in res.modes],
+        "mode_times": [t for _, t in res.modes],
+        "t_release": res.end_time,
+        "v": rel.v if rel else nan,
+        "direction_deg": rel.direction_deg if rel else nan,
+        "omega_deg_s": rel.omega_deg_s if rel else nan,
+        "x": rel.position[0] if rel else nan,
+        "y": rel.position[1] if rel else nan,
+        "recontact": res.recontact,
+        "min_gap": res.min_gap,
+        "peak_friction_ratio": res.peak_friction_ratio,
+    }
+
+
+def reference_batch(
+    weights: np.ndarray,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    processes: int = 1,
+    **kwargs,
+) -> dict[str, np.ndarray]:
+    """Run :func:`simulate_reference` over the rows of ``weights``, in worker processes.
+
+    Parameters
+    ----------
+    weights : (N, n_weights) float
+    params, plane : as in :func:`simulate_reference`
+    processes : int
+        Worker processes (1: run in this process).
+    **kwargs
+        Passed to :func:`simulate_reference`.
+
+    Returns
+    -------
+    dict of arrays
+        ``status`` (N,) int, ``modes`` (N, MAX_SEGMENTS) int (-1 unused),
+        ``mode_times`` (N, MAX_SEGMENTS) s, ``t_release`` s, ``v`` m/s,
+        ``direction_deg`` deg, ``omega_deg_s`` deg/s clockwise, ``x``, ``y`` m,
+        ``recontact`` bool, ``min_gap`` m, ``peak_friction_ratio``.
+    """
+    params = params or RobotParams()
+    check_plane(plane)
+    W = np.atleast_2d(check_weights(np.atleast_2d(weights), params.n_weights))
+    if int(processes) < 1:
+        raise ParameterError(f"processes = {processes!r}; allowed: an integer >= 1")
+    jobs = [(W[i], params, plane, kwargs) for i in range(W.shape[0])]
+    if processes == 1 or len(jobs) <= 1:
+        rows = [_summary_row(j) for j in jobs]
+    else:
+        import multiprocessing as mp
+
+        ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context()
+        with ctx.Pool(int(processes)) as pool:
+            rows = pool.map(_summary_row, jobs, chunksize=max(1, len(jobs) // (8 * int(processes))))
+    n = len(rows)
+    out: dict[str, np.ndarray] = {}
+    for key in ("status",):
+        out[key] = np.array([r[key] for r in rows], dtype=np.int64)
+    for key in ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "min_gap", "peak_friction_ratio"):
+        out[key] = np.array([r[key] for r in rows], dtype=float)
+    out["recontact"] = np.array([r["recontact"] for r in rows], dtype=bool)
+    modes = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
+    times = np.zeros((n, MAX_SEGMENTS))
+    for i, r in enumerate(rows):
+        modes[i, : len(r["modes"])] = r["modes"]
+        times[i, : len(r["mode_times"])] = r["mode_times"]
+    out["modes"] = modes
+    out["mode_times"] = times
+    return out

@@ -1,0 +1,140 @@
+"""The fast engine against the slow scipy reference (pitchbot.engine.reference).
+
+Both walk the same hybrid table with independent integrators and root
+finders; they must agree on status and mode sequence, and on the release
+values to the issue's accuracy.  The 1,000-throws-a-plane comparison takes
+about 40-100 s on 2 cores (marked slow); a 40-throw version runs always.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pitchbot
+from pitchbot import RobotParams, Status
+from pitchbot.engine.reference import reference_batch, reference_torque, simulate_reference
+from pitchbot.torque import torque_profile
+
+TOL_V = 1e-7  # m/s
+TOL_DIR = 1e-6  # deg
+TOL_OMEGA = 1e-5  # deg/s
+TOL_T = 1e-8  # s
+RECONTACT_TOL = 1e-6  # m, the engine's default
+GRAZE_BAND = 1e-5  # m: re-contact flags may differ only for penetrations this close to the tolerance
+
+
+def paper_weights(n: int, seed: int) -> np.ndarray:
+    """n random weight vectors from the paper's ranges (w1 in [0,1], w2..w4 in [-1,1])."""
+    rng = np.random.default_rng(seed)
+    W = rng.uniform(-1.0, 1.0, (n, 4))
+    W[:, 0] = rng.uniform(0.0, 1.0, n)
+    return W
+
+
+def compare(W: np.ndarray, plane: str, processes: int) -> dict[str, float]:
+    """Run both engines on W and assert agreement; returns the largest errors."""
+    ref = reference_batch(W, plane=plane, processes=processes)
+    fast = pitchbot.simulate_batch(W, plane=plane)
+    bad = np.nonzero(ref["status"] != fast.status)[0]
+    assert bad.size == 0, (
+        f"status differs for rows {bad[:10]}: ref {ref['status'][bad[:10]]}, fast {fast.status[bad[:10]]}"
+    )
+    n_ref = (ref["modes"] >= 0).sum(axis=1)
+    assert np.array_equal(n_ref, fast.n_modes)
+    assert np.array_equal(ref["modes"], fast.modes.astype(np.int64))
+    mask = ref["modes"] >= 0
+    err_tmodes = float(np.max(np.abs(ref["mode_times"] - fast.mode_times)[mask]))
+    rel = fast.released
+    ddir = (ref["direction_deg"] - fast.direction_deg + 180.0) % 360.0 - 180.0
+    assert np.array_equal(rel, np.isfinite(ref["v"]))
+    errs = {
+        "v": float(np.max(np.abs(ref["v"] - fast.v)[rel], initial=0.0)),
+        "direction_deg": float(np.max(np.abs(ddir)[rel], initial=0.0)),
+        "omega_deg_s": float(np.max(np.abs(ref["omega_deg_s"] - fast.omega_deg_s)[rel], initial=0.0)),
+        "t_release": float(np.max(np.abs(ref["t_release"] - fast.t_release))),
+        "mode_times": err_tmodes,
+        "position": float(np.max(np.hypot(ref["x"] - fast.x, ref["y"] - fast.y)[rel], initial=0.0)),
+    }
+    counts = np.bincount(fast.status, minlength=8)
+    print(f"\n{plane}: {len(W)} throws, statuses {counts}, largest errors {errs}")
+    assert errs["v"] <= TOL_V
+    assert errs["direction_deg"] <= TOL_DIR
+    assert errs["omega_deg_s"] <= TOL_OMEGA
+    assert errs["t_release"] <= TOL_T
+    assert errs["mode_times"] <= TOL_T
+    assert errs["position"] <= 1e-8
+    # re-contact: the engine samples the gap more coarsely; the flags may differ only for grazes
+    differ = np.nonzero(ref["recontact"] != fast.recontact)[0]
+    graze = np.abs(ref["min_gap"][differ] + RECONTACT_TOL) < GRAZE_BAND
+    assert graze.all(), f"re-contact differs beyond a graze in rows {differ[~graze]}"
+    assert len(differ) <= max(2, len(W) // 100)
+    return errs
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_engine_matches_reference_quick(plane):
+    compare(paper_weights(40, seed=11), plane, processes=1)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_engine_matches_reference_1000(plane):
+    compare(paper_weights(1000, seed=2024), plane, processes=2)
+
+
+def test_base_throw_matches_reference_and_paper_calibration():
+    w = [0.451, 0.364, 0.628, 0.170]
+    r = simulate_reference(w)
+    f = pitchbot.simulate(w)
+    assert r.status == f.status == Status.RELEASED_FINGERTIP
+    assert [m for m, _ in r.modes] == [m for m, _ in f.modes]
+    assert abs(r.release.v - f.release.v) < TOL_V
+    assert abs(r.release.direction_deg - f.release.direction_deg) < TOL_DIR
+    assert abs(r.release.omega_deg_s - f.release.omega_deg_s) < TOL_OMEGA
+    assert abs(r.release.link_angle - f.release.link_angle) < 1e-8
+    assert r.release.v == pytest.approx(1.239, abs=1e-3)
+    assert r.release.direction_deg == pytest.approx(195.28, abs=1e-2)
+    assert r.release.omega_deg_s == pytest.approx(874.8, abs=0.1)
+
+
+def test_radau_agrees_with_dop853():
+    w = [0.451, 0.364, 0.628, 0.170]
+    a = simulate_reference(w, plane="vertical", recontact=False)
+    b = simulate_reference(w, plane="vertical", method="Radau", recontact=False)
+    assert a.status == b.status
+    assert [m for m, _ in a.modes] == [m for m, _ in b.modes]
+    assert abs(a.release.v - b.release.v) < 1e-7
+    assert abs(a.release.t - b.release.t) < 1e-8
+
+
+def test_reference_torque_is_torque_profile():
+    p = RobotParams(rbf_centers=(0.2, 0.5, 0.55), rbf_widths=(0.05, 0.1, 0.07))
+    w = [0.3, -0.7, 0.9]
+    tau = reference_torque(w, p, "vertical")
+    ts = np.linspace(-0.1, 1.1, 121)
+    assert np.allclose([tau(t) for t in ts], torque_profile(w, p, ts, "vertical"), rtol=1e-13, atol=1e-16)
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_batch_rows_are_bit_identical_to_single(plane):
+    W = paper_weights(60, seed=5)
+    b = pitchbot.simulate_batch(W, plane=plane)
+    for i, w in enumerate(W):
+        r = pitchbot.simulate(w, plane=plane)
+        assert int(r.status) == int(b.status[i])
+        assert r.end_time == b.t_release[i]
+        assert [int(m) for m, _ in r.modes] == list(b.modes[i, : b.n_modes[i]])
+        assert [t for _, t in r.modes] == list(b.mode_times[i, : b.n_modes[i]])
+        assert r.peak_friction_ratio == b.peak_friction_ratio[i]
+        assert r.slip == bool(b.slip[i]) and r.recontact == bool(b.recontact[i])
+        if r.release is None:
+            assert np.isnan(b.v[i])
+            continue
+        assert (r.release.v, r.release.direction_deg, r.release.omega_deg_s) == (
+            b.v[i],
+            b.direction_deg[i],
+            b.omega_deg_s[i],
+        )
+        assert r.release.position == (b.x[i], b.y[i])
+        assert r.release.velocity == (b.vx[i], b.vy[i])
