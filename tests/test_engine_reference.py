@@ -138,3 +138,18 @@ def test_batch_rows_are_bit_identical_to_single(plane):
         )
         assert r.release.position == (b.x[i], b.y[i])
         assert r.release.velocity == (b.vx[i], b.vy[i])
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_peak_friction_ratio_matches_reference(plane):
+    """The engine samples the friction ratio inside near-release steps and at the
+    exact floor crossing, so its peak agrees with the reference's fine sampling
+    (2,000 points a segment): median within 2 %, every throw within -40 %/+20 %."""
+    W = paper_weights(40, seed=11)
+    ref = reference_batch(W, plane=plane, processes=2)
+    fast = pitchbot.simulate_batch(W, plane=plane)
+    ok = fast.released & (ref["peak_friction_ratio"] > 0)
+    assert ok.sum() >= 30
+    ratio = fast.peak_friction_ratio[ok] / ref["peak_friction_ratio"][ok]
+    assert abs(np.median(ratio) - 1.0) < 0.02
+    assert ratio.min() > 0.6 and ratio.max() < 1.2

@@ -122,7 +122,10 @@ def default_options(
     friction_floor : float
         The peak friction ratio |f_t| / f_n is taken only where f_n is at
         least this fraction of the throw's running peak normal force (the ratio
-        diverges as f_n falls to zero at release).
+        diverges as f_n falls to zero at release, so every real throw slips in
+        its last instants).  It is sampled at accepted steps, at the interior
+        points of near-release steps, and at the located crossing of the floor,
+        where it is usually largest.
     recontact_tol : float, m
         Penetration of the link into the disk that counts as re-contact.
     recontact : bool
@@ -272,16 +275,16 @@ def _dense_eval(t_old, h, y_old, F, t, out):
 
 
 @njit(cache=True, error_model="numpy")
-def _guard_at(mode, t_old, h, y_old, F, t, which, w, basis, P, ys, dys, g):
+def _guard_at(mode, t_old, h, y_old, F, t, which, offset, w, basis, P, ys, dys, g):
     _dense_eval(t_old, h, y_old, F, t, ys)
     rhs(mode, t, ys, dys, w, basis, P)
     guards(mode, ys, dys, P, g)
-    return g[which]
+    return g[which] - offset
 
 
 @njit(cache=True, error_model="numpy")
-def _locate(mode, t_old, h, y_old, F, a, b, ga, gb, which, w, basis, P, ys, dys, g):
-    """Root of guard `which` on [a, b] with ga >= 0 > gb (Illinois, bisection fallback).
+def _locate(mode, t_old, h, y_old, F, a, b, ga, gb, which, offset, w, basis, P, ys, dys, g):
+    """Root of guard `which` minus `offset` on [a, b], ga >= 0 > gb (Illinois, bisection fallback).
 
     Returns the end of the final bracket on the negative side, so that the
     guard condition holds at the returned time.
@@ -299,7 +302,7 @@ def _locate(mode, t_old, h, y_old, F, a, b, ga, gb, which, w, basis, P, ys, dys,
                 c = 0.5 * (a + b)
         if it % 4 == 3:
             width = b - a
-        gc = _guard_at(mode, t_old, h, y_old, F, c, which, w, basis, P, ys, dys, g)
+        gc = _guard_at(mode, t_old, h, y_old, F, c, which, offset, w, basis, P, ys, dys, g)
         if gc < 0.0:
             b = c
             gb = gc
@@ -423,7 +426,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 for i in range(N_GUARD):
                     if ga[i] >= 0.0 and gb[i] < 0.0:
                         root = _locate(
-                            mode, t, h_eff, y, F, ta, tb, ga[i], gb[i], i,
+                            mode, t, h_eff, y, F, ta, tb, ga[i], gb[i], i, 0.0,
                             w, basis, P, ys, dys, gtmp,
                         )  # fmt: skip
                         if root < t_fire or fired < 0:
@@ -431,6 +434,21 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                             fired = i
                 if fired >= 0:
                     break
+                # the friction ratio grows as the normal force falls: sample it
+                # at the interior points and at the exact crossing of the floor
+                if k <= nsub:
+                    _track_friction(mode, ys, dys, P, floor, fstate)
+                level = floor * fstate[0]
+                if ga[0] >= level > gb[0] and level > 0.0:
+                    tf = _locate(
+                        mode, t, h_eff, y, F, ta, tb, ga[0] - level, gb[0] - level, 0, level,
+                        w, basis, P, ys, dys, gtmp,
+                    )  # fmt: skip
+                    _dense_eval(t, h_eff, y, F, tf, ys)
+                    rhs(mode, tf, ys, dys, w, basis, P)
+                    fn, ft, _ = forces(mode, ys, dys, P)
+                    if fn > 0.0 and abs(ft) / level > fstate[1]:
+                        fstate[1] = abs(ft) / level
                 ta = tb
                 for i in range(N_GUARD):
                     ga[i] = gb[i]
