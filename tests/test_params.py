@@ -135,3 +135,37 @@ def test_check_weights():
         check_weights([1, float("nan"), 3, 4], 4)
     with pytest.raises(ParameterError, match="row 2, w1"):
         check_weights([[1, 2, 3, 4], [float("inf"), 0, 0, 0]], 4)
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [{}, {"rbf_widths": (0.02, 0.05, 0.1, 0.3), "rbf_centers": (0.1, 0.3, 0.35, 0.9), "t_end": 1.3}],
+)
+def test_piecewise_taylor_tables_match_the_gaussians_and_their_integrals(changes):
+    """The tables behind the closed-form link motion: psi, F1 = s sqrt(pi/2) erf(z),
+    F2 = s sqrt(pi/2) (t - c) erf(z) + s^2 exp(-z^2), to 1e-15 absolute."""
+    from pitchbot.torque import POLY_ROWS, combine_poly, poly_eval, rbf_poly_sum
+
+    p = RobotParams().replace(**changes)
+    basis = RBFBasis(p)
+    t = np.linspace(0.0, p.t_end, 4001)
+    for i, (c, s) in enumerate(zip(p.rbf_centers, p.rbf_widths, strict=True)):
+        wi = np.zeros(4)
+        wi[i] = 1.0
+        z = (t - c) / (s * math.sqrt(2))
+        erf = np.array([math.erf(x) for x in z])
+        exact = [
+            np.exp(-z * z),
+            s * math.sqrt(math.pi / 2) * erf,
+            s * math.sqrt(math.pi / 2) * (t - c) * erf + s * s * np.exp(-z * z),
+        ]
+        for kind in range(3):
+            got = np.array([rbf_poly_sum(x, wi, basis.table, kind, basis.n_pieces, basis.inv_h) for x in t])
+            assert np.max(np.abs(got - exact[kind])) < 1e-15
+    # combined tables equal the weighted sum
+    w = np.array([0.3, -0.7, 0.9, 0.2])
+    coef = np.zeros((basis.n_pieces, POLY_ROWS))
+    combine_poly(w, basis.table, 2, basis.n_pieces, 0, coef)
+    for x in t[::97]:
+        direct = rbf_poly_sum(x, w, basis.table, 2, basis.n_pieces, basis.inv_h)
+        assert poly_eval(x, coef, basis.n_pieces, basis.inv_h) == pytest.approx(direct, rel=1e-14, abs=1e-17)

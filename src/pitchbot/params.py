@@ -456,4 +456,7 @@ def as_array(params: RobotParams, plane: str) -> np.ndarray:
     p[c.P_TEND] = params.t_end
     p[c.P_HOLD] = params.hold_torque_value(plane)
     p[c.P_MU] = params.mu
+    from pitchbot.torque import poly_layout
+
+    p[c.P_NPIECES], p[c.P_INV_H] = poly_layout(params)
     return p

@@ -16,7 +16,27 @@ from numba import njit
 
 from pitchbot.params import ParameterError, RobotParams
 
-__all__ = ["RBFBasis", "check_weights", "torque", "torque_profile"]
+__all__ = [
+    "RBFBasis",
+    "check_weights",
+    "poly_layout",
+    "rbf_poly_sum",
+    "combine_poly",
+    "poly_eval",
+    "torque",
+    "torque_profile",
+]
+
+# Piecewise Taylor representation of the basis, used by the compiled engine
+# for the link's closed-form motion after release (where it replaces four
+# erf and four exp calls by one Horner scheme): each Gaussian (and its first
+# and second antiderivative) is expanded about
+# the midpoints of uniform pieces of [0, t_end] no wider than a quarter of the
+# narrowest sigma, to degree POLY_DEGREE; the truncation error is below 1e-15
+# of the Gaussian's peak (checked when the basis is built).
+POLY_DEGREE = 12
+POLY_ROWS = POLY_DEGREE + 1
+POLY_HEADER = 3  # rows 0-2 of the table: centres, 1/(2 sigma^2), recurrence factors
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -51,8 +71,58 @@ def torque(t, w, basis, gain, t_end, hold):
     return tau + hold
 
 
+def poly_layout(params: RobotParams) -> tuple[int, float]:
+    """(number of pieces, 1 / piece width in 1/s) of the engine's basis expansion."""
+    sig_min = min(params.rbf_widths)
+    n = max(16, math.ceil(params.t_end / (0.25 * sig_min)))
+    return n, n / params.t_end
+
+
+def _taylor_tables(center: float, sigma: float, mids: np.ndarray) -> np.ndarray:
+    """Taylor coefficients about ``mids`` of the Gaussian and two antiderivatives.
+
+    Returns an array (3, len(mids), POLY_ROWS): kind 0 the Gaussian
+    psi(t) = exp(-(t - c)^2 / (2 sigma^2)), kind 1 F1 = sigma sqrt(pi/2) erf(z),
+    kind 2 F2 = sigma sqrt(pi/2) (t - c) erf(z) + sigma^2 exp(-z^2) with
+    z = (t - c) / (sigma sqrt 2).  psi^(m) / m! = psi (-1)^m g_m with
+    g_m = He_m(x) / (m! sigma^m), x = (t - c) / sigma, from the Hermite recurrence
+    g_{m+1} = (x g_m / sigma - g_{m-1} / sigma^2) / (m + 1).
+    """
+    from scipy.special import erf
+
+    x = (mids - center) / sigma
+    psi = np.exp(-0.5 * x * x)
+    n_ext = POLY_ROWS + 1
+    g = np.zeros((n_ext, mids.size))
+    g[0] = 1.0
+    g[1] = x / sigma
+    for m in range(1, n_ext - 1):
+        g[m + 1] = (x * g[m] / sigma - g[m - 1] / sigma**2) / (m + 1)
+    a = psi * g * ((-1.0) ** np.arange(n_ext))[:, None]  # a[m] = psi^(m)(mid) / m!
+    z = (mids - center) / (sigma * math.sqrt(2.0))
+    f1 = sigma * math.sqrt(math.pi / 2) * erf(z)
+    f2 = sigma * math.sqrt(math.pi / 2) * (mids - center) * erf(z) + sigma**2 * np.exp(-z * z)
+    out = np.zeros((3, mids.size, POLY_ROWS))
+    out[0] = a[:POLY_ROWS].T
+    out[1, :, 0] = f1
+    out[2, :, 0] = f2
+    out[2, :, 1] = f1
+    for m in range(1, POLY_ROWS):
+        out[1, :, m] = a[m - 1] / m
+    for m in range(2, POLY_ROWS):
+        out[2, :, m] = a[m - 2] / (m * (m - 1))
+    return out
+
+
 class RBFBasis:
     """The Gaussian basis of a torque command, as arrays for the engine.
+
+    ``table`` rows 0-2 hold the centres, 1 / (2 sigma^2) and the recurrence
+    factors of :func:`torque`; the rows after them hold the piecewise Taylor
+    expansion read by :func:`rbf_poly_sum` and :func:`combine_poly`: row
+    ``3 + (kind * n_pieces + j) * POLY_ROWS + m``, column i, is coefficient m
+    of basis function i on piece j (kind 0 the Gaussian, 1 and 2 its first and
+    second antiderivative).
 
     Parameters
     ----------
@@ -75,7 +145,8 @@ class RBFBasis:
             and np.allclose(spacing, spacing[0], rtol=1e-12, atol=0.0)
             and spacing[0] != 0.0
         )
-        table = np.zeros((3, n))
+        self.n_pieces, self.inv_h = poly_layout(params)
+        table = np.zeros((POLY_HEADER + 3 * self.n_pieces * POLY_ROWS, n))
         table[0] = self.centers
         table[1] = self.inv2s2
         if self.uniform:
@@ -85,11 +156,71 @@ class RBFBasis:
             i = np.arange(1, n)
             table[2, 1:] = np.exp(-k * delta**2 * (2 * i - 1))
             table[2, 0] = 1.0
+        mids = (np.arange(self.n_pieces) + 0.5) / self.inv_h
+        for i in range(n):
+            coef = _taylor_tables(self.centers[i], widths[i], mids)
+            table[POLY_HEADER:, i] = coef.reshape(-1)
         self.table = table
 
     @property
     def size(self) -> int:
         return int(self.centers.size)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rbf_poly_sum(t, w, basis, kind, n_pieces, inv_h):
+    """sum_i w_i f_i(t) from the piecewise Taylor tables (compiled).
+
+    kind 0: f_i = psi_i (the Gaussians); 1, 2: their first and second
+    antiderivatives (see :class:`RBFBasis`).  Valid for 0 <= t <= t_end.
+    """
+    j = int(t * inv_h)
+    if j < 0:
+        j = 0
+    elif j >= n_pieces:
+        j = n_pieces - 1
+    s = t - (j + 0.5) / inv_h
+    base = POLY_HEADER + (kind * n_pieces + j) * POLY_ROWS
+    n = w.shape[0]
+    acc = 0.0
+    for m in range(POLY_ROWS - 1, -1, -1):
+        c = 0.0
+        for i in range(n):
+            c += w[i] * basis[base + m, i]
+        acc = acc * s + c
+    return acc
+
+
+@njit(cache=True, error_model="numpy")
+def combine_poly(w, basis, kind, n_pieces, first, out):
+    """Weighted sum of the kind-``kind`` tables over pieces ``first..n_pieces-1``.
+
+    ``out[j, m]`` becomes sum_i w_i * coefficient m of f_i on piece j, so that
+    :func:`poly_eval` evaluates sum_i w_i f_i(t) with one Horner scheme.
+    """
+    n = w.shape[0]
+    for j in range(first, n_pieces):
+        base = POLY_HEADER + (kind * n_pieces + j) * POLY_ROWS
+        for m in range(POLY_ROWS):
+            c = 0.0
+            for i in range(n):
+                c += w[i] * basis[base + m, i]
+            out[j, m] = c
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def poly_eval(t, coef, n_pieces, inv_h):
+    """Evaluate a combined piecewise table (from :func:`combine_poly`) at t (compiled)."""
+    j = int(t * inv_h)
+    if j < 0:
+        j = 0
+    elif j >= n_pieces:
+        j = n_pieces - 1
+    s = t - (j + 0.5) / inv_h
+    acc = coef[j, POLY_ROWS - 1]
+    for m in range(POLY_ROWS - 2, -1, -1):
+        acc = acc * s + coef[j, m]
+    return acc
 
 
 def check_weights(weights: Sequence[float] | np.ndarray, n_weights: int) -> np.ndarray:

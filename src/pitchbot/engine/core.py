@@ -35,16 +35,18 @@ from pitchbot.models.common import (
     P_GAIN,
     P_HOLD,
     P_I1,
+    P_INV_H,
     P_L,
     P_L0,
     P_M1,
+    P_NPIECES,
     P_R,
     P_RG1,
     P_TEND,
     P_THETA0,
     STOPPER,
 )
-from pitchbot.torque import torque
+from pitchbot.torque import POLY_ROWS, combine_poly, poly_eval, torque
 
 # ---- outcome codes (mirror pitchbot.hybrid.Status) -------------------------
 ST_REL_STOPPER = 0
@@ -98,8 +100,6 @@ MAX_FACTOR = 10.0
 ERR_EXP = -1.0 / 8.0
 HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
-SQRT2 = math.sqrt(2.0)
-SQRT_HALF_PI = math.sqrt(0.5 * math.pi)
 RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
 
 
@@ -513,29 +513,23 @@ def _ball_flight(t, t_rel, x, y, vx, vy, g):
 
 
 @njit(cache=True, error_model="numpy")
-def _free_link_closed_form(t, t_rel, th, dth, w, basis, P, f1r, f2r):
+def _free_link_closed_form(t, t_rel, th, dth, P, c1, c2, f1r, f2r):
     """Link angle and rate at t after release in the horizontal plane, exactly.
 
-    Without gravity the link alone obeys I theta'' = tau(t); integrating each
-    Gaussian twice gives erf terms:  F1(u) = s sqrt(pi/2) erf(z),
-    F2(u) = s sqrt(pi/2) (u - c) erf(z) + s^2 exp(-z^2), z = (u - c) / (s sqrt 2).
+    Without gravity the link alone obeys I theta'' = tau(t); integrating the
+    command twice gives theta(t) = theta_r + dtheta_r (t - t_r)
+    + (gain / I) [F2(t) - F2(t_r) - (t - t_r) F1(t_r)], with F1, F2 the first
+    and second antiderivatives of sum_i w_i psi_i (erf terms), read from the
+    combined piecewise Taylor tables c1, c2 (:func:`pitchbot.torque.combine_poly`).
     f1r, f2r hold F1, F2 at the release time.
     """
-    inertia = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
-    k = P[P_GAIN] / inertia
-    ang = 0.0
-    rate = 0.0
+    k = P[P_GAIN] / (P[P_I1] + P[P_M1] * P[P_RG1] ** 2)
+    n_p = int(P[P_NPIECES])
+    inv_h = P[P_INV_H]
+    f1 = poly_eval(t, c1, n_p, inv_h)
+    f2 = poly_eval(t, c2, n_p, inv_h)
     tau_ = t - t_rel
-    for i in range(w.shape[0]):
-        sig = 1.0 / math.sqrt(2.0 * basis[1, i])
-        c = basis[0, i]
-        z = (t - c) / (sig * SQRT2)
-        ez = math.erf(z)
-        f1 = sig * SQRT_HALF_PI * ez
-        f2 = sig * SQRT_HALF_PI * (t - c) * ez + sig * sig * math.exp(-z * z)
-        ang += w[i] * (f2 - f2r[i] - tau_ * f1r[i])
-        rate += w[i] * (f1 - f1r[i])
-    return th + dth * tau_ + k * ang, dth + k * rate
+    return th + dth * tau_ + k * (f2 - f2r - tau_ * f1r), dth + k * (f1 - f1r)
 
 
 @njit(cache=True, error_model="numpy")
@@ -550,17 +544,16 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     tol = opts[OPT_RECONTACT_TOL]
     reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
     n = w.shape[0]
-    f1r = np.empty(n)
-    f2r = np.empty(n)
-    for i in range(n):
-        sig = 1.0 / math.sqrt(2.0 * basis[1, i])
-        c = basis[0, i]
-        z = (t_rel - c) / (sig * SQRT2)
-        ez = math.erf(z)
-        f1r[i] = sig * SQRT_HALF_PI * ez
-        f2r[i] = sig * SQRT_HALF_PI * (t_rel - c) * ez + sig * sig * math.exp(-z * z)
+    n_p = int(P[P_NPIECES])
+    inv_h = P[P_INV_H]
+    first = min(max(int(t_rel * inv_h), 0), n_p - 1)
+    c1 = np.empty((n_p, POLY_ROWS))
+    c2 = np.empty((n_p, POLY_ROWS))
+    combine_poly(w, basis, 1, n_p, first, c1)
+    combine_poly(w, basis, 2, n_p, first, c2)
+    f1r = poly_eval(t_rel, c1, n_p, inv_h)
+    f2r = poly_eval(t_rel, c2, n_p, inv_h)
     v_ball = math.sqrt(bvx * bvx + bvy * bvy)
-    # largest angular acceleration the command can give the link (each Gaussian <= 1)
     acc_max = 0.0
     for i in range(n):
         acc_max += abs(w[i])
@@ -583,7 +576,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             if gap < min_gap:
                 min_gap = gap
         else:
-            thk, dthk = _free_link_closed_form(t, t_rel, th, dth, w, basis, P, f1r, f2r)
+            thk, dthk = _free_link_closed_form(t, t_rel, th, dth, P, c1, c2, f1r, f2r)
             gap = link_gap(thk, px, py, P)
             if gap > tol:
                 separated = True
@@ -605,7 +598,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
         m = 50
         for k in range(1, m + 1):
             tk = t_rel + (t - t_rel) * k / m
-            ys[0], ys[2] = _free_link_closed_form(tk, t_rel, th, dth, w, basis, P, f1r, f2r)
+            ys[0], ys[2] = _free_link_closed_form(tk, t_rel, th, dth, P, c1, c2, f1r, f2r)
             nrec = _record(rec, nrec, tk, FREE_LINK, ys)
     out[O_MIN_GAP] = min_gap
     out[O_T_RECONTACT] = t_hit

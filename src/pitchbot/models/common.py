@@ -20,7 +20,9 @@ P_G = 11  # gravity in force: 0 in the horizontal plane
 P_TEND = 12
 P_HOLD = 13  # holding torque in force, N m (0 when off or horizontal)
 P_MU = 14
-P_SIZE = 16
+P_NPIECES = 15  # pieces of the torque basis expansion (pitchbot.torque.poly_layout)
+P_INV_H = 16  # 1 / piece width, 1/s
+P_SIZE = 18
 
 # Contact modes (state vector y = [theta, q2, dtheta, dq2])
 STOPPER = 0  # q2 = l0 fixed, dq2 = 0
