@@ -169,3 +169,19 @@ def test_piecewise_taylor_tables_match_the_gaussians_and_their_integrals(changes
     for x in t[::97]:
         direct = rbf_poly_sum(x, w, basis.table, 2, basis.n_pieces, basis.inv_h)
         assert poly_eval(x, coef, basis.n_pieces, basis.inv_h) == pytest.approx(direct, rel=1e-14, abs=1e-17)
+
+
+def test_vertical_plane_defaults_follow_the_plane():
+    from pitchbot.params import VERTICAL_DEFAULTS, default_params
+
+    v = default_params("vertical")
+    assert v.theta0 == 0.0 and v.torque_gain == 0.25 and v.hold_torque is True
+    assert not v.user_set
+    assert default_params("horizontal") == RobotParams()
+    assert load_params(plane="vertical") == v
+    assert load_params(plane="vertical", assignments=["torque_gain=0.3"]).torque_gain == 0.3
+    text = params_to_toml(v, "vertical")
+    assert "our choice for the vertical plane" in text
+    assert set(VERTICAL_DEFAULTS) == {"theta0", "torque_gain", "hold_torque"}
+    with pytest.raises(ParameterError, match="plane 'sideways'"):
+        default_params("sideways")

@@ -25,6 +25,8 @@ import numpy as np
 
 __all__ = [
     "PLANES",
+    "VERTICAL_DEFAULTS",
+    "default_params",
     "ParameterError",
     "RobotParams",
     "PARAM_DOCS",
@@ -295,6 +297,33 @@ class RobotParams:
         return base.replace(**changes)
 
 
+# Vertical-plane defaults (our choice; the paper gives no vertical set-up).  With
+# the horizontal defaults the arm at theta0 = pi/4 cannot throw upward, so in the
+# vertical plane the link starts horizontal with the disk on top (a catapult
+# stroke) and the gain is ten times larger to lift the link against gravity.
+# The measurements behind the choice are in pitchbot.goal.defaults.
+VERTICAL_DEFAULTS: dict[str, Any] = {"theta0": 0.0, "torque_gain": 0.25, "hold_torque": True}
+VERTICAL_SOURCES: dict[str, str] = {
+    "theta0": "our choice for the vertical plane: the link starts horizontal with the disk on top, "
+    "a rest state from which a counter-clockwise stroke throws up and to the left "
+    "(pitchbot.goal.defaults explains the measurements)",
+    "torque_gain": "our choice for the vertical plane: ten times the horizontal gain, to lift the "
+    "link against gravity (pitchbot.goal.defaults)",
+    "hold_torque": "our addition: the motor holds the initial pose against gravity and keeps that "
+    "constant torque on (MODEL.md section 3)",
+}
+
+
+def default_params(plane: str = "horizontal") -> RobotParams:
+    """The built-in robot for a plane: the horizontal defaults, or those with
+    :data:`VERTICAL_DEFAULTS` applied in the vertical plane (not counted as user-set)."""
+    check_plane(plane)
+    base = RobotParams()
+    if plane == "vertical":
+        base = dataclasses.replace(base, **VERTICAL_DEFAULTS)
+    return base
+
+
 def check_plane(plane: str) -> str:
     """Return ``plane`` if it is one of :data:`PLANES`, else raise ParameterError."""
     if plane not in PLANES:
@@ -374,13 +403,15 @@ def load_params(
     config: str | Path | None = None,
     assignments: Iterable[str] = (),
     base: RobotParams | None = None,
+    plane: str | None = None,
 ) -> RobotParams:
     """Parameters from defaults, then a TOML file, then ``NAME=VALUE`` overrides.
 
-    The TOML file holds canonical names at top level, or under a
-    ``[robot]`` table.
+    The defaults are ``base`` if given, else :func:`default_params` of
+    ``plane`` (the horizontal robot when no plane is given).  The TOML file
+    holds canonical names at top level, or under a ``[robot]`` table.
     """
-    params = base or RobotParams()
+    params = base or default_params(plane or "horizontal")
     if config is not None:
         path = Path(config)
         try:
@@ -426,6 +457,13 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
     for name in CANONICAL_NAMES:
         doc = PARAM_DOCS[name]
         source = "set by you" if name in params.user_set else doc.source
+        if (
+            plane == "vertical"
+            and name in VERTICAL_DEFAULTS
+            and name not in params.user_set
+            and getattr(params, name) == VERTICAL_DEFAULTS[name]
+        ):
+            source = VERTICAL_SOURCES[name]
         if name in ("I1", "I2") and getattr(params, name) is None:
             source = doc.source
         lines.append(f"# [{doc.unit}] {source}")

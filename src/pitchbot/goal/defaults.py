@@ -39,11 +39,13 @@ from __future__ import annotations
 
 from typing import Any
 
-from pitchbot.params import RobotParams
+from pitchbot.params import VERTICAL_DEFAULTS, RobotParams, default_params
 
 __all__ = ["VERTICAL_CHANGES", "vertical_defaults", "base_params"]
 
-VERTICAL_CHANGES: dict[str, Any] = {"theta0": 0.0, "torque_gain": 0.25, "hold_torque": True}
+# the values live in pitchbot.params (default_params("vertical")), so that every
+# command in the vertical plane starts from them
+VERTICAL_CHANGES: dict[str, Any] = dict(VERTICAL_DEFAULTS)
 
 BASES = ("vertical", "horizontal")
 
@@ -61,7 +63,7 @@ def vertical_defaults(**changes: Any) -> RobotParams:
     RobotParams
         ``user_set`` holds only the names in ``changes``.
     """
-    base = RobotParams(**VERTICAL_CHANGES)
+    base = default_params("vertical")
     return base.replace(**changes) if changes else base
 
 
