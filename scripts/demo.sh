@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Set everything up in .venv and run the main job on the built-in default robot:
-# simulate the paper's base throw (W = 0.451 0.364 0.628 0.170) and draw it to throw.png.
-# The first run compiles the engine (numba, cached on disk): allow a minute; later runs take seconds.
+# reproduce the paper end to end into report/ (open report/report.html in any browser).
+# Extra arguments go to `pitchbot reproduce`, e.g. `bash scripts/demo.sh --quick --out quick`.
+# The first run compiles the engine (numba, cached on disk): allow a minute more; later runs take
+# one to three minutes (under a minute with --quick).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e .
-.venv/bin/pitchbot simulate --weights 0.451 0.364 0.628 0.170 --plot throw.png
-echo "figure written to $(pwd)/throw.png"
+.venv/bin/pitchbot reproduce "$@"

@@ -1,0 +1,574 @@
+"""The report page: one self-contained ``report.html``.
+
+Every figure is embedded as a base64 PNG (``data:`` URL), the animation as a
+base64 GIF, and the style sheet inline, so the page opens from any folder in any
+browser with no server and no network.  The same figures sit beside it as PNG
+and SVG files (linked under each figure), the tables as CSV.
+
+Equations: the page does not use MathJax or any other script (no internet).
+Each derived equation is drawn with matplotlib's mathtext into an image
+(:func:`pitchbot.report.plots.render_equations`), and the LaTeX source of every
+block is shown below it in a ``<pre>`` (and written to ``derivation/derivation.tex``).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["write_html"]
+
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;margin:0;color:#1d2327;
+background:#fafafa;line-height:1.45}
+main{max-width:1180px;margin:0 auto;padding:1.2em 2em 4em}
+h1{font-size:1.7em;margin:.4em 0 .2em}h2{border-bottom:2px solid #d0d7de;padding-bottom:.2em;margin-top:2.2em}
+h3{margin-top:1.6em}
+nav{background:#fff;border:1px solid #d0d7de;border-radius:6px;padding:.5em 1em;margin:1em 0}
+nav{display:flex;flex-wrap:wrap;gap:.2em 1.1em}nav a{white-space:nowrap}
+.scroll{overflow-x:auto;max-width:100%}table.wide td{white-space:nowrap}
+table{border-collapse:collapse;margin:.6em 0 1em;font-size:.88em;background:#fff}
+th,td{border:1px solid #d0d7de;padding:.25em .55em;text-align:left;vertical-align:top}
+th{background:#eef1f4}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+tr.bad td{background:#fff4f4}tr.good td{background:#f3fbf3}
+figure{margin:1em 0;background:#fff;border:1px solid #d0d7de;border-radius:6px;padding:.6em}
+figure img{max-width:100%;height:auto;display:block;margin:0 auto}
+figcaption{font-size:.88em;color:#444;margin-top:.4em}
+pre{background:#f3f4f6;border:1px solid #d0d7de;border-radius:4px;padding:.6em;overflow-x:auto;font-size:.8em}
+details{margin:.5em 0}summary{cursor:pointer;color:#0b5cad}
+.note{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em 1em;margin:1em 0}
+.meta{color:#555;font-size:.9em}.ok{color:#1a7f37;font-weight:600}.no{color:#b42318;font-weight:600}
+.grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(520px,1fr));gap:.8em}
+"""
+
+
+def _e(x: Any) -> str:
+    return html.escape(str(x), quote=True)
+
+
+def _n(x: Any, digits: int = 6) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, int):
+        return f"{x:,}"
+    if isinstance(x, float):
+        if not math.isfinite(x):
+            return "-"
+        return f"{x:.{digits}g}"
+    return _e(x)
+
+
+def _pv(x: Any) -> str:
+    """A parameter value as text (lists joined, inf kept)."""
+    if isinstance(x, list):
+        return ", ".join(_pv(v) for v in x)
+    if isinstance(x, bool):
+        return "true" if x else "false"
+    if isinstance(x, float):
+        return f"{x:.6g}" if math.isfinite(x) else ("inf" if x > 0 else "-inf" if x < 0 else "nan")
+    if x is None:
+        return "-"
+    return _e(x)
+
+
+def _data_url(path: Path) -> str:
+    mime = {"png": "image/png", "gif": "image/gif", "svg": "image/svg+xml"}[path.suffix.lstrip(".").lower()]
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+class _Page:
+    def __init__(self, work: Path) -> None:
+        self.work = work
+        self.parts: list[str] = []
+        self.toc: list[tuple[str, str]] = []
+        self.n_fig = 0
+
+    def add(self, text: str) -> None:
+        self.parts.append(text)
+
+    def h2(self, anchor: str, title: str) -> None:
+        self.toc.append((anchor, title))
+        self.add(f'<h2 id="{anchor}">{_e(title)}</h2>')
+
+    def p(self, text: str) -> None:
+        self.add(f"<p>{text}</p>")
+
+    def figure(
+        self, files: dict[str, str] | None, caption: str, alt: str | None = None, key: str = "png"
+    ) -> None:
+        if not files:
+            self.add(f'<p class="note">figure missing: {_e(caption)}</p>')
+            return
+        self.n_fig += 1
+        src = _data_url(self.work / files[key])
+        links = " ".join(f'<a href="{_e(v)}">{_e(k.upper())}</a>' for k, v in files.items())
+        self.add(
+            f'<figure id="fig-{self.n_fig}"><img src="{src}" alt="{_e(alt or caption)}" '
+            f'data-file="{_e(files[key])}"><figcaption>{caption} '
+            f'<span class="meta">({links})</span></figcaption></figure>'
+        )
+
+    def table(
+        self,
+        header: Sequence[str],
+        rows: Sequence[Sequence[Any]],
+        csv: str | None = None,
+        classes: Sequence[str] | None = None,
+        caption: str | None = None,
+        wide: bool = False,
+    ) -> None:
+        out = ['<div class="scroll">', '<table class="wide">' if wide else "<table>"]
+        if caption:
+            out.append(f"<caption style='text-align:left;font-weight:600'>{caption}</caption>")
+        out.append("<tr>" + "".join(f"<th>{_e(h)}</th>" for h in header) + "</tr>")
+        for i, row in enumerate(rows):
+            cls = f' class="{classes[i]}"' if classes and classes[i] else ""
+            cells = []
+            for x in row:
+                num = isinstance(x, (int, float)) and not isinstance(x, bool)
+                cells.append(
+                    f'<td class="num">{_n(x)}</td>'
+                    if num
+                    else f"<td>{_n(x) if x is None or isinstance(x, bool) else x}</td>"
+                )
+            out.append(f"<tr{cls}>" + "".join(cells) + "</tr>")
+        out.append("</table></div>")
+        if csv:
+            out.append(f'<p class="meta">CSV: <a href="{_e(csv)}">{_e(csv)}</a></p>')
+        self.add("\n".join(out))
+
+    def render(self, title: str, header: str) -> str:
+        nav = "<nav>" + "".join(f'<a href="#{a}">{_e(t)}</a>' for a, t in self.toc) + "</nav>"
+        return (
+            '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+            '<meta name="viewport" content="width=device-width, initial-scale=1">'
+            f'<title>{_e(title)}</title><link rel="icon" href="data:,"><style>{_CSS}</style></head>'
+            f"<body><main>{header}{nav}\n" + "\n".join(self.parts) + "\n</main></body></html>\n"
+        )
+
+
+def _other_cell(o: dict[str, Any] | None) -> str:
+    if not o:
+        return "-"
+    a = o["achieved"]
+    vals = ", ".join("-" if x is None else f"{x:.6g}" for x in a)
+    return f'<span class="{"ok" if o["status"] == "ok" else "no"}">{_e(o["status"])}</span> ({vals})'
+
+
+def _study_rows(throws: list[dict[str, Any]]) -> tuple[list[list[Any]], list[str]]:
+    rows, classes = [], []
+    for t in throws:
+        tv = t["target"]
+        a, e = t["achieved"], t["errors"]
+        rows.append(
+            [
+                _e(t["name"]),
+                *["free" if x is None else x for x in tv],
+                *a,
+                *["-" if x is None else f"{x:+.2e}" for x in e],
+                f'<span class="{"ok" if t["status"] == "ok" else "no"}">{_e(t["status"])}</span>',
+                _e((t["release_mode"] or "-").replace("released-", "")),
+                t["verified"],
+                " ".join(f"{w:.4f}" for w in t["weights"]),
+                t["peak_torque_Nm"],
+                f'<a href="{_e(t["export"]["csv"])}">csv</a> <a href="{_e(t["export"]["json"])}">json</a>',
+                _other_cell(t.get("other")),
+            ]
+        )
+        classes.append("good" if t["status"] == "ok" else "bad")
+    return rows, classes
+
+
+_STUDY_HEAD = [
+    "throw",
+    "target v [m/s]",
+    "target d_b [deg]",
+    "target omega [deg/s]",
+    "v [m/s]",
+    "d_b [deg]",
+    "omega [deg/s]",
+    "err v",
+    "err d_b",
+    "err omega",
+    "status",
+    "released from",
+    "verified",
+    "weights W",
+    "peak torque [N m]",
+    "command (1 kHz)",
+    "other planner: status (v, d_b, omega)",
+]
+
+
+def _method_text(study: dict[str, Any]) -> str:
+    names = {
+        "anneal": f"the paper's simulated annealing ({study['anneal_iterations']} iterations per throw, from "
+        "the nearest atlas throw)",
+        "exact": "the exact solver (bounded Gauss-Newton on the release equations, beyond the paper)",
+    }
+    return (
+        f"{names[study['method']]}; the last column gives the same throw by {names[study['other_method']]}, "
+        "which tells whether a target the first planner missed can be reached at all"
+    )
+
+
+def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str, Any]) -> Path:
+    """Write the report page ``path`` from the stage results (see :mod:`pitchbot.report.stages`).
+
+    Parameters
+    ----------
+    path : Path
+        ``report.html`` inside the working folder (file links are relative to it).
+    cfg : ReportConfig
+    records : dict of stage name -> StageRecord
+    manifest : dict
+        Version, settings, run times (written to ``report.json``).
+
+    Returns
+    -------
+    Path
+    """
+    work = path.parent
+    R = {k: r.result for k, r in records.items()}
+    pg = _Page(work)
+    quick = " (--quick: coarse grid, fewer iterations)" if cfg.quick else ""
+    header = (
+        "<h1>pitchbot: reproducing Mori, Ueda and Ogasawara's 1-DOF pitching robot</h1>"
+        "<p class='meta'>&ldquo;1-DOF Dynamic Pitching Robot that Independently Controls Velocity, Angular "
+        f"Velocity, and Direction of a Ball&rdquo;. Made by <b>pitchbot {_e(manifest['version'])}</b> with "
+        f"<code>{_e(cfg.command)}</code>{_e(quick)}; seed {cfg.seed}; finished {_e(manifest['finished'])}; "
+        f"run time {manifest['run_time_s']:.1f} s"
+        + (" (resumed: some stages were reused)" if manifest.get("resumed") else "")
+        + ".</p>"
+    )
+
+    # ----------------------------------------------------------------- summary
+    cmp = R["comparison"]
+    pg.h2("summary", "Summary: the paper's numbers and ours")
+    pg.p(
+        "Every number the paper's text gives, set against this reproduction on the default robot. "
+        "Where the paper left a value out we say what we chose (<a href='#choices'>below</a>)."
+    )
+    pg.table(
+        ["quantity", "paper", "ours", "unit", "verdict"],
+        [
+            [
+                _e(r["quantity"]),
+                r["paper"] if isinstance(r["paper"], (int, float)) else _e(r["paper"] or "-"),
+                r["ours"]
+                if isinstance(r["ours"], (int, float))
+                else _e(r["ours"] if r["ours"] is not None else "-"),
+                _e(r["unit"]),
+                _e(r["verdict"]),
+            ]
+            for r in cmp["numbers"]
+        ],
+        cmp["tables"]["numbers"],
+    )
+
+    an = R["animation"]
+    rel = an.get("release") or {}
+    pg.h2("animation", "The base throw, animated")
+    pg.add(
+        f'<figure id="animation"><img id="base-throw-animation" src="{_data_url(work / an["gif"])}" '
+        f'alt="animation of the base throw" data-file="{_e(an["gif"])}"><figcaption><b>Animation.</b> '
+        f"The planned base throw W = ({', '.join(f'{w:.4f}' for w in an['weights'])}): the link (dark bar) "
+        "turns about the joint (black dot); the disk rolls along it, its radial line is the spin marker, "
+        "its edge colour is the contact mode (grey stopper, blue finger-link, orange fingertip, green "
+        f"flight); the star marks the release ({_e(rel.get('mode', '-'))}, t = {_n(rel.get('t'), 4)} s, "
+        f"v = {_n(rel.get('v'), 4)} m/s, d_b = {_n(rel.get('direction_deg'), 5)} deg, omega = "
+        f"{_n(rel.get('omega_deg_s'), 5)} deg/s clockwise). {an['frames']} frames at {an['fps']} fps, "
+        f"{an['slow_motion']:.0f}x slow motion. <span class='meta'>(<a href=\"{_e(an['gif'])}\">GIF</a>)"
+        "</span></figcaption></figure>"
+    )
+    pg.figure(
+        an["figure"],
+        "The base throw as in the paper's Figs. 10-14 (a): snapshots every 25 ms, "
+        "torque and contact forces against time with the contact modes shaded.",
+    )
+
+    # ----------------------------------------------------------------- derivation
+    der = R["derivation"]
+    pg.h2("derivation", "Contact models: symbolic derivation and Appendix A")
+    pg.p(
+        "Lagrange's equations of the three contact modes derived with sympy (M: inertia matrix, h: "
+        "velocity terms, G: gravity terms, the disk's position, velocity and spin, the contact forces). "
+        "Equations are drawn with matplotlib's mathtext (no TeX, no network); the LaTeX source of each "
+        f"block is below it and in <a href='{_e(der['files']['tex'])}'>{_e(der['files']['tex'])}</a> "
+        f"(plain text: <a href='{_e(der['files']['txt'])}'>{_e(der['files']['txt'])}</a>)."
+    )
+    for b in der["blocks"]:
+        if b["figure"]:
+            pg.figure(b["figure"], _e(b["title"]), alt="equations: " + b["title"])
+        else:
+            pg.add(
+                f"<h3>{_e(b['title'])}</h3><p class='note'>mathtext could not draw this block; the LaTeX "
+                "source follows.</p>"
+            )
+        pg.add(f"<details><summary>LaTeX source</summary><pre>{_e(b['latex'])}</pre></details>")
+    apx = der["appendix_a"]
+    pg.table(
+        [
+            "model",
+            "d(q_dot^T M q_dot)/dq2",
+            "non-zero (second-order nonholonomic)",
+            "matches the paper's form",
+        ],
+        [
+            [_e(a["model"]), f"<code>{_e(a['expression'])}</code>", a["nonzero"], a["matches_expected"]]
+            for a in apx
+        ],
+        der["tables"]["appendix_a"],
+        caption="Appendix A check",
+    )
+    n_hold = sum(c["holds"] for c in der["checks"])
+    pg.table(
+        ["equation", "holds", "note"],
+        [
+            [
+                _e(c["name"]),
+                f"<span class='{'ok' if c['holds'] else 'no'}'>{'yes' if c['holds'] else 'no'}</span>",
+                _e(c["note"]),
+            ]
+            for c in der["checks"]
+        ],
+        der["tables"]["paper_equation_checks"],
+        caption=f"The paper's printed equations against the derivation "
+        f"({n_hold} of {len(der['checks'])} hold "
+        "as printed; the others are typos or omissions, each with its corrected form)",
+    )
+
+    # ----------------------------------------------------------------- search
+    pg.h2("search", "Global search (Figs. 7 and 20)")
+    for key, fig in (("search-horizontal", "Fig. 7"), ("search-vertical", "Fig. 20")):
+        s = R[key]
+        info = s["info"]
+        c = info["correlations"]
+        rg = info["ranges"]
+        pg.add(f"<h3>{fig}: {_e(s['plane'])} plane</h3>")
+        pg.p(
+            f"Grid <code>{_e(s['grid'])}</code>: {info['n_throws']:,} throws, "
+            f"{info['n_released']:,} released "
+            f"(v {rg['v'][0]:.3f} to {rg['v'][1]:.3f} m/s, d_b {rg['direction_deg'][0]:.1f} to "
+            f"{rg['direction_deg'][1]:.1f} deg, omega "
+            f"{rg['omega_deg_s'][0]:.0f} to {rg['omega_deg_s'][1]:.0f} "
+            f"deg/s). Pearson r: v-d_b {_n(c['v-d'], 3)}, omega-d_b {_n(c['w-d'], 3)}, v-omega "
+            f"{_n(c['v-w'], 3)}. Atlas: <a href='{_e(s['atlas'])}'>{_e(s['atlas'])}</a> (Parquet; "
+            "<code>pitchbot atlas info</code> reads it)."
+        )
+        robot = "the default robot" if s["plane"] == "horizontal" else "the vertical-plane robot"
+        pg.figure(
+            s["figure"],
+            f"{fig}: release states of the global search ({robot}), coloured by the contact "
+            "the disk left from; (b)-(d) the projections.",
+        )
+        pg.add(
+            f"<p class='meta'>summary table: <a href='{_e(s['tables']['summary'])}'>"
+            f"{_e(s['tables']['summary'])}</a></p>"
+        )
+
+    # ----------------------------------------------------------------- two variables
+    two = R["two-variable"]
+    pg.h2("two-variable", "Two variables: throws A-E (Table 2, Figs. 8, 15, 16)")
+    pg.p(
+        f"Velocity and direction set, spin free, planned with {_method_text(two)}. "
+        "Table 2's simulation column: the "
+        "paper's own numbers (simulation, experiment, error) were lost from the extracted text, so only ours "
+        "are shown. Each throw's torque command is exported at 1 kHz (CSV) with its plan (JSON)."
+    )
+    rows, classes = _study_rows(two["throws"])
+    pg.table(_STUDY_HEAD, rows, two["tables"]["table2"], classes, wide=True)
+    pg.figure(
+        two["figure"],
+        "Fig. 8 (throws A-E in the v-d_b plane over the atlas) with Figs. 15 and 16 (disk "
+        "paths of A-C, same velocity, and C-E, same direction).",
+    )
+    pg.add(
+        "<details><summary>Per-throw figures (as the paper's Figs. 10-14: (a) simulation, (c) J against "
+        "iteration, (d) torque)</summary><div class='grid'>"
+    )
+    for name, f in two["throw_figures"].items():
+        pg.figure(f, f"throw {_e(name)}")
+    pg.add("</div></details>")
+
+    # ----------------------------------------------------------------- three variables
+    three = R["three-variable"]
+    pg.h2("three-variable", "Three variables: base point and throws 1-6 (Table 3, Figs. 9, 17-19)")
+    ch = three["changes"]
+    meth = _method_text(three)
+    pg.p(
+        f"Base point ({', '.join(f'{x:g}' for x in three['base'])}) m/s, deg, deg/s; throws 1-6 change one "
+        f"variable by the full widths {ch['v']:g} m/s, {ch['direction_deg']:g} deg (the paper's) and "
+        f"{ch['omega_deg_s']:g} deg/s (ours: the paper's was lost), holding the other two; planned with "
+        f"{meth}. A throw outside tolerance is marked unreachable and shows the nearest throw found."
+    )
+    rows, classes = _study_rows(three["throws"])
+    pg.table(_STUDY_HEAD, rows, three["tables"]["table3"], classes, wide=True)
+    rg = three["ranges"]
+    pg.table(
+        ["variable", "+-delta", "full width", "paper's width", "unit", "next tried", "plans"],
+        [
+            [
+                _e(k),
+                r["half_width"],
+                r["width"],
+                r["paper_width"] if r["paper_width"] is not None else "lost",
+                _e(r["unit"]),
+                f"+-{r['failed_at_half_width']:.4g} fails ({_e(r['failed_side'])} side)",
+                r["n_plans"],
+            ]
+            for k, r in rg.items()
+        ],
+        three["tables"]["ranges"],
+        caption="Independent-control ranges: the widest symmetric change of one variable with the other two "
+        "held within tolerance (exact planner)",
+    )
+    pg.figure(
+        three["figures"]["fig9"],
+        "Fig. 9: the base point and throws 1-6 in the (v, d_b, omega) space; "
+        "squares are targets, dots planned throws (x: unreachable, nearest throw).",
+    )
+    pg.figure(
+        three["figures"]["fig17_19"],
+        "Figs. 17-19 (simulated counterparts of the paper's experiments): "
+        "per variable, the base throw and the two throws that change it; disk paths and torque commands.",
+    )
+    pg.add("<details><summary>Per-throw figures</summary><div class='grid'>")
+    for name, f in three["throw_figures"].items():
+        pg.figure(f, f"throw {_e(name)}")
+    pg.add("</div></details>")
+
+    # ----------------------------------------------------------------- vertical
+    vt = R["vertical-throws"]
+    pg.h2("vertical", "Vertical plane: throws V1 and V2 into a box (Figs. 22-23)")
+    o = vt["options"]
+    pg.p(
+        "The goal planner (pitchbot.goal) screens the vertical atlas for flights that come down into the "
+        f"box, then refines {o['n_seeds']} seeds ({o['anneal_iterations']} annealing steps each and least "
+        f"squares on the landing error, seed {o['seed']}) and picks the {o['pick']} throw that enters; every "
+        "pick is checked again with the reference simulator and a numerical flight."
+    )
+    vrows, vclasses = [], []
+    for t in vt["throws"]:
+        r = t["release"] or {}
+        land = t.get("landing") or {}
+        m = land.get("margins") or {}
+        vrows.append(
+            [
+                _e(t["name"]),
+                f"({t['goal']['x']:g}, {t['goal']['y']:g})",
+                f'<span class="{"ok" if t["status"] == "ok" else "no"}">{_e(t["status"])}</span>',
+                r.get("v"),
+                r.get("direction_deg"),
+                r.get("omega_deg_s"),
+                r.get("t"),
+                land.get("t_flight"),
+                m.get("left"),
+                m.get("right"),
+                t["n_solutions"],
+                " ".join(f"{w:.4f}" for w in (t["weights"] or [])),
+                " ".join(f'<a href="{_e(v)}">{_e(k)}</a>' for k, v in t["export"].items()) or "-",
+            ]
+        )
+        vclasses.append("good" if t["status"] == "ok" else "bad")
+    pg.table(
+        [
+            "throw",
+            "box opening (x, y) [m]",
+            "status",
+            "v [m/s]",
+            "d_b [deg]",
+            "omega [deg/s]",
+            "release [s]",
+            "flight [s]",
+            "rim margin left [m]",
+            "right [m]",
+            "solutions",
+            "weights W",
+            "command (1 kHz)",
+        ],
+        vrows,
+        vt["tables"]["throws"],
+        vclasses,
+        wide=True,
+    )
+    for t in vt["throws"]:
+        pg.figure(
+            vt["figures"][t["name"]], f"Fig. {t['figure_number']}: throw {_e(t['name'])}: {_e(t['message'])}"
+        )
+    pg.table(
+        ["rim level y [m]", "throws coming down through it", "x min [m]", "x max [m]"],
+        [[r["y"], r["n"], r["x_min"], r["x_max"]] for r in vt["region"]],
+        vt["tables"]["region"],
+        caption="Reachable region of the vertical robot (valid throws of the atlas, outside the swing)",
+    )
+
+    # ----------------------------------------------------------------- parameters and choices
+    pg.h2("choices", "What the paper left out, and what we chose")
+    pg.table(
+        ["what", "paper", "our choice"],
+        [[_e(r["what"]), _e(r["paper"]), _e(r["ours"])] for r in cmp["choices"]],
+        cmp["tables"]["choices"],
+    )
+    pg.table(
+        ["name", "unit", "horizontal", "vertical", "in the paper", "source"],
+        [
+            [
+                _e(r["name"]),
+                _e(r["unit"]),
+                _pv(r["horizontal"]),
+                _pv(r["vertical"]),
+                r["in_paper"],
+                _e(r["source"]),
+            ]
+            for r in cmp["parameters"]
+        ],
+        cmp["tables"]["parameters"],
+        caption="Robot parameters (SI units)",
+    )
+
+    # ----------------------------------------------------------------- how it was made
+    pg.h2("made", "How this report was made")
+    env = manifest["environment"]
+    pg.p(
+        f"pitchbot {_e(manifest['version'])}; command <code>{_e(cfg.command)}</code>; seed {cfg.seed} (the "
+        "annealing of throw i uses seed + i; the vertical planner and the subset of points drawn in Fig. 7 "
+        "use "
+        f"the seed); settings digest <code>{_e(manifest['digest'])}</code>. "
+        f"Python {_e(env['python'])}, numpy "
+        f"{_e(env['numpy'])}, scipy {_e(env['scipy'])}, numba {_e(env['numba'])}, matplotlib "
+        f"{_e(env['matplotlib'])}, {_e(env['cpus'])} CPUs, {_e(env['platform'])}. Started "
+        f"{_e(manifest['started'])}, finished {_e(manifest['finished'])}."
+    )
+    pg.p(
+        "Running the same command again with the same seed gives the same numbers: every number of this page "
+        "is in <a href='numbers.json'>numbers.json</a>, which holds no run times or dates; "
+        "<a href='report.json'>report.json</a> adds them. The parameters in force are in "
+        "<a href='params/horizontal.toml'>params/horizontal.toml</a> and "
+        "<a href='params/vertical.toml'>params/vertical.toml</a> (valid <code>--config</code> files)."
+    )
+    if manifest.get("sources"):
+        pg.p("Parameter sources given: " + _e(manifest["sources"]))
+    titles = {k: r.title for k, r in records.items()}
+    pg.table(
+        ["stage", "run time [s]", "this run"],
+        [
+            [_e(titles[k]), round(float(t), 2), "reused" if manifest["stage_reused"][k] else "ran"]
+            for k, t in manifest["stage_time_s"].items()
+        ],
+        caption=f"Stage run times "
+        f"(total this run {manifest['run_time_s']:.1f} s; timings on a shared machine are "
+        "noisy)",
+    )
+    return _write(path, pg.render("pitchbot reproduce: report", header))
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path

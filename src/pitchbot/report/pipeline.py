@@ -1,0 +1,439 @@
+"""The staged, resumable pipeline behind ``pitchbot reproduce``.
+
+How a run works
+---------------
+1. The settings (:class:`ReportConfig`) are turned into a *key* (robot
+   parameters of both planes, quick or not, seed, method, iterations, pitchbot
+   version) and its SHA-256 digest.
+2. Everything is written into a working folder ``DIR.partial`` beside the
+   report folder ``DIR``.  Each stage (:data:`pitchbot.report.stages.STAGES`)
+   writes its files there and then, atomically, its marker
+   ``DIR.partial/.stages/<stage>.json``: the key digest, the stage's numbers
+   (plain JSON) and its run time.
+3. A rerun with the same settings finds the markers and reuses the finished
+   stages (their numbers are read back from the markers), so an interrupted
+   run (Ctrl-C, a crash, a kill) finishes where it stopped; a stage that was
+   cut short has no marker and runs again.  The global search inside a stage
+   resumes by itself (:func:`pitchbot.search.run_search`).  A working folder
+   left by a run with *other* settings is discarded.
+4. When every stage is done, ``report.html``, ``report.json`` (how the report
+   was made) and ``numbers.json`` (every number, without run times or dates)
+   are written, the markers are removed, and the folder is moved into place:
+   an existing ``DIR`` is first renamed away (``DIR.old-<pid>``), then
+   ``DIR.partial`` is renamed to ``DIR``, then the old one is removed.  An
+   existing report is therefore never half-overwritten: ``DIR`` is always
+   either the old report or the new one.
+
+A lock file ``.DIR.lock`` beside the folder keeps two runs from writing the
+same working folder at once (POSIX ``flock``).
+
+Determinism: every random choice takes ``seed`` (the annealing of throw i uses
+``seed + i``, the vertical planner ``seed``, the subset of points drawn in
+Fig. 7 ``seed``), so two runs with the same settings write the same
+``numbers.json``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime as _dt
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pitchbot.params import ParameterError, RobotParams
+
+__all__ = [
+    "MARKER_DIR",
+    "REPORT_MARKER",
+    "ReportConfig",
+    "StageRecord",
+    "json_safe",
+    "partial_dir_for",
+    "reproduce",
+    "strip_times",
+]
+
+MARKER_DIR = ".stages"
+"""Folder of stage markers inside the working folder."""
+
+REPORT_MARKER = "report.json"
+"""A folder holding this file is a pitchbot report (and may be replaced by a new one)."""
+
+_TIME_KEYS = frozenset({"time_s", "elapsed_s", "wall_time_s", "wall_time_s_last_run", "date", "started"})
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with numpy scalars/arrays as Python values and non-finite floats as None (strict JSON)."""
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return value
+    if isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_safe(v) for v in value]
+    if isinstance(value, Path):
+        return str(value)
+    if hasattr(value, "tolist") and callable(value.tolist):  # numpy scalars and arrays
+        return json_safe(value.tolist())
+    return str(value)
+
+
+def strip_times(value: Any) -> Any:
+    """``value`` without run times and dates (keys such as ``time_s``, ``elapsed_s``, ``date``)."""
+    if isinstance(value, dict):
+        return {k: strip_times(v) for k, v in value.items() if k not in _TIME_KEYS}
+    if isinstance(value, list):
+        return [strip_times(v) for v in value]
+    return value
+
+
+def _dump(obj: Any) -> str:
+    return json.dumps(json_safe(obj), indent=1, allow_nan=False, sort_keys=False) + "\n"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+@dataclass(frozen=True)
+class ReportConfig:
+    """Settings of one ``pitchbot reproduce`` run.
+
+    Parameters
+    ----------
+    params : RobotParams
+        Robot of the horizontal plane (the paper's air table).
+    params_vertical : RobotParams
+        Robot of the vertical plane (by default :func:`pitchbot.goal.vertical_defaults`).
+    quick : bool
+        Coarser grid (step 0.2: 7,986 throws per plane instead of 101,871), fewer annealing
+        iterations, coarser range bisection, fewer vertical seeds, a shorter animation.
+    seed : int
+        Seed of every random choice.
+    method : {"anneal", "exact"}
+        Planner of the studies: the paper's simulated annealing (default) or the exact solver.
+    iterations : int or None
+        Annealing iterations per throw (default 3000, quick 1000).
+    command : str
+        The command line, for the report.
+    sources : dict
+        Where the parameters came from (``config`` file, ``set`` assignments), for the report.
+    """
+
+    params: RobotParams = field(default_factory=RobotParams)
+    params_vertical: RobotParams | None = None
+    quick: bool = False
+    seed: int = 0
+    method: str = "anneal"
+    iterations: int | None = None
+    command: str = "pitchbot reproduce"
+    sources: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.params_vertical is None:
+            from pitchbot.goal import vertical_defaults
+
+            object.__setattr__(self, "params_vertical", vertical_defaults())
+        if self.method not in ("anneal", "exact"):
+            raise ParameterError(f"method {self.method!r}; allowed: anneal, exact")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ParameterError(f"seed {self.seed!r}; allowed: an integer >= 0")
+        if self.iterations is not None and (not isinstance(self.iterations, int) or self.iterations < 1):
+            raise ParameterError(f"iterations {self.iterations!r}; allowed: an integer >= 1")
+
+    # ------------------------------------------------------------------ derived settings
+    @property
+    def vertical(self) -> RobotParams:
+        assert self.params_vertical is not None
+        return self.params_vertical
+
+    def grid_for(self, params: RobotParams) -> str:
+        """Search grid of a robot (a SPEC of :func:`pitchbot.search.make_search_spec`)."""
+        n = params.n_weights
+        step = 0.2 if self.quick else 0.1
+        if n == 4 and not self.quick:
+            return "paper"
+        return f"0:1:{step},-1:1:{step}" + (f"*{n - 1}" if n > 2 else "")
+
+    @property
+    def anneal_iterations(self) -> int:
+        if self.iterations is not None:
+            return self.iterations
+        return 1000 if self.quick else 3000
+
+    @property
+    def range_resolution(self) -> dict[str, float] | None:
+        """Bisection resolution of the independent-control ranges (None: the studies' default)."""
+        return {"v": 0.004, "direction_deg": 0.1, "omega_deg_s": 1.0} if self.quick else None
+
+    def key(self) -> dict[str, Any]:
+        """Everything the numbers depend on."""
+        from pitchbot import __version__
+
+        return json_safe(
+            {
+                "version": __version__,
+                "params": self.params.to_dict(),
+                "params_vertical": self.vertical.to_dict(),
+                "quick": self.quick,
+                "seed": self.seed,
+                "method": self.method,
+                "iterations": self.anneal_iterations,
+            }
+        )
+
+    def digest(self) -> str:
+        return hashlib.sha256(json.dumps(self.key(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass
+class StageRecord:
+    """A finished stage: its numbers, run time and whether this run reused it."""
+
+    name: str
+    title: str
+    result: dict[str, Any]
+    elapsed_s: float
+    reused: bool
+
+
+def partial_dir_for(out: str | Path) -> Path:
+    """The working folder of a report folder: ``DIR.partial`` beside it."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+def _check_out(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise ParameterError(
+            f"--out {str(out)!r} is a file; allowed: a folder (created, or a previous report)"
+        )
+    if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+        raise ParameterError(
+            f"--out {str(out)!r} is a folder that is not a pitchbot report (no {REPORT_MARKER}); "
+            "allowed: a new or empty folder, or a previous report (replaced)"
+        )
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(
+            f"--out {str(out)!r}: folder {str(parent)!r} does not exist; allowed: a path "
+            "in an existing folder"
+        )
+    if not os.access(parent, os.W_OK):
+        raise ParameterError(f"--out {str(out)!r}: folder {str(parent)!r} is not writable")
+
+
+@contextlib.contextmanager
+def _lock(out: Path) -> Iterator[None]:
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    lock = out.with_name(f".{out.name}.lock")
+    with open(lock, "a") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ParameterError(
+                f"another pitchbot reproduce is writing {str(out)!r}; allowed: one run per folder at a time"
+            ) from None
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _open_partial(work: Path, cfg: ReportConfig) -> bool:
+    """Create or reuse the working folder; True if it was reused."""
+    key_file = work / MARKER_DIR / "key.json"
+    if work.is_dir():
+        try:
+            same = json.loads(key_file.read_text(encoding="utf-8")).get("digest") == cfg.digest()
+        except (OSError, ValueError):
+            same = False
+        if same:
+            return True
+        shutil.rmtree(work)
+    (work / MARKER_DIR).mkdir(parents=True)
+    atomic_write_text(key_file, _dump({"digest": cfg.digest(), "key": cfg.key()}))
+    return False
+
+
+def _load_marker(path: Path, digest: str) -> dict[str, Any] | None:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return doc if doc.get("digest") == digest else None
+
+
+def _print_err(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def reproduce(
+    out: str | Path,
+    cfg: ReportConfig | None = None,
+    progress: Callable[[str], None] | None = _print_err,
+    on_stage: Callable[[StageRecord], None] | None = None,
+    stages: Sequence[Any] | None = None,
+) -> dict[str, Any]:
+    """Reproduce the paper into the report folder ``out`` (module docstring).
+
+    Parameters
+    ----------
+    out : path
+        The report folder (``report.html`` and the rest; see :mod:`pitchbot.report`).
+    cfg : ReportConfig, optional
+        Settings (default: the built-in robots, seed 0, full size).
+    progress : callable(str), optional
+        Receives one line per stage start and end (default: print to stderr; None: silent).
+    on_stage : callable(StageRecord), optional
+        Called after each stage, finished now or reused.
+    stages : sequence of Stage, optional
+        The stages to run (default :data:`pitchbot.report.stages.STAGES`; tests pass small ones).
+
+    Returns
+    -------
+    dict
+        The manifest written to ``report.json`` (version, settings, stage run times, files).
+
+    Raises
+    ------
+    ParameterError
+        Bad settings, or an ``out`` that is a file or a folder other than a pitchbot report.
+    KeyboardInterrupt
+        On Ctrl-C: finished stages are kept in ``DIR.partial``; run again to resume.
+    """
+    from pitchbot.report.stages import STAGES
+
+    stages = STAGES if stages is None else tuple(stages)
+    cfg = cfg or ReportConfig()
+    out = Path(out)
+    _check_out(out)
+    say = progress or (lambda _msg: None)
+    t_start = time.perf_counter()
+    started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    with _lock(out):
+        work = partial_dir_for(out)
+        resumed = _open_partial(work, cfg)
+        if resumed:
+            say(f"resuming in {work} (finished stages are reused)")
+        digest = cfg.digest()
+        records: dict[str, StageRecord] = {}
+        n = len(stages)
+        for k, stage in enumerate(stages, start=1):
+            marker = work / MARKER_DIR / f"{stage.name}.json"
+            doc = _load_marker(marker, digest)
+            if doc is not None:
+                rec = StageRecord(stage.name, stage.title, doc["result"], float(doc["elapsed_s"]), True)
+                say(f"[{k}/{n}] {stage.title}: reused ({rec.elapsed_s:.1f} s when it ran)")
+            else:
+                say(f"[{k}/{n}] {stage.title} ...")
+                t0 = time.perf_counter()
+                result = json_safe(stage.run(cfg, work, {s: r.result for s, r in records.items()}))
+                elapsed = time.perf_counter() - t0
+                atomic_write_text(marker, _dump({"digest": digest, "elapsed_s": elapsed, "result": result}))
+                rec = StageRecord(stage.name, stage.title, result, elapsed, False)
+                say(f"[{k}/{n}] {stage.title}: done in {elapsed:.1f} s")
+            records[stage.name] = rec
+            if on_stage is not None:
+                on_stage(rec)
+        say(f"[{n}/{n}] writing report.html ...")
+        manifest = _finish(out, work, cfg, records, started, time.perf_counter() - t_start, resumed)
+    say(f"report written to {out / 'report.html'} ({manifest['run_time_s']:.1f} s this run)")
+    return manifest
+
+
+def _environment() -> dict[str, str]:
+    import platform
+
+    import matplotlib
+    import numba
+    import numpy
+    import scipy
+
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "numpy": numpy.__version__,
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "matplotlib": matplotlib.__version__,
+        "cpus": str(os.cpu_count()),
+    }
+
+
+def _finish(
+    out: Path,
+    work: Path,
+    cfg: ReportConfig,
+    records: dict[str, StageRecord],
+    started: str,
+    run_time: float,
+    resumed: bool,
+) -> dict[str, Any]:
+    from pitchbot import __version__
+    from pitchbot.params import params_to_toml
+    from pitchbot.report.html import write_html
+
+    numbers = {"settings": cfg.key(), "stages": {k: strip_times(r.result) for k, r in records.items()}}
+    atomic_write_text(work / "numbers.json", _dump(numbers))
+    (work / "params").mkdir(exist_ok=True)
+    (work / "params" / "horizontal.toml").write_text(
+        params_to_toml(cfg.params, "horizontal"), encoding="utf-8"
+    )
+    (work / "params" / "vertical.toml").write_text(params_to_toml(cfg.vertical, "vertical"), encoding="utf-8")
+    manifest: dict[str, Any] = {
+        "format": "pitchbot-report",
+        "version": __version__,
+        "command": cfg.command,
+        "started": started,
+        "finished": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        "run_time_s": run_time,
+        "resumed": resumed,
+        "stage_time_s": {k: r.elapsed_s for k, r in records.items()},
+        "stage_reused": {k: r.reused for k, r in records.items()},
+        "settings": cfg.key(),
+        "sources": cfg.sources,
+        "digest": cfg.digest(),
+        "environment": _environment(),
+    }
+    write_html(work / "report.html", cfg, records, manifest)
+    files = sorted(
+        str(p.relative_to(work)) for p in work.rglob("*") if p.is_file() and MARKER_DIR not in p.parts
+    )
+    manifest["files"] = files + [REPORT_MARKER]
+    atomic_write_text(work / REPORT_MARKER, _dump(manifest))
+    _move_into_place(work, out)
+    shutil.rmtree(out / MARKER_DIR, ignore_errors=True)
+    return manifest
+
+
+def _move_into_place(work: Path, out: Path) -> None:
+    """Replace ``out`` by ``work``: rename the old report away, rename the new one in, remove the old."""
+    old = None
+    if out.exists():
+        old = out.with_name(f"{out.name}.old-{os.getpid()}")
+        if old.exists():
+            shutil.rmtree(old)
+        os.rename(out, old)
+    os.rename(work, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)

@@ -1,0 +1,683 @@
+"""The stages of ``pitchbot reproduce``, in order (:data:`STAGES`).
+
+Each stage is a function ``run(cfg, work, prev) -> dict``: it reads the settings
+(:class:`~pitchbot.report.pipeline.ReportConfig`), writes its files into the
+working folder ``work`` and returns its numbers as plain JSON (``prev`` holds
+the numbers of the stages before it).  File names in the results are relative
+to the report folder.  The stages only call the library's public functions
+(symbolic derivation, search, planners, studies, goal planner) and the plotting
+modules; nothing here changes how a number is computed.
+
+=================  ===========================================================
+derivation         sympy derivation, Appendix A, the paper's equations checked
+search-horizontal  global search on the air table: atlas, Fig. 7
+search-vertical    global search in the vertical plane: atlas, Fig. 20
+two-variable       throws A-E: Table 2 (simulation), Figs. 8, 15, 16
+three-variable     base point and throws 1-6: Table 3, Fig. 9, Figs. 17-19,
+                   and the independent-control ranges
+vertical-throws    throws V1 and V2 into a box: Figs. 22-23
+animation          GIF of the base throw
+comparison         every number the paper's text gives, against ours;
+                   the parameters the paper left out
+=================  ===========================================================
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = ["STAGES", "Stage", "write_csv"]
+
+
+@dataclass(frozen=True)
+class Stage:
+    """One step of the pipeline: a name (marker file), a title (progress line) and the work."""
+
+    name: str
+    title: str
+    run: Callable[[Any, Path, dict[str, dict[str, Any]]], dict[str, Any]]
+
+
+def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """Write a CSV table (non-finite numbers as empty cells); returns ``<folder>/<name>``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in rows:
+            w.writerow(["" if isinstance(x, float) and not math.isfinite(x) else _cell(x) for x in row])
+    return f"{path.parent.name}/{path.name}"
+
+
+def _cell(x: Any) -> Any:
+    if x is None:
+        return ""
+    if isinstance(x, float):
+        return repr(x)
+    return x
+
+
+def _rel(work: Path, p: Path | str) -> str:
+    return str(Path(p).relative_to(work))
+
+
+def _dirs(work: Path) -> tuple[Path, Path, Path]:
+    out = []
+    for name in ("figures", "tables", "throws"):
+        d = work / name
+        d.mkdir(parents=True, exist_ok=True)
+        out.append(d)
+    return out[0], out[1], out[2]
+
+
+def _both(work: Path, stem: str, svg: bool = True) -> tuple[list[Path], dict[str, str]]:
+    """PNG and SVG paths of a figure, and their names relative to the report folder."""
+    figs = work / "figures"
+    figs.mkdir(parents=True, exist_ok=True)
+    paths = [figs / f"{stem}.png"] + ([figs / f"{stem}.svg"] if svg else [])
+    return paths, {p.suffix.lstrip("."): _rel(work, p) for p in paths}
+
+
+def _num(x: Any) -> float | None:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+# ============================================================================ derivation
+_BLOCK_TITLES = {
+    "finger_link": "Finger-link contact model, q = (theta, l)",
+    "fingertip": "Fingertip contact model, q = (theta, phi)",
+    "stopper": "Stopper mode, q = (theta); disk held at l = l0",
+    "appendix_a": "Appendix A: d(q_dot^T M q_dot)/dq2 (non-zero: second-order nonholonomic)",
+}
+
+
+def _align_lines(tex: str) -> list[tuple[str, str]]:
+    """(equation, label) per line of an ``align*`` block: ``&`` dropped, ``\\text{..}`` moved to the label."""
+    body = tex.split("\\begin{align*}", 1)[1].split("\\end{align*}", 1)[0]
+    out = []
+    for line in body.split("\\\\"):
+        line = line.strip()
+        if not line:
+            continue
+        label = ""
+        m = re.search(r"&\s*&\s*\\text\{([^}]*)\}\s*$", line)
+        if m:
+            label = m.group(1)
+            line = line[: m.start()]
+        out.append((line.replace("&", "").strip(), label))
+    return out
+
+
+def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Symbolic derivation of the three modes, Appendix A and the paper-equation checks."""
+    import sympy as sp
+
+    from pitchbot import symbolic
+    from pitchbot.report import plots
+
+    _, tables, _ = _dirs(work)
+    tex = symbolic.latex_report()
+    text = symbolic.text_report()
+    d = work / "derivation"
+    d.mkdir(exist_ok=True)
+    (d / "derivation.tex").write_text(
+        "% pitchbot: the derived equations (needs amsmath)\n\n" + "\n\n".join(tex.values()) + "\n",
+        encoding="utf-8",
+    )
+    (d / "derivation.txt").write_text(text, encoding="utf-8")
+    blocks = []
+    for key in ("finger_link", "fingertip", "stopper", "appendix_a"):
+        lines = _align_lines(tex[key])
+        paths, rel = _both(work, f"eq-{key.replace('_', '-')}")
+        try:
+            plots.render_equations(lines, paths, title=_BLOCK_TITLES[key])
+            figure: dict[str, str] | None = rel
+        except ValueError:  # mathtext could not draw a line: the LaTeX source is still shown
+            figure = None
+        blocks.append(
+            {
+                "key": key,
+                "title": _BLOCK_TITLES[key],
+                "latex": tex[key],
+                "lines": [{"latex": a, "label": b} for a, b in lines],
+                "figure": figure,
+            }
+        )
+    checks = [
+        {"name": c.name, "holds": bool(c.holds), "note": c.note} for c in symbolic.paper_equation_checks()
+    ]
+    appx = [
+        {
+            "model": r.model,
+            "expression": sp.sstr(r.expression),
+            "latex": sp.latex(r.expression),
+            "nonzero": bool(r.nonzero),
+            "matches_expected": bool(r.matches_expected),
+        }
+        for r in symbolic.appendix_a()
+    ]
+    t1 = write_csv(
+        tables / "paper_equation_checks.csv",
+        ["equation", "holds", "note"],
+        [[c["name"], c["holds"], c["note"]] for c in checks],
+    )
+    t2 = write_csv(
+        tables / "appendix_a.csv",
+        ["model", "d(qdot^T M qdot)/dq2", "nonzero", "matches_expected"],
+        [[a["model"], a["expression"], a["nonzero"], a["matches_expected"]] for a in appx],
+    )
+    return {
+        "blocks": blocks,
+        "checks": checks,
+        "appendix_a": appx,
+        "text": text,
+        "files": {"tex": "derivation/derivation.tex", "txt": "derivation/derivation.txt"},
+        "tables": {"paper_equation_checks": t1, "appendix_a": t2},
+    }
+
+
+# ============================================================================ search
+def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
+    from pitchbot.search import atlas_info, load_atlas, make_search_spec, run_search
+    from pitchbot.search.plots import plot_atlas
+
+    params = cfg.params if plane == "horizontal" else cfg.vertical
+    _, tables, _ = _dirs(work)
+    atlases = work / "atlases"
+    atlases.mkdir(exist_ok=True)
+    grid = cfg.grid_for(params)
+    spec = make_search_spec(grid, n_weights=params.n_weights)
+    path = atlases / f"{plane}.parquet"
+    run_search(spec, params, plane, path, progress=sys.stderr.isatty(), fresh=True)
+    atlas = load_atlas(path, params=params, plane=plane)
+    info = atlas_info(atlas)
+    fig = "fig07-search-horizontal" if plane == "horizontal" else "fig20-search-vertical"
+    paths, rel = _both(work, fig)
+    title = None
+    if plane == "vertical":
+        title = (
+            f"Fig. 20: global search, vertical plane ({int(info['n_released']):,} released of {len(atlas):,})"
+        )
+    for p in paths:
+        plot_atlas(atlas, p, seed=cfg.seed, title=title)
+    rows = [
+        ["throws", info["n_throws"], ""],
+        ["released", info["n_released"], ""],
+        ["released at rest (left out of correlations)", info["n_at_rest"], ""],
+    ]
+    rows += [[f"status: {k}", v, ""] for k, v in info["status_counts"].items()]
+    rows += [[f"released from: {k}", v, ""] for k, v in info["release_mode_counts"].items()]
+    rows += [["slip", info["slip"], ""], ["recontact", info["recontact"], ""]]
+    units = {"v": "m/s", "direction_deg": "deg", "omega_deg_s": "deg/s"}
+    for k, (lo, hi) in info["ranges"].items():
+        rows.append([f"min {k}", lo, units[k]])
+        rows.append([f"max {k}", hi, units[k]])
+    for k, r in info["correlations"].items():
+        rows.append([f"Pearson r {k} (all moving released)", r, ""])
+    for mode, c in info["correlations_by_release_mode"].items():
+        for k in ("v-d", "w-d", "v-w"):
+            rows.append([f"Pearson r {k} (released from {mode}, n={c['n']})", c[k], ""])
+    table = write_csv(tables / f"atlas_summary_{plane}.csv", ["quantity", "value", "unit"], rows)
+    info.pop("path", None)
+    return {
+        "plane": plane,
+        "grid": grid,
+        "spec": spec.to_dict(),
+        "atlas": _rel(work, path),
+        "info": info,
+        "figure": rel,
+        "tables": {"summary": table},
+    }
+
+
+def stage_search_horizontal(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Global search of the weight grid on the air table (Fig. 7)."""
+    return _search(cfg, work, "horizontal")
+
+
+def stage_search_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Global search of the weight grid in the vertical plane (Fig. 20)."""
+    return _search(cfg, work, "vertical")
+
+
+# ============================================================================ studies
+def _seeds(cfg: Any, work: Path):
+    from pitchbot.plan import seeds_from_atlas
+    from pitchbot.search import load_atlas
+
+    atlas = load_atlas(work / "atlases" / "horizontal.parquet", params=cfg.params, plane="horizontal")
+    return seeds_from_atlas(atlas)
+
+
+def _planner_kwargs(cfg: Any) -> dict[str, Any]:
+    from pitchbot.plan import AnnealSchedule
+
+    return {"seed": cfg.seed, "schedule": AnnealSchedule(iterations=cfg.anneal_iterations)}
+
+
+def _other(method: str) -> str:
+    return "exact" if method == "anneal" else "anneal"
+
+
+def _throw_row(t: Any, work: Path, export_dir: Path, other: Any = None) -> dict[str, Any]:
+    """One planned throw as JSON, its command exported; ``other``: the same throw by the other planner."""
+    from pitchbot.plan import export_command
+
+    r = t.result
+    files = export_command(r, export_dir, 1000.0)
+    throw = r.throw
+    rel = None if throw is None else throw.release
+    return {
+        "name": t.name,
+        "varied": t.varied,
+        "target": list(t.target.values()),
+        "achieved": [_num(x) for x in r.achieved],
+        "errors": [
+            _num(x) if v is not None else None for x, v in zip(r.errors, t.target.values(), strict=True)
+        ],
+        "status": r.status,
+        "verified": bool(t.verified),
+        "release_mode": None if throw is None else throw.status.label,
+        "t_release": None if rel is None else rel.t,
+        "weights": [float(x) for x in r.weights],
+        "J": _num(r.J),
+        "method": r.method,
+        "iterations": int(r.iterations),
+        "n_throws": int(r.n_throws),
+        "peak_torque_Nm": float(r.peak_torque),
+        "recontact": None if throw is None else bool(throw.recontact),
+        "time_s": float(r.time_s),
+        "export": {"csv": _rel(work, files["csv"]), "json": _rel(work, files["json"])},
+        "other": None
+        if other is None
+        else {
+            "method": other.result.method,
+            "status": other.result.status,
+            "verified": bool(other.verified),
+            "achieved": [_num(x) for x in other.result.achieved],
+            "weights": [float(x) for x in other.result.weights],
+        },
+    }
+
+
+def _per_throw_figures(
+    study: Any, work: Path, prefix: str, title: str, svg: bool
+) -> dict[str, dict[str, str]]:
+    """One plan figure per throw (PNG, and SVG unless ``svg`` is False: ``--quick`` saves the time)."""
+    from pitchbot.plan.plots import plot_plan
+
+    out = {}
+    for t in study.throws:
+        paths, rel = _both(work, f"{prefix}-{t.name}", svg)
+        for p in paths:
+            plot_plan(t.result, p, title=f"{title} {t.name}", dpi=100)
+        out[t.name] = rel
+    return out
+
+
+_STUDY_HEADER = [
+    "throw",
+    "varied",
+    "target_v_m_s",
+    "target_direction_deg",
+    "target_omega_deg_s",
+    "v_m_s",
+    "direction_deg",
+    "omega_deg_s",
+    "error_v_m_s",
+    "error_direction_deg",
+    "error_omega_deg_s",
+    "status",
+    "release_mode",
+    "verified",
+    "t_release_s",
+    "J",
+    "w1",
+    "w2",
+    "w3",
+    "w4",
+    "peak_torque_Nm",
+]
+
+
+def _study_csv(path: Path, rows: list[dict[str, Any]]) -> str:
+    n_w = max((len(r["weights"]) for r in rows), default=4)
+    header = (
+        _STUDY_HEADER[:16]
+        + [f"w{k + 1}" for k in range(n_w)]
+        + [
+            "peak_torque_Nm",
+            "method",
+            "other_method",
+            "other_status",
+            "other_v_m_s",
+            "other_direction_deg",
+            "other_omega_deg_s",
+        ]
+    )
+    body = []
+    for r in rows:
+        o = r["other"] or {"method": "", "status": "", "achieved": [None] * 3}
+        body.append(
+            [
+                r["name"],
+                r["varied"] or "",
+                *(r["target"]),
+                *r["achieved"],
+                *r["errors"],
+                r["status"],
+                r["release_mode"],
+                r["verified"],
+                r["t_release"],
+                r["J"],
+                *r["weights"],
+                r["peak_torque_Nm"],
+                r["method"],
+                o["method"],
+                o["status"],
+                *o["achieved"],
+            ]
+        )
+    return write_csv(path, header, body)
+
+
+def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Throws A-E (Table 2's simulation column, Figs. 8, 15, 16)."""
+    from pitchbot.plan.plots import plot_two_variable
+    from pitchbot.studies import TWO_VARIABLE_THROWS, study_two_variable
+
+    _, tables, throws = _dirs(work)
+    seeds = _seeds(cfg, work)
+    study = study_two_variable(seeds, cfg.params, "horizontal", cfg.method, **_planner_kwargs(cfg))
+    check = study_two_variable(seeds, cfg.params, "horizontal", _other(cfg.method), **_planner_kwargs(cfg))
+    rows = [
+        _throw_row(t, work, throws / f"throw-{t.name}", o)
+        for t, o in zip(study.throws, check.throws, strict=True)
+    ]
+    paths, fig = _both(work, "fig08-two-variable")
+    for p in paths:
+        plot_two_variable(study, p, seeds)
+    per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
+    table = _study_csv(tables / "table2_simulation.csv", rows)
+    return {
+        "method": cfg.method,
+        "other_method": _other(cfg.method),
+        "anneal_iterations": cfg.anneal_iterations,
+        "chosen": {k: list(v) for k, v in TWO_VARIABLE_THROWS.items()},
+        "throws": rows,
+        "figure": fig,
+        "throw_figures": per,
+        "tables": {"table2": table},
+    }
+
+
+def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Base point and throws 1-6 (Table 3, Figs. 9, 17-19) and the independent-control ranges."""
+    from pitchbot.plan.plots import plot_independent
+    from pitchbot.report import plots
+    from pitchbot.studies import BASE_POINT, PAPER_CHANGES, SPIN_CHANGE, study_independent
+
+    _, tables, throws = _dirs(work)
+    seeds = _seeds(cfg, work)
+    study = study_independent(
+        seeds,
+        cfg.params,
+        "horizontal",
+        cfg.method,
+        ranges=True,
+        range_resolution=cfg.range_resolution,
+        **_planner_kwargs(cfg),
+    )
+    check = study_independent(
+        seeds, cfg.params, "horizontal", _other(cfg.method), ranges=False, **_planner_kwargs(cfg)
+    )
+    rows = [
+        _throw_row(t, work, throws / f"throw-{t.name}", o)
+        for t, o in zip(study.throws, check.throws, strict=True)
+    ]
+    paths, fig9 = _both(work, "fig09-independent")
+    for p in paths:
+        plot_independent(study, p)
+    paths, fig17 = _both(work, "fig17-19-one-variable")
+    plots.plot_variable_pairs(study, paths)
+    per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
+    table = _study_csv(tables / "table3_simulation.csv", rows)
+    ranges = {k: r.to_dict() for k, r in (study.ranges or {}).items()}
+    rtable = write_csv(
+        tables / "independent_ranges.csv",
+        [
+            "variable",
+            "unit",
+            "half_width",
+            "width",
+            "paper_width",
+            "failed_at_half_width",
+            "failed_side",
+            "n_plans",
+        ],
+        [
+            [
+                k,
+                r["unit"],
+                r["half_width"],
+                r["width"],
+                r["paper_width"],
+                r["failed_at_half_width"],
+                r["failed_side"],
+                r["n_plans"],
+            ]
+            for k, r in ranges.items()
+        ],
+    )
+    return {
+        "method": cfg.method,
+        "other_method": _other(cfg.method),
+        "anneal_iterations": cfg.anneal_iterations,
+        "base": list(BASE_POINT),
+        "changes": dict(study.changes),
+        "paper_changes": dict(PAPER_CHANGES),
+        "spin_change": SPIN_CHANGE,
+        "range_resolution": cfg.range_resolution,
+        "throws": rows,
+        "ranges": ranges,
+        "figures": {"fig9": fig9, "fig17_19": fig17},
+        "throw_figures": per,
+        "tables": {"table3": table, "ranges": rtable},
+    }
+
+
+# ============================================================================ vertical
+def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Throws V1 and V2 into a box in the vertical plane (Figs. 22-23)."""
+    from pitchbot.goal import GoalOptions, export_goal_plan, run_vertical_study
+    from pitchbot.goal.plots import plot_goal_plan
+    from pitchbot.goal.study import VERTICAL_GOALS
+    from pitchbot.search import load_atlas
+
+    _, tables, throws = _dirs(work)
+    atlas = load_atlas(work / "atlases" / "vertical.parquet", params=cfg.vertical, plane="vertical")
+    options = (
+        GoalOptions(seed=cfg.seed)
+        if not cfg.quick
+        else GoalOptions(seed=cfg.seed, n_seeds=4, anneal_iterations=20)
+    )
+    study = run_vertical_study(cfg.vertical, atlas, None, "vertical", "fastest", options)
+    rows = []
+    figs = {}
+    for k, (name, plan) in enumerate(study.plans.items()):
+        fig_no = 22 + k
+        paths, rel = _both(work, f"fig{fig_no}-{name.lower()}")
+        for p in paths:
+            plot_goal_plan(plan, p, title=f"Fig. {fig_no}: throw {name}")
+        figs[name] = rel
+        export = {}
+        if plan.chosen is not None:
+            files = export_goal_plan(plan, throws / name)
+            export = {k2: _rel(work, v) for k2, v in files.items()}
+        d = plan.to_dict()
+        d.pop("candidates", None)
+        d.pop("params", None)
+        rel_state = d.get("release") or {}
+        rows.append({"name": name, "figure_number": fig_no, "export": export, **d, "release": rel_state})
+    header = [
+        "throw",
+        "goal_x_m",
+        "goal_y_m",
+        "status",
+        "v_m_s",
+        "direction_deg",
+        "omega_deg_s",
+        "t_release_s",
+        "entered",
+        "x_at_rim_m",
+        "t_flight_s",
+        "margin_left_m",
+        "margin_right_m",
+        "n_solutions",
+        "w1",
+        "w2",
+        "w3",
+        "w4",
+    ]
+    body = []
+    for r in rows:
+        rel_state, land = r["release"], r.get("landing") or {}
+        body.append(
+            [
+                r["name"],
+                r["goal"]["x"],
+                r["goal"]["y"],
+                r["status"],
+                rel_state.get("v"),
+                rel_state.get("direction_deg"),
+                rel_state.get("omega_deg_s"),
+                rel_state.get("t"),
+                land.get("entered"),
+                land.get("x"),
+                land.get("t_flight"),
+                (land.get("margins") or {}).get("left"),
+                (land.get("margins") or {}).get("right"),
+                r["n_solutions"],
+                *(r["weights"] or []),
+            ]
+        )
+    t1 = write_csv(tables / "vertical_throws.csv", header, body)
+    t2 = write_csv(
+        tables / "vertical_reachable_region.csv",
+        ["rim_level_y_m", "n_throws", "x_min_m", "x_max_m", "x_p5_m", "x_p95_m"],
+        [[r["y"], r["n"], r["x_min"], r["x_max"], r["x_p5"], r["x_p95"]] for r in study.region],
+    )
+    return {
+        "goals": {k: list(v) for k, v in VERTICAL_GOALS.items()},
+        "options": {
+            "n_seeds": options.n_seeds,
+            "anneal_iterations": options.anneal_iterations,
+            "seed": options.seed,
+            "pick": "fastest",
+        },
+        "throws": rows,
+        "region": study.region,
+        "figures": figs,
+        "tables": {"throws": t1, "region": t2},
+    }
+
+
+# ============================================================================ animation
+def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """GIF of the base throw (the planned base point of the three-variable study)."""
+    from pitchbot.plots import plot_throw
+    from pitchbot.report import plots
+    from pitchbot.simulate import simulate
+
+    base = next(t for t in prev["three-variable"]["throws"] if t["name"] == "base")
+    throw = simulate(base["weights"], cfg.params, "horizontal", trajectory=True)
+    d = work / "animation"
+    d.mkdir(exist_ok=True)
+    path = d / "base-throw.gif"
+    frame_dt = 0.01 if cfg.quick else 0.005
+    info = plots.animate_throw(
+        throw,
+        path,
+        frame_dt=frame_dt,
+        fps=20,
+        title="Base throw (planned): " + " ".join(f"{w:.4f}" for w in base["weights"]),
+    )
+    paths, rel = _both(work, "base-throw")
+    for p in paths:
+        plot_throw(throw, p)
+    r = throw.release
+    return {
+        "gif": _rel(work, path),
+        "bytes": path.stat().st_size,
+        "figure": rel,
+        "weights": base["weights"],
+        "release": None
+        if r is None
+        else {
+            "t": r.t,
+            "v": r.v,
+            "direction_deg": r.direction_deg,
+            "omega_deg_s": r.omega_deg_s,
+            "mode": r.mode.label,
+        },
+        "modes": [[m.label, t] for m, t in throw.modes],
+        **info,
+    }
+
+
+# ============================================================================ comparison
+def stage_comparison(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Every number of the paper's text against ours, and the parameters the paper left out."""
+    from pitchbot.report.compare import compare_with_paper
+
+    _, tables, _ = _dirs(work)
+    cmp = compare_with_paper(cfg, prev)
+    files = {
+        "numbers": write_csv(
+            tables / "comparison_with_paper.csv",
+            ["quantity", "paper", "ours", "unit", "verdict"],
+            [[r["quantity"], r["paper"], r["ours"], r["unit"], r["verdict"]] for r in cmp["numbers"]],
+        ),
+        "parameters": write_csv(
+            tables / "parameters.csv",
+            ["name", "unit", "horizontal", "vertical", "in_paper", "source"],
+            [
+                [r["name"], r["unit"], r["horizontal"], r["vertical"], r["in_paper"], r["source"]]
+                for r in cmp["parameters"]
+            ],
+        ),
+        "choices": write_csv(
+            tables / "our_choices.csv",
+            ["what", "paper", "our choice"],
+            [[r["what"], r["paper"], r["ours"]] for r in cmp["choices"]],
+        ),
+    }
+    return {**cmp, "tables": files}
+
+
+STAGES: tuple[Stage, ...] = (
+    Stage("derivation", "symbolic derivation and Appendix A", stage_derivation),
+    Stage("search-horizontal", "global search, horizontal plane (Fig. 7)", stage_search_horizontal),
+    Stage("search-vertical", "global search, vertical plane (Fig. 20)", stage_search_vertical),
+    Stage("two-variable", "two-variable study, throws A-E (Table 2, Figs. 8, 15, 16)", stage_two_variable),
+    Stage(
+        "three-variable",
+        "three-variable study, throws 1-6 and ranges (Table 3, Figs. 9, 17-19)",
+        stage_three_variable,
+    ),
+    Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
+    Stage("animation", "animation of the base throw", stage_animation),
+    Stage("comparison", "comparison with the paper's numbers", stage_comparison),
+)
+"""The pipeline, in order."""

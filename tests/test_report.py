@@ -1,0 +1,499 @@
+"""Tests of ``pitchbot reproduce`` (pitchbot.report): files, numbers, resuming, the page in a real browser.
+
+The quick report is made once per test session (shared across xdist workers via a
+lock file) by running the real command in a subprocess; the pipeline's own logic
+(markers, resume, atomic replacement) is also tested with tiny fake stages.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pitchbot.params import ParameterError
+from pitchbot.report import ReportConfig, partial_dir_for, reproduce
+from pitchbot.report.pipeline import MARKER_DIR, _check_out, _move_into_place, strip_times
+from pitchbot.report.stages import Stage
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run_cli(args: list[str], **kw) -> subprocess.CompletedProcess:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run(
+        [sys.executable, "-m", "pitchbot", *args],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=kw.pop("cwd", None),
+        timeout=kw.pop("timeout", 600),
+        **kw,
+    )
+
+
+@pytest.fixture(scope="session")
+def quick_report(tmp_path_factory) -> Path:
+    """``pitchbot reproduce --quick`` run once for the whole session (all xdist workers)."""
+    base = tmp_path_factory.getbasetemp()
+    # under xdist every worker has its own basetemp inside one per-session folder: share that
+    shared = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    out = shared / "quick-report"
+    with open(shared / "quick-report.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (out / "report.json").is_file():
+            proc = _run_cli(["reproduce", "--quick", "--out", str(out)])
+            assert proc.returncode == 0, proc.stderr[-3000:]
+            (shared / "quick-report.stdout").write_text(proc.stdout)
+            (shared / "quick-report.stderr").write_text(proc.stderr)
+    return out
+
+
+def _csv(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+# ----------------------------------------------------------------------------- the folder
+@pytest.mark.slow
+def test_report_folder_has_every_part(quick_report: Path) -> None:
+    out = quick_report
+    for name in (
+        "report.html",
+        "report.json",
+        "numbers.json",
+        "params/horizontal.toml",
+        "params/vertical.toml",
+        "derivation/derivation.tex",
+        "derivation/derivation.txt",
+        "animation/base-throw.gif",
+        "atlases/horizontal.parquet",
+        "atlases/vertical.parquet",
+    ):
+        assert (out / name).is_file(), name
+        assert (out / name).stat().st_size > 0, name
+    # every main figure as PNG and SVG
+    for stem in (
+        "fig07-search-horizontal",
+        "fig20-search-vertical",
+        "fig08-two-variable",
+        "fig09-independent",
+        "fig17-19-one-variable",
+        "fig22-v1",
+        "fig23-v2",
+        "base-throw",
+        "eq-finger-link",
+        "eq-fingertip",
+        "eq-stopper",
+        "eq-appendix-a",
+    ):
+        png, svg = out / "figures" / f"{stem}.png", out / "figures" / f"{stem}.svg"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", stem
+        assert b"<svg" in svg.read_bytes()[:2000], stem
+    # no working folder or markers left behind
+    assert not partial_dir_for(out).exists()
+    assert not (out / MARKER_DIR).exists()
+    manifest = json.loads((out / "report.json").read_text())
+    assert manifest["version"] and manifest["settings"]["quick"] is True and manifest["settings"]["seed"] == 0
+    assert set(manifest["stage_time_s"]) == {
+        "derivation",
+        "search-horizontal",
+        "search-vertical",
+        "two-variable",
+        "three-variable",
+        "vertical-throws",
+        "animation",
+        "comparison",
+    }
+    for f in manifest["files"]:
+        assert (out / f).is_file(), f
+
+
+@pytest.mark.slow
+def test_tables_and_exports(quick_report: Path) -> None:
+    out = quick_report
+    t2 = _csv(out / "tables" / "table2_simulation.csv")
+    assert [r["throw"] for r in t2] == ["A", "B", "C", "D", "E"]
+    t3 = _csv(out / "tables" / "table3_simulation.csv")
+    assert [r["throw"] for r in t3] == ["base", "1", "2", "3", "4", "5", "6"]
+    for r in t2:  # A-E: v and d_b set, reached within 1 mm/s and 0.01 deg with --quick
+        assert abs(float(r["v_m_s"]) - float(r["target_v_m_s"])) < 1e-3
+        assert abs(float(r["direction_deg"]) - float(r["target_direction_deg"])) < 0.05
+        assert r["target_omega_deg_s"] == ""  # spin free
+    ranges = {r["variable"]: r for r in _csv(out / "tables" / "independent_ranges.csv")}
+    assert set(ranges) == {"v", "direction_deg", "omega_deg_s"}
+    assert 0 < float(ranges["v"]["width"]) < 0.26
+    assert 0 < float(ranges["direction_deg"]["width"]) < 9.8
+    # every planned throw has its 1 kHz command; it matches the table's weights
+    for r in t2 + t3:
+        d = out / "throws" / f"throw-{r['throw']}"
+        rows = _csv(d / "torque.csv")
+        assert len(rows) == 1001 and float(rows[1]["time_s"]) == pytest.approx(0.001)
+        plan = json.loads((d / "plan.json").read_text())
+        assert plan["control_rate_hz"] == 1000.0
+        np.testing.assert_allclose(
+            plan["weights"], [float(r[f"w{k}"]) for k in range(1, 5)], rtol=0, atol=1e-12
+        )
+    for name in ("V1", "V2"):
+        assert (out / "throws" / name / "torque.csv").is_file()
+    params = {r["name"]: r for r in _csv(out / "tables" / "parameters.csv")}
+    assert params["m1"]["in_paper"] == "True" and params["L"]["in_paper"] == "False"
+    assert "not in the paper" in params["torque_gain"]["source"]
+    cmp = _csv(out / "tables" / "comparison_with_paper.csv")
+    quantities = " ".join(r["quantity"] for r in cmp)
+    for needle in ("base point: v", "range of v", "range of d_b", "v and omega"):
+        assert needle in quantities
+
+
+@pytest.mark.slow
+def test_numbers_agree_with_a_fresh_simulation(quick_report: Path) -> None:
+    from pitchbot import simulate
+
+    numbers = json.loads((quick_report / "numbers.json").read_text())
+    st = numbers["stages"]
+    base = next(t for t in st["three-variable"]["throws"] if t["name"] == "base")
+    r = simulate(base["weights"])
+    assert r.release is not None
+    np.testing.assert_allclose(
+        [r.release.v, r.release.direction_deg, r.release.omega_deg_s], base["achieved"], rtol=0, atol=1e-9
+    )
+    # the paper: v and omega strongly correlated over the search (Fig. 7 (d))
+    assert st["search-horizontal"]["info"]["correlations"]["v-w"] > 0.8
+    assert st["search-horizontal"]["info"]["n_throws"] == 6 * 11**3
+    # no run times in numbers.json
+    assert "time_s" not in json.dumps(st)
+    # Appendix A: both models second-order nonholonomic
+    assert all(a["nonzero"] and a["matches_expected"] for a in st["derivation"]["appendix_a"])
+    # the animation shows the modes up to the flight
+    assert st["animation"]["modes_shown"][-1] == "flight"
+
+
+@pytest.mark.slow
+def test_animation_is_a_moving_gif(quick_report: Path) -> None:
+    from PIL import Image
+
+    with Image.open(quick_report / "animation" / "base-throw.gif") as im:
+        assert im.format == "GIF"
+        n = im.n_frames
+        assert n > 20
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"), dtype=int)
+        im.seek(n // 2)
+        middle = np.asarray(im.convert("RGB"), dtype=int)
+    assert np.abs(first - middle).sum() > 1000  # the link and disk moved
+
+
+@pytest.mark.slow
+def test_html_is_self_contained(quick_report: Path) -> None:
+    text = (quick_report / "report.html").read_text(encoding="utf-8")
+    srcs = re.findall(r'<img[^>]*\ssrc="([^"]*)"', text)
+    assert len(srcs) >= 20
+    assert all(s.startswith("data:image/") for s in srcs)
+    assert "data:image/gif;base64," in text
+    assert not re.search(r'(src|href)="(https?:)?//', text)  # nothing from the network
+    assert "<script" not in text
+    for needle in (
+        "Appendix A",
+        "Fig. 7",
+        "Fig. 20",
+        "Table 2",
+        "Table 3",
+        "Figs. 22-23",
+        "0.26",
+        "9.8",
+        "868.4",
+        "not in the paper",
+        "numbers.json",
+        "pitchbot 0.",
+    ):
+        assert needle in text, needle
+
+
+# ----------------------------------------------------------------------------- the browser
+def _chromium() -> tuple[str, str] | None:
+    browser = shutil.which("chromium") or (
+        "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
+    )
+    driver = shutil.which("chromedriver") or (
+        "/usr/bin/chromedriver" if Path("/usr/bin/chromedriver").exists() else None
+    )
+    return (browser, driver) if browser and driver else None
+
+
+@pytest.mark.slow
+def test_report_in_headless_chromium(quick_report: Path, tmp_path: Path) -> None:
+    found = _chromium()
+    if found is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium and chromedriver must be installed in CI (.ci/run installs them)")
+        pytest.skip("chromium/chromedriver not installed (apt-get install chromium chromium-driver)")
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        if os.environ.get("CI"):
+            raise
+        pytest.skip("selenium not installed (pip install -e '.[test]')")
+
+    browser, driver_path = found
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = browser
+    for a in (
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'profile'}",
+        "--window-size=1280,1400",
+    ):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    drv = webdriver.Chrome(service=Service(driver_path), options=opts)
+    try:
+        drv.set_page_load_timeout(120)
+        drv.get((quick_report / "report.html").resolve().as_uri())
+        for _ in range(100):  # wait until every image has decoded
+            if drv.execute_script("return Array.from(document.images).every(i => i.complete)"):
+                break
+            time.sleep(0.1)
+        images = drv.execute_script(
+            "return Array.from(document.images).map(i => [i.id, i.getAttribute('data-file'), i.complete, "
+            "i.naturalWidth, i.naturalHeight])"
+        )
+        assert len(images) >= 20
+        broken = [img for img in images if not (img[2] and img[3] > 0 and img[4] > 0)]
+        assert not broken, broken
+        anim = drv.execute_script(
+            "const a = document.getElementById('base-throw-animation');"
+            "return a && [a.complete, a.naturalWidth, a.currentSrc.slice(0, 22)]"
+        )
+        assert anim and anim[0] and anim[1] > 100 and anim[2] == "data:image/gif;base64,"
+        title = drv.title
+        assert "pitchbot" in title
+        log = drv.get_log("browser")
+        errors = [e for e in log if e.get("level") in ("SEVERE", "ERROR")]
+        assert not errors, errors
+        shot = tmp_path / "report-screenshot.png"
+        assert drv.save_screenshot(str(shot))
+        assert shot.stat().st_size > 10_000
+        keep = os.environ.get("PITCHBOT_SCREENSHOT")
+        if keep:
+            shutil.copy(shot, keep)
+    finally:
+        drv.quit()
+
+
+# ----------------------------------------------------------------------------- interrupted, rerun
+@pytest.mark.slow
+def test_killed_run_resumes_and_gives_the_same_numbers(quick_report: Path, tmp_path: Path) -> None:
+    out = tmp_path / "rep"
+    work = partial_dir_for(out)
+    marker = work / MARKER_DIR / "derivation.json"
+    env = dict(os.environ, MPLBACKEND="Agg")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "pitchbot", "reproduce", "--quick", "--quiet", "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 300
+        while not marker.exists() and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert marker.exists(), "the first stage never finished"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    assert not out.exists()  # nothing half-written where the report goes
+    assert work.is_dir()
+    done = _run_cli(["reproduce", "--quick", "--out", str(out)])
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "resuming" in done.stderr
+    manifest = json.loads((out / "report.json").read_text())
+    assert manifest["resumed"] is True and manifest["stage_reused"]["derivation"] is True
+    assert manifest["stage_reused"]["animation"] is False
+    assert not work.exists()
+    # the same seed gives the same numbers (the other stages ran again in a new process)
+    a = json.loads((quick_report / "numbers.json").read_text())
+    b = json.loads((out / "numbers.json").read_text())
+    assert a == b
+
+
+# ----------------------------------------------------------------------------- the pipeline, fast
+def _fake_stages(calls: list[str], fail_at: str | None = None) -> list[Stage]:
+    def make(name: str):
+        def run(cfg, work, prev):
+            calls.append(name)
+            if name == fail_at:
+                raise KeyboardInterrupt
+            (work / f"{name}.txt").write_text(name)
+            return {"value": len(prev), "time_s": 1.0, "seed": cfg.seed}
+
+        return Stage(name, f"stage {name}", run)
+
+    return [make(n) for n in ("one", "two", "three")]
+
+
+@pytest.fixture
+def no_html(monkeypatch):
+    import pitchbot.report.html as html
+
+    monkeypatch.setattr(
+        html, "write_html", lambda path, cfg, records, manifest: path.write_text("<html></html>")
+    )
+
+
+def test_pipeline_resumes_after_an_interrupt(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    calls: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages(calls, fail_at="two"))
+    assert calls == ["one", "two"]
+    work = partial_dir_for(out)
+    assert (work / MARKER_DIR / "one.json").is_file() and not (work / MARKER_DIR / "two.json").exists()
+    assert not out.exists()
+    calls.clear()
+    seen = []
+    m = reproduce(
+        out,
+        ReportConfig(quick=True),
+        progress=None,
+        stages=_fake_stages(calls),
+        on_stage=lambda rec: seen.append((rec.name, rec.reused)),
+    )
+    assert calls == ["two", "three"]  # "one" was reused
+    assert seen == [("one", True), ("two", False), ("three", False)]
+    assert m["resumed"] is True
+    assert sorted(p.name for p in out.iterdir()) == sorted(
+        ["one.txt", "two.txt", "three.txt", "numbers.json", "report.json", "report.html", "params"]
+    )
+    numbers = json.loads((out / "numbers.json").read_text())
+    assert numbers["stages"]["three"] == {"value": 2, "seed": 0}  # run times stripped
+
+
+def test_pipeline_discards_a_partial_of_other_settings(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    calls: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        reproduce(out, ReportConfig(quick=True, seed=1), progress=None, stages=_fake_stages(calls, "three"))
+    calls.clear()
+    reproduce(out, ReportConfig(quick=True, seed=2), progress=None, stages=_fake_stages(calls))
+    assert calls == ["one", "two", "three"]  # nothing reused: the seed changed
+    assert json.loads((out / "numbers.json").read_text())["stages"]["one"]["seed"] == 2
+
+
+def test_existing_report_is_replaced_whole(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    calls: list[str] = []
+    reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages(calls))
+    (out / "stale.txt").write_text("from the old report")
+    reproduce(out, ReportConfig(quick=True, seed=3), progress=None, stages=_fake_stages(calls))
+    assert not (out / "stale.txt").exists()
+    assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 3
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("rep.")] == []  # no .old-* or .partial
+
+
+def test_move_into_place_keeps_old_until_new_is_in(tmp_path: Path) -> None:
+    out, work = tmp_path / "r", tmp_path / "r.partial"
+    out.mkdir()
+    (out / "report.json").write_text("{}")
+    (out / "old").write_text("old")
+    work.mkdir()
+    (work / "new").write_text("new")
+    _move_into_place(work, out)
+    assert sorted(p.name for p in out.iterdir()) == ["new"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
+
+
+def test_out_must_be_a_report_or_new(tmp_path: Path) -> None:
+    other = tmp_path / "docs"
+    other.mkdir()
+    (other / "thesis.tex").write_text("mine")
+    with pytest.raises(ParameterError, match="not a pitchbot report"):
+        _check_out(other)
+    f = tmp_path / "file"
+    f.write_text("x")
+    with pytest.raises(ParameterError, match="is a file"):
+        _check_out(f)
+    _check_out(tmp_path / "new")  # fine
+    proc = _run_cli(["reproduce", "--quick", "--out", str(other)])
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "not a pitchbot report" in proc.stderr
+    assert (other / "thesis.tex").read_text() == "mine"
+
+
+def test_bad_settings_are_one_line_errors(tmp_path: Path) -> None:
+    proc = _run_cli(["reproduce", "--seed", "-1", "--out", str(tmp_path / "rep")])
+    assert proc.returncode == 2 and "--seed" in proc.stderr
+    proc = _run_cli(["reproduce", "--set", "L=-1", "--out", str(tmp_path / "rep")])
+    assert proc.returncode == 2 and "L" in proc.stderr and "Traceback" not in proc.stderr
+    with pytest.raises(ParameterError):
+        ReportConfig(method="newton")
+
+
+def test_strip_times() -> None:
+    d = {"a": 1, "time_s": 2.0, "b": [{"elapsed_s": 1, "c": 3}], "date": "x"}
+    assert strip_times(d) == {"a": 1, "b": [{"c": 3}]}
+
+
+def test_help_lists_reproduce() -> None:
+    proc = _run_cli(["reproduce", "--help"])
+    assert proc.returncode == 0
+    for opt in ("--out", "--quick", "--config", "--set", "--seed"):
+        assert opt in proc.stdout
+
+
+# ----------------------------------------------------------------------------- animation frames
+def test_throw_frames_follow_the_throw() -> None:
+    import math
+
+    from pitchbot import simulate
+    from pitchbot.hybrid import Mode
+    from pitchbot.report.frames import throw_frames
+
+    r = simulate([0.451, 0.364, 0.628, 0.170], trajectory=True)
+    rel = r.release
+    fr = throw_frames(r, frame_dt=0.01, flight_time=0.1)
+    assert np.all(np.diff(fr.t) > 0)
+    assert fr.t[0] < rel.t < fr.t[-1] and fr.t[-1] == pytest.approx(rel.t + 0.1, abs=0.01)
+    after = fr.t >= rel.t
+    assert np.all(fr.mode[after] == int(Mode.FLIGHT)) and np.all(fr.mode[~after] != int(Mode.FLIGHT))
+    s = fr.t[after] - rel.t
+    np.testing.assert_allclose(fr.ball_x[after], rel.position[0] + rel.velocity[0] * s, atol=1e-12)
+    # the marker turns clockwise at omega after release
+    rate = np.diff(fr.ball_angle[after]) / np.diff(fr.t[after])
+    np.testing.assert_allclose(rate, -math.radians(rel.omega_deg_s), rtol=1e-9)
+    # before release the disk is where the engine put it (linear interpolation of its steps)
+    tr = r.trajectory
+    i = int(np.argmin(np.abs(fr.t - 0.4)))
+    assert fr.ball_x[i] == pytest.approx(np.interp(fr.t[i], tr.t, tr.ball_x))
+    # the link keeps turning after the recorded trajectory ends (free link under the command)
+    assert np.all(np.diff(fr.theta[fr.t > tr.t[-1]]) > 0)
+
+
+def test_correlation_words() -> None:
+    from pitchbot.report.compare import correlation_word
+
+    assert [correlation_word(x) for x in (0.95, -0.6, 0.3, 0.1, None, float("nan"))] == [
+        "strong",
+        "moderate",
+        "weak",
+        "none",
+        "n/a",
+        "n/a",
+    ]
