@@ -92,6 +92,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pitchbot.cli_measure",
     "pitchbot.cli_plan",
     "pitchbot.cli_goal",
+    "pitchbot.cli_report",
 )
 
 # One-line help of command groups (the first word of nested commands).
@@ -197,7 +198,13 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     """
     from pitchbot.params import load_params
 
-    return load_params(getattr(args, "config", None), getattr(args, "assignments", ()))
+    # defaults follow the plane: the vertical plane starts from the vertical
+    # defaults (pitchbot.params.default_params), then --config, then --set
+    return load_params(
+        getattr(args, "config", None),
+        getattr(args, "assignments", ()),
+        plane=getattr(args, "plane", None) or "horizontal",
+    )
 
 
 def _json_safe(value: Any) -> Any:
