@@ -100,6 +100,7 @@ MAX_FACTOR = 10.0
 ERR_EXP = -1.0 / 8.0
 HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
+ROW_STRIDE = 1_000_003  # a prime: the batch driver's row order (see simulate_many)
 RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
 
 
@@ -805,6 +806,11 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
 def simulate_many(W, basis, P, opts, out, seq, seq_t):
     """Simulate every row of W (N x n_weights) in parallel into out/seq/seq_t."""
     n = W.shape[0]
-    for i in prange(n):
+    # Rows are visited in a scattered order (k -> k * ROW_STRIDE mod n, a
+    # permutation when the two are coprime) so that the threads' static shares
+    # of an ordered grid cost the same; each row's result does not depend on it.
+    stride = ROW_STRIDE if n % ROW_STRIDE != 0 else 1
+    for k in prange(n):
+        i = (k * stride) % n
         rec = np.zeros((0, 6))
         simulate_one(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec)
