@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numba
 import numpy as np
 
 from pitchbot.engine import core
@@ -32,6 +33,7 @@ __all__ = [
     "ThrowResult",
     "Trajectory",
     "BatchResult",
+    "BatchSimulator",
     "simulate",
     "simulate_batch",
     "release_values",
@@ -433,6 +435,66 @@ class BatchResult:
         return res
 
 
+class BatchSimulator:
+    """The batch engine with its inputs prepared once, for callers that simulate
+    a few throws at a time many times over (the planners).
+
+    Batches below ``serial_below`` throws run on one numba thread: waking the
+    thread pool costs more than a few throws, and on a loaded machine a
+    parallel region waits for a busy core.  Rows are independent, so the
+    results do not depend on it.
+
+    Parameters
+    ----------
+    params : RobotParams
+    plane : {"horizontal", "vertical"}
+    options : EngineOptions, optional
+    serial_below : int
+    """
+
+    def __init__(
+        self,
+        params: RobotParams,
+        plane: str = "horizontal",
+        options: EngineOptions | None = None,
+        serial_below: int = 128,
+    ) -> None:
+        self.params = params
+        self.plane = plane
+        self.options = options or EngineOptions()
+        basis, self._P = _engine_inputs(params, plane)
+        self._table = basis.table
+        self._n_w = basis.size
+        self._opts = self.options.as_array()
+        self.serial_below = serial_below
+        self.n_throws = 0
+
+    def run(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Raw engine rows for weights (N, n_weights): (W, out, seq, seq_t).
+
+        ``out`` rows are laid out by the ``O_*`` indices of :mod:`pitchbot.engine.core`.
+        """
+        W = np.ascontiguousarray(np.atleast_2d(weights), dtype=np.float64)
+        if W.ndim != 2 or W.shape[1] != self._n_w or not np.all(np.isfinite(W)):
+            W = np.ascontiguousarray(check_weights(W, self._n_w), dtype=np.float64)  # raises
+        n = W.shape[0]
+        out = np.zeros((n, core.N_OUT))
+        seq = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
+        seq_t = np.zeros((n, MAX_SEGMENTS))
+        if n:
+            serial = n < self.serial_below
+            old = numba.get_num_threads()
+            if serial:
+                numba.set_num_threads(1)
+            try:
+                core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)
+            finally:
+                if serial:
+                    numba.set_num_threads(old)
+        self.n_throws += n
+        return W, out, seq, seq_t
+
+
 def simulate_batch(
     weights: np.ndarray,
     params: RobotParams | None = None,
@@ -452,15 +514,8 @@ def simulate_batch(
         Row i is identical to ``simulate(weights[i])``.
     """
     params = params or RobotParams()
-    options = options or EngineOptions()
-    basis, P = _engine_inputs(params, plane)
-    W = np.ascontiguousarray(check_weights(np.atleast_2d(weights), basis.size), dtype=np.float64)
+    W, out, seq, seq_t = BatchSimulator(params, plane, options).run(weights)
     n = W.shape[0]
-    out = np.zeros((n, core.N_OUT))
-    seq = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
-    seq_t = np.zeros((n, MAX_SEGMENTS))
-    if n:
-        core.simulate_many(W, basis.table, P, options.as_array(), out, seq, seq_t)
     status = out[:, core.O_STATUS].astype(np.int8)
     v, d, om = release_values(out[:, core.O_VX], out[:, core.O_VY], out[:, core.O_SPIN])
     nseg = out[:, core.O_N_SEG].astype(np.int8)

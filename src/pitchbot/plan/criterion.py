@@ -27,14 +27,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numba
 import numpy as np
 
 from pitchbot.engine import core
-from pitchbot.hybrid import MAX_SEGMENTS, Status
-from pitchbot.params import ParameterError, RobotParams, as_array, check_plane
-from pitchbot.simulate import EngineOptions, ThrowResult, release_values, simulate, simulate_batch
-from pitchbot.torque import RBFBasis, check_weights, peak_torque
+from pitchbot.hybrid import Status
+from pitchbot.params import ParameterError, RobotParams, check_plane
+from pitchbot.simulate import (
+    BatchSimulator,
+    EngineOptions,
+    ThrowResult,
+    release_values,
+    simulate,
+    simulate_batch,
+)
+from pitchbot.torque import peak_torque
 
 __all__ = [
     "Bounds",
@@ -337,12 +343,6 @@ def grid_seeds(
     return seeds_from_batch(simulate_batch(W, params, plane, options))
 
 
-# Batches smaller than this run on one numba thread: waking the thread pool
-# costs more than a few throws, and on a loaded machine a parallel region
-# waits for a busy core.  Rows are independent, so results are identical.
-SERIAL_BELOW = 128
-
-
 class Evaluator:
     """Release values of weight vectors, with the validity rule of a planned throw.
 
@@ -351,11 +351,9 @@ class Evaluator:
     than ``params.mu`` (unless ``allow_slip``).
 
     The planners call the simulator a few throws at a time, so the engine
-    inputs (basis table, packed parameters, options) are built once here and
-    the compiled batch driver :func:`pitchbot.engine.core.simulate_many` is
-    called directly: the same computation as :func:`pitchbot.simulate_batch`
-    (a test checks that the values agree exactly) without its per-call setup.
-    Batches below ``SERIAL_BELOW`` throws run on one numba thread.
+    inputs are prepared once in a :class:`pitchbot.simulate.BatchSimulator`
+    (small batches run on one numba thread there); the values are those of
+    :func:`pitchbot.simulate_batch` (a test checks that they agree exactly).
 
     Parameters
     ----------
@@ -383,31 +381,15 @@ class Evaluator:
         self.options = options or EngineOptions()
         self.allow_recontact = allow_recontact
         self.allow_slip = allow_slip
-        self.n_throws = 0
-        self._table = RBFBasis(params).table
-        self._P = as_array(params, plane)
-        self._opts = self.options.as_array()
-        self._n_w = params.n_weights
+        self._sim = BatchSimulator(params, plane, self.options)
+
+    @property
+    def n_throws(self) -> int:
+        return self._sim.n_throws
 
     def __call__(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """values (N, 3), valid (N,) bool, status (N,) int for weights (N, n_weights)."""
-        W = np.ascontiguousarray(np.atleast_2d(W), dtype=np.float64)
-        if W.shape[1] != self._n_w or not np.all(np.isfinite(W)):
-            check_weights(W, self._n_w)  # raises with a message
-        n = W.shape[0]
-        out = np.zeros((n, core.N_OUT))
-        seq = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
-        seq_t = np.zeros((n, MAX_SEGMENTS))
-        old = numba.get_num_threads()
-        serial = n < SERIAL_BELOW
-        if serial:
-            numba.set_num_threads(1)
-        try:
-            core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)
-        finally:
-            if serial:
-                numba.set_num_threads(old)
-        self.n_throws += n
+        _, out, _, _ = self._sim.run(W)
         status = out[:, core.O_STATUS].astype(int)
         v, d, om = release_values(out[:, core.O_VX], out[:, core.O_VY], out[:, core.O_SPIN])
         values = np.column_stack([v, d, om])
