@@ -43,6 +43,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from pitchbot.engine import engine_fingerprint
 from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.search.atlas import COLUMNS, FORMAT, FORMAT_VERSION, atlas_schema, batch_table, criterion
 from pitchbot.search.grids import GridSpec, SearchSpec
@@ -88,6 +89,7 @@ def search_key(spec: SearchSpec, params: RobotParams, plane: str, options: Engin
         "plane": plane,
         "engine_options": asdict(options),
         "version": _version(),
+        "engine": engine_fingerprint(),
     }
 
 
