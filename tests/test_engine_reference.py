@@ -32,10 +32,10 @@ def paper_weights(n: int, seed: int) -> np.ndarray:
     return W
 
 
-def compare(W: np.ndarray, plane: str, processes: int) -> dict[str, float]:
+def compare(W: np.ndarray, plane: str, processes: int, params: RobotParams | None = None) -> dict[str, float]:
     """Run both engines on W and assert agreement; returns the largest errors."""
-    ref = reference_batch(W, plane=plane, processes=processes)
-    fast = pitchbot.simulate_batch(W, plane=plane)
+    ref = reference_batch(W, params=params, plane=plane, processes=processes)
+    fast = pitchbot.simulate_batch(W, params=params, plane=plane)
     bad = np.nonzero(ref["status"] != fast.status)[0]
     assert bad.size == 0, (
         f"status differs for rows {bad[:10]}: ref {ref['status'][bad[:10]]}, fast {fast.status[bad[:10]]}"
@@ -81,6 +81,15 @@ def test_engine_matches_reference_quick(plane):
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
 def test_engine_matches_reference_1000(plane):
     compare(paper_weights(1000, seed=2024), plane, processes=2)
+
+
+@pytest.mark.slow
+def test_engine_matches_reference_vertical_defaults():
+    """The vertical plane's own defaults (theta0 = 0, torque_gain = 0.25 N m): faster throws,
+    releases from all three modes, the link striking the disk again."""
+    from pitchbot.params import default_params
+
+    compare(paper_weights(300, seed=7), "vertical", processes=2, params=default_params("vertical"))
 
 
 def test_base_throw_matches_reference_and_paper_calibration():
