@@ -408,31 +408,32 @@ class BatchResult:
         return self.status <= int(Status.RELEASED_FINGERTIP)
 
     def row(self, i: int) -> ThrowResult:
-        """Row i as a :class:`ThrowResult` (no trajectory)."""
-        out = np.zeros(core.N_OUT)
-        out[core.O_STATUS] = self.status[i]
-        out[core.O_T_RELEASE] = self.t_release[i]
-        out[core.O_X] = self.x[i]
-        out[core.O_Y] = self.y[i]
-        out[core.O_VX] = self.vx[i]
-        out[core.O_VY] = self.vy[i]
-        out[core.O_SPIN] = -math.radians(self.omega_deg_s[i]) if self.released[i] else math.nan
-        out[core.O_PEAK_RATIO] = self.peak_friction_ratio[i]
-        out[core.O_RECONTACT] = float(self.recontact[i])
-        out[core.O_T_RECONTACT] = -1.0
-        out[core.O_N_SEG] = self.n_modes[i]
-        res = _result_from_row(
-            self.weights[i], self.plane, self.params, out, self.modes[i], self.mode_times[i]
-        )
-        if res.release is not None:
-            # exact values, not round-tripped through the spin conversion
-            res.release = Release(
-                t=res.release.t, v=float(self.v[i]), direction_deg=float(self.direction_deg[i]),
-                omega_deg_s=float(self.omega_deg_s[i]), position=res.release.position,
-                velocity=res.release.velocity, mode=res.release.mode,
+        """Row i as a :class:`ThrowResult` (no trajectory; the link state at release
+        and the re-contact time are not kept by the batch engine: NaN / None)."""
+        status = Status(int(self.status[i]))
+        n_modes = int(self.n_modes[i])
+        modes = [(Mode(int(self.modes[i, k])), float(self.mode_times[i, k])) for k in range(n_modes)]
+        release = None
+        if status.released:
+            release = Release(
+                t=float(self.t_release[i]), v=float(self.v[i]), direction_deg=float(self.direction_deg[i]),
+                omega_deg_s=float(self.omega_deg_s[i]), position=(float(self.x[i]), float(self.y[i])),
+                velocity=(float(self.vx[i]), float(self.vy[i])), mode=modes[-1][0],
                 link_angle=math.nan, link_rate=math.nan,
             )  # fmt: skip
-        return res
+        return ThrowResult(
+            weights=np.array(self.weights[i], dtype=float),
+            plane=self.plane,
+            status=status,
+            modes=modes,
+            release=release,
+            peak_friction_ratio=float(self.peak_friction_ratio[i]),
+            slip=bool(self.slip[i]),
+            recontact=bool(self.recontact[i]),
+            recontact_time=None,
+            end_time=float(self.t_release[i]),
+            params=self.params,
+        )
 
 
 class BatchSimulator:
