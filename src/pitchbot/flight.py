@@ -73,7 +73,7 @@ from typing import Any
 
 import numpy as np
 
-from pitchbot.params import ParameterError, RobotParams
+from pitchbot.params import ParameterError, RobotParams, finite_number
 
 __all__ = [
     "DEFAULT_BOX",
@@ -97,16 +97,6 @@ WALLS = ("left", "right", "floor")
 def swing_radius(params: RobotParams) -> float:
     """Radius of the circle the link and the disk on it sweep, m: hypot(L, d/2) + 2 r."""
     return math.hypot(params.L, 0.5 * params.d) + 2.0 * params.r
-
-
-def _finite(name: str, value: Any) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r} is not a number; allowed: a finite number (m)") from None
-    if not math.isfinite(x):
-        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: a finite number (m)")
-    return x
 
 
 @dataclass(frozen=True)
@@ -133,7 +123,7 @@ class GoalBox:
 
     def __post_init__(self) -> None:
         for name in ("x", "y", "width", "wall_height", "wall_thickness"):
-            object.__setattr__(self, name, _finite(f"goal {name}", getattr(self, name)))
+            object.__setattr__(self, name, finite_number(f"goal {name}", getattr(self, name), "m"))
         for name in ("width", "wall_height", "wall_thickness"):
             if getattr(self, name) <= 0:
                 raise ParameterError(f"goal {name} = {getattr(self, name)!r} m; allowed: a number > 0 (m)")

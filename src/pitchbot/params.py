@@ -27,6 +27,7 @@ __all__ = [
     "PLANES",
     "VERTICAL_DEFAULTS",
     "default_params",
+    "finite_number",
     "ParameterError",
     "RobotParams",
     "PARAM_DOCS",
@@ -322,6 +323,21 @@ def default_params(plane: str = "horizontal") -> RobotParams:
     if plane == "vertical":
         base = dataclasses.replace(base, **VERTICAL_DEFAULTS)
     return base
+
+
+def finite_number(name: str, value: Any, unit: str = "") -> float:
+    """``value`` as a float, or a ParameterError naming ``name`` when it is not a finite number.
+
+    ``unit`` (e.g. "m") is shown in the message after "allowed: a finite number".
+    """
+    allowed = f"a finite number ({unit})" if unit else "a finite number"
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} is not a number; allowed: {allowed}") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: {allowed}")
+    return x
 
 
 def check_plane(plane: str) -> str:

@@ -34,22 +34,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pitchbot.params import ParameterError
+from pitchbot.params import ParameterError, finite_number
 
 __all__ = ["Calibration"]
 
 # largest camera rotation a two-point calibration may imply before we call it a mistake, deg
 MAX_ROTATION_DEG = 20.0
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r} is not a number; allowed: a finite number") from None
-    if not math.isfinite(x):
-        raise ParameterError(f"{name} = {value!r}; allowed: a finite number")
-    return x
 
 
 @dataclass(frozen=True)
@@ -72,12 +62,12 @@ class Calibration:
     psi: float = 0.0
 
     def __post_init__(self) -> None:
-        s = _finite("--scale", self.scale)
+        s = finite_number("--scale", self.scale)
         if s <= 0:
             raise ParameterError(f"--scale = {self.scale!r} px/m; allowed: a number > 0 (pixels per metre)")
-        _finite("--origin u0", self.u0)
-        _finite("--origin v0", self.v0)
-        _finite("camera rotation", self.psi)
+        finite_number("--origin u0", self.u0)
+        finite_number("--origin v0", self.v0)
+        finite_number("camera rotation", self.psi)
 
     # ------------------------------------------------------------------ builders
     @classmethod
@@ -100,8 +90,8 @@ class Calibration:
             Coincident points, or an implied camera rotation beyond 20 deg
             (more likely swapped coordinates than a real camera).
         """
-        p = np.array([[_finite("--points pixel", c) for c in row] for row in pixels], dtype=float)
-        w = np.array([[_finite("--points world", c) for c in row] for row in world], dtype=float)
+        p = np.array([[finite_number("--points pixel", c) for c in row] for row in pixels], dtype=float)
+        w = np.array([[finite_number("--points world", c) for c in row] for row in world], dtype=float)
         if p.shape != (2, 2) or w.shape != (2, 2):
             raise ParameterError("--points needs two points, each U V X Y (pixels, then metres)")
         m = np.column_stack([p[:, 0], -p[:, 1]])  # image "x right, y up" coordinates
