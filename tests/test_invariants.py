@@ -28,7 +28,7 @@ from pitchbot.engine.reference import (
     simulate_reference,
 )
 from pitchbot.models import finger_link, fingertip
-from pitchbot.params import as_array
+from pitchbot.models.common import pack_params
 from pitchbot.torque import RBFBasis, torque_profile
 
 REL = 1e-9
@@ -37,7 +37,7 @@ REL = 1e-9
 def run_mode(mode, y0, t_stop, params, plane, w=None, options=None):
     """Integrate one mode with the engine's _integrate_mode; returns (event, t_end, record, P)."""
     basis = RBFBasis(params).table
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     w = np.zeros(params.n_weights) if w is None else np.asarray(w, dtype=float)
     opts = (options or EngineOptions()).as_array()
     work = np.zeros((core.N_WORK, core.N_STATE))
@@ -80,7 +80,7 @@ def test_finger_link_tau0_keeps_momentum_and_energy(y0):
 
 def _drive_steps(mode, y0, n, h, params):
     """n fixed DOP853 steps of the engine (no guards); returns the states."""
-    P = as_array(params, "horizontal")
+    P = pack_params(params, "horizontal")
     basis = RBFBasis(params).table
     w = np.zeros(params.n_weights)
     K = np.zeros((16, 4))
@@ -153,7 +153,7 @@ def test_energy_gain_equals_motor_work_on_throws(w):
     r = pitchbot.simulate(w, params=params, trajectory=True, options=EngineOptions(h_max=1e-4))
     assert r.released
     tr = r.trajectory
-    P = as_array(params, "horizontal")
+    P = pack_params(params, "horizontal")
     last = np.nonzero(tr.mode != int(Mode.FLIGHT))[0][-1]
     T0 = kinetic_energy(int(tr.mode[0]), tr.q2[0], tr.dtheta[0], tr.dq2[0], P)
     T1 = kinetic_energy(int(tr.mode[last]), tr.q2[last], tr.dtheta[last], tr.dq2[last], P)
@@ -167,7 +167,7 @@ def test_energy_gain_equals_motor_work_on_throws(w):
 def test_reference_work_variable_matches_energy():
     w = (0.8, -0.3, 0.5, 0.9)
     r = simulate_reference(w, work=True, recontact=False)
-    P = as_array(r.params, "horizontal")
+    P = pack_params(r.params, "horizontal")
     seg = r.segments[-1]
     T1 = kinetic_energy(seg.mode, seg.y1[1], seg.y1[2], seg.y1[3], P)
     assert abs(T1 - seg.y1[4]) <= REL * T1
@@ -175,7 +175,7 @@ def test_reference_work_variable_matches_energy():
 
 def test_fingertip_transition_continuous_at_random_states():
     params = RobotParams()
-    P = as_array(params, "vertical")
+    P = pack_params(params, "vertical")
     rng = np.random.default_rng(3)
     for _ in range(200):
         th, dth, dl = rng.uniform(-4, 4), rng.uniform(-30, 30), rng.uniform(-3, 3)
@@ -219,7 +219,7 @@ def test_plastic_impact_keeps_joint_momentum():
     w = _impact_throw(params, "vertical")
     r = pitchbot.simulate(w, params=params, plane="vertical", trajectory=True)
     tr = r.trajectory
-    P = as_array(params, "vertical")
+    P = pack_params(params, "vertical")
     hits = np.nonzero((tr.mode[:-1] == int(Mode.FINGER_LINK)) & (tr.mode[1:] == int(Mode.STOPPER)))[0]
     assert len(hits) >= 1
     for k in hits:

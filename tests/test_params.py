@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from pitchbot.models.common import pack_params
 from pitchbot.params import (
     CANONICAL_NAMES,
     PARAM_DOCS,
     ParameterError,
     RobotParams,
-    as_array,
     load_params,
     params_to_toml,
 )
@@ -100,7 +100,7 @@ def test_hold_torque_balances_gravity():
     from pitchbot.models import stopper
 
     p = RobotParams()
-    P = as_array(p, "vertical")
+    P = pack_params(p, "vertical")
     tau = p.hold_torque_value("vertical")
     assert tau > 0
     assert stopper.acceleration(p.theta0, 0.0, tau, P) == pytest.approx(0.0, abs=1e-12)

@@ -19,7 +19,8 @@ import sympy as sp
 
 from pitchbot import symbolic as S
 from pitchbot.models import finger_link, fingertip, free_link, stopper
-from pitchbot.params import RobotParams, as_array
+from pitchbot.models.common import pack_params
+from pitchbot.params import RobotParams
 
 N_STATES = 200
 RTOL = 1e-12
@@ -109,7 +110,7 @@ TWO_DOF = [
 @pytest.mark.parametrize(("model", "mod", "fns"), TWO_DOF)
 def test_two_dof_models_match_derivation(model, mod, fns, pname, plane):
     params = PARAM_SETS[pname]
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     p = S.param_values(params, plane)
     f = fns()
     s = _states(zlib.crc32(f"{model}/{pname}/{plane}".encode()), params, model)
@@ -143,7 +144,7 @@ def test_two_dof_models_match_derivation(model, mod, fns, pname, plane):
 @pytest.mark.parametrize(("pname", "plane"), CASES)
 def test_stopper_matches_derivation(pname, plane):
     params = PARAM_SETS[pname]
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     p = S.param_values(params, plane)
     f = S.stopper_functions()
     s = _states(zlib.crc32(f"stopper/{pname}/{plane}".encode()), params, "stopper")
@@ -180,7 +181,7 @@ def test_hold_torque_and_free_link_match_derivation(pname):
     s = _states(3, params, "stopper")
     no_ball = {**p, "m2": 0.0, "I2": 0.0}
     for plane in ("horizontal", "vertical"):
-        P = as_array(params, plane)
+        P = pack_params(params, plane)
         q = {**no_ball, "g": params.gravity(plane)}
         _assert_close(
             _compiled(free_link.acceleration, s["th"], s["dth"], s["tau"], P),
@@ -320,7 +321,7 @@ def test_energy_identity_symbolic(derive):
 def test_energy_identity_numeric(which, plane):
     """Same identity numerically with the compiled accelerations (ties them to the energy)."""
     params = PARAM_SETS["random1"]
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     p = S.param_values(params, plane)
     s = _states(7, params, which)
     f = FUNCTIONS[which]()

@@ -571,11 +571,11 @@ def check_flight_numeric(
 
     from pitchbot.engine.reference import reference_torque
     from pitchbot.models import free_link
-    from pitchbot.params import as_array
+    from pitchbot.models.common import pack_params
 
     g = params.gravity(plane)
     r = params.r
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     t0 = float(release.t)
     th0 = float(getattr(release, "link_angle", math.nan))
     dth0 = float(getattr(release, "link_rate", math.nan))

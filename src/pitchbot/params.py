@@ -21,8 +21,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 __all__ = [
     "PLANES",
     "VERTICAL_DEFAULTS",
@@ -485,32 +483,3 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
         lines.append(f"# [{doc.unit}] {source}")
         lines.append(f"{name} = {_toml_value(values[name])}")
     return "\n".join(lines) + "\n"
-
-
-def as_array(params: RobotParams, plane: str) -> np.ndarray:
-    """Pack parameters into the float64 vector the compiled engine reads.
-
-    The layout is fixed by the ``P_*`` indices in :mod:`pitchbot.models.common`.
-    """
-    from pitchbot.models import common as c
-
-    p = np.zeros(c.P_SIZE)
-    p[c.P_M1] = params.m1
-    p[c.P_M2] = params.m2
-    p[c.P_L] = params.L
-    p[c.P_D] = params.d
-    p[c.P_RG1] = params.r_g1
-    p[c.P_R] = params.r
-    p[c.P_I1] = params.I1_value
-    p[c.P_I2] = params.I2_value
-    p[c.P_THETA0] = params.theta0
-    p[c.P_L0] = params.l0
-    p[c.P_GAIN] = params.torque_gain
-    p[c.P_G] = params.gravity(plane)
-    p[c.P_TEND] = params.t_end
-    p[c.P_HOLD] = params.hold_torque_value(plane)
-    p[c.P_MU] = params.mu
-    from pitchbot.torque import poly_layout
-
-    p[c.P_NPIECES], p[c.P_INV_H] = poly_layout(params)
-    return p

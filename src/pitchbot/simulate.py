@@ -23,8 +23,8 @@ import numpy as np
 from pitchbot.engine import core
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, stopper
-from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER
-from pitchbot.params import RobotParams, as_array, check_plane
+from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER, pack_params
+from pitchbot.params import RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
 
 __all__ = [
@@ -224,7 +224,7 @@ def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
 def _engine_inputs(params: RobotParams, plane: str):
     check_plane(plane)
     basis = RBFBasis(params)
-    return basis, as_array(params, plane)
+    return basis, pack_params(params, plane)
 
 
 def simulate(
@@ -306,7 +306,7 @@ def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
 
 
 def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: ThrowResult) -> Trajectory:
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     t = rec[:, 0].copy()
     mode = rec[:, 1].astype(np.int64)
     th, q2, dth, dq2 = (rec[:, k].copy() for k in range(2, 6))

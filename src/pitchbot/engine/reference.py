@@ -58,8 +58,8 @@ from scipy.optimize import brentq, minimize_scalar
 
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, free_link, stopper
-from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_RG1
-from pitchbot.params import ParameterError, RobotParams, as_array, check_plane
+from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_RG1, pack_params
+from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.simulate import Release, ThrowResult, release_values
 from pitchbot.torque import check_weights, torque_profile
 
@@ -151,7 +151,7 @@ def kinetic_energy(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarra
         l (finger-link) or phi (fingertip); ignored in the stopper mode.
     dtheta : float, rad/s
     dq2 : float, m/s or rad/s (ignored in the stopper mode)
-    P : packed parameters (:func:`pitchbot.params.as_array`)
+    P : packed parameters (:func:`pitchbot.models.common.pack_params`)
     """
     m11, m12, m22 = _mass(mode, q2, P)
     if mode == Mode.STOPPER:
@@ -319,7 +319,7 @@ def integrate_mode_reference(
     t_stop : float, s
     tau : callable
         Scalar torque command tau(t), N m (:func:`reference_torque`).
-    P : packed parameters (:func:`pitchbot.params.as_array`)
+    P : packed parameters (:func:`pitchbot.models.common.pack_params`)
     rtol, atol : float
         Tolerances of ``solve_ivp``.
     method : {"DOP853", "Radau"}
@@ -595,7 +595,7 @@ def simulate_reference(
     w = check_weights(weights, params.n_weights)
     if w.ndim != 1:
         raise ParameterError(f"simulate_reference takes one weight vector, got shape {w.shape}; allowed: 1-D")
-    P = as_array(params, plane)
+    P = pack_params(params, plane)
     tau = reference_torque(w, params, plane)
     t_end = params.t_end
     y = np.array([params.theta0, params.l0, 0.0, 0.0] + ([0.0] if work else []))

@@ -229,10 +229,10 @@ class Scene:
         from scipy.integrate import solve_ivp
 
         from pitchbot.models import free_link
-        from pitchbot.params import as_array
+        from pitchbot.models.common import pack_params
         from pitchbot.torque import RBFBasis
 
-        P = as_array(self.params, "horizontal")
+        P = pack_params(self.params, "horizontal")
         basis = RBFBasis(self.params)
         w = self._weights
 

@@ -1,9 +1,19 @@
 """Shared layout of the packed parameter vector and mode identifiers.
 
 The compiled engine reads robot parameters from a float64 vector ``P``; the
-indices below fix its layout (see :func:`pitchbot.params.as_array`).
+indices below fix its layout (see :func:`pack_params`).
 Every model function is a pure function of the state and ``P``.
 """
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from pitchbot.params import RobotParams
+
 
 P_M1 = 0
 P_M2 = 1
@@ -31,3 +41,31 @@ FINGERTIP = 2  # q2 = phi, the disk centre's angle round the tip corner
 FREE_LINK = 3  # after release: the link alone, q2 unused
 
 MODE_NAMES = ("stopper", "finger-link", "fingertip", "flight")
+
+
+def pack_params(params: RobotParams, plane: str) -> np.ndarray:
+    """Pack parameters into the float64 vector the compiled engine reads.
+
+    The layout is fixed by the ``P_*`` indices above.
+    """
+    import pitchbot.models.common as c
+    from pitchbot.torque import poly_layout
+
+    p = np.zeros(c.P_SIZE)
+    p[c.P_M1] = params.m1
+    p[c.P_M2] = params.m2
+    p[c.P_L] = params.L
+    p[c.P_D] = params.d
+    p[c.P_RG1] = params.r_g1
+    p[c.P_R] = params.r
+    p[c.P_I1] = params.I1_value
+    p[c.P_I2] = params.I2_value
+    p[c.P_THETA0] = params.theta0
+    p[c.P_L0] = params.l0
+    p[c.P_GAIN] = params.torque_gain
+    p[c.P_G] = params.gravity(plane)
+    p[c.P_TEND] = params.t_end
+    p[c.P_HOLD] = params.hold_torque_value(plane)
+    p[c.P_MU] = params.mu
+    p[c.P_NPIECES], p[c.P_INV_H] = poly_layout(params)
+    return p

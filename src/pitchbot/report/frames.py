@@ -52,11 +52,11 @@ class ThrowFrames:
 
 def _link_after(result, t0: float, th0: float, dth0: float, times: np.ndarray) -> np.ndarray:
     """Link angle (rad) at ``times`` > t0 with the disk gone: RK4 on the free link."""
+    from pitchbot.models.common import pack_params
     from pitchbot.models.free_link import acceleration
-    from pitchbot.params import as_array
     from pitchbot.torque import torque_profile
 
-    P = as_array(result.params, result.plane)
+    P = pack_params(result.params, result.plane)
     w = result.weights
 
     def tau(t: float) -> float:

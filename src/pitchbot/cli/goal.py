@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from pitchbot.cli import Command, check_output_path, print_json
+from pitchbot.cli.common import Command, check_output_path, print_json
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]

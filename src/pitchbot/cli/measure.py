@@ -13,7 +13,7 @@ import argparse
 import math
 import sys
 
-from pitchbot.cli import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import ParameterError, RobotParams
 
 __all__ = ["COMMANDS"]

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pitchbot.cli import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "register"]

@@ -12,7 +12,7 @@ import shlex
 import sys
 from typing import Any
 
-from pitchbot.cli import Command, add_robot_options
+from pitchbot.cli.common import Command, add_robot_options
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "format_stage"]

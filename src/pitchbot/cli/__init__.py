@@ -1,0 +1,197 @@
+"""The ``pitchbot`` command line (also ``python -m pitchbot``).
+
+The CLI only parses, calls the library and prints.  Bad input raises
+:class:`~pitchbot.params.ParameterError` (or an ``OSError`` for files);
+:func:`main` turns every such error into one line on stderr and exit code 2,
+never a traceback.  argparse's own usage errors also exit with 2.
+
+Adding a command
+----------------
+A command is a :class:`Command`: a name (several words make a nested command,
+e.g. ``"atlas info"`` or ``"plot atlas"``; the group parser is made for you),
+a one-line help, a function that adds the command's options to its argparse
+parser, and a function that runs it and returns the exit code.
+
+1. Write a module, e.g. ``src/pitchbot/cli/search.py``::
+
+       from pitchbot.cli.common import Command, add_robot_options, robot_from_args, print_json
+
+       def _arguments(parser):
+           add_robot_options(parser)  # --plane, --config FILE, --set NAME=VALUE
+           parser.add_argument("--step", type=float, default=0.1,
+                               help="grid step of the weights (default: %(default)s)")
+
+       def _run(args) -> int:
+           from pitchbot.search import global_search  # heavy imports here, not at the top
+           params = robot_from_args(args)
+           ...
+           return 0
+
+       COMMANDS = [Command("search", "run the paper's global search of the weights", _arguments, _run)]
+
+2. Add ``"pitchbot.cli.search"`` to :data:`COMMAND_MODULES` below (and, for a
+   new group such as ``atlas``, a line to :data:`GROUP_HELP`).
+
+Rules for command modules:
+
+- Keep top-level imports light: every module in :data:`COMMAND_MODULES` is
+  imported to build the parser on each call, ``--help`` included.  Import
+  matplotlib (via :mod:`pitchbot.plots`), scipy-heavy or sympy modules inside
+  the run function.
+- Commands that simulate call :func:`add_robot_options` and
+  :func:`robot_from_args`, so that ``--config FILE`` and ``--set NAME=VALUE``
+  mean the same everywhere.
+- Say the unit and the default of every option in its help text.
+- Raise :class:`~pitchbot.params.ParameterError` with a message naming the bad
+  value and what is allowed; print results to stdout (JSON through
+  :func:`print_json`), nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib
+import os
+import sys
+import tomllib
+from collections.abc import Sequence
+from typing import Any
+
+from pitchbot.cli.common import (
+    Command,
+    _Formatter,
+    add_robot_options,
+    check_output_path,
+    print_json,
+    read_weights_csv,
+    robot_from_args,
+    to_json,
+)
+from pitchbot.params import ParameterError
+
+__all__ = [
+    "COMMAND_MODULES",
+    "Command",
+    "GROUP_HELP",
+    "add_robot_options",
+    "all_commands",
+    "build_parser",
+    "check_output_path",
+    "main",
+    "print_json",
+    "read_weights_csv",
+    "robot_from_args",
+    "to_json",
+]
+
+# Modules that define the commands (each has a module-level ``COMMANDS`` list), in --help order.
+COMMAND_MODULES: tuple[str, ...] = (
+    "pitchbot.cli.simulate",
+    "pitchbot.cli.search",
+    "pitchbot.cli.measure",
+    "pitchbot.cli.plan",
+    "pitchbot.cli.goal",
+    "pitchbot.cli.report",
+)
+
+# One-line help of command groups (the first word of nested commands).
+GROUP_HELP: dict[str, str] = {
+    "atlas": "inspect a stored atlas of throws",
+    "plot": "draw figures",
+    "study": "the paper's planning studies (independent control of v, direction, spin)",
+}
+
+
+# ----------------------------------------------------------------------------- parser and main
+def all_commands() -> list[Command]:
+    """The commands of :data:`COMMAND_MODULES`, in order."""
+    commands: list[Command] = []
+    for name in COMMAND_MODULES:
+        commands.extend(importlib.import_module(name).COMMANDS)
+    return commands
+
+
+def build_parser(commands: Sequence[Command] | None = None) -> argparse.ArgumentParser:
+    """The argparse parser of all commands (nested names become sub-parsers)."""
+    from pitchbot import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="pitchbot",
+        formatter_class=_Formatter,
+        description="Simulate, search and plan throws of the one-joint pitching robot of Mori, Ueda and "
+        "Ogasawara.\nRun `pitchbot COMMAND --help` for the options of a command.",
+    )
+    parser.add_argument("--version", action="version", version=f"pitchbot {__version__}")
+    top = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    groups: dict[tuple[str, ...], Any] = {(): top}
+    for cmd in all_commands() if commands is None else commands:
+        words = tuple(cmd.name.split())
+        if not words:
+            raise ValueError("a Command needs a name")
+        for k in range(1, len(words)):
+            prefix = words[:k]
+            if prefix not in groups:
+                name = " ".join(prefix)
+                helptext = GROUP_HELP.get(name, f"{name} commands")
+                gp = groups[prefix[:-1]].add_parser(
+                    prefix[-1], help=helptext, description=helptext, formatter_class=_Formatter
+                )
+                groups[prefix] = gp.add_subparsers(
+                    dest="_".join(("command",) + prefix), metavar="COMMAND", required=True
+                )
+        sub = groups[words[:-1]].add_parser(
+            words[-1],
+            help=cmd.help,
+            description=cmd.description or cmd.help,
+            epilog=cmd.epilog or None,
+            formatter_class=_Formatter,
+        )
+        cmd.add_arguments(sub)
+        sub.set_defaults(_run=cmd.run, _name=cmd.name)
+    return parser
+
+
+def _one_line(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and not isinstance(exc, ParameterError):
+        what = f" {str(exc.filename)!r}" if exc.filename else ""
+        return f"cannot use file{what}: {exc.strerror or exc}"
+    text = str(exc) or type(exc).__name__
+    return " ".join(text.split())
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (0 ok, 2 bad input or usage).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        Arguments after the program name (default: ``sys.argv[1:]``).
+    """
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors: argparse has printed them
+        code = exc.code
+        return code if isinstance(code, int) else (0 if code is None else 2)
+    try:
+        return int(args._run(args) or 0)
+    except (ParameterError, OSError, tomllib.TOMLDecodeError, csv.Error, UnicodeDecodeError) as exc:
+        if isinstance(exc, BrokenPipeError):
+            return _broken_pipe()
+        print(f"pitchbot {args._name}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pitchbot: interrupted", file=sys.stderr)
+        return 130
+
+
+def _broken_pipe() -> int:
+    # stdout was closed early (e.g. `| head`): silence the flush at exit
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,281 @@
+"""What every command shares: :class:`Command`, the robot options, JSON output, output paths, CSV input."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from pitchbot.params import RobotParams
+
+__all__ = [
+    "Command",
+    "add_robot_options",
+    "check_output_path",
+    "print_json",
+    "read_weights_csv",
+    "robot_from_args",
+    "to_json",
+]
+
+
+@dataclass(frozen=True)
+class Command:
+    """One CLI command.
+
+    Parameters
+    ----------
+    name : str
+        The words after ``pitchbot`` (``"simulate"``, ``"atlas info"``).
+    help : str
+        One line shown in the command list.
+    add_arguments : callable(argparse.ArgumentParser) -> None
+        Adds the command's options.
+    run : callable(argparse.Namespace) -> int
+        Does the work; returns the exit code (0 on success).
+    description : str, optional
+        Longer text at the top of the command's ``--help`` (default: ``help``).
+    epilog : str, optional
+        Text at the bottom of ``--help``, e.g. examples (kept as written).
+    """
+
+    name: str
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+    description: str = ""
+    epilog: str = ""
+
+
+class _Formatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps descriptions and epilogs as written; wraps option help."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=30, width=min(100, _terminal_width()))
+
+
+def _terminal_width() -> int:
+    try:
+        return os.get_terminal_size().columns
+    except OSError:
+        return 100
+
+
+# ----------------------------------------------------------------------------- shared helpers
+def _param_list() -> str:
+    return ", ".join(f"{name} [{doc.unit}]" for name, doc in PARAM_DOCS.items())
+
+
+def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> None:
+    """Add ``--plane``, ``--config FILE`` and ``--set NAME=VALUE`` to a command.
+
+    Read them back with :func:`robot_from_args`.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    plane : bool
+        Also add ``--plane`` (the result is ``args.plane``).
+    """
+    group = parser.add_argument_group("robot")
+    if plane:
+        group.add_argument(
+            "--plane",
+            choices=PLANES,
+            default="horizontal",
+            help="plane of the throw: horizontal (air table, no gravity) or vertical (gravity g "
+            "along -y, plus the hold torque when hold_torque is true) (default: %(default)s)",
+        )
+    group.add_argument(
+        "--config",
+        metavar="FILE",
+        default=None,
+        help="TOML file of robot parameters by canonical name, at top level or under [robot] "
+        "(the output of `pitchbot params` is one); values in SI units (default: the built-in robot)",
+    )
+    group.add_argument(
+        "--set",
+        dest="assignments",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="set one parameter, after --config; repeatable. Numbers may be written as pi/4 or inf, "
+        "lists as 0.2,0.4, booleans as true/false. Names [units]: " + _param_list(),
+    )
+
+
+def robot_from_args(args: argparse.Namespace) -> RobotParams:
+    """The :class:`~pitchbot.params.RobotParams` given by ``--config`` and ``--set``.
+
+    Raises
+    ------
+    ParameterError
+        Unknown name, bad value, unreadable or malformed config file.
+    """
+    from pitchbot.params import load_params
+
+    # defaults follow the plane: the vertical plane starts from the vertical
+    # defaults (pitchbot.params.default_params), then --config, then --set
+    return load_params(
+        getattr(args, "config", None),
+        getattr(args, "assignments", ()),
+        plane=getattr(args, "plane", None) or "horizontal",
+    )
+
+
+def _json_safe(value: Any) -> Any:
+    """Replace non-finite floats by the strings "inf", "-inf", "nan" (strict JSON)."""
+    if isinstance(value, float):
+        if math.isfinite(value):
+            return value
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, dict):
+        return {str(k): _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if hasattr(value, "item") and callable(value.item):  # numpy scalars
+        return _json_safe(value.item())
+    if hasattr(value, "tolist") and callable(value.tolist):  # numpy arrays
+        return _json_safe(value.tolist())
+    return value
+
+
+def to_json(obj: Any, compact: bool = False) -> str:
+    """Strict JSON text of ``obj``; non-finite floats become "inf", "-inf", "nan"."""
+    if compact:
+        return json.dumps(_json_safe(obj), allow_nan=False, separators=(",", ":"))
+    return json.dumps(_json_safe(obj), allow_nan=False, indent=2)
+
+
+def print_json(obj: Any, compact: bool = False) -> None:
+    """Print ``obj`` as strict JSON on stdout (see :func:`to_json`)."""
+    print(to_json(obj, compact=compact))
+
+
+def check_output_path(path: str, formats: Iterable[str], what: str = "output") -> Path:
+    """Check, before any work, that a file can be written at ``path`` in a known format.
+
+    Parameters
+    ----------
+    path : str
+    formats : iterable of str
+        Allowed extensions without the dot (lower case).
+    what : str
+        What the file is, for the message (e.g. ``"--plot"``).
+
+    Raises
+    ------
+    ParameterError
+        Unknown extension, missing or unwritable folder, or a folder at ``path``.
+    """
+    formats = tuple(formats)
+    p = Path(path)
+    ext = p.suffix.lower().lstrip(".")
+    if ext not in formats:
+        raise ParameterError(
+            f"{what} {path!r} has extension {p.suffix or '(none)'!r}; allowed: "
+            + ", ".join("." + f for f in formats)
+        )
+    if p.is_dir():
+        raise ParameterError(f"{what} {path!r} is a folder; allowed: a file path")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ParameterError(
+            f"{what} {path!r}: folder {str(parent)!r} does not exist; allowed: a path "
+            "in an existing, writable folder"
+        )
+    if not os.access(parent, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ParameterError(f"{what} {path!r} is not writable; allowed: a path in a writable folder")
+    return p
+
+
+def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
+    """Weight vectors from a CSV file, one throw per row.
+
+    Blank lines and lines starting with ``#`` are ignored; the first other
+    line may be a header of names (``w1,w2,...``: no cell is a number).
+
+    Parameters
+    ----------
+    path : str
+    n_weights : int
+        Weights per row (``RobotParams.n_weights``).
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, n_weights)
+
+    Raises
+    ------
+    ParameterError
+        Unreadable file, no rows, or a bad row; the message gives the file's
+        line number, the bad value and what is allowed.
+    """
+    import numpy as np
+
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            text = fh.read()
+    except OSError as exc:
+        raise ParameterError(
+            f"cannot read weights file {path!r}: {exc.strerror or exc}; allowed: a readable CSV file"
+        ) from None
+    except UnicodeDecodeError:
+        raise ParameterError(f"weights file {path!r} is not UTF-8 text; allowed: a CSV text file") from None
+    rows: list[list[float]] = []
+    header_allowed = True
+    reader = csv.reader(text.splitlines())
+    try:
+        for cells in reader:
+            line = reader.line_num
+            cells = [c.strip() for c in cells]
+            if not any(cells) or cells[0].startswith("#"):
+                continue
+            where = f"weights file {path!r} row {line}"
+            values = []
+            bad = None
+            for k, cell in enumerate(cells):
+                try:
+                    values.append(float(cell))
+                except ValueError:
+                    bad = (k, cell) if bad is None else bad
+            if bad is not None:
+                if header_allowed and not values:
+                    header_allowed = False
+                    if len(cells) != n_weights:
+                        raise ParameterError(
+                            f"{where}: header has {len(cells)} names; allowed: exactly {n_weights} "
+                            f"(one per weight, e.g. {','.join(f'w{i + 1}' for i in range(n_weights))})"
+                        )
+                    continue
+                k, cell = bad
+                raise ParameterError(
+                    f"{where}, column {k + 1}: {cell!r} is not a number; allowed: finite numbers"
+                )
+            header_allowed = False
+            if len(values) != n_weights:
+                raise ParameterError(
+                    f"{where}: {len(values)} values; allowed: exactly {n_weights} weights per row"
+                )
+            for k, x in enumerate(values):
+                if not math.isfinite(x):
+                    raise ParameterError(f"{where}: w{k + 1} = {cells[k]!r}; allowed: finite numbers")
+            rows.append(values)
+    except csv.Error as exc:
+        raise ParameterError(f"weights file {path!r} row {reader.line_num}: bad CSV ({exc})") from None
+    if not rows:
+        raise ParameterError(
+            f"weights file {path!r} has no weight rows; allowed: one row of {n_weights} numbers per throw"
+        )
+    return np.array(rows, dtype=np.float64)
