@@ -4,31 +4,69 @@ This module holds the *table*; the compiled engine
 (:mod:`pitchbot.engine.core`) executes it.  Guards are written as functions
 that are >= 0 while a mode holds and cross below zero when it must be left:
 
-========== ============================== ============ =================================
-mode       guard (event when < 0)         next         reset
-========== ============================== ============ =================================
-stopper    normal force f_h               released     none
-stopper    stopper reaction               finger-link  l = l0, dl = 0
-finger-link normal force f_h              released     none
-finger-link L - l                         fingertip    phi = pi/2, dphi = -dl / r
-finger-link l - l0 (so dl < 0)            stopper      plastic impact: dl = 0, joint
-                                                       momentum M11 dth + M12 dl kept
-fingertip  normal force f_f               released     none
-fingertip  phi                            failed       (wrapped onto the end face)
-fingertip  pi/2 - phi                     failed       (rolled back onto the face)
-any        t reaches t_end                failed       (no release)
-========== ============================== ============ =================================
+=================== ============================== =================== ==========================
+mode                guard (event when < 0)         next                reset
+=================== ============================== =================== ==========================
+stopper             normal force f_h               released            none
+stopper             stopper reaction               finger-link         l = l0, dl = 0
+finger-link         normal force f_h               released            none
+finger-link         L - l                          fingertip           phi = pi/2, dphi = -dl / r
+finger-link         l - l0 (so dl < 0)             stopper             plastic impact: dl = 0,
+                                                                       joint momentum
+                                                                       M11 dth + M12 dl kept
+fingertip           normal force f_f               released            none
+fingertip           phi                            failed              (wrapped onto the end face)
+fingertip           pi/2 - phi                     failed              (rolled back onto the face)
+any                 t reaches t_end                failed              (no release)
+------------------- ------------------------------ ------------------- --------------------------
+*finite mu only:*
+stopper,            mu_static f_n - |f_t|          the same contact,   dpsi = rolling spin;
+finger-link,        (rolling needs more friction   sliding             sign(s) = -sign(f_t)
+fingertip           than it has)
+finger-link         l - l0 (so dl < 0)             stopper-sliding     plastic impact: dl = 0,
+                                                   (stopper if s = 0)  dpsi kept, M11 dth + M12 dl
+                                                                       of the sliding model kept
+stopper-sliding     normal force f_h               released            none
+stopper-sliding     stopper reaction               finger-link-sliding l = l0, dl = 0
+stopper-sliding     sign(s) s                      stopper             none (s = 0: rolling)
+finger-link-sliding normal force f_h               released            none
+finger-link-sliding L - l                          fingertip-sliding   phi = pi/2, dphi = -dl / r,
+                                                                       dpsi kept (s_tip = -s)
+finger-link-sliding l - l0 (so dl < 0)             stopper-sliding     as the finite-mu impact
+finger-link-sliding sign(s) s                      finger-link         none (s = 0: rolling)
+fingertip-sliding   normal force f_f               released            none
+fingertip-sliding   phi / pi/2 - phi               failed              (wrapped / rolled back)
+fingertip-sliding   sign(s) s                      fingertip           none (s = 0: rolling)
+=================== ============================== =================== ==========================
 
 Every guard is checked on entering a mode (the fingertip force jumps at
 the transition and is often negative at once) and located to the root
-inside a mode on the integrator's dense output.
+inside a mode on the integrator's dense output.  A rolling mode entered
+when the slip of a sliding one reached zero checks its friction guard at
+once: if rolling would need more than mu_static f_n, the disk slides on
+the other way (the slip reverses).  Stick-slip that switches more than
+``MAX_SEGMENTS`` times ends with :attr:`Status.CHATTER`.  A release from a
+sliding mode has the status of its contact (``released-finger-link`` for
+finger-link-sliding, and so on); the mode sequence tells the two apart.
+
+With mu = inf the friction guard is never negative and the machine is the
+paper's (plus our stopper) exactly, on the same code path.
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
 
-from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, MODE_NAMES, STOPPER
+from pitchbot.models.common import (
+    FINGER_LINK,
+    FINGER_LINK_SLIDING,
+    FINGERTIP,
+    FINGERTIP_SLIDING,
+    FREE_LINK,
+    MODE_NAMES,
+    STOPPER,
+    STOPPER_SLIDING,
+)
 
 __all__ = ["Mode", "Status", "MODE_NAMES", "STATUS_MESSAGES", "MAX_SEGMENTS"]
 
@@ -44,11 +82,24 @@ class Mode(IntEnum):
     FINGER_LINK = FINGER_LINK
     FINGERTIP = FINGERTIP
     FLIGHT = FREE_LINK
+    FINGER_LINK_SLIDING = FINGER_LINK_SLIDING
+    FINGERTIP_SLIDING = FINGERTIP_SLIDING
+    STOPPER_SLIDING = STOPPER_SLIDING
 
     @property
     def label(self) -> str:
         """The paper's name of the mode ("stopper", "finger-link", ...)."""
         return MODE_NAMES[int(self)]
+
+    @property
+    def sliding(self) -> bool:
+        """True for the sliding modes (finite mu)."""
+        return self in SLIDING_MODES
+
+    @property
+    def rolling(self) -> Mode:
+        """The rolling mode of the same contact (itself when rolling)."""
+        return ROLLING_OF_MODE.get(self, self)
 
 
 class Status(IntEnum):
@@ -88,12 +139,23 @@ STATUS_MESSAGES: dict[Status, str] = {
     Status.NO_RELEASE: "no release before the torque command ended",
     Status.WRAPPED: "failed: the disk rolled round the tip onto the end face (phi < 0)",
     Status.ROLLED_BACK: "failed: the disk rolled back from the tip onto the face (phi > pi/2)",
-    Status.CHATTER: f"failed: more than {MAX_SEGMENTS} mode switches (stopper impacts chatter)",
+    Status.CHATTER: f"failed: more than {MAX_SEGMENTS} mode switches (stopper impacts or stick-slip "
+    "chatter)",
     Status.STEP_FAILURE: "failed: the integrator's step size underflowed",
+}
+
+SLIDING_MODES = frozenset({Mode.STOPPER_SLIDING, Mode.FINGER_LINK_SLIDING, Mode.FINGERTIP_SLIDING})
+ROLLING_OF_MODE = {
+    Mode.STOPPER_SLIDING: Mode.STOPPER,
+    Mode.FINGER_LINK_SLIDING: Mode.FINGER_LINK,
+    Mode.FINGERTIP_SLIDING: Mode.FINGERTIP,
 }
 
 RELEASE_STATUS_OF_MODE = {
     Mode.STOPPER: Status.RELEASED_STOPPER,
     Mode.FINGER_LINK: Status.RELEASED_FINGER_LINK,
     Mode.FINGERTIP: Status.RELEASED_FINGERTIP,
+    Mode.STOPPER_SLIDING: Status.RELEASED_STOPPER,
+    Mode.FINGER_LINK_SLIDING: Status.RELEASED_FINGER_LINK,
+    Mode.FINGERTIP_SLIDING: Status.RELEASED_FINGERTIP,
 }

@@ -82,8 +82,14 @@ PARAM_DOCS: dict[str, ParamDoc] = {
     ),
     "mu": ParamDoc(
         "-",
-        "our addition: link-disk friction coefficient for the slip flag; inf = the "
-        "paper's assumption that the disk never slips",
+        "our addition: kinetic Coulomb friction coefficient between link and disk; a finite "
+        "value simulates sliding (pitchbot.hybrid); inf = the paper's assumption that the "
+        "disk never slips",
+    ),
+    "mu_static": ParamDoc(
+        "-",
+        "our addition: static friction coefficient (>= mu): rolling turns to sliding when "
+        "the friction it needs exceeds mu_static times the normal force; equal to mu unless set",
     ),
     "rbf_centers": ParamDoc("s", "paper, section 4.2 (c_i = 2/7, 3/7, 4/7, 5/7 s)"),
     "rbf_widths": ParamDoc("s", "paper, section 4.2 (sigma_i = 0.08 s)"),
@@ -91,9 +97,9 @@ PARAM_DOCS: dict[str, ParamDoc] = {
 
 _FLOAT_NAMES = (
     "m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "theta0", "l0",
-    "torque_gain", "g", "t_end", "mu",
+    "torque_gain", "g", "t_end", "mu", "mu_static",
 )  # fmt: skip
-_OPTIONAL_NAMES = ("I1", "I2")
+_OPTIONAL_NAMES = ("I1", "I2", "mu_static")
 _TUPLE_NAMES = ("rbf_centers", "rbf_widths")
 _BOOL_NAMES = ("hold_torque",)
 CANONICAL_NAMES: tuple[str, ...] = tuple(PARAM_DOCS)
@@ -138,7 +144,10 @@ class RobotParams:
     hold_torque : bool
         Vertical plane: add the constant torque that holds the initial pose.
     mu : float
-        Friction coefficient for the slip flag (inf: never slips).
+        Kinetic Coulomb friction coefficient between link face (or tip edge) and
+        disk (inf: the disk never slides, the paper's rolling models).
+    mu_static : float or None
+        Static friction coefficient, >= mu (None: equal to mu).
     rbf_centers, rbf_widths : tuple of float, s
         Centres c_i and widths sigma_i of the Gaussian basis functions; their
         number is the number of weights.
@@ -159,6 +168,7 @@ class RobotParams:
     t_end: float = 1.0
     hold_torque: bool = True
     mu: float = math.inf
+    mu_static: float | None = None
     rbf_centers: tuple[float, ...] = (2 / 7, 3 / 7, 4 / 7, 5 / 7)
     rbf_widths: tuple[float, ...] = (0.08, 0.08, 0.08, 0.08)
     # names the user set explicitly (for provenance in `pitchbot params`)
@@ -187,7 +197,7 @@ class RobotParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise bad(name, value, "a number")
-            if math.isnan(value) or (math.isinf(value) and name != "mu"):
+            if math.isnan(value) or (math.isinf(value) and name not in ("mu", "mu_static")):
                 raise bad(name, value, "a finite number")
         for name in ("m1", "m2", "L", "d", "r", "t_end"):
             if getattr(self, name) <= 0:
@@ -201,7 +211,9 @@ class RobotParams:
         if self.g < 0:
             raise bad("g", self.g, "a number >= 0 (gravity acts along -y)")
         if self.mu < 0:
-            raise bad("mu", self.mu, "a number >= 0, or inf for no slip check")
+            raise bad("mu", self.mu, "a number >= 0, or inf for a disk that never slides")
+        if self.mu_static is not None and not self.mu_static >= self.mu:
+            raise bad("mu_static", self.mu_static, f"a number >= mu = {self.mu!r} (or unset: equal to mu)")
         if not 0 < self.l0 < self.L:
             raise bad("l0", self.l0, f"0 < l0 < L = {self.L!r} m (the disk starts on the face)")
         if not isinstance(self.hold_torque, bool):
@@ -241,6 +253,16 @@ class RobotParams:
             return float(self.I2)
         return 0.5 * self.m2 * self.r**2
 
+    @property
+    def mu_static_value(self) -> float:
+        """Static friction coefficient (resolved: ``mu`` unless set)."""
+        return float(self.mu) if self.mu_static is None else float(self.mu_static)
+
+    @property
+    def sliding(self) -> bool:
+        """True when friction is finite, so that the disk can slide."""
+        return math.isfinite(self.mu)
+
     def hold_torque_value(self, plane: str) -> float:
         """Constant holding torque, N m, added to the command in the given plane.
 
@@ -278,6 +300,8 @@ class RobotParams:
                 out[name] = self.I1_value
             elif name == "I2":
                 out[name] = self.I2_value
+            elif name == "mu_static":
+                out[name] = self.mu_static_value
             elif name in _TUPLE_NAMES:
                 out[name] = list(getattr(self, name))
             else:
@@ -478,8 +502,12 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
             and getattr(params, name) == VERTICAL_DEFAULTS[name]
         ):
             source = VERTICAL_SOURCES[name]
-        if name in ("I1", "I2") and getattr(params, name) is None:
+        if name in ("I1", "I2", "mu_static") and getattr(params, name) is None:
             source = doc.source
         lines.append(f"# [{doc.unit}] {source}")
+        if name == "mu_static" and params.mu_static is None:
+            # unset follows mu; written out it would pin a value that a later --set mu would not move
+            lines.append(f"# {name} = {_toml_value(values[name])}")
+            continue
         lines.append(f"{name} = {_toml_value(values[name])}")
     return "\n".join(lines) + "\n"

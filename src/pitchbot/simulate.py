@@ -23,11 +23,12 @@ import numpy as np
 from pitchbot.engine import core
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, stopper
-from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER, pack_params
+from pitchbot.models.common import FINGER_LINK, FINGER_LINK_SLIDING, FINGERTIP, FREE_LINK, STOPPER, pack_params
 from pitchbot.params import RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
 
 __all__ = [
+    "EnergyAccount",
     "EngineOptions",
     "Release",
     "ThrowResult",
@@ -112,6 +113,56 @@ class Release:
         }
 
 
+@dataclass(frozen=True)
+class EnergyAccount:
+    """Where the motor's work went, from the start of a throw to its end (release), J.
+
+    ``work = kinetic_release + potential_change + dissipated`` (to the
+    integrator's tolerance; the throw starts at rest, so the kinetic energy at
+    the start is zero).
+
+    Attributes
+    ----------
+    work : float, J
+        The motor's work, integral of tau dtheta dt (holding torque included).
+    kinetic_release : float, J
+        Kinetic energy of link and disk at the end (release).
+    potential_change : float, J
+        Gravity potential V(end) - V(0) (0 in the horizontal plane).
+    dissipated : float, J
+        Lost to sliding friction, integral of mu f_n |s| dt, plus ``impact_loss``.
+    impact_loss : float, J
+        Lost in plastic stopper impacts (part of ``dissipated``).
+    """
+
+    work: float
+    kinetic_release: float
+    potential_change: float
+    dissipated: float
+    impact_loss: float
+
+    @property
+    def residual(self) -> float:
+        """work - (kinetic + potential + dissipated), J."""
+        return self.work - (self.kinetic_release + self.potential_change + self.dissipated)
+
+    def to_dict(self) -> dict[str, float]:
+        """The ``energy`` object of ``simulate --json``."""
+        return {
+            "work_J": self.work,
+            "kinetic_release_J": self.kinetic_release,
+            "potential_change_J": self.potential_change,
+            "dissipated_J": self.dissipated,
+            "impact_loss_J": self.impact_loss,
+        }
+
+
+NO_SLIP_WINDOW = 1e-3
+"""s: sliding that starts this close to release counts as the release's own last
+instant (f_n falls to zero there while the friction rolling needs does not, so
+every throw at a finite mu slides then); ``slip`` flags sliding before it."""
+
+
 @dataclass
 class Trajectory:
     """Accepted integrator steps of one throw, with derived quantities.
@@ -128,6 +179,7 @@ class Trajectory:
     ball_x, ball_y, ball_vx, ball_vy : (n,) m, m/s
     spin : (n,) rad/s CCW;  ball_angle : (n,) rad CCW (orientation of a marker)
     torque : (n,) N m;  normal_force, friction_force : (n,) N
+    slip_velocity : (n,) m/s, of the disk's contact point relative to the link (0 rolling)
     """
 
     t: np.ndarray
@@ -145,6 +197,7 @@ class Trajectory:
     torque: np.ndarray
     normal_force: np.ndarray
     friction_force: np.ndarray
+    slip_velocity: np.ndarray | None = None
 
 
 @dataclass
@@ -160,9 +213,12 @@ class ThrowResult:
         Mode sequence with entry times, s; always starts with (STOPPER, 0).
     release : Release or None
     peak_friction_ratio : float
-        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`).
+        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`); mu
+        itself while it slides.
     slip : bool
-        peak_friction_ratio > mu.
+        The disk slides before the last :data:`NO_SLIP_WINDOW` (1 ms) before
+        release (finite mu), or, for a throw that is not released, at all.
+        Always false at mu = inf.
     recontact : bool
         The link touches the disk again after release, before t_end.
     recontact_time : float or None, s
@@ -170,6 +226,11 @@ class ThrowResult:
         Release time, or when the throw failed.
     params : RobotParams
     trajectory : Trajectory or None
+    energy : EnergyAccount or None
+    slide_time : float, s
+        Time spent in sliding modes.
+    slide_start : float or None, s
+        First entry into a sliding mode (None: never slid).
     """
 
     weights: np.ndarray
@@ -184,6 +245,9 @@ class ThrowResult:
     end_time: float
     params: RobotParams
     trajectory: Trajectory | None = field(default=None, repr=False)
+    energy: EnergyAccount | None = None
+    slide_time: float = 0.0
+    slide_start: float | None = None
 
     @property
     def message(self) -> str:
@@ -208,10 +272,24 @@ class ThrowResult:
             },
             "weights": [float(x) for x in self.weights],
             "plane": self.plane,
+            "slide_time_s": self.slide_time,
+            "slide_start_s": self.slide_start,
         }
+        if self.energy is not None:
+            out["energy"] = self.energy.to_dict()
         if include_params:
             out["params"] = self.params.to_dict()
         return out
+
+
+def slipped(slide_start, t_release, status, params: RobotParams):
+    """The ``slip`` flag: slid before the last NO_SLIP_WINDOW before release (arrays or scalars)."""
+    if not params.sliding:
+        return np.zeros(np.shape(slide_start), dtype=bool) if np.ndim(slide_start) else False
+    start = np.asarray(slide_start, dtype=float)
+    released = np.asarray(status) <= int(Status.RELEASED_FINGERTIP)
+    early = (start >= 0.0) & (~released | (start < np.asarray(t_release) - NO_SLIP_WINDOW))
+    return early if np.ndim(early) else bool(early)
 
 
 def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
@@ -256,13 +334,13 @@ def simulate(
     out = np.zeros(core.N_OUT)
     seq = np.full(MAX_SEGMENTS, -1, dtype=np.int64)
     seq_t = np.zeros(MAX_SEGMENTS)
-    core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 6)))
+    core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)))
     result = _result_from_row(w, plane, params, out, seq, seq_t)
     if trajectory:
         # a second run with short steps gives a smooth record for plots; the
         # result above stays the one the batch engine gives for these weights
         fine = replace(options, h_max=min(options.h_max, TRAJECTORY_H_MAX))
-        rec = np.zeros((200_000, 6))
+        rec = np.zeros((200_000, 7))
         out2, seq2, seq_t2 = np.zeros_like(out), np.zeros_like(seq), np.zeros_like(seq_t)
         nrec = core.simulate_one(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec)
         result.trajectory = _trajectory(rec[:nrec], w, params, plane, result)
@@ -290,6 +368,7 @@ def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
         assert RELEASE_STATUS_OF_MODE[release.mode] == status
     peak = float(out[core.O_PEAK_RATIO])
     t_hit = float(out[core.O_T_RECONTACT])
+    t_slide = float(out[core.O_T_SLIDE])
     return ThrowResult(
         weights=np.array(w, dtype=float),
         plane=plane,
@@ -297,18 +376,33 @@ def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
         modes=modes,
         release=release,
         peak_friction_ratio=peak,
-        slip=bool(peak > params.mu),
+        slip=slipped(t_slide, out[core.O_T_RELEASE], int(status), params),
         recontact=bool(out[core.O_RECONTACT] != 0.0),
         recontact_time=t_hit if t_hit >= 0 else None,
         end_time=float(out[core.O_T_RELEASE]),
         params=params,
+        energy=_energy_from_row(out),
+        slide_time=float(out[core.O_SLIDE_TIME]),
+        slide_start=t_slide if t_slide >= 0 else None,
+    )
+
+
+def _energy_from_row(out: np.ndarray) -> EnergyAccount:
+    return EnergyAccount(
+        work=float(out[core.O_WORK]),
+        kinetic_release=float(out[core.O_KINETIC]),
+        potential_change=float(out[core.O_POTENTIAL]),
+        dissipated=float(out[core.O_DISSIPATED]),
+        impact_loss=float(out[core.O_IMPACT_LOSS]),
     )
 
 
 def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: ThrowResult) -> Trajectory:
     P = pack_params(params, plane)
+    basis = RBFBasis(params)
     t = rec[:, 0].copy()
-    mode = rec[:, 1].astype(np.int64)
+    raw_mode = rec[:, 1].astype(np.int64)
+    mode = np.where(raw_mode >= core.SLIP_NEG, raw_mode - core.SLIP_NEG, raw_mode)
     th, q2, dth, dq2 = (rec[:, k].copy() for k in range(2, 6))
     n = len(t)
     bx = np.zeros(n)
@@ -318,7 +412,9 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
     spin = np.zeros(n)
     fn = np.zeros(n)
     ft = np.zeros(n)
+    slip = np.zeros(n)
     tau = torque_profile(w, params, t, plane)
+    ws = np.asarray(w, dtype=float)
     rel = result.release
     g = params.gravity(plane)
     for i in range(n):
@@ -335,6 +431,10 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
             ddth, ddp = fingertip.accelerations(th[i], q2[i], dth[i], dq2[i], tau[i], P)
             bx[i], by[i], bvx[i], bvy[i], spin[i] = fingertip.ball_state(th[i], q2[i], dth[i], dq2[i], P)
             fn[i], ft[i] = fingertip.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddp, P)
+        elif m >= FINGER_LINK_SLIDING:
+            bx[i], by[i], bvx[i], bvy[i], spin[i], fn[i], ft[i], slip[i] = core.point_values(
+                raw_mode[i], t[i], rec[i, :7].copy(), ws, basis.table, P
+            )
         elif m == FREE_LINK and rel is not None:
             s = t[i] - rel.t
             bx[i] = rel.position[0] + rel.velocity[0] * s
@@ -353,6 +453,8 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
             angle[i] = angle[i - 1] + (th[i] - th[i - 1]) + (q2[i] - q2[i - 1])
         elif m == mode[i - 1] and m == STOPPER:
             angle[i] = angle[i - 1] + (th[i] - th[i - 1])
+        elif m == mode[i - 1] and m >= FINGER_LINK_SLIDING:
+            angle[i] = angle[i - 1] + 0.5 * (spin[i] + spin[i - 1]) * (t[i] - t[i - 1])
         elif m == FREE_LINK and mode[i - 1] == FREE_LINK:
             angle[i] = angle[i - 1] + spin[i] * (t[i] - t[i - 1])
         else:
@@ -360,7 +462,7 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
     return Trajectory(
         t=t, mode=mode, theta=th, q2=q2, dtheta=dth, dq2=dq2,
         ball_x=bx, ball_y=by, ball_vx=bvx, ball_vy=bvy, spin=spin, ball_angle=angle,
-        torque=tau, normal_force=fn, friction_force=ft,
+        torque=tau, normal_force=fn, friction_force=ft, slip_velocity=slip,
     )  # fmt: skip
 
 
@@ -378,6 +480,9 @@ class BatchResult:
     final_mode : (N,) int8, last contact mode
     n_modes : (N,) int8;  modes : (N, MAX_SEGMENTS) int8 (-1 unused);  mode_times : (N, MAX_SEGMENTS) s
     peak_friction_ratio : (N,);  slip, recontact : (N,) bool
+    work, kinetic_release, potential_change, dissipated, impact_loss : (N,) J
+        The energy account (:class:`EnergyAccount`) of each throw.
+    slide_time : (N,) s;  slide_start : (N,) s (-1: never slid)
     """
 
     weights: np.ndarray
@@ -399,6 +504,13 @@ class BatchResult:
     slip: np.ndarray
     recontact: np.ndarray
     params: RobotParams
+    work: np.ndarray | None = None
+    kinetic_release: np.ndarray | None = None
+    potential_change: np.ndarray | None = None
+    dissipated: np.ndarray | None = None
+    impact_loss: np.ndarray | None = None
+    slide_time: np.ndarray | None = None
+    slide_start: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
@@ -421,6 +533,14 @@ class BatchResult:
                 velocity=(float(self.vx[i]), float(self.vy[i])), mode=modes[-1][0],
                 link_angle=math.nan, link_rate=math.nan,
             )  # fmt: skip
+        energy = None
+        if self.work is not None:
+            energy = EnergyAccount(
+                work=float(self.work[i]), kinetic_release=float(self.kinetic_release[i]),
+                potential_change=float(self.potential_change[i]), dissipated=float(self.dissipated[i]),
+                impact_loss=float(self.impact_loss[i]),
+            )  # fmt: skip
+        start = None if self.slide_start is None or self.slide_start[i] < 0 else float(self.slide_start[i])
         return ThrowResult(
             weights=np.array(self.weights[i], dtype=float),
             plane=self.plane,
@@ -433,6 +553,9 @@ class BatchResult:
             recontact_time=None,
             end_time=float(self.t_release[i]),
             params=self.params,
+            energy=energy,
+            slide_time=0.0 if self.slide_time is None else float(self.slide_time[i]),
+            slide_start=start,
         )
 
 
@@ -539,7 +662,14 @@ def simulate_batch(
         modes=seq.astype(np.int8),
         mode_times=seq_t,
         peak_friction_ratio=peak,
-        slip=peak > params.mu,
+        slip=slipped(out[:, core.O_T_SLIDE], out[:, core.O_T_RELEASE], status, params),
         recontact=out[:, core.O_RECONTACT] != 0.0,
         params=params,
+        work=out[:, core.O_WORK].copy(),
+        kinetic_release=out[:, core.O_KINETIC].copy(),
+        potential_change=out[:, core.O_POTENTIAL].copy(),
+        dissipated=out[:, core.O_DISSIPATED].copy(),
+        impact_loss=out[:, core.O_IMPACT_LOSS].copy(),
+        slide_time=out[:, core.O_SLIDE_TIME].copy(),
+        slide_start=out[:, core.O_T_SLIDE].copy(),
     )

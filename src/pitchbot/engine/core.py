@@ -25,10 +25,20 @@ import numpy as np
 from numba import njit, prange
 
 from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
-from pitchbot.models import finger_link, fingertip, free_link, stopper
+from pitchbot.models import (
+    finger_link,
+    finger_link_sliding,
+    fingertip,
+    fingertip_sliding,
+    free_link,
+    stopper,
+    stopper_sliding,
+)
 from pitchbot.models.common import (
     FINGER_LINK,
+    FINGER_LINK_SLIDING,
     FINGERTIP,
+    FINGERTIP_SLIDING,
     FREE_LINK,
     P_D,
     P_G,
@@ -39,12 +49,15 @@ from pitchbot.models.common import (
     P_L,
     P_L0,
     P_M1,
+    P_MU,
+    P_MU_S,
     P_NPIECES,
     P_R,
     P_RG1,
     P_TEND,
     P_THETA0,
     STOPPER,
+    STOPPER_SLIDING,
 )
 from pitchbot.torque import POLY_ROWS, combine_poly, poly_eval, torque
 
@@ -78,7 +91,15 @@ O_FN_MAX = 13
 O_MIN_GAP = 14
 O_T_RECONTACT = 15
 O_T_CHECKED = 16  # time up to which re-contact was checked, s
-N_OUT = 17
+# energy account (MODEL.md "Sliding"): work = kinetic + potential_change + dissipated
+O_WORK = 17  # motor's work integral tau dtheta up to the end, J
+O_KINETIC = 18  # kinetic energy of link and disk at the end (release), J
+O_POTENTIAL = 19  # potential energy change V(end) - V(0), J
+O_DISSIPATED = 20  # dissipated by sliding friction plus O_IMPACT_LOSS, J
+O_IMPACT_LOSS = 21  # lost at resets (plastic stopper impacts), J; part of O_DISSIPATED
+O_SLIDE_TIME = 22  # time spent in sliding modes, s
+O_T_SLIDE = 23  # first entry into a sliding mode, s (-1: never slid)
+N_OUT = 24
 
 # ---- options vector -----------------------------------------------------------
 OPT_RTOL = 0
@@ -89,8 +110,17 @@ OPT_RECONTACT_TOL = 4  # penetration, m, that counts as re-contact
 OPT_RECONTACT = 5  # 1: run the post-release re-contact check
 N_OPT = 6
 
-N_STATE = 4
-N_GUARD = 3
+# State y = (theta, q2, dtheta, dq2, dpsi, work, dissipated).  Rolling modes (and
+# the link alone) integrate the first N_ROLL entries only, exactly as before
+# sliding existed; the sliding modes integrate all N_STATE (the disk's own spin
+# dpsi, the motor's work and the friction loss, J).
+N_STATE = 7
+N_ROLL = 4
+N_GUARD = 4
+# A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
+# (internal only: sequences record the mode itself).
+SLIP_NEG = 8
+SLIP_TOL = 1e-13  # m/s: a slip this small counts as zero (rounding at the switch to sliding)
 N_WORK = 34  # rows of the work array of _integrate_mode (simulate_one allocates it)
 GUARD_SAMPLES = 7  # interior dense-output points where the guards are checked in a screened step
 GUARD_SCREEN = 0.25  # screened step: its normal force falls below this fraction of the running peak
@@ -143,9 +173,72 @@ def default_options(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def n_state(mode):
+    """Entries of y a mode integrates: N_ROLL, or N_STATE in a sliding mode."""
+    return N_STATE if mode >= FINGER_LINK_SLIDING else N_ROLL
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def public_mode(mode):
+    """The mode id a sequence records (a sliding mode without its slip sign)."""
+    return mode - SLIP_NEG if mode >= SLIP_NEG else mode
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def slip_sign(mode):
+    """sign(s) of a sliding mode id: +1, or -1 for ids >= SLIP_NEG."""
+    return -1.0 if mode >= SLIP_NEG else 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rolling_of(mode):
+    """The rolling mode of a (public or internal) mode id."""
+    pub = public_mode(mode)
+    if pub == FINGER_LINK_SLIDING:
+        return FINGER_LINK
+    if pub == FINGERTIP_SLIDING:
+        return FINGERTIP
+    if pub == STOPPER_SLIDING:
+        return STOPPER
+    return pub
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rhs_sliding(mode, tau, y, dy, P):
+    sigma = slip_sign(mode)
+    pub = public_mode(mode)
+    th = y[0]
+    q = y[1]
+    dth = y[2]
+    dq = y[3]
+    spin = y[4]
+    if pub == FINGER_LINK_SLIDING:
+        ddth, ddq, ddpsi, fn = finger_link_sliding.accelerations(th, q, dth, dq, tau, sigma, P)
+        s = finger_link_sliding.slip(q, dth, dq, spin, P)
+    elif pub == FINGERTIP_SLIDING:
+        ddth, ddq, ddpsi, fn = fingertip_sliding.accelerations(th, q, dth, dq, tau, sigma, P)
+        s = fingertip_sliding.slip(q, dth, dq, spin, P)
+    else:
+        ddth, ddpsi, fn = stopper_sliding.accelerations(th, dth, tau, sigma, P)
+        dq = 0.0
+        ddq = 0.0
+        s = stopper_sliding.slip(dth, spin, P)
+    dy[0] = dth
+    dy[1] = dq
+    dy[2] = ddth
+    dy[3] = ddq
+    dy[4] = ddpsi
+    dy[5] = tau * dth
+    dy[6] = P[P_MU] * sigma * fn * s  # -f_t s, with f_t = -mu sigma f_n
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def rhs(mode, t, y, dy, w, basis, P):
-    """State derivative in a mode; y = (theta, q2, dtheta, dq2)."""
+    """State derivative in a mode; y = (theta, q2, dtheta, dq2[, dpsi, work, dissipated])."""
     tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    if mode >= FINGER_LINK_SLIDING:
+        _rhs_sliding(mode, tau, y, dy, P)
+        return
     th = y[0]
     q = y[1]
     dth = y[2]
@@ -170,7 +263,22 @@ def rhs(mode, t, y, dy, w, basis, P):
 
 @njit(cache=True, error_model="numpy")
 def forces(mode, y, dy, P):
-    """(normal, friction, stopper reaction) on the disk in a contact mode, N."""
+    """(normal, friction, stopper reaction) on the disk in a contact mode, N.
+
+    In a sliding mode the friction is -mu sign(s) f_n (and the normal force
+    depends on ddtheta alone, read from dy).
+    """
+    if mode >= FINGER_LINK_SLIDING:
+        sigma = slip_sign(mode)
+        pub = public_mode(mode)
+        if pub == STOPPER_SLIDING:
+            fn, _, _ = stopper.contact_forces(y[0], y[2], dy[2], P)
+            return fn, -P[P_MU] * sigma * fn, stopper_sliding.reaction(y[0], y[2], dy[2], fn, sigma, P)
+        if pub == FINGER_LINK_SLIDING:
+            fn, _ = finger_link.contact_forces(y[0], y[1], y[2], y[3], dy[2], dy[3], P)
+        else:
+            fn, _ = fingertip.contact_forces(y[0], y[1], y[2], y[3], dy[2], dy[3], P)
+        return fn, -P[P_MU] * sigma * fn, 0.0
     if mode == STOPPER:
         return stopper.contact_forces(y[0], y[2], dy[2], P)
     if mode == FINGER_LINK:
@@ -181,25 +289,54 @@ def forces(mode, y, dy, P):
 
 
 @njit(cache=True, error_model="numpy")
+def slip_velocity(mode, y, P):
+    """Slip s of the disk's contact point relative to the link, m/s (0 in a rolling mode)."""
+    pub = public_mode(mode)
+    if pub == FINGER_LINK_SLIDING:
+        return finger_link_sliding.slip(y[1], y[2], y[3], y[4], P)
+    if pub == FINGERTIP_SLIDING:
+        return fingertip_sliding.slip(y[1], y[2], y[3], y[4], P)
+    if pub == STOPPER_SLIDING:
+        return stopper_sliding.slip(y[2], y[4], P)
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def guards(mode, y, dy, P, g):
-    """Guard values of a mode into g[0..2]; an event fires when one is < 0."""
-    fn, _, reaction = forces(mode, y, dy, P)
+    """Guard values of a mode into g[0..3]; an event fires when one is < 0.
+
+    g[0] is the normal force (release), g[1] and g[2] the mode's geometric or
+    stopper guards, g[3] the friction guard: in a rolling mode
+    mu_static f_n - |f_t| (1 when mu is inf: the old machine), in a sliding
+    mode sign(s) s + SLIP_TOL (the slip reaching zero).
+    """
+    fn, ft, reaction = forces(mode, y, dy, P)
     g[0] = fn
-    if mode == STOPPER:
+    pub = public_mode(mode)
+    if pub == STOPPER or pub == STOPPER_SLIDING:
         g[1] = reaction
         g[2] = 1.0
-    elif mode == FINGER_LINK:
+    elif pub == FINGER_LINK or pub == FINGER_LINK_SLIDING:
         g[1] = P[P_L] - y[1]
         g[2] = y[1] - P[P_L0]
     else:
         g[1] = y[1]
         g[2] = HALF_PI - y[1]
+    if mode >= FINGER_LINK_SLIDING:
+        g[3] = slip_sign(mode) * slip_velocity(mode, y, P) + SLIP_TOL
+    elif P[P_MU] < math.inf:
+        g[3] = P[P_MU_S] * fn - abs(ft)
+    else:
+        g[3] = 1.0
 
 
 @njit(cache=True, error_model="numpy")
 def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
-    """One DOP853 step of size h from (t, y) with f = y'; returns the error norm."""
-    n = N_STATE
+    """One DOP853 step of size h from (t, y) with f = y'; returns the error norm.
+
+    Only the first ``n_state(mode)`` entries are stepped (and measured).
+    """
+    n = n_state(mode)
     for j in range(n):
         K[0, j] = f[j]
     for s in range(1, 12):
@@ -239,7 +376,7 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
 @njit(cache=True, error_model="numpy")
 def _dense_setup(mode, t, y, f, h, y_new, f_new, K, F, w, basis, P, tmp):
     """Fill F (7 x n) with the DOP853 interpolant of the last step."""
-    n = N_STATE
+    n = n_state(mode)
     for s in range(13, 16):
         row = s - 13
         for j in range(n):
@@ -261,9 +398,11 @@ def _dense_setup(mode, t, y, f, h, y_new, f_new, K, F, w, basis, P, tmp):
 
 
 @njit(cache=True, error_model="numpy")
-def _dense_eval(t_old, h, y_old, F, t, out):
+def _dense_eval(t_old, h, y_old, F, t, out, n):
+    """The interpolant's first n entries at t into out (the rest copied from y_old)."""
     x = (t - t_old) / h
-    n = N_STATE
+    for j in range(n, N_STATE):
+        out[j] = y_old[j]
     for j in range(n):
         acc = 0.0
         for i in range(7):
@@ -277,7 +416,7 @@ def _dense_eval(t_old, h, y_old, F, t, out):
 
 @njit(cache=True, error_model="numpy")
 def _guard_at(mode, t_old, h, y_old, F, t, which, offset, w, basis, P, ys, dys, g):
-    _dense_eval(t_old, h, y_old, F, t, ys)
+    _dense_eval(t_old, h, y_old, F, t, ys, n_state(mode))
     rhs(mode, t, ys, dys, w, basis, P)
     guards(mode, ys, dys, P, g)
     return g[which] - offset
@@ -333,6 +472,8 @@ def _track_friction(mode, y, dy, P, floor, state):
 
 @njit(cache=True, error_model="numpy")
 def _record(rec, nrec, t, mode, y):
+    """Row (t, mode, theta, q2, dtheta, dq2[, dpsi]) of the record (the engine's mode id,
+    a sliding mode's slip sign included: see :func:`public_mode`, :func:`slip_sign`)."""
     if nrec < rec.shape[0]:
         rec[nrec, 0] = t
         rec[nrec, 1] = mode
@@ -340,6 +481,8 @@ def _record(rec, nrec, t, mode, y):
         rec[nrec, 3] = y[1]
         rec[nrec, 4] = y[2]
         rec[nrec, 5] = y[3]
+        if rec.shape[1] > 6:
+            rec[nrec, 6] = y[4]
         return nrec + 1
     return nrec
 
@@ -370,6 +513,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
     ga = work[32]
     gb = work[33]
     nsteps = 0
+    n = n_state(mode)
 
     rhs(mode, t, y, f, w, basis, P)
     guards(mode, y, f, P, g_old)
@@ -417,7 +561,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             for k in range(1, nsub + 2):
                 if k <= nsub:
                     tb = t + h_eff * k / (nsub + 1)
-                    _dense_eval(t, h_eff, y, F, tb, ys)
+                    _dense_eval(t, h_eff, y, F, tb, ys, n)
                     rhs(mode, tb, ys, dys, w, basis, P)
                     guards(mode, ys, dys, P, gb)
                 else:
@@ -445,7 +589,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                         mode, t, h_eff, y, F, ta, tb, ga[0] - level, gb[0] - level, 0, level,
                         w, basis, P, ys, dys, gtmp,
                     )  # fmt: skip
-                    _dense_eval(t, h_eff, y, F, tf, ys)
+                    _dense_eval(t, h_eff, y, F, tf, ys, n)
                     rhs(mode, tf, ys, dys, w, basis, P)
                     fn, ft, _ = forces(mode, ys, dys, P)
                     if fn > 0.0 and abs(ft) / level > fstate[1]:
@@ -454,15 +598,15 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 for i in range(N_GUARD):
                     ga[i] = gb[i]
             if fired >= 0:
-                _dense_eval(t, h_eff, y, F, t_fire, ys)
-                for j in range(N_STATE):
+                _dense_eval(t, h_eff, y, F, t_fire, ys, n)
+                for j in range(n):
                     y[j] = ys[j]
                 rhs(mode, t_fire, y, dys, w, basis, P)
                 _track_friction(mode, y, dys, P, floor, fstate)
                 nrec = _record(rec, nrec, t_fire, mode, y)
                 return fired, t_fire, max(h_eff, 1e-6), nrec, nsteps
             t = t_new
-            for j in range(N_STATE):
+            for j in range(n):
                 y[j] = y_new[j]
                 f[j] = f_new[j]
             for i in range(N_GUARD):
@@ -479,12 +623,105 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
 
 @njit(cache=True, error_model="numpy")
 def ball_from_state(mode, y, P):
-    """Disk centre, velocity and CCW spin in a contact mode."""
+    """Disk centre, velocity and CCW spin in a contact mode (sliding: the spin is y[4])."""
+    if mode >= FINGER_LINK_SLIDING:
+        pub = public_mode(mode)
+        if pub == FINGER_LINK_SLIDING:
+            return finger_link_sliding.ball_state(y[0], y[1], y[2], y[3], y[4], P)
+        if pub == FINGERTIP_SLIDING:
+            return fingertip_sliding.ball_state(y[0], y[1], y[2], y[3], y[4], P)
+        return stopper_sliding.ball_state(y[0], y[2], y[4], P)
     if mode == STOPPER:
         return stopper.ball_state(y[0], y[2], P)
     if mode == FINGER_LINK:
         return finger_link.ball_state(y[0], y[1], y[2], y[3], P)
     return fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+
+
+@njit(cache=True, error_model="numpy")
+def mode_energy(mode, y, P):
+    """(T, V), J, of link and disk in a contact mode."""
+    if mode >= FINGER_LINK_SLIDING:
+        pub = public_mode(mode)
+        if pub == FINGER_LINK_SLIDING:
+            return finger_link_sliding.energy(y[0], y[1], y[2], y[3], y[4], P)
+        if pub == FINGERTIP_SLIDING:
+            return fingertip_sliding.energy(y[0], y[1], y[2], y[3], y[4], P)
+        return stopper_sliding.energy(y[0], y[2], y[4], P)
+    if mode == STOPPER:
+        return stopper.energy(y[0], y[2], P)
+    if mode == FINGER_LINK:
+        return finger_link.energy(y[0], y[1], y[2], y[3], P)
+    return fingertip.energy(y[0], y[1], y[2], y[3], P)
+
+
+@njit(cache=True, error_model="numpy")
+def _rolling_spin(mode, y, P):
+    """The disk's spin (CCW, rad/s) a rolling mode implies."""
+    if mode == FINGER_LINK:
+        return y[2] - y[3] / P[P_R]
+    if mode == FINGERTIP:
+        return y[2] + y[3]
+    return y[2]
+
+
+@njit(cache=True, error_model="numpy")
+def _stopper_impact(mode, y, P):
+    """Plastic impact of the disk on the stopper from the finger-link contact; returns the new mode.
+
+    The stopper's impulse acts along the link through the disk's centre. When
+    the disk rolls without limit (mu = inf) the joint momentum of the rolling
+    model is kept and the disk goes on rolling on the stopper (the old
+    machine).  With finite friction the face passes no impulse (its normal
+    force stays finite), so the disk's spin is kept, with the joint momentum of
+    link and disk's centre, and the disk spins against the face on the
+    stopper unless the slip happens to be zero.
+    """
+    l0 = P[P_L0]
+    if P[P_MU] == math.inf and mode == FINGER_LINK:
+        m11, m12, _ = finger_link.mass_matrix(y[1], P)
+        m11s, _, _ = finger_link.mass_matrix(l0, P)
+        y[2] = (m11 * y[2] + m12 * y[3]) / m11s
+        y[1] = l0
+        y[3] = 0.0
+        return STOPPER
+    if mode == FINGER_LINK:
+        y[4] = _rolling_spin(mode, y, P)
+    m11, m12, _ = finger_link_sliding.mass_matrix(y[1], P)
+    m11s, _, _ = finger_link_sliding.mass_matrix(l0, P)
+    y[2] = (m11 * y[2] + m12 * y[3]) / m11s
+    y[1] = l0
+    y[3] = 0.0
+    s = stopper_sliding.slip(y[2], y[4], P)
+    if s == 0.0:
+        return STOPPER
+    return STOPPER_SLIDING if s > 0.0 else STOPPER_SLIDING + SLIP_NEG
+
+
+@njit(cache=True, error_model="numpy")
+def _start_sliding(mode, t, y, w, basis, P, dy):
+    """Rolling mode -> its sliding mode: the friction rolling needs pushes on; s grows against it."""
+    rhs(mode, t, y, dy, w, basis, P)
+    _, ft, _ = forces(mode, y, dy, P)
+    y[4] = _rolling_spin(mode, y, P)
+    if mode == STOPPER:
+        new = STOPPER_SLIDING
+    elif mode == FINGER_LINK:
+        new = FINGER_LINK_SLIDING
+    else:
+        new = FINGERTIP_SLIDING
+    # kinetic friction -mu sign(s) f_n keeps the sign of the rolling f_t
+    return new + SLIP_NEG if ft > 0.0 else new
+
+
+@njit(cache=True, error_model="numpy")
+def point_values(mode, t, y, w, basis, P):
+    """(x, y, vx, vy, spin, f_n, f_t, s) of the disk at state y in a contact mode (engine id)."""
+    dy = np.zeros(N_STATE)
+    rhs(mode, t, y, dy, w, basis, P)
+    bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+    fn, ft, _ = forces(mode, y, dy, P)
+    return bx, by, bvx, bvy, spin, fn, ft, slip_velocity(mode, y, P)
 
 
 @njit(cache=True, error_model="numpy")
@@ -689,7 +926,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 break
         nrec = _record(rec, nrec, t + h_eff, FREE_LINK, y_new)
         t = t + h_eff
-        for j in range(N_STATE):
+        for j in range(N_ROLL):
             y[j] = y_new[j]
             f[j] = f_new[j]
         h = h_eff * factor
@@ -704,7 +941,14 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
 
 @njit(cache=True, error_model="numpy")
 def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
-    """Simulate one throw through the hybrid machine; returns recorded rows."""
+    """Simulate one throw through the hybrid machine; returns recorded rows.
+
+    The energy account: a rolling segment dissipates nothing, so the motor's
+    work over it is the change of T + V across it; a sliding segment
+    integrates the work and the friction loss as states y[5], y[6]; the
+    kinetic energy lost at a reset (a plastic stopper impact) is counted in
+    ``O_IMPACT_LOSS`` and in ``O_DISSIPATED``.
+    """
     for i in range(out.shape[0]):
         out[i] = 0.0
     for i in range(seq.shape[0]):
@@ -712,6 +956,7 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         seq_t[i] = 0.0
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
+    out[O_T_SLIDE] = -1.0
     work = np.zeros((N_WORK, N_STATE))
     fstate = np.zeros(2)
     y = np.zeros(N_STATE)
@@ -729,11 +974,24 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     status = ST_NO_RELEASE
     total_steps = 0
     released = False
+    _, v_start = mode_energy(mode, y, P)
+    impact = 0.0
+    slide_time = 0.0
+    dys = work[28]
     while True:
+        t_in = t
+        if mode < FINGER_LINK_SLIDING:
+            tk, vk = mode_energy(mode, y, P)
+            e_in = tk + vk
         event, t, h, nrec, nsteps = _integrate_mode(
             mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec
         )
         total_steps += nsteps
+        if mode < FINGER_LINK_SLIDING:
+            tk, vk = mode_energy(mode, y, P)
+            y[5] += tk + vk - e_in  # rolling: no loss, work = change of T + V
+        else:
+            slide_time += t - t_in
         if event == -1:
             status = ST_NO_RELEASE
             break
@@ -742,35 +1000,45 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             break
         if event == 0:
             released = True
-            status = mode  # ST_REL_* equal the mode ids
+            status = rolling_of(mode)  # ST_REL_* equal the rolling mode ids
             break
-        # mode switch
-        if mode == STOPPER:
-            new_mode = FINGER_LINK
+        pub = public_mode(mode)
+        t_before, _ = mode_energy(mode, y, P)
+        new_mode = -1
+        if event == 3:
+            if mode < FINGER_LINK_SLIDING:
+                new_mode = _start_sliding(mode, t, y, w, basis, P, dys)
+            else:
+                new_mode = rolling_of(mode)  # the slip reached zero
+        elif pub == STOPPER or pub == STOPPER_SLIDING:
+            # the stopper reaction reached zero: the disk leaves the stopper
+            new_mode = FINGER_LINK if pub == STOPPER else mode - STOPPER_SLIDING + FINGER_LINK_SLIDING
             y[1] = P[P_L0]
             y[3] = 0.0
-        elif mode == FINGER_LINK:
+        elif pub == FINGER_LINK or pub == FINGER_LINK_SLIDING:
             if event == 1:
-                new_mode = FINGERTIP
                 dl = y[3]
                 y[1] = HALF_PI
                 y[3] = -dl / P[P_R]
+                if pub == FINGER_LINK:
+                    new_mode = FINGERTIP
+                else:
+                    # s_tip = -s_face at the corner: the slip keeps its direction in space
+                    new_mode = FINGERTIP_SLIDING + (0 if mode >= SLIP_NEG else SLIP_NEG)
             else:
-                # plastic impact on the stopper; joint momentum kept
-                new_mode = STOPPER
-                m11, m12, _ = finger_link.mass_matrix(y[1], P)
-                m11s, _, _ = finger_link.mass_matrix(P[P_L0], P)
-                y[2] = (m11 * y[2] + m12 * y[3]) / m11s
-                y[1] = P[P_L0]
-                y[3] = 0.0
+                new_mode = _stopper_impact(pub, y, P)
         else:
             status = ST_WRAPPED if event == 1 else ST_ROLLED_BACK
             break
+        t_after, _ = mode_energy(new_mode, y, P)
+        impact += t_before - t_after
         if nseg >= MAX_SEGMENTS:
             status = ST_CHATTER
             break
+        if new_mode >= FINGER_LINK_SLIDING and out[O_T_SLIDE] < 0.0:
+            out[O_T_SLIDE] = t
         mode = new_mode
-        seq[nseg] = mode
+        seq[nseg] = public_mode(mode)
         seq_t[nseg] = t
         nseg += 1
         nrec = _record(rec, nrec, t, mode, y)
@@ -780,6 +1048,13 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     out[O_PEAK_RATIO] = fstate[1]
     out[O_FN_MAX] = fstate[0]
     out[O_T_RELEASE] = t
+    t_fin, v_fin = mode_energy(mode, y, P)
+    out[O_WORK] = y[5]
+    out[O_KINETIC] = t_fin
+    out[O_POTENTIAL] = v_fin - v_start
+    out[O_IMPACT_LOSS] = impact
+    out[O_DISSIPATED] = y[6] + impact
+    out[O_SLIDE_TIME] = slide_time
     if released:
         bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
         out[O_X] = bx
@@ -812,5 +1087,5 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t):
     stride = ROW_STRIDE if n % ROW_STRIDE != 0 else 1
     for k in prange(n):
         i = (k * stride) % n
-        rec = np.zeros((0, 6))
+        rec = np.zeros((0, 7))
         simulate_one(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec)

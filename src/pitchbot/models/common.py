@@ -32,6 +32,7 @@ P_HOLD = 13  # holding torque in force, N m (0 when off or horizontal)
 P_MU = 14
 P_NPIECES = 15  # pieces of the torque basis expansion (pitchbot.torque.poly_layout)
 P_INV_H = 16  # 1 / piece width, 1/s
+P_MU_S = 17  # static friction coefficient mu_static
 P_SIZE = 18
 
 # Contact modes (state vector y = [theta, q2, dtheta, dq2])
@@ -39,8 +40,18 @@ STOPPER = 0  # q2 = l0 fixed, dq2 = 0
 FINGER_LINK = 1  # q2 = l, the disk's displacement along the link
 FINGERTIP = 2  # q2 = phi, the disk centre's angle round the tip corner
 FREE_LINK = 3  # after release: the link alone, q2 unused
+# Sliding modes (finite mu): the state grows by the disk's own spin dpsi (and the
+# energy account), y = [theta, q2, dtheta, dq2, dpsi, work, dissipated]
+FINGER_LINK_SLIDING = 4  # q2 = l
+FINGERTIP_SLIDING = 5  # q2 = phi
+STOPPER_SLIDING = 6  # q2 = l0 fixed, dq2 = 0
 
-MODE_NAMES = ("stopper", "finger-link", "fingertip", "flight")
+MODE_NAMES = (
+    "stopper", "finger-link", "fingertip", "flight",
+    "finger-link-sliding", "fingertip-sliding", "stopper-sliding",
+)  # fmt: skip
+SLIDING_OF = {STOPPER: STOPPER_SLIDING, FINGER_LINK: FINGER_LINK_SLIDING, FINGERTIP: FINGERTIP_SLIDING}
+ROLLING_OF = {v: k for k, v in SLIDING_OF.items()}
 
 
 def pack_params(params: RobotParams, plane: str) -> np.ndarray:
@@ -67,5 +78,6 @@ def pack_params(params: RobotParams, plane: str) -> np.ndarray:
     p[c.P_TEND] = params.t_end
     p[c.P_HOLD] = params.hold_torque_value(plane)
     p[c.P_MU] = params.mu
+    p[c.P_MU_S] = params.mu_static_value
     p[c.P_NPIECES], p[c.P_INV_H] = poly_layout(params)
     return p

@@ -87,3 +87,16 @@ def ball_state(theta, l, dtheta, dl, P):
     vx = ve * c - vn * s
     vy = ve * s + vn * c
     return x, y, vx, vy, dtheta - dl / P[P_R]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def energy(theta, l, dtheta, dl, P):
+    """(T, V), J: kinetic energy 1/2 qd^T M qd and gravity potential g (m1 r_g1 sin th + m2 p_y)."""
+    m11, m12, m22 = mass_matrix(l, P)
+    T = 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dl + m22 * dl * dl)
+    g = P[P_G]
+    if g == 0.0:
+        return T, 0.0
+    a = P[P_R] + 0.5 * P[P_D]
+    py = l * math.sin(theta) + a * math.cos(theta)
+    return T, g * (P[P_M1] * P[P_RG1] * math.sin(theta) + P[P_M2] * py)

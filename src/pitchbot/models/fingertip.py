@@ -119,3 +119,15 @@ def ball_state(theta, phi, dtheta, dphi, P):
     vx = dtheta * (-L * s - hd * c) - r * w * su
     vy = dtheta * (L * c - hd * s) + r * w * cu
     return x, y, vx, vy, w
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def energy(theta, phi, dtheta, dphi, P):
+    """(T, V), J: kinetic energy 1/2 qd^T M qd and gravity potential g (m1 r_g1 sin th + m2 p_y)."""
+    m11, m12, m22 = mass_matrix(phi, P)
+    T = 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dphi + m22 * dphi * dphi)
+    g = P[P_G]
+    if g == 0.0:
+        return T, 0.0
+    py = P[P_L] * math.sin(theta) + 0.5 * P[P_D] * math.cos(theta) + P[P_R] * math.sin(theta + phi)
+    return T, g * (P[P_M1] * P[P_RG1] * math.sin(theta) + P[P_M2] * py)

@@ -45,3 +45,9 @@ def contact_forces(theta, dtheta, ddtheta, P):
 def ball_state(theta, dtheta, P):
     """Disk centre (x, y) m, velocity (vx, vy) m/s and CCW spin rad/s."""
     return finger_link.ball_state(theta, P[P_L0], dtheta, 0.0, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def energy(theta, dtheta, P):
+    """(T, V), J, with the disk held at l0 and rolling with the link."""
+    return finger_link.energy(theta, P[P_L0], dtheta, 0.0, P)

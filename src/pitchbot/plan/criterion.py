@@ -37,6 +37,7 @@ from pitchbot.simulate import (
     EngineOptions,
     ThrowResult,
     release_values,
+    slipped,
     simulate,
     simulate_batch,
 )
@@ -397,7 +398,7 @@ class Evaluator:
         if not self.allow_recontact:
             valid &= out[:, core.O_RECONTACT] == 0.0
         if not self.allow_slip:
-            valid &= ~(out[:, core.O_PEAK_RATIO] > self.params.mu)
+            valid &= ~slipped(out[:, core.O_T_SLIDE], out[:, core.O_T_RELEASE], status, self.params)
         return values, valid, status
 
 
