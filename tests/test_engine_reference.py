@@ -32,9 +32,11 @@ def paper_weights(n: int, seed: int) -> np.ndarray:
     return W
 
 
-def compare(W: np.ndarray, plane: str, processes: int, params: RobotParams | None = None) -> dict[str, float]:
+def compare(
+    W: np.ndarray, plane: str, processes: int, params: RobotParams | None = None, **ref_kwargs
+) -> dict[str, float]:
     """Run both engines on W and assert agreement; returns the largest errors."""
-    ref = reference_batch(W, params=params, plane=plane, processes=processes)
+    ref = reference_batch(W, params=params, plane=plane, processes=processes, **ref_kwargs)
     fast = pitchbot.simulate_batch(W, params=params, plane=plane)
     bad = np.nonzero(ref["status"] != fast.status)[0]
     assert bad.size == 0, (
@@ -64,6 +66,19 @@ def compare(W: np.ndarray, plane: str, processes: int, params: RobotParams | Non
     assert errs["t_release"] <= TOL_T
     assert errs["mode_times"] <= TOL_T
     assert errs["position"] <= 1e-8
+    if params is not None and params.sliding:
+        errs["slide_time"] = float(np.max(np.abs(ref["slide_time"] - fast.slide_time)))
+        assert errs["slide_time"] <= 2 * TOL_T
+        if ref_kwargs.get("work"):
+            scale = np.maximum(np.abs(ref["work"]), 1e-9)
+            errs["work_rel"] = float(np.max(np.abs(ref["work"] - fast.work) / scale))
+            errs["dissipated"] = float(np.max(np.abs(ref["dissipated"] - fast.dissipated) / scale))
+            assert errs["work_rel"] <= 1e-8
+            assert errs["dissipated"] <= 1e-8
+            closure = ref["work"] - ref["kinetic_release"] - ref["potential_change"] - ref["dissipated"]
+            assert np.all(np.abs(closure) <= 1e-9 * scale + 1e-15)
+    if not ref_kwargs.get("recontact", True):
+        return errs
     # re-contact: the engine samples the gap more coarsely; the flags may differ only for grazes
     differ = np.nonzero(ref["recontact"] != fast.recontact)[0]
     graze = np.abs(ref["min_gap"][differ] + RECONTACT_TOL) < GRAZE_BAND
@@ -90,6 +105,31 @@ def test_engine_matches_reference_vertical_defaults():
     from pitchbot.params import default_params
 
     compare(paper_weights(300, seed=7), "vertical", processes=2, params=default_params("vertical"))
+
+
+def test_engine_matches_reference_sliding_quick():
+    """Finite friction: both engines walk the sliding rows of the table the same way."""
+    from pitchbot.params import default_params
+
+    params = default_params("horizontal").replace(mu=0.5)
+    compare(paper_weights(30, seed=12), "horizontal", processes=1, params=params, recontact=False, work=True)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+@pytest.mark.parametrize("mu", [0.3, 1.0])
+def test_engine_matches_reference_sliding_250(plane, mu):
+    """250 throws at each of mu = 0.3 and 1, so 500 a plane: same statuses and mode
+    sequences, the issue's release tolerances, slide time, work and dissipation.
+    The re-contact check is left out here (it does not depend on friction)."""
+    from pitchbot.params import default_params
+
+    params = default_params(plane).replace(mu=mu)
+    errs = compare(
+        paper_weights(250, seed=300 + int(10 * mu)), plane, processes=2, params=params, recontact=False,
+        work=True,
+    )  # fmt: skip
+    assert errs["slide_time"] >= 0.0
 
 
 def test_base_throw_matches_reference_and_paper_calibration():

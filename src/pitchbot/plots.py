@@ -29,6 +29,9 @@ MODE_COLORS: dict[str, str] = {
     "finger-link": "#4c8bd6",
     "fingertip": "#e8923a",
     "flight": "#6dbb6d",
+    "stopper-sliding": "#5a5a5a",
+    "finger-link-sliding": "#1f4e8c",
+    "fingertip-sliding": "#a8561a",
 }
 
 _LINK_COLOR = "#37474f"

@@ -23,7 +23,14 @@ import numpy as np
 from pitchbot.engine import core
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, stopper
-from pitchbot.models.common import FINGER_LINK, FINGER_LINK_SLIDING, FINGERTIP, FREE_LINK, STOPPER, pack_params
+from pitchbot.models.common import (
+    FINGER_LINK,
+    FINGER_LINK_SLIDING,
+    FINGERTIP,
+    FREE_LINK,
+    STOPPER,
+    pack_params,
+)
 from pitchbot.params import RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
 

@@ -63,6 +63,14 @@ __all__ = [
     "derive_finger_link",
     "derive_fingertip",
     "derive_stopper",
+    "derive_finger_link_sliding",
+    "derive_fingertip_sliding",
+    "derive_stopper_sliding",
+    "finger_link_sliding_functions",
+    "fingertip_sliding_functions",
+    "stopper_sliding_functions",
+    "SlidingDerivation",
+    "SlidingFunctions",
     "finger_link_functions",
     "fingertip_functions",
     "latex_report",
@@ -79,6 +87,9 @@ tau = sp.Symbol("tau", real=True)
 theta, l, phi = sp.symbols("theta l phi", real=True)
 dtheta, dl, dphi = sp.symbols("dtheta dl dphi", real=True)
 ddtheta, ddl, ddphi = sp.symbols("ddtheta ddl ddphi", real=True)
+psi, dpsi, ddpsi = sp.symbols("psi dpsi ddpsi", real=True)
+mu = sp.Symbol("mu", nonnegative=True)
+sigma = sp.Symbol("sigma", real=True)  # sign of the slip velocity, +1 or -1
 
 PARAM_NAMES: tuple[str, ...] = ("m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "l0", "g")
 """Keys of the parameter mapping the numeric callables take (see :func:`param_values`)."""
@@ -286,6 +297,190 @@ def derive_stopper() -> Derivation:
         return ("normal", "face_friction", "stopper_reaction"), [(F.T * _n(theta))[0, 0], f_t, along - f_t]
 
     return _derive("stopper", (theta,), (dtheta,), (ddtheta,), position, spin, forces)
+
+
+# ------------------------------------------------------------------ sliding models
+@dataclass(frozen=True)
+class SlidingDerivation:
+    """A sliding contact model (finite Coulomb friction) derived from its Lagrangian.
+
+    The disk's rotation angle psi (CCW, absolute) is a coordinate of its own.  The
+    friction pair (f_t on the disk at its contact point, -f_t on the link at the same
+    place) does the virtual work f_t delta s, where s is the slip velocity of the disk's
+    contact point relative to the link along the tangent, so its generalised force is
+    f_t ds/dq_dot.  The normal force comes from Newton's law for the disk's centre.
+    With f_t = -mu sigma f_n (sigma = sign(s)) the equations of motion
+
+        M q_ddot + h + G = (tau, 0, ...) + f_t ds/dq_dot
+
+    are linear in q_ddot and solved here.
+
+    Attributes
+    ----------
+    name : str
+    q, dq, ddq : tuple of sympy.Symbol
+    T, V : sympy.Expr, J
+    M, h, G : sympy.ImmutableMatrix
+    slip : sympy.Expr, m/s
+        Slip velocity s of the disk's contact point relative to the link.
+    friction_jacobian : sympy.ImmutableMatrix
+        ds/dq_dot, the generalised direction of the friction force.
+    normal_force : sympy.Expr, N
+        In (q, dq, ddq).
+    accelerations : sympy.ImmutableMatrix
+        q_ddot in (q, dq, tau, mu, sigma).
+    ball_position, ball_velocity : sympy.ImmutableMatrix
+    spin : sympy.Expr, rad/s (= dpsi)
+    """
+
+    name: str
+    q: tuple[sp.Symbol, ...]
+    dq: tuple[sp.Symbol, ...]
+    ddq: tuple[sp.Symbol, ...]
+    T: sp.Expr
+    V: sp.Expr
+    M: sp.ImmutableMatrix
+    h: sp.ImmutableMatrix
+    G: sp.ImmutableMatrix
+    slip: sp.Expr
+    friction_jacobian: sp.ImmutableMatrix
+    normal_force: sp.Expr
+    accelerations: sp.ImmutableMatrix
+    ball_position: sp.ImmutableMatrix
+    ball_velocity: sp.ImmutableMatrix
+    spin: sp.Expr
+
+
+def _derive_sliding(name, q, dq, ddq, position, normal_dir, contact_offset, tangent) -> SlidingDerivation:
+    """Sliding model: the disk's centre at ``position``, its contact point at
+    ``position + contact_offset`` (a point the link shares), normal ``normal_dir`` and
+    tangent ``tangent`` (unit vectors) there; psi is ``q[-1]``."""
+    velocity = _ddt(position, q, dq, ddq)
+    acceleration = _ddt(velocity, q, dq, ddq)
+    spin = dq[-1]
+    T = _simp(
+        sp.Rational(1, 2) * (I1 + m1 * r_g1**2) * dtheta**2
+        + sp.Rational(1, 2) * m2 * (velocity.T * velocity)[0, 0]
+        + sp.Rational(1, 2) * I2 * spin**2
+    )
+    V = g * (m1 * r_g1 * sp.sin(theta) + m2 * position[1])
+    M, h, G = _lagrangian_terms(T, V, q, dq, ddq)
+    # velocity of the disk's material point at the contact, and of the link's point there
+    point = position + contact_offset
+    disk_point = velocity + spin * sp.Matrix([-contact_offset[1], contact_offset[0]])
+    link_point = dtheta * sp.Matrix([-point[1], point[0]])
+    slip = _simp(((disk_point - link_point).T * tangent)[0, 0])
+    J = sp.Matrix([sp.diff(slip, dqi) for dqi in dq])
+    F = m2 * acceleration + sp.Matrix([0, m2 * g])
+    fn = _simp((F.T * normal_dir)[0, 0])
+    ft = -mu * sigma * fn
+    eqs = M * sp.Matrix(ddq) + h + G - sp.Matrix([tau] + [0] * (len(q) - 1)) - ft * J
+    A, b = sp.linear_eq_to_matrix(list(eqs), list(ddq))
+    acc = A.LUsolve(b)
+    return SlidingDerivation(
+        name=name, q=tuple(q), dq=tuple(dq), ddq=tuple(ddq), T=T, V=V,
+        M=sp.ImmutableMatrix(M), h=sp.ImmutableMatrix(h), G=sp.ImmutableMatrix(G),
+        slip=slip, friction_jacobian=sp.ImmutableMatrix(J), normal_force=fn,
+        accelerations=sp.ImmutableMatrix(acc),
+        ball_position=sp.ImmutableMatrix(position.applyfunc(sp.expand)),
+        ball_velocity=sp.ImmutableMatrix(velocity.applyfunc(sp.expand)), spin=spin,
+    )  # fmt: skip
+
+
+@functools.cache
+def derive_finger_link_sliding() -> SlidingDerivation:
+    """Finger-link sliding, q = (theta, l, psi): the disk slides along the +n face.
+
+    Centre p = l e + (r + d/2) n, contact point p - r n on the face; slip along e
+    (derived: s = dl + r (dpsi - dtheta)).
+    """
+    position = l * _e(theta) + (r + d / 2) * _n(theta)
+    return _derive_sliding(
+        "finger_link_sliding", (theta, l, psi), (dtheta, dl, dpsi), (ddtheta, ddl, ddpsi),
+        position, _n(theta), -r * _n(theta), _e(theta),
+    )  # fmt: skip
+
+
+@functools.cache
+def derive_fingertip_sliding() -> SlidingDerivation:
+    """Fingertip sliding, q = (theta, phi, psi): the disk slides round the tip edge.
+
+    Centre L e + (d/2) n + r u, contact point the corner (-r u from the centre); slip
+    along u_perp (derived: s = r (dtheta + dphi - dpsi)).
+    """
+    u = _e(theta + phi)
+    position = L * _e(theta) + (d / 2) * _n(theta) + r * u
+    return _derive_sliding(
+        "fingertip_sliding", (theta, phi, psi), (dtheta, dphi, dpsi), (ddtheta, ddphi, ddpsi),
+        position, u, -r * u, _n(theta + phi),
+    )  # fmt: skip
+
+
+@functools.cache
+def derive_stopper_sliding() -> SlidingDerivation:
+    """Stopper sliding, q = (theta, psi): the disk held at l = l0 turns against the face.
+
+    Contact point p - r n on the face; slip along e (derived: s = r (dpsi - dtheta)).
+    """
+    position = l0 * _e(theta) + (r + d / 2) * _n(theta)
+    return _derive_sliding(
+        "stopper_sliding", (theta, psi), (dtheta, dpsi), (ddtheta, ddpsi),
+        position, _n(theta), -r * _n(theta), _e(theta),
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SlidingFunctions:
+    """Numeric callables of a :class:`SlidingDerivation` (parameter mapping ``p`` last).
+
+    With the coordinates without psi, ``x = (theta, q2)`` (or ``(theta,)`` on the stopper)
+    and ``dx`` their rates:
+
+    - ``accelerations(*x, *dx, dpsi, tau, mu, sigma, p)`` -> (ddtheta, [ddq2,] ddpsi);
+    - ``normal_force(*x, *dx, ddtheta, [ddq2,] p)`` -> (f_n,), N;
+    - ``slip(*x, *dx, dpsi, p)`` -> (s,), m/s;
+    - ``energy(*x, *dx, dpsi, p)`` -> (T, V), J;
+    - ``ball_state(*x, *dx, dpsi, p)`` -> (x, y, vx, vy, spin_ccw).
+    """
+
+    name: str
+    accelerations: Callable[..., tuple]
+    normal_force: Callable[..., tuple]
+    slip: Callable[..., tuple]
+    energy: Callable[..., tuple]
+    ball_state: Callable[..., tuple]
+
+
+def _sliding_functions(der: SlidingDerivation) -> SlidingFunctions:
+    x, dx = der.q[:-1], der.dq[:-1]
+    spin = der.dq[-1]
+    ball = list(der.ball_position) + list(der.ball_velocity) + [der.spin]
+    return SlidingFunctions(
+        name=der.name,
+        accelerations=_numeric(x + dx + (spin, tau, mu, sigma), list(der.accelerations)),
+        normal_force=_numeric(x + dx + der.ddq[:-1], [der.normal_force]),
+        slip=_numeric(x + dx + (spin,), [der.slip]),
+        energy=_numeric(x + dx + (spin,), [der.T, der.V]),
+        ball_state=_numeric(x + dx + (spin,), ball),
+    )
+
+
+@functools.cache
+def finger_link_sliding_functions() -> SlidingFunctions:
+    """Numeric finger-link sliding model, state (theta, l, dtheta, dl, dpsi)."""
+    return _sliding_functions(derive_finger_link_sliding())
+
+
+@functools.cache
+def fingertip_sliding_functions() -> SlidingFunctions:
+    """Numeric fingertip sliding model, state (theta, phi, dtheta, dphi, dpsi)."""
+    return _sliding_functions(derive_fingertip_sliding())
+
+
+@functools.cache
+def stopper_sliding_functions() -> SlidingFunctions:
+    """Numeric stopper sliding model, state (theta, dtheta, dpsi); the disk is at l = l0."""
+    return _sliding_functions(derive_stopper_sliding())
 
 
 _DERIVERS: dict[str, Callable[[], Derivation]] = {

@@ -77,7 +77,7 @@ def _param_list() -> str:
     return ", ".join(f"{name} [{doc.unit}]" for name, doc in PARAM_DOCS.items())
 
 
-def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> None:
+def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, friction: bool = False) -> None:
     """Add ``--plane``, ``--config FILE`` and ``--set NAME=VALUE`` to a command.
 
     Read them back with :func:`robot_from_args`.
@@ -87,6 +87,8 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> No
     parser : argparse.ArgumentParser
     plane : bool
         Also add ``--plane`` (the result is ``args.plane``).
+    friction : bool
+        Also add ``--mu`` and ``--mu-static`` (applied after ``--set``).
     """
     group = parser.add_argument_group("robot")
     if plane:
@@ -113,6 +115,22 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> No
         help="set one parameter, after --config; repeatable. Numbers may be written as pi/4 or inf, "
         "lists as 0.2,0.4, booleans as true/false. Names [units]: " + _param_list(),
     )
+    if friction:
+        group.add_argument(
+            "--mu",
+            metavar="MU",
+            default=None,
+            help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
+            "value simulates the disk sliding when rolling needs more friction than it has; inf is "
+            "the paper's disk that never slides (default: the robot's mu, inf unless set)",
+        )
+        group.add_argument(
+            "--mu-static",
+            metavar="MU_S",
+            default=None,
+            help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
+            "it needs exceeds MU_S times the normal force (default: equal to mu)",
+        )
 
 
 def robot_from_args(args: argparse.Namespace) -> RobotParams:
@@ -126,10 +144,16 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     from pitchbot.params import load_params
 
     # defaults follow the plane: the vertical plane starts from the vertical
-    # defaults (pitchbot.params.default_params), then --config, then --set
+    # defaults (pitchbot.params.default_params), then --config, then --set,
+    # then --mu / --mu-static
+    extra = [
+        f"{name}={value}"
+        for name, value in (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
+        if value is not None
+    ]
     return load_params(
         getattr(args, "config", None),
-        getattr(args, "assignments", ()),
+        [*getattr(args, "assignments", ()), *extra],
         plane=getattr(args, "plane", None) or "horizontal",
     )
 

@@ -76,6 +76,19 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="set one parameter after --config; repeatable. Names [units]: "
         + ", ".join(f"{n} [{d.unit}]" for n, d in PARAM_DOCS.items()),
     )
+    g.add_argument(
+        "--mu",
+        metavar="MU",
+        default=None,
+        help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
+        "value simulates the disk sliding (default: the robot's mu, inf unless set)",
+    )
+    g.add_argument(
+        "--mu-static",
+        metavar="MU_S",
+        default=None,
+        help="static friction coefficient [-], >= mu (default: equal to mu)",
+    )
 
 
 def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
@@ -141,6 +154,12 @@ def _planner_arguments(parser: argparse.ArgumentParser) -> None:
         default="pick",
         help="which solutions get the independent check (default: %(default)s)",
     )
+    g.add_argument(
+        "--no-slip",
+        action="store_true",
+        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
+        "before release (default: sliding throws are simulated and accepted)",
+    )
 
 
 def robot_for_goal(args: argparse.Namespace):
@@ -148,7 +167,9 @@ def robot_for_goal(args: argparse.Namespace):
     from pitchbot.goal import base_params
     from pitchbot.params import load_params
 
-    return load_params(args.config, args.assignments, base=base_params(args.base))
+    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
+    extra = [f"{k}={v}" for k, v in pairs if v is not None]
+    return load_params(args.config, [*args.assignments, *extra], base=base_params(args.base))
 
 
 def _options(args: argparse.Namespace):
@@ -159,7 +180,8 @@ def _options(args: argparse.Namespace):
     if args.iterations < 0:
         raise ParameterError(f"--iterations {args.iterations}; allowed: an integer >= 0")
     return GoalOptions(
-        n_seeds=args.seeds, anneal_iterations=args.iterations, seed=args.seed, verify=args.verify
+        n_seeds=args.seeds, anneal_iterations=args.iterations, seed=args.seed, verify=args.verify,
+        no_slip=getattr(args, "no_slip", False),
     )
 
 

@@ -98,9 +98,10 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
         help="accept throws whose disk the link touches again after release (default: rejected)",
     )
     g.add_argument(
-        "--allow-slip",
+        "--no-slip",
         action="store_true",
-        help="accept throws that need more friction than mu (default: rejected when mu is set)",
+        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
+        "before release (default: sliding throws are simulated and accepted)",
     )
 
 
@@ -134,7 +135,7 @@ def _load_seeds(args: argparse.Namespace, params, plane: str):
             print(f"building the atlas cache {path} (once for these parameters)", file=sys.stderr)
         atlas, path, built = cached_atlas(params, plane, progress=sys.stderr.isatty())
         note = "cached, built now" if built else "cached"
-    seeds = seeds_from_atlas(atlas, args.allow_recontact, args.allow_slip)
+    seeds = seeds_from_atlas(atlas, args.allow_recontact, not args.no_slip)
     if len(seeds) == 0:
         raise ParameterError(
             f"atlas {str(path)!r} has no usable released throws; allowed: an atlas with some"
@@ -146,7 +147,7 @@ def _load_seeds(args: argparse.Namespace, params, plane: str):
 def _plan_arguments(parser: argparse.ArgumentParser) -> None:
     _target_arguments(parser)
     _planner_arguments(parser)
-    add_robot_options(parser)
+    add_robot_options(parser, friction=True)
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print JSON: weights, achieved {v [m/s], "
                      "direction_deg [deg], omega_deg_s [deg/s]}, errors (achieved - target, same units), J, "
@@ -187,7 +188,7 @@ def _plan_run(args: argparse.Namespace) -> int:
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     result = plan(
         target, seeds, args.method, params, args.plane, bounds, tol, seed=args.seed, schedule=schedule,
-        exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+        exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
     )  # fmt: skip
     files = []
     if args.plot:
@@ -234,7 +235,7 @@ def _plan_run(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- studies
 def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
     _planner_arguments(parser, studies=True)
-    add_robot_options(parser)
+    add_robot_options(parser, friction=True)
     g = parser.add_argument_group("study")
     if independent:
         g.add_argument("--dv", type=float, default=0.26, help="full width of the velocity change of throws "
@@ -285,7 +286,7 @@ def _independent_run(args: argparse.Namespace) -> int:
     study = study_independent(
         seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
         ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
-        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
     )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:
@@ -310,7 +311,7 @@ def _two_variable_run(args: argparse.Namespace) -> int:
         print(f"atlas {atlas_path} ({note}); method {args.method}; spin free")
     study = study_two_variable(
         seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
-        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
     )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:

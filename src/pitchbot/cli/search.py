@@ -112,7 +112,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="throws per chunk (does not change the result; default: 20000)",
     )
-    add_robot_options(parser)
+    add_robot_options(parser, friction=True)
 
 
 def _search_run(args: argparse.Namespace) -> int:

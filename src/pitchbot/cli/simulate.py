@@ -57,6 +57,16 @@ def format_throw(result: ThrowResult) -> str:
         f"flags       slip: {'yes' if result.slip else 'no'} (peak |f_t|/f_n = "
         f"{_fmt(result.peak_friction_ratio, 3)}, mu = {_fmt(mu, 3)}); recontact: {recontact}"
     )
+    if result.params.sliding:
+        start = "never" if result.slide_start is None else f"from t = {result.slide_start:.4f} s"
+        lines.append(f"sliding     {result.slide_time * 1e3:.3f} ms in all, {start}")
+    e = result.energy
+    if e is not None:
+        lines.append(
+            f"energy      work {e.work * 1e3:.4f} mJ = kinetic {e.kinetic_release * 1e3:.4f} + potential "
+            f"{e.potential_change * 1e3:.4f} + dissipated {e.dissipated * 1e3:.4f} mJ "
+            f"(stopper impacts {e.impact_loss * 1e3:.4f} mJ)"
+        )
     return "\n".join(lines)
 
 
@@ -79,6 +89,8 @@ def _print_batch_table(batch: BatchResult) -> None:
         table.add_column(escape(name), justify="right")
     table.add_column("slip")
     table.add_column("recontact")
+    for name in ("work [mJ]", "dissipated [mJ]", "slide [ms]"):
+        table.add_column(escape(name), justify="right")
     for i in range(len(batch)):
         modes = " > ".join(Mode(int(m)).label for m in batch.modes[i, : int(batch.n_modes[i])])
         released = bool(batch.released[i])
@@ -93,6 +105,9 @@ def _print_batch_table(batch: BatchResult) -> None:
             f"{batch.omega_deg_s[i]:.1f}" if released else "-",
             "yes" if batch.slip[i] else "no",
             "yes" if batch.recontact[i] else "no",
+            f"{batch.work[i] * 1e3:.4f}",
+            f"{batch.dissipated[i] * 1e3:.4f}",
+            f"{batch.slide_time[i] * 1e3:.3f}",
         )
     console = Console(soft_wrap=False, width=None if sys.stdout.isatty() else 200)
     console.print(table)
@@ -100,7 +115,7 @@ def _print_batch_table(batch: BatchResult) -> None:
 
 # ----------------------------------------------------------------------------- params
 def _params_arguments(parser: argparse.ArgumentParser) -> None:
-    add_robot_options(parser)
+    add_robot_options(parser, friction=True)
 
 
 def _params_run(args: argparse.Namespace) -> int:
@@ -128,14 +143,16 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         help="CSV file, one weight vector per row (optional header w1,w2,...; blank lines and "
         "#-lines ignored): simulates the batch in parallel and prints one line per throw",
     )
-    add_robot_options(parser)
+    add_robot_options(parser, friction=True)
     out = parser.add_argument_group("output")
     out.add_argument(
         "--json",
         action="store_true",
         help="print JSON instead of text: one object (keys status, message, modes, mode_times [s], "
         "release {t [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], position [m], "
-        "velocity [m/s]} or null, flags, weights, plane, params); with --weights-file one compact "
+        "velocity [m/s]} or null, flags, weights, plane, slide_time_s [s], slide_start_s [s] or null, "
+        "energy {work_J, kinetic_release_J, potential_change_J, dissipated_J, impact_loss_J [J]}, "
+        "params); with --weights-file one compact "
         'object per line without params. Non-finite numbers are written as "inf"/"nan" strings',
     )
     out.add_argument(

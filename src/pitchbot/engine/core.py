@@ -946,8 +946,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     The energy account: a rolling segment dissipates nothing, so the motor's
     work over it is the change of T + V across it; a sliding segment
     integrates the work and the friction loss as states y[5], y[6]; the
-    kinetic energy lost at a reset (a plastic stopper impact) is counted in
-    ``O_IMPACT_LOSS`` and in ``O_DISSIPATED``.
+    kinetic energy lost in a plastic stopper impact is counted in
+    ``O_IMPACT_LOSS`` and in ``O_DISSIPATED`` (the other resets keep the
+    state, up to the root finder's tolerance at a sliding-to-rolling switch).
     """
     for i in range(out.shape[0]):
         out[i] = 0.0
@@ -1030,8 +1031,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         else:
             status = ST_WRAPPED if event == 1 else ST_ROLLED_BACK
             break
-        t_after, _ = mode_energy(new_mode, y, P)
-        impact += t_before - t_after
+        if event == 2 and (pub == FINGER_LINK or pub == FINGER_LINK_SLIDING):
+            t_after, _ = mode_energy(new_mode, y, P)
+            impact += t_before - t_after  # plastic impact on the stopper
         if nseg >= MAX_SEGMENTS:
             status = ST_CHATTER
             break

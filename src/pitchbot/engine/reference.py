@@ -57,10 +57,24 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
-from pitchbot.models import finger_link, fingertip, free_link, stopper
-from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_RG1, pack_params
+
+SLIDING_OF_MODE = {
+    Mode.STOPPER: Mode.STOPPER_SLIDING,
+    Mode.FINGER_LINK: Mode.FINGER_LINK_SLIDING,
+    Mode.FINGERTIP: Mode.FINGERTIP_SLIDING,
+}
+from pitchbot.models import (
+    finger_link,
+    finger_link_sliding,
+    fingertip,
+    fingertip_sliding,
+    free_link,
+    stopper,
+    stopper_sliding,
+)
+from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_MU, P_MU_S, P_RG1, pack_params
 from pitchbot.params import ParameterError, RobotParams, check_plane
-from pitchbot.simulate import Release, ThrowResult, release_values
+from pitchbot.simulate import EnergyAccount, Release, ThrowResult, release_values, slipped
 from pitchbot.torque import check_weights, torque_profile
 
 __all__ = [
@@ -131,6 +145,13 @@ def reference_torque(
 
 
 def _mass(mode: int, q2: float, P: np.ndarray) -> tuple[float, float, float]:
+    if mode == Mode.STOPPER_SLIDING:
+        m11, _, _ = finger_link_sliding.mass_matrix(P[P_L0], P)
+        return m11, 0.0, 0.0
+    if mode == Mode.FINGER_LINK_SLIDING:
+        return finger_link_sliding.mass_matrix(q2, P)
+    if mode == Mode.FINGERTIP_SLIDING:
+        return fingertip_sliding.mass_matrix(q2, P)
     if mode == Mode.STOPPER:
         m11, _, _ = finger_link.mass_matrix(P[P_L0], P)
         return m11, 0.0, 0.0
@@ -141,7 +162,9 @@ def _mass(mode: int, q2: float, P: np.ndarray) -> tuple[float, float, float]:
     raise ParameterError(f"mode {mode!r} has no disk; allowed: stopper, finger-link, fingertip")
 
 
-def kinetic_energy(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray) -> float:
+def kinetic_energy(
+    mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray, spin: float = 0.0
+) -> float:
     """Kinetic energy T = 1/2 qd^T M qd of link and disk in a contact mode, J.
 
     Parameters
@@ -150,26 +173,37 @@ def kinetic_energy(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarra
     q2 : float, m or rad
         l (finger-link) or phi (fingertip); ignored in the stopper mode.
     dtheta : float, rad/s
-    dq2 : float, m/s or rad/s (ignored in the stopper mode)
+    dq2 : float, m/s or rad/s (ignored in the stopper modes)
     P : packed parameters (:func:`pitchbot.models.common.pack_params`)
+    spin : float, rad/s
+        The disk's own spin dpsi in a sliding mode (ignored when rolling).
     """
     m11, m12, m22 = _mass(mode, q2, P)
-    if mode == Mode.STOPPER:
-        return 0.5 * m11 * dtheta * dtheta
-    return 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dq2 + m22 * dq2 * dq2)
+    extra = 0.5 * float(P[7]) * spin * spin if Mode(mode).sliding else 0.0  # P_I2
+    if mode in (Mode.STOPPER, Mode.STOPPER_SLIDING):
+        return 0.5 * m11 * dtheta * dtheta + extra
+    return 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dq2 + m22 * dq2 * dq2) + extra
 
 
-def joint_momentum(mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray) -> float:
-    """Joint momentum dT/d(dtheta) = M11 dtheta + M12 dq2, kg m^2/s."""
+def joint_momentum(
+    mode: int, q2: float, dtheta: float, dq2: float, P: np.ndarray, spin: float = 0.0
+) -> float:
+    """Angular momentum of link and disk about the joint, kg m^2/s.
+
+    dT/d(dtheta) = M11 dtheta + M12 dq2 when rolling; in a sliding mode plus
+    dT/d(dpsi) = I2 dpsi (rotating link and disk together leaves T unchanged).
+    """
     m11, m12, _ = _mass(mode, q2, P)
-    if mode == Mode.STOPPER:
-        return m11 * dtheta
-    return m11 * dtheta + m12 * dq2
+    extra = float(P[7]) * spin if Mode(mode).sliding else 0.0
+    if mode in (Mode.STOPPER, Mode.STOPPER_SLIDING):
+        return m11 * dtheta + extra
+    return m11 * dtheta + m12 * dq2 + extra
 
 
 def potential_energy(mode: int, theta: float, q2: float, P: np.ndarray) -> float:
     """Gravity potential V = g (m1 r_g1 sin theta + m2 p_y), J (0 in the horizontal plane)."""
     g = P[P_G]
+    mode = Mode(int(mode)).rolling
     if mode == Mode.STOPPER:
         _, by, _, _, _ = stopper.ball_state(theta, 0.0, P)
     elif mode == Mode.FINGER_LINK:
@@ -184,8 +218,40 @@ def potential_energy(mode: int, theta: float, q2: float, P: np.ndarray) -> float
 # ---------------------------------------------------------------------------
 # one mode
 # ---------------------------------------------------------------------------
-def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool):
-    """State derivative of y = (theta, q2, dtheta, dq2[, work]) in a mode."""
+def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float):
+    """State derivative of y = (theta, q2, dtheta, dq2, dpsi, work, dissipated) while sliding."""
+    mu_k = float(P[P_MU])
+    if mode == Mode.FINGER_LINK_SLIDING:
+
+        def f(t, y):
+            tq = tau(t)
+            a1, a2, a3, fn = finger_link_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)
+            s = finger_link_sliding.slip(y[1], y[2], y[3], y[4], P)
+            return [y[2], y[3], a1, a2, a3, tq * y[2], mu_k * sigma * fn * s]
+
+    elif mode == Mode.FINGERTIP_SLIDING:
+
+        def f(t, y):
+            tq = tau(t)
+            a1, a2, a3, fn = fingertip_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)
+            s = fingertip_sliding.slip(y[1], y[2], y[3], y[4], P)
+            return [y[2], y[3], a1, a2, a3, tq * y[2], mu_k * sigma * fn * s]
+
+    else:
+
+        def f(t, y):
+            tq = tau(t)
+            a1, a3, fn = stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)
+            s = stopper_sliding.slip(y[2], y[4], P)
+            return [y[2], 0.0, a1, 0.0, a3, tq * y[2], mu_k * sigma * fn * s]
+
+    return f
+
+
+def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool, sigma: float = 1.0):
+    """State derivative of y = (theta, q2, dtheta, dq2[, work]) in a mode (sliding: 7 entries)."""
+    if Mode(mode).sliding:
+        return _sliding_rhs(mode, tau, P, sigma)
     if mode == Mode.STOPPER:
 
         def f(t, y):
@@ -211,9 +277,19 @@ def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool):
     return f
 
 
-def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray):
-    """(normal, friction, stopper reaction) on the disk, N."""
+def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0):
+    """(normal, friction, stopper reaction) on the disk, N (sliding: friction -mu sigma f_n)."""
     tq = tau(t)
+    k = -float(P[P_MU]) * sigma
+    if mode == Mode.STOPPER_SLIDING:
+        a1, _, fn = stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)
+        return fn, k * fn, stopper_sliding.reaction(y[0], y[2], a1, fn, sigma, P)
+    if mode == Mode.FINGER_LINK_SLIDING:
+        fn = finger_link_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)[3]
+        return fn, k * fn, 0.0
+    if mode == Mode.FINGERTIP_SLIDING:
+        fn = fingertip_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)[3]
+        return fn, k * fn, 0.0
     if mode == Mode.STOPPER:
         dd = stopper.acceleration(y[0], y[2], tq, P)
         return stopper.contact_forces(y[0], y[2], dd, P)
@@ -226,19 +302,50 @@ def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray
     return fn, ft, 0.0
 
 
-def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray) -> list[Callable]:
-    """Guard functions g(t, y) of a mode in the engine's order (event when < 0)."""
+def slip_velocity(mode: int, y, P: np.ndarray) -> float:
+    """Slip velocity s of the disk's contact point relative to the link in a sliding mode, m/s."""
+    if mode == Mode.FINGER_LINK_SLIDING:
+        return finger_link_sliding.slip(y[1], y[2], y[3], y[4], P)
+    if mode == Mode.FINGERTIP_SLIDING:
+        return fingertip_sliding.slip(y[1], y[2], y[3], y[4], P)
+    if mode == Mode.STOPPER_SLIDING:
+        return stopper_sliding.slip(y[2], y[4], P)
+    return 0.0
+
+
+def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0) -> list[Callable]:
+    """Guard functions g(t, y) of a mode in the engine's order (event when < 0).
+
+    With finite mu a fourth guard: in a rolling mode mu_static f_n - |f_t| (rolling
+    needs more friction than it has), in a sliding one sigma s (the slip reaches zero).
+    """
     L = float(P[P_L])
     l0 = float(P[P_L0])
+    mu_s = float(P[P_MU_S])
 
     def force_guard(k: int):
         def g(t, y):
-            return _forces(mode, t, y, tau, P)[k]
+            return _forces(mode, t, y, tau, P, sigma)[k]
 
         def many(ts, ys):
-            return np.array([_forces(mode, float(t), ys[:, j], tau, P)[k] for j, t in enumerate(ts)])
+            return np.array([_forces(mode, float(t), ys[:, j], tau, P, sigma)[k] for j, t in enumerate(ts)])
 
         g.many = many
+        return g
+
+    def friction_guard():
+        def g(t, y):
+            fn, ft, _ = _forces(mode, t, y, tau, P)
+            return mu_s * fn - abs(ft)
+
+        g.many = lambda ts, ys: np.array([g(float(t), ys[:, j]) for j, t in enumerate(ts)])
+        return g
+
+    def slip_guard():
+        def g(t, y):
+            return sigma * slip_velocity(mode, y, P)
+
+        g.many = lambda ts, ys: np.array([g(float(ts[j]), ys[:, j]) for j in range(len(ts))])
         return g
 
     def coord_guard(sign: float, offset: float):
@@ -248,12 +355,18 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray) -> list[Cal
         g.many = lambda ts, ys: sign * ys[1] + offset
         return g
 
-    if mode == Mode.STOPPER:
-        gs = [force_guard(0), force_guard(2)]
-    elif mode == Mode.FINGER_LINK:
+    base = Mode(mode).rolling
+    never = coord_guard(0.0, 1.0)
+    if base == Mode.STOPPER:
+        gs = [force_guard(0), force_guard(2), never]
+    elif base == Mode.FINGER_LINK:
         gs = [force_guard(0), coord_guard(-1.0, L), coord_guard(1.0, -l0)]
     else:
         gs = [force_guard(0), coord_guard(1.0, 0.0), coord_guard(-1.0, HALF_PI)]
+    if Mode(mode).sliding:
+        gs.append(slip_guard())
+    elif math.isfinite(float(P[P_MU])):
+        gs.append(friction_guard())
     for g in gs:
         g.terminal = True
         g.direction = -1
@@ -284,6 +397,7 @@ class ReferenceSegment:
     y1: np.ndarray
     event: int
     solution: object | None = field(default=None, repr=False)
+    sigma: float = 1.0
 
     def state(self, t: float | np.ndarray) -> np.ndarray:
         """State at time(s) t in [t0, t1] from the dense output."""
@@ -305,17 +419,19 @@ def integrate_mode_reference(
     max_step: float = 0.02,
     work: bool = False,
     guard_dt: float = GUARD_DT,
+    sigma: float = 1.0,
 ) -> ReferenceSegment:
     """Integrate one contact mode from (t0, y0) until a guard fires or t_stop.
 
     Parameters
     ----------
     mode : Mode
-        STOPPER, FINGER_LINK or FINGERTIP (FLIGHT integrates the link alone, no guards).
+        A contact mode (FLIGHT integrates the link alone, no guards).
     t0 : float, s
-    y0 : (4,) float
+    y0 : (4,) float, or (7,) in a sliding mode
         (theta rad, q2 m or rad, dtheta rad/s, dq2 m/s or rad/s); a fifth entry (work, J)
-        is added when ``work`` is true and y0 has four.
+        is added when ``work`` is true and y0 has four.  A sliding mode integrates
+        (theta, q2, dtheta, dq2, dpsi rad/s, work J, dissipated J).
     t_stop : float, s
     tau : callable
         Scalar torque command tau(t), N m (:func:`reference_torque`).
@@ -330,6 +446,8 @@ def integrate_mode_reference(
     guard_dt : float, s
         Guards are also sampled on the dense output this far apart, so that one
         dipping below zero and back inside a step is not missed (0: off).
+    sigma : {1.0, -1.0}
+        Sign of the slip velocity in a sliding mode.
 
     Returns
     -------
@@ -343,13 +461,16 @@ def integrate_mode_reference(
     if work and y0.size == 4:
         y0 = np.append(y0, 0.0)
     mode = Mode(int(mode))
-    fun = _rhs(mode, tau, P, work)
+    fun = _rhs(mode, tau, P, work, sigma)
     if mode == Mode.FLIGHT:
         guards: list[Callable] = []
     else:
-        guards = _guards(mode, tau, P)
-        # entry check: a guard already negative fires at once
+        guards = _guards(mode, tau, P, sigma)
+        # entry check: a guard already negative fires at once (not the slip of a
+        # sliding mode, zero on entry by construction)
         for i, g in enumerate(guards):
+            if mode.sliding and i == 3:
+                continue
             if g(t0, y0) < 0.0:
                 return ReferenceSegment(mode, t0, t0, y0, y0.copy(), i, None)
     if t0 >= t_stop:
@@ -542,7 +663,7 @@ def _peak_friction(segments: list[ReferenceSegment], tau, P, floor: float = FRIC
             ys[:, 0] = seg.y0
             ys[:, -1] = seg.y1
         for j in range(ts.size):
-            fn, ft, _ = _forces(seg.mode, float(ts[j]), ys[:, j], tau, P)
+            fn, ft, _ = _forces(seg.mode, float(ts[j]), ys[:, j], tau, P, seg.sigma)
             if fn > fmax:
                 fmax = fn
             if fn > 0.0 and fn >= floor * fmax:
@@ -598,18 +719,44 @@ def simulate_reference(
     P = pack_params(params, plane)
     tau = reference_torque(w, params, plane)
     t_end = params.t_end
-    y = np.array([params.theta0, params.l0, 0.0, 0.0] + ([0.0] if work else []))
+    # the full state (theta, q2, dtheta, dq2, dpsi, work, dissipated); a rolling mode
+    # integrates the first four (and the work when asked), a sliding one all seven
+    full = np.array([params.theta0, params.l0, 0.0, 0.0, 0.0, 0.0, 0.0])
     t = 0.0
     mode = Mode.STOPPER
+    sigma = 1.0
     modes: list[tuple[Mode, float]] = [(mode, 0.0)]
     segments: list[ReferenceSegment] = []
     status = Status.NO_RELEASE
     released = False
+    impact = 0.0
+    slide_time = 0.0
+    slide_start = None
+    v0 = potential_energy(mode, full[0], full[1], P)
+
+    def kinetic(m: Mode, z) -> float:
+        return kinetic_energy(m, z[1], z[2], z[3], P, z[4])
+
     while True:
-        seg = integrate_mode_reference(mode, t, y, t_end, tau, P, rtol, atol, method, max_step, work)
+        if mode.sliding:
+            y_in = full.copy()
+        else:
+            y_in = np.append(full[:4], full[5]) if work else full[:4].copy()
+        seg = integrate_mode_reference(
+            mode, t, y_in, t_end, tau, P, rtol, atol, method, max_step, work and not mode.sliding,
+            sigma=sigma,
+        )  # fmt: skip
+        seg.sigma = sigma
         segments.append(seg)
+        if mode.sliding:
+            slide_time += seg.t1 - t
         t = seg.t1
-        y = seg.y1.copy()
+        if mode.sliding:
+            full[:] = seg.y1
+        else:
+            full[:4] = seg.y1[:4]
+            if work:
+                full[5] = seg.y1[4]
         if seg.event == -1:
             status = Status.NO_RELEASE
             break
@@ -617,40 +764,67 @@ def simulate_reference(
             released = True
             status = RELEASE_STATUS_OF_MODE[mode]
             break
-        if mode == Mode.STOPPER:
-            new_mode = Mode.FINGER_LINK
-            y[1] = params.l0
-            y[3] = 0.0
-        elif mode == Mode.FINGER_LINK:
+        base = mode.rolling
+        t_before = kinetic(mode, full)
+        if seg.event == 3 and not mode.sliding:
+            # rolling needs more friction than mu_static f_n: slide, the kinetic
+            # friction pushing the way the rolling friction did
+            _, ft, _ = _forces(mode, t, full, tau, P)
+            full[4] = _rolling_spin(mode, full, P)
+            sigma = -1.0 if ft > 0.0 else 1.0
+            new_mode = SLIDING_OF_MODE[mode]
+        elif seg.event == 3:
+            new_mode = base  # the slip reached zero: roll (the entry check may send it back)
+        elif base == Mode.STOPPER:
+            new_mode = Mode.FINGER_LINK_SLIDING if mode.sliding else Mode.FINGER_LINK
+            full[1] = params.l0
+            full[3] = 0.0
+        elif base == Mode.FINGER_LINK:
             if seg.event == 1:
-                new_mode = Mode.FINGERTIP
-                dl = y[3]
-                y[1] = HALF_PI
-                y[3] = -dl / params.r
+                dl = full[3]
+                full[1] = HALF_PI
+                full[3] = -dl / params.r
+                if mode.sliding:
+                    new_mode = Mode.FINGERTIP_SLIDING
+                    sigma = -sigma  # the tip's tangent u_perp is -e at the corner
+                else:
+                    new_mode = Mode.FINGERTIP
+            elif params.sliding:
+                # plastic stopper impact, finite friction: no face impulse, spin kept
+                if not mode.sliding:
+                    full[4] = _rolling_spin(mode, full, P)
+                p_link = joint_momentum(Mode.FINGER_LINK_SLIDING, full[1], full[2], full[3], P, 0.0)
+                m11s, _, _ = finger_link_sliding.mass_matrix(params.l0, P)
+                full[2] = p_link / m11s
+                full[1] = params.l0
+                full[3] = 0.0
+                s_new = stopper_sliding.slip(full[2], full[4], P)
+                new_mode = Mode.STOPPER if s_new == 0.0 else Mode.STOPPER_SLIDING
+                sigma = 1.0 if s_new >= 0.0 else -1.0
             else:
                 new_mode = Mode.STOPPER
-                p = joint_momentum(Mode.FINGER_LINK, y[1], y[2], y[3], P)
+                p = joint_momentum(Mode.FINGER_LINK, full[1], full[2], full[3], P)
                 m11s, _, _ = finger_link.mass_matrix(params.l0, P)
-                y[2] = p / m11s
-                y[1] = params.l0
-                y[3] = 0.0
+                full[2] = p / m11s
+                full[1] = params.l0
+                full[3] = 0.0
         else:
             status = Status.WRAPPED if seg.event == 1 else Status.ROLLED_BACK
             break
+        if base == Mode.FINGER_LINK and seg.event == 2:
+            impact += t_before - kinetic(new_mode, full)  # plastic impact on the stopper
         if len(modes) >= MAX_SEGMENTS:
             status = Status.CHATTER
             break
+        if new_mode.sliding and slide_start is None:
+            slide_start = float(t)
         mode = new_mode
         modes.append((mode, t))
     release = None
     hit, t_hit, min_gap = False, None, math.inf
+    y = full
     if released:
-        if mode == Mode.STOPPER:
-            bx, by, bvx, bvy, spin = stopper.ball_state(y[0], y[2], P)
-        elif mode == Mode.FINGER_LINK:
-            bx, by, bvx, bvy, spin = finger_link.ball_state(y[0], y[1], y[2], y[3], P)
-        else:
-            bx, by, bvx, bvy, spin = fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+        bx, by, bvx, bvy, spin = _ball(mode, full, P)
         v, d, om = release_values(np.float64(bvx), np.float64(bvy), np.float64(spin))
         release = Release(
             t=float(t), v=float(v), direction_deg=float(d), omega_deg_s=float(om),
@@ -662,6 +836,13 @@ def simulate_reference(
                 t, float(y[0]), float(y[2]), (bx, by, bvx, bvy), tau, P, params, plane,
                 recontact_tol, rtol, atol, method,
             )  # fmt: skip
+    energy = None
+    if work:
+        energy = EnergyAccount(
+            work=float(full[5]), kinetic_release=float(kinetic(mode, full)),
+            potential_change=float(potential_energy(mode, full[0], full[1], P) - v0),
+            dissipated=float(full[6] + impact), impact_loss=float(impact),
+        )  # fmt: skip
     peak = _peak_friction(segments, tau, P)
     return ReferenceResult(
         weights=np.array(w, dtype=float),
@@ -670,14 +851,37 @@ def simulate_reference(
         modes=modes,
         release=release,
         peak_friction_ratio=float(peak),
-        slip=bool(peak > params.mu),
+        slip=slipped(-1.0 if slide_start is None else slide_start, t, int(status), params),
         recontact=bool(hit),
         recontact_time=t_hit,
         end_time=float(t),
         params=params,
         segments=segments,
         min_gap=float(min_gap),
+        energy=energy,
+        slide_time=float(slide_time),
+        slide_start=slide_start,
     )
+
+
+def _rolling_spin(mode: Mode, y, P: np.ndarray) -> float:
+    """The spin (CCW, rad/s) of the disk rolling in ``mode``."""
+    return _ball(mode, y, P)[4]
+
+
+def _ball(mode: Mode, y, P: np.ndarray):
+    """Disk centre, velocity and CCW spin in a contact mode (sliding: the spin is y[4])."""
+    if mode == Mode.STOPPER:
+        return stopper.ball_state(y[0], y[2], P)
+    if mode == Mode.FINGER_LINK:
+        return finger_link.ball_state(y[0], y[1], y[2], y[3], P)
+    if mode == Mode.FINGERTIP:
+        return fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+    if mode == Mode.STOPPER_SLIDING:
+        return stopper_sliding.ball_state(y[0], y[2], y[4], P)
+    if mode == Mode.FINGER_LINK_SLIDING:
+        return finger_link_sliding.ball_state(y[0], y[1], y[2], y[3], y[4], P)
+    return fingertip_sliding.ball_state(y[0], y[1], y[2], y[3], y[4], P)
 
 
 # ---------------------------------------------------------------------------
@@ -701,6 +905,12 @@ def _summary_row(args) -> dict:
         "recontact": res.recontact,
         "min_gap": res.min_gap,
         "peak_friction_ratio": res.peak_friction_ratio,
+        "slide_time": res.slide_time,
+        "slide_start": -1.0 if res.slide_start is None else res.slide_start,
+        "work": res.energy.work if res.energy else nan,
+        "kinetic_release": res.energy.kinetic_release if res.energy else nan,
+        "potential_change": res.energy.potential_change if res.energy else nan,
+        "dissipated": res.energy.dissipated if res.energy else nan,
     }
 
 
@@ -728,7 +938,9 @@ def reference_batch(
         ``status`` (N,) int, ``modes`` (N, MAX_SEGMENTS) int (-1 unused),
         ``mode_times`` (N, MAX_SEGMENTS) s, ``t_release`` s, ``v`` m/s,
         ``direction_deg`` deg, ``omega_deg_s`` deg/s clockwise, ``x``, ``y`` m,
-        ``recontact`` bool, ``min_gap`` m, ``peak_friction_ratio``.
+        ``recontact`` bool, ``min_gap`` m, ``peak_friction_ratio``, ``slide_time`` s,
+        ``slide_start`` s (-1: never slid), and with ``work=True`` the energy account
+        ``work``, ``kinetic_release``, ``potential_change``, ``dissipated`` J (else NaN).
     """
     params = params or RobotParams()
     check_plane(plane)
@@ -748,7 +960,10 @@ def reference_batch(
     out: dict[str, np.ndarray] = {}
     for key in ("status",):
         out[key] = np.array([r[key] for r in rows], dtype=np.int64)
-    for key in ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "min_gap", "peak_friction_ratio"):
+    for key in (
+        "t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "min_gap", "peak_friction_ratio",
+        "slide_time", "slide_start", "work", "kinetic_release", "potential_change", "dissipated",
+    ):  # fmt: skip
         out[key] = np.array([r[key] for r in rows], dtype=float)
     out["recontact"] = np.array([r["recontact"] for r in rows], dtype=bool)
     modes = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)

@@ -47,7 +47,7 @@ class FlightTable:
     t_release : (N,) s
     x, y, vx, vy : (N,) m, m/s (NaN if not released)
     valid : (N,) bool
-        Released, no re-contact before t_end, no slip.
+        Released, no re-contact before t_end (and no slip unless allowed).
     """
 
     weights: np.ndarray
@@ -62,12 +62,16 @@ class FlightTable:
         return int(self.valid.shape[0])
 
 
-def flight_table(source: Any) -> FlightTable:
-    """A :class:`FlightTable` from an Atlas, a BatchResult or any object with the same arrays."""
+def flight_table(source: Any, allow_slip: bool = True) -> FlightTable:
+    """A :class:`FlightTable` from an Atlas, a BatchResult or any object with the same arrays.
+
+    ``allow_slip`` false also drops throws flagged ``slip`` (they slide before their
+    last millisecond; only possible with a finite mu).
+    """
     status = np.asarray(source.status).astype(int)
     v = np.asarray(source.vx, dtype=float)
     valid = (status >= 0) & (status <= 2) & np.isfinite(v)
-    for flag in ("recontact", "slip"):
+    for flag in ("recontact",) if allow_slip else ("recontact", "slip"):
         arr = getattr(source, flag, None)
         if arr is not None:
             valid &= ~np.asarray(arr, dtype=bool)

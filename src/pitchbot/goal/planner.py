@@ -84,6 +84,9 @@ class GoalOptions:
         Weight bounds (default the paper's: 0 <= w1 <= 1, -1 <= w2..wn <= 1).
     verify : {"pick", "all", "none"}
         Which candidates get the independent check.
+    no_slip : bool
+        With a finite mu, refuse throws whose disk slides before the last 1 ms
+        before release (default: sliding throws are simulated and kept).
     """
 
     n_seeds: int = 10
@@ -96,6 +99,7 @@ class GoalOptions:
     distinct: float = 0.05
     bounds: tuple[tuple[float, ...], tuple[float, ...]] | None = None
     verify: str = "pick"
+    no_slip: bool = False
 
     def __post_init__(self) -> None:
         if self.n_seeds < 1:
@@ -230,6 +234,7 @@ class _Residual:
         self.g = params.gravity(plane)
         self.n_throws = 0
         self.aim_x = box.x  # m: where the centre should come down through the rim level
+        self.no_slip = False  # refuse throws that slide before their last millisecond
 
     def __call__(self, W: np.ndarray) -> np.ndarray:
         W = np.atleast_2d(W)
@@ -242,10 +247,11 @@ class _Residual:
                 res = simulate(w, self.params, self.plane, self.engine)
                 if res.release is not None:
                     rows[i] = (*res.release.position, *res.release.velocity)
-                    valid[i] = not (res.recontact or res.slip)
+                    valid[i] = not (res.recontact or (self.no_slip and res.slip))
             return residuals_of(rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3], valid, aim, self.g)
         b = simulate_batch(W, self.params, self.plane, self.engine)
-        return residuals_of(b.x, b.y, b.vx, b.vy, b.released & ~b.recontact & ~b.slip, aim, self.g)
+        ok = b.released & ~b.recontact & ~(b.slip & self.no_slip)
+        return residuals_of(b.x, b.y, b.vx, b.vy, ok, aim, self.g)
 
 
 def residuals_of(
@@ -559,7 +565,7 @@ def plan_goal(
     options = options or GoalOptions()
     if atlas is None:
         raise ParameterError("plan_goal needs an atlas; allowed: an Atlas, BatchResult or FlightTable")
-    table = atlas if isinstance(atlas, FlightTable) else flight_table(atlas)
+    table = atlas if isinstance(atlas, FlightTable) else flight_table(atlas, allow_slip=not options.no_slip)
     if table.weights.shape[1] != params.n_weights:
         raise ParameterError(
             f"the atlas has {table.weights.shape[1]} weights but the robot's torque family has "
@@ -567,6 +573,7 @@ def plan_goal(
         )
     lo, hi = options.weight_bounds(params.n_weights)
     fun = _Residual(box, params, plane, engine)
+    fun.no_slip = options.no_slip
     rows = select_seeds(table, box, params, plane, options.n_seeds)
     candidates: list[GoalCandidate] = []
     if rows.size:

@@ -37,9 +37,9 @@ from pitchbot.simulate import (
     EngineOptions,
     ThrowResult,
     release_values,
-    slipped,
     simulate,
     simulate_batch,
+    slipped,
 )
 from pitchbot.torque import peak_torque
 

@@ -13,11 +13,20 @@ One row per throw, in search order.  Columns (units):
 ``vx``, ``vy``               m/s      release velocity
 ``final_mode``               int8     last contact mode (:class:`pitchbot.Mode`)
 ``n_modes``                  int8     length of the mode sequence
-``peak_friction_ratio``      -        largest |f_t| / f_n the throw needs
-``slip``                     bool     peak_friction_ratio > mu
+``peak_friction_ratio``      -        largest |f_t| / f_n the throw needs (mu while sliding)
+``slip``                     bool     the disk slides before the last 1 ms before release
+                                      (finite mu; always false at mu = inf)
 ``recontact``                bool     the link touches the disk again after release
 ``stage``                    int8     0 first stage, 1 refinement
+``work_J``                   J        the motor's work up to release
+``kinetic_release_J``        J        kinetic energy of link and disk at release
+``potential_change_J``       J        potential energy change (vertical plane)
+``dissipated_J``             J        lost to sliding friction and stopper impacts
+``slide_time_s``             s        time spent sliding
 ============================ ======== ==============================================
+
+The energy columns (:class:`pitchbot.simulate.EnergyAccount`) are optional on
+reading: an atlas written before they existed loads with NaN in them.
 
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
@@ -88,7 +97,23 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     "slip": (pa.bool_(), "-"),
     "recontact": (pa.bool_(), "-"),
     "stage": (pa.int8(), "0 first stage, 1 refinement"),
+    "work_J": (pa.float64(), "J"),
+    "kinetic_release_J": (pa.float64(), "J"),
+    "potential_change_J": (pa.float64(), "J"),
+    "dissipated_J": (pa.float64(), "J"),
+    "slide_time_s": (pa.float64(), "s"),
 }
+
+#: Atlas columns taken from a BatchResult attribute of another name.
+_BATCH_ATTRIBUTE = {
+    "work_J": "work",
+    "kinetic_release_J": "kinetic_release",
+    "potential_change_J": "potential_change",
+    "dissipated_J": "dissipated",
+    "slide_time_s": "slide_time",
+}
+#: Columns an older atlas may lack (filled with NaN on loading).
+_OPTIONAL_COLUMNS = tuple(_BATCH_ATTRIBUTE)
 
 
 def weight_names(n_weights: int) -> list[str]:
@@ -113,7 +138,8 @@ def batch_table(batch: Any, stage: int = 0) -> pa.Table:
         if name == "stage":
             cols[name] = np.full(len(batch), stage, dtype=np.int8)
         else:
-            cols[name] = np.asarray(getattr(batch, name))
+            value = getattr(batch, _BATCH_ATTRIBUTE.get(name, name))
+            cols[name] = np.full(len(batch), np.nan) if value is None else np.asarray(value)
     return pa.Table.from_pydict({n: pa.array(cols[n]) for n in cols}, schema=atlas_schema(n_w))
 
 
@@ -154,6 +180,8 @@ class Atlas:
     t_release, v, direction_deg, omega_deg_s, x, y, vx, vy, peak_friction_ratio : (N,) float
         s, m/s, deg, deg/s (clockwise), m, m, m/s, m/s, -
     slip, recontact : (N,) bool
+    work_J, kinetic_release_J, potential_change_J, dissipated_J : (N,) float, J
+    slide_time_s : (N,) float, s
     meta : dict
         params, plane, torque_family, spec, engine_options, version, date, ...
     path : Path or None
@@ -177,6 +205,11 @@ class Atlas:
     stage: np.ndarray
     meta: dict[str, Any]
     path: Path | None = None
+    work_J: np.ndarray | None = None
+    kinetic_release_J: np.ndarray | None = None
+    potential_change_J: np.ndarray | None = None
+    dissipated_J: np.ndarray | None = None
+    slide_time_s: np.ndarray | None = None
     _trees: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __len__(self) -> int:
@@ -398,13 +431,16 @@ def load_atlas(
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     n_w = int(meta["torque_family"]["n_weights"])
     names = weight_names(n_w)
-    missing = [n for n in names + list(COLUMNS) if n not in table.column_names]
+    missing = [n for n in names + list(COLUMNS) if n not in table.column_names and n not in _OPTIONAL_COLUMNS]
     if missing:
         raise ParameterError(f"{str(path)!r} is not an atlas: column {missing[0]!r} is missing")
     weights = (
         np.stack([table.column(n).to_numpy() for n in names], axis=1) if len(table) else np.zeros((0, n_w))
     )
-    cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in COLUMNS}
+    cols = {
+        n: table.column(n).to_numpy(zero_copy_only=False) if n in table.column_names else np.full(len(table), np.nan)
+        for n in COLUMNS
+    }
     return Atlas(weights=weights, meta=meta, path=path, **cols)
 
 

@@ -1,0 +1,290 @@
+"""Sliding contact modes (finite Coulomb friction) and the energy account.
+
+The physics of MODEL.md "Sliding": the numba models against the sympy derivation,
+mu = inf against the stored rolling behaviour bit for bit, mu = 1e6 against rolling,
+the invariants (energy account, non-negative dissipation, friction against slip,
+angular momentum about the joint with tau = 0 in every sliding mode), and a throw
+that needs a friction ratio of about 5 sliding at mu = 1.  The engine against the
+scipy reference at mu = 0.3 and 1 is in tests/test_engine_reference.py.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pitchbot import symbolic as S
+from pitchbot.engine import core
+from pitchbot.engine.reference import integrate_mode_reference, joint_momentum, kinetic_energy
+from pitchbot.hybrid import Mode, Status
+from pitchbot.models import finger_link_sliding, fingertip_sliding, stopper_sliding
+from pitchbot.models.common import pack_params
+from pitchbot.params import ParameterError, RobotParams, default_params
+from pitchbot.simulate import NO_SLIP_WINDOW, simulate, simulate_batch
+
+DATA = Path(__file__).parent / "data" / "rolling_mu_inf.json"
+
+
+def paper_random(n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(0, 1, n), rng.uniform(-1, 1, (n, 3))])
+
+
+def closure_scale(b) -> np.ndarray:
+    """The largest term of the energy account of each throw, J."""
+    return np.maximum.reduce(
+        [np.abs(b.work), np.abs(b.kinetic_release), np.abs(b.potential_change), np.abs(b.dissipated)]
+    )
+
+
+# ------------------------------------------------------------------ parameters
+def test_mu_static_defaults_to_mu_and_must_not_be_below_it():
+    p = RobotParams(mu=0.4)
+    assert p.mu_static_value == 0.4 and p.sliding
+    assert RobotParams(mu=0.4, mu_static=0.6).mu_static_value == 0.6
+    with pytest.raises(ParameterError, match="mu_static"):
+        RobotParams(mu=0.5, mu_static=0.3)
+    assert not RobotParams().sliding
+    P = pack_params(RobotParams(mu=0.4, mu_static=0.6), "horizontal")
+    assert P[14] == 0.4 and P[17] == 0.6
+
+
+# ------------------------------------------------------------- against sympy
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_sliding_models_match_the_sympy_derivation(plane, sigma):
+    params = default_params(plane).replace(mu=0.7)
+    P = pack_params(params, plane)
+    p = S.param_values(params, plane)
+    rng = np.random.default_rng(5)
+    mu_k = params.mu
+    fl, ft, st = (
+        S.finger_link_sliding_functions(),
+        S.fingertip_sliding_functions(),
+        S.stopper_sliding_functions(),
+    )
+    for _ in range(20):
+        th, dth, dq, spin, tau = rng.uniform(-3, 3, 5)
+        l = rng.uniform(params.l0, params.L)
+        phi = rng.uniform(0, math.pi / 2)
+        # finger-link sliding
+        got = finger_link_sliding.accelerations(th, l, dth, dq, tau, sigma, P)
+        want = fl.accelerations(th, l, dth, dq, spin, tau, mu_k, sigma, p)
+        np.testing.assert_allclose(got[:3], want, rtol=1e-9, atol=1e-9)
+        (fn,) = fl.normal_force(th, l, dth, dq, got[0], got[1], p)
+        assert got[3] == pytest.approx(fn, rel=1e-9, abs=1e-12)
+        (s,) = fl.slip(th, l, dth, dq, spin, p)
+        assert finger_link_sliding.slip(l, dth, dq, spin, P) == pytest.approx(s, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(
+            finger_link_sliding.energy(th, l, dth, dq, spin, P), fl.energy(th, l, dth, dq, spin, p), rtol=1e-12,
+            atol=1e-15,
+        )  # fmt: skip
+        # fingertip sliding
+        got = fingertip_sliding.accelerations(th, phi, dth, dq, tau, sigma, P)
+        want = ft.accelerations(th, phi, dth, dq, spin, tau, mu_k, sigma, p)
+        np.testing.assert_allclose(got[:3], want, rtol=1e-9, atol=1e-9)
+        (fn,) = ft.normal_force(th, phi, dth, dq, got[0], got[1], p)
+        assert got[3] == pytest.approx(fn, rel=1e-9, abs=1e-12)
+        (s,) = ft.slip(th, phi, dth, dq, spin, p)
+        assert fingertip_sliding.slip(phi, dth, dq, spin, P) == pytest.approx(s, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(
+            fingertip_sliding.energy(th, phi, dth, dq, spin, P), ft.energy(th, phi, dth, dq, spin, p),
+            rtol=1e-12, atol=1e-15,
+        )  # fmt: skip
+        # stopper sliding
+        got = stopper_sliding.accelerations(th, dth, tau, sigma, P)
+        want = st.accelerations(th, dth, spin, tau, mu_k, sigma, p)
+        np.testing.assert_allclose(got[:2], want, rtol=1e-9, atol=1e-9)
+        (s,) = st.slip(th, dth, spin, p)
+        assert stopper_sliding.slip(dth, spin, P) == pytest.approx(s, rel=1e-12, abs=1e-15)
+
+
+def test_derived_slip_velocities_and_friction_directions():
+    """The slips MODEL.md states, derived from the contact kinematics (not assumed)."""
+    import sympy as sp
+
+    fl = S.derive_finger_link_sliding()
+    assert sp.simplify(fl.slip - (S.dl + S.r * (S.dpsi - S.dtheta))) == 0
+    assert list(fl.friction_jacobian) == [-S.r, 1, S.r]
+    ft = S.derive_fingertip_sliding()
+    assert sp.simplify(ft.slip - S.r * (S.dtheta + S.dphi - S.dpsi)) == 0
+    assert list(ft.friction_jacobian) == [S.r, S.r, -S.r]
+    # rolling is the zero of the slip: dpsi = the rolling spin
+    assert sp.simplify(fl.slip.subs(S.dpsi, S.derive_finger_link().spin)) == 0
+    assert sp.simplify(ft.slip.subs(S.dpsi, S.derive_fingertip().spin)) == 0
+
+
+# ------------------------------------------------------ mu = inf and mu = 1e6
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_mu_inf_is_the_stored_rolling_behaviour_bit_for_bit(plane):
+    data = json.loads(DATA.read_text())
+    W = np.array([[float.fromhex(x) for x in w] for w in data["weights"]])
+    stored = data[plane]
+    b = simulate_batch(W, default_params(plane), plane)
+    assert [int(s) for s in b.status] == stored["status"]
+    assert [[int(m) for m in row if m >= 0] for row in b.modes] == stored["modes"]
+    for key in ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "peak_friction_ratio"):
+        want = np.array([float.fromhex(x) for x in stored[key]])
+        np.testing.assert_array_equal(getattr(b, key), want, err_msg=key)
+    assert not b.slip.any() and np.all(b.slide_time == 0.0) and np.all(b.slide_start == -1.0)
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_mu_1e6_agrees_with_rolling(plane):
+    """mu = 1e6 is the rolling machine up to the release's last instant.
+
+    A throw that never slides at mu = 1e6 is the rolling throw to 1e-9 (the friction
+    guard only watches).  Where rolling would release from the face, f_n falls to zero
+    with the friction it needs finite, so the friction guard fires just before; from
+    there the Coulomb model keeps the disk on the face with f_n of order 1/mu and a
+    finite friction force, a little longer than rolling (the limit mu -> inf of the
+    Coulomb model is not the rolling release).  Such a throw starts sliding within
+    1e-6 s of the rolling release, agrees with mu = 1e8 to 1e-7 (the limit is reached)
+    and differs from rolling in v by less than 3e-4 relative (1e-4 m/s here).
+    """
+    W = paper_random(300, 11)
+    roll = simulate_batch(W, default_params(plane), plane)
+    huge = simulate_batch(W, default_params(plane).replace(mu=1e6), plane)
+    limit = simulate_batch(W, default_params(plane).replace(mu=1e8), plane)
+    np.testing.assert_array_equal(roll.status, huge.status)
+    rel = roll.released
+    assert rel.sum() > 200
+    never = rel & (huge.slide_start < 0)
+    slid = rel & ~never
+    assert never.sum() >= 20 and slid.sum() >= 20
+    for key in ("v", "direction_deg", "omega_deg_s", "t_release"):
+        a, b = getattr(huge, key)[never], getattr(roll, key)[never]
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=key)
+    assert np.all(huge.slide_start[slid] >= roll.t_release[slid] - 1e-6)
+    np.testing.assert_allclose(huge.v[slid], roll.v[slid], rtol=3e-4, atol=1e-9)
+    for key in ("v", "direction_deg", "omega_deg_s", "t_release"):
+        np.testing.assert_allclose(getattr(huge, key)[slid], getattr(limit, key)[slid], rtol=1e-7, atol=1e-8)
+    # before the slide the mode sequence is the rolling one
+    for i in np.nonzero(slid)[0]:
+        n = int(roll.n_modes[i])
+        assert list(huge.modes[i, :n]) == list(roll.modes[i, :n])
+        assert Mode(int(huge.modes[i, int(huge.n_modes[i]) - 1])).sliding
+
+
+# ---------------------------------------------------------------- invariants
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+@pytest.mark.parametrize("mu", [0.3, 1.0, math.inf])
+def test_energy_account_closes_and_dissipation_is_never_negative(plane, mu):
+    params = default_params(plane)
+    if math.isfinite(mu):
+        params = params.replace(mu=mu)
+    b = simulate_batch(paper_random(400, 3), params, plane)
+    scale = closure_scale(b)
+    residual = b.work - b.kinetic_release - b.potential_change - b.dissipated
+    assert np.all(np.abs(residual) <= 1e-9 * scale + 1e-15)
+    assert np.all(b.dissipated >= -1e-15) and np.all(b.impact_loss >= -1e-15)
+    assert np.all(b.dissipated >= b.impact_loss - 1e-15)
+    if math.isfinite(mu):
+        assert (b.slide_time > 0).sum() > 20
+        assert np.all(b.dissipated[b.slide_time > 1e-3] > 0.0)
+    else:
+        assert np.all(b.dissipated == b.impact_loss)
+
+
+def test_friction_opposes_slip_while_sliding():
+    params = default_params("horizontal").replace(mu=0.3)
+    W = paper_random(200, 3)
+    b = simulate_batch(W, params)
+    picked = np.nonzero(b.slide_time > 5e-3)[0][:6]
+    assert picked.size >= 3
+    for i in picked:
+        tr = simulate(W[i], params, trajectory=True).trajectory
+        sliding = np.isin(tr.mode, [int(m) for m in (Mode.FINGER_LINK_SLIDING, Mode.FINGERTIP_SLIDING,
+                                                       Mode.STOPPER_SLIDING)])  # fmt: skip
+        s = tr.slip_velocity[sliding]
+        f = tr.friction_force[sliding]
+        fn = tr.normal_force[sliding]
+        moving = np.abs(s) > 1e-9
+        assert moving.sum() > 10
+        assert np.all(f[moving] * s[moving] <= 0.0)
+        np.testing.assert_allclose(np.abs(f[moving]), params.mu * fn[moving], rtol=1e-12, atol=1e-15)
+
+
+def _moving_state(mode: Mode, params: RobotParams, rng) -> np.ndarray:
+    th = rng.uniform(0, 2 * math.pi)
+    if mode == Mode.FINGER_LINK_SLIDING:
+        q2, dq2 = 0.5 * (params.l0 + params.L), rng.uniform(0.05, 0.2)
+    elif mode == Mode.FINGERTIP_SLIDING:
+        q2, dq2 = 1.0, -rng.uniform(0.5, 1.0)
+    else:
+        q2, dq2 = params.l0, 0.0
+    dth = rng.uniform(2.0, 5.0)
+    return np.array([th, q2, dth, dq2, 0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("mode", [Mode.FINGER_LINK_SLIDING, Mode.FINGERTIP_SLIDING, Mode.STOPPER_SLIDING])
+@pytest.mark.parametrize("sigma", [1.0, -1.0])
+def test_tau_zero_keeps_angular_momentum_and_energy_plus_loss_in_sliding_modes(mode, sigma):
+    """Horizontal plane, tau = 0: link plus disk keep their angular momentum about the
+    joint, and T + dissipated stays T(0), while the disk slides."""
+    params = RobotParams(mu=0.4)
+    P = pack_params(params, "horizontal")
+    rng = np.random.default_rng(int(mode) * 10 + int(sigma > 0))
+    y0 = _moving_state(mode, params, rng)
+    # a spin that makes sign(s) = sigma
+    if mode == Mode.FINGERTIP_SLIDING:
+        y0[4] = y0[2] + y0[3] - sigma * 20.0
+    else:
+        y0[4] = y0[2] - y0[3] / params.r + sigma * 20.0
+    seg = integrate_mode_reference(mode, 0.0, y0, 0.05, lambda t: 0.0, P, sigma=sigma, guard_dt=0.0)
+    ts = np.linspace(seg.t0, seg.t1, 50)
+    assert seg.t1 > 1e-3
+    ys = seg.state(ts)
+    lmom = [joint_momentum(mode, y[1], y[2], y[3], P, y[4]) for y in ys.T]
+    np.testing.assert_allclose(lmom, lmom[0], rtol=1e-9)
+    energy = np.array([kinetic_energy(mode, y[1], y[2], y[3], P, y[4]) + y[6] for y in ys.T])
+    np.testing.assert_allclose(energy, energy[0], rtol=1e-9)
+    assert ys[6, -1] > 0.0  # it did dissipate
+    assert np.all(np.diff(ys[6]) >= -1e-15)
+
+
+def test_rolling_to_sliding_keeps_the_state_and_slip_grows_away_from_zero():
+    params = default_params("horizontal").replace(mu=0.3)
+    W = paper_random(300, 4)
+    b = simulate_batch(W, params)
+    # a slip that went the wrong way would switch back at once, again and again
+    assert not np.any(b.status == int(Status.CHATTER))
+    for i in np.nonzero(b.slide_time > 1e-3)[0][:20]:
+        times = b.mode_times[i, : b.n_modes[i]]
+        modes = b.modes[i, : b.n_modes[i]]
+        for k in range(1, len(modes) - 1):
+            if Mode(int(modes[k])).sliding:
+                assert times[k + 1] > times[k] or k + 1 == len(modes) - 1
+
+
+# -------------------------------------------------------- the ratio-5 throw
+# The calibrated robot of the issue: L = 0.155 m, torque_gain = 0.08 N m; these
+# weights were picked from 2,000 seeded random throws (paper ranges, numpy seed 55)
+# as the released one (v > 0.8 m/s) whose rolling needs the friction ratio closest
+# to 5: it needs 4.99 at the tip, 8 ms before release.
+RATIO5_ROBOT = {"L": 0.155, "torque_gain": 0.08}
+RATIO5_WEIGHTS = (0.2483, -0.0659, 0.7832, 0.4645)
+
+
+def test_a_throw_that_needs_friction_ratio_5_slides_at_mu_1_and_loses_energy():
+    robot = RobotParams().replace(**RATIO5_ROBOT)
+    roll = simulate(RATIO5_WEIGHTS, robot)
+    assert roll.status.released
+    assert 4.5 <= roll.peak_friction_ratio <= 5.5
+    slid = simulate(RATIO5_WEIGHTS, robot.replace(mu=1.0))
+    assert slid.status.released
+    assert slid.slide_start is not None and slid.slide_start < slid.release.t - NO_SLIP_WINDOW
+    assert slid.slip and slid.slide_time > 1e-3
+    assert any(m.sliding for m, _ in slid.modes)
+    assert Mode.FINGERTIP_SLIDING in [m for m, _ in slid.modes]
+    e = slid.energy
+    assert e.dissipated > 1e-7 and e.impact_loss == 0.0  # about 1 uJ of 34 mJ
+    assert abs(e.residual) <= 1e-9 * e.work
+    assert roll.energy.dissipated == 0.0
+    # what it did to the throw: the spin most (about -61 deg/s), the direction by about -0.8 deg
+    assert slid.release.omega_deg_s - roll.release.omega_deg_s < -30.0
+    assert abs(slid.release.direction_deg - roll.release.direction_deg) > 0.3
