@@ -70,7 +70,7 @@ def compare(
         errs["slide_time"] = float(np.max(np.abs(ref["slide_time"] - fast.slide_time)))
         assert errs["slide_time"] <= 2 * TOL_T
         if ref_kwargs.get("work"):
-            scale = np.maximum(np.abs(ref["work"]), 1e-9)
+            scale = np.maximum(np.abs(ref["work"]), 1e-6)  # J: throws of less work are at rounding level
             errs["work_rel"] = float(np.max(np.abs(ref["work"] - fast.work) / scale))
             errs["dissipated"] = float(np.max(np.abs(ref["dissipated"] - fast.dissipated) / scale))
             assert errs["work_rel"] <= 1e-8

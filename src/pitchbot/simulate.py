@@ -439,8 +439,10 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
             bx[i], by[i], bvx[i], bvy[i], spin[i] = fingertip.ball_state(th[i], q2[i], dth[i], dq2[i], P)
             fn[i], ft[i] = fingertip.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddp, P)
         elif m >= FINGER_LINK_SLIDING:
+            state = np.zeros(core.N_STATE)
+            state[:5] = rec[i, 2:7]  # theta, q2, dtheta, dq2, dpsi
             bx[i], by[i], bvx[i], bvy[i], spin[i], fn[i], ft[i], slip[i] = core.point_values(
-                raw_mode[i], t[i], rec[i, :7].copy(), ws, basis.table, P
+                raw_mode[i], t[i], state, ws, basis.table, P
             )
         elif m == FREE_LINK and rel is not None:
             s = t[i] - rel.t

@@ -45,6 +45,7 @@ from pitchbot.models.common import (
     P_GAIN,
     P_HOLD,
     P_I1,
+    P_I2,
     P_INV_H,
     P_L,
     P_L0,
@@ -324,10 +325,25 @@ def guards(mode, y, dy, P, g):
         g[2] = HALF_PI - y[1]
     if mode >= FINGER_LINK_SLIDING:
         g[3] = slip_sign(mode) * slip_velocity(mode, y, P) + SLIP_TOL
-    elif P[P_MU] < math.inf:
+    elif P[P_MU] < math.inf and can_slide(mode, y, -1.0 if ft > 0.0 else 1.0, P):
         g[3] = P[P_MU_S] * fn - abs(ft)
     else:
-        g[3] = 1.0
+        g[3] = 1.0  # mu = inf, or the sliding equations have no solution (Painleve): the contact jams
+
+
+@njit(cache=True, error_model="numpy")
+def can_slide(mode, y, sigma, P):
+    """True when the sliding variant of a rolling mode has a solution with sign(s) = sigma.
+
+    The friction-coupled equations of a sliding mode lose their solution for a
+    large enough mu (Painleve's paradox: about 8 at the tip, 47 on the stopper, 100
+    on the face for the default robot); there the contact jams and the disk rolls.
+    """
+    if mode == STOPPER:
+        return stopper_sliding.solvable(sigma, P) > 0.0
+    if mode == FINGER_LINK:
+        return finger_link_sliding.solvable(y[1], sigma, P) > 0.0
+    return fingertip_sliding.solvable(y[1], sigma, P) > 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -693,9 +709,14 @@ def _stopper_impact(mode, y, P):
     y[1] = l0
     y[3] = 0.0
     s = stopper_sliding.slip(y[2], y[4], P)
-    if s == 0.0:
-        return STOPPER
-    return STOPPER_SLIDING if s > 0.0 else STOPPER_SLIDING + SLIP_NEG
+    if s != 0.0 and stopper_sliding.solvable(1.0 if s > 0.0 else -1.0, P) > 0.0:
+        return STOPPER_SLIDING if s > 0.0 else STOPPER_SLIDING + SLIP_NEG
+    # no slip, or a slip the sliding equations cannot hold (Painleve): the face's
+    # friction impulse stops it, keeping the angular momentum about the joint
+    pj = (m11s * y[2] + P[P_I2] * y[4])
+    m11r, _, _ = finger_link.mass_matrix(l0, P)
+    y[2] = pj / m11r
+    return STOPPER
 
 
 @njit(cache=True, error_model="numpy")

@@ -302,6 +302,15 @@ def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray
     return fn, ft, 0.0
 
 
+def _solvable(mode: int, y, sigma: float, P: np.ndarray) -> bool:
+    """Whether the sliding variant of a rolling mode has a solution with sign(s) = sigma."""
+    if mode == Mode.STOPPER:
+        return stopper_sliding.solvable(sigma, P) > 0.0
+    if mode == Mode.FINGER_LINK:
+        return finger_link_sliding.solvable(y[1], sigma, P) > 0.0
+    return fingertip_sliding.solvable(y[1], sigma, P) > 0.0
+
+
 def slip_velocity(mode: int, y, P: np.ndarray) -> float:
     """Slip velocity s of the disk's contact point relative to the link in a sliding mode, m/s."""
     if mode == Mode.FINGER_LINK_SLIDING:
@@ -336,6 +345,8 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
     def friction_guard():
         def g(t, y):
             fn, ft, _ = _forces(mode, t, y, tau, P)
+            if not _solvable(mode, y, -1.0 if ft > 0.0 else 1.0, P):
+                return 1.0  # Painleve: no sliding solution, the contact jams and rolls
             return mu_s * fn - abs(ft)
 
         g.many = lambda ts, ys: np.array([g(float(t), ys[:, j]) for j, t in enumerate(ts)])
@@ -799,8 +810,15 @@ def simulate_reference(
                 full[1] = params.l0
                 full[3] = 0.0
                 s_new = stopper_sliding.slip(full[2], full[4], P)
-                new_mode = Mode.STOPPER if s_new == 0.0 else Mode.STOPPER_SLIDING
                 sigma = 1.0 if s_new >= 0.0 else -1.0
+                if s_new != 0.0 and _solvable(Mode.STOPPER, full, sigma, P):
+                    new_mode = Mode.STOPPER_SLIDING
+                else:
+                    # the face's friction impulse stops the slip (Painleve, or none to stop):
+                    # angular momentum about the joint kept, the disk rolls with the link
+                    total = joint_momentum(Mode.STOPPER_SLIDING, full[1], full[2], full[3], P, full[4])
+                    full[2] = total / finger_link.mass_matrix(params.l0, P)[0]
+                    new_mode = Mode.STOPPER
             else:
                 new_mode = Mode.STOPPER
                 p = joint_momentum(Mode.FINGER_LINK, full[1], full[2], full[3], P)

@@ -81,3 +81,17 @@ def ball_state(theta, l, dtheta, dl, spin, P):
     """Disk centre (x, y) m, velocity (vx, vy) m/s and CCW spin (= dpsi) rad/s."""
     x, y, vx, vy, _ = finger_link.ball_state(theta, l, dtheta, dl, P)
     return x, y, vx, vy, spin
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solvable(l, sigma, P):
+    """Determinant of the friction-coupled 2 x 2 system of :func:`accelerations`, kg^2 m^2.
+
+    Positive: sliding with sign(s) = sigma has one solution.  It falls to zero only
+    for mu above (I1 + m1 r_g1^2 + m2 l^2) / (m2 l d / 2) (about 100 on the default
+    robot, Painleve's paradox); then the contact jams and the disk rolls.
+    """
+    m2 = P[P_M2]
+    k = -P[P_MU] * sigma
+    m11, m12, m22 = mass_matrix(l, P)
+    return (m11 + P[P_R] * k * m2 * l) * m22 - m12 * (m12 - k * m2 * l)

@@ -86,3 +86,18 @@ def ball_state(theta, phi, dtheta, dphi, spin, P):
     """Disk centre (x, y) m, velocity (vx, vy) m/s and CCW spin (= dpsi) rad/s."""
     x, y, vx, vy, _ = fingertip.ball_state(theta, phi, dtheta, dphi, P)
     return x, y, vx, vy, spin
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solvable(phi, sigma, P):
+    """Determinant of the friction-coupled 2 x 2 system of :func:`accelerations`, kg^2 m^4.
+
+    Positive: sliding with sign(s) = sigma has one solution; it can reach zero only for
+    mu above about 8 on the default robot (Painleve's paradox), where the contact jams.
+    """
+    m2 = P[P_M2]
+    r = P[P_R]
+    k = -P[P_MU] * sigma
+    alpha = m2 * (P[P_L] * math.sin(phi) - 0.5 * P[P_D] * math.cos(phi))
+    m11, m12, m22 = mass_matrix(phi, P)
+    return (m11 - r * k * alpha) * m22 - m12 * (m12 - r * k * alpha)

@@ -72,3 +72,14 @@ def ball_state(theta, dtheta, spin, P):
     """Disk centre (x, y) m, velocity (vx, vy) m/s and CCW spin (= dpsi) rad/s."""
     x, y, vx, vy, _ = finger_link.ball_state(theta, P[P_L0], dtheta, 0.0, P)
     return x, y, vx, vy, spin
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solvable(sigma, P):
+    """The friction-coupled inertia of :func:`accelerations`, kg m^2.
+
+    Positive: sliding with sign(s) = sigma has one solution; it reaches zero only for
+    mu above about 47 on the default robot (Painleve's paradox), where the contact jams.
+    """
+    m11, _, _ = finger_link_sliding.mass_matrix(P[P_L0], P)
+    return m11 - P[P_MU] * sigma * P[P_R] * P[P_M2] * P[P_L0]

@@ -444,6 +444,49 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
         pg.figure(f, f"throw {_e(name)}")
     pg.add("</div></details>")
 
+    # ----------------------------------------------------------------- friction
+    fr = R.get("friction")
+    if fr is not None:
+        pg.h2("friction", "What friction changes")
+        pg.p(
+            "The paper assumes the disk never slips (anti-skid rubber; our mu = inf). With Coulomb friction "
+            "(kinetic mu, static equal) the disk slides when rolling needs more than mu times the normal force "
+            "(pitchbot.hybrid: finger-link-, fingertip- and stopper-sliding). The planned throws above, "
+            f"re-simulated unchanged at mu = {', '.join(str(m) for m in fr['mus'])}: the change of each release "
+            "value against mu = inf, when the disk starts to slide, and the energy sliding dissipates. Since "
+            "the normal force falls to zero at release while the friction rolling needs does not, nearly "
+            f"every throw slides in its last instant; 'early' marks sliding that starts more than "
+            f"{fr['no_slip_window_ms']:g} ms before release."
+        )
+        frows, fclasses = [], []
+        for r in fr["rows"]:
+            if r["mu"] == "inf":
+                continue
+            frows.append(
+                [
+                    _e(r["throw"]), r["mu"], _e(r["status"]), r["dv"], r["ddirection_deg"], r["domega_deg_s"],
+                    r["before_release_ms"] if r["before_release_ms"] is not None else "never",
+                    "yes" if r["slides_early"] else "no", r["slide_time_ms"], r["dissipated_mJ"], r["work_mJ"],
+                ]
+            )  # fmt: skip
+            fclasses.append("bad" if r["slides_early"] else "good")
+        pg.table(
+            [
+                "throw", "mu", "status", "dv [m/s]", "dd_b [deg]", "domega [deg/s]",
+                "slides from [ms before release]", "early", "sliding [ms]", "dissipated [mJ]", "work [mJ]",
+            ],
+            frows, fr["tables"]["changes"], fclasses, wide=True,
+            caption="Planned throws re-simulated with friction (differences against mu = inf)",
+        )  # fmt: skip
+        rg = fr["ranges_no_slip"]
+        pg.table(
+            ["variable", "+-delta", "full width", "unit", "plans"],
+            [[_e(k), r["half_width"], r["width"], _e(r["unit"]), r["n_plans"]] for k, r in rg.items()],
+            fr["tables"]["ranges"],
+            caption=f"Independent-control ranges at mu = {fr['ranges_mu']:g} with throws that do not slide "
+            f"before their last {fr['no_slip_window_ms']:g} ms (exact planner)",
+        )
+
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]
     pg.h2("vertical", "Vertical plane: throws V1 and V2 into a box (Figs. 22-23)")

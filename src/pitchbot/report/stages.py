@@ -497,6 +497,80 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
     }
 
 
+# ============================================================================ friction
+FRICTION_MUS: tuple[float, ...] = (0.5, 1.0, 2.0, math.inf)
+"""Friction coefficients of the report's "What friction changes" (inf: the paper's rolling)."""
+NO_SLIP_MU = 1.0
+
+
+def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """What friction changes: the planned throws re-simulated at mu = 0.5, 1, 2, inf, and the
+    independent-control ranges at mu = 1 with throws that do not slide before their last 1 ms."""
+    import numpy as np
+
+    from pitchbot.hybrid import Status
+    from pitchbot.simulate import NO_SLIP_WINDOW, simulate_batch
+    from pitchbot.studies import independent_ranges
+
+    _, tables, _ = _dirs(work)
+    planned = [(t["name"], t) for t in prev["three-variable"]["throws"] if t["weights"]]
+    planned += [(t["name"], t) for t in prev["two-variable"]["throws"] if t["weights"]]
+    W = np.array([t["weights"] for _, t in planned], dtype=float)
+    by_mu = {mu: simulate_batch(W, cfg.params.replace(mu=mu)) for mu in FRICTION_MUS}
+    ref = by_mu[math.inf]
+    rows = []
+    for mu in FRICTION_MUS:
+        b = by_mu[mu]
+        for i, (name, _) in enumerate(planned):
+            rel = bool(b.released[i] and ref.released[i])
+            start = float(b.slide_start[i])
+            dd = (b.direction_deg[i] - ref.direction_deg[i] + 180.0) % 360.0 - 180.0
+            rows.append(
+                {
+                    "throw": name,
+                    "mu": mu if math.isfinite(mu) else "inf",
+                    "status": Status(int(b.status[i])).label,
+                    "v": _num(b.v[i]),
+                    "direction_deg": _num(b.direction_deg[i]),
+                    "omega_deg_s": _num(b.omega_deg_s[i]),
+                    "dv": _num(b.v[i] - ref.v[i]) if rel else None,
+                    "ddirection_deg": _num(dd) if rel else None,
+                    "domega_deg_s": _num(b.omega_deg_s[i] - ref.omega_deg_s[i]) if rel else None,
+                    "slide_start_s": start if start >= 0 else None,
+                    "before_release_ms": (float(b.t_release[i]) - start) * 1e3 if start >= 0 else None,
+                    "slides_early": bool(b.slip[i]),
+                    "slide_time_ms": float(b.slide_time[i]) * 1e3,
+                    "dissipated_mJ": float(b.dissipated[i]) * 1e3,
+                    "work_mJ": float(b.work[i]) * 1e3,
+                }
+            )
+    table = write_csv(tables / "friction_changes.csv", list(rows[0]), [[_cell(r[k]) for k in rows[0]] for r in rows])
+    # the ranges at mu = 1 with throws that do not slide before their last millisecond
+    params = cfg.params.replace(mu=NO_SLIP_MU)
+    ranges = independent_ranges(
+        _seeds(cfg, work), params, "horizontal", resolution=cfg.range_resolution, allow_slip=False
+    )
+    rdict = {k: r.to_dict() for k, r in ranges.items()}
+    inf_ranges = prev["three-variable"]["ranges"]
+    rtable = write_csv(
+        tables / "friction_ranges_no_slip.csv",
+        ["variable", "unit", "half_width", "width", "width_mu_inf", "paper_width", "n_plans"],
+        [
+            [k, r["unit"], r["half_width"], r["width"], inf_ranges.get(k, {}).get("width"), r["paper_width"],
+             r["n_plans"]]
+            for k, r in rdict.items()
+        ],
+    )  # fmt: skip
+    return {
+        "mus": [m if math.isfinite(m) else "inf" for m in FRICTION_MUS],
+        "no_slip_window_ms": NO_SLIP_WINDOW * 1e3,
+        "rows": rows,
+        "ranges_mu": NO_SLIP_MU,
+        "ranges_no_slip": rdict,
+        "tables": {"changes": table, "ranges": rtable},
+    }
+
+
 # ============================================================================ vertical
 def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws V1 and V2 into a box in the vertical plane (Figs. 22-23)."""
@@ -676,6 +750,7 @@ STAGES: tuple[Stage, ...] = (
         "three-variable study, throws 1-6 and ranges (Table 3, Figs. 9, 17-19)",
         stage_three_variable,
     ),
+    Stage("friction", "what friction changes (mu = 0.5, 1, 2, inf; ranges without slip)", stage_friction),
     Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
     Stage("animation", "animation of the base throw", stage_animation),
     Stage("comparison", "comparison with the paper's numbers", stage_comparison),
