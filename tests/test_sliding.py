@@ -19,7 +19,7 @@ import pytest
 
 from pitchbot import symbolic as S
 from pitchbot.engine import core
-from pitchbot.engine.reference import integrate_mode_reference, joint_momentum, kinetic_energy
+from pitchbot.engine.reference import joint_momentum, kinetic_energy
 from pitchbot.hybrid import Mode, Status
 from pitchbot.models import finger_link_sliding, fingertip_sliding, stopper_sliding
 from pitchbot.models.common import pack_params
@@ -80,8 +80,8 @@ def test_sliding_models_match_the_sympy_derivation(plane, sigma):
         (s,) = fl.slip(th, l, dth, dq, spin, p)
         assert finger_link_sliding.slip(l, dth, dq, spin, P) == pytest.approx(s, rel=1e-12, abs=1e-15)
         np.testing.assert_allclose(
-            finger_link_sliding.energy(th, l, dth, dq, spin, P), fl.energy(th, l, dth, dq, spin, p), rtol=1e-12,
-            atol=1e-15,
+            finger_link_sliding.energy(th, l, dth, dq, spin, P), fl.energy(th, l, dth, dq, spin, p),
+            rtol=1e-12, atol=1e-15,
         )  # fmt: skip
         # fingertip sliding
         got = fingertip_sliding.accelerations(th, phi, dth, dq, tau, sigma, P)
@@ -305,3 +305,39 @@ def test_a_throw_that_needs_friction_ratio_5_slides_at_mu_1_and_loses_energy():
     # what it did to the throw: the spin most (about -61 deg/s), the direction by about -0.8 deg
     assert slid.release.omega_deg_s - roll.release.omega_deg_s < -30.0
     assert abs(slid.release.direction_deg - roll.release.direction_deg) > 0.3
+
+
+# ------------------------------------------------------------------------ CLI
+def test_simulate_json_has_the_energy_account_and_slide_time(capsys):
+    from pitchbot.cli import main
+
+    base = ["simulate", "--weights", "0.451", "0.364", "0.628", "0.170"]
+    assert main([*base, "--mu", "0.3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    e = out["energy"]
+    assert set(e) == {"work_J", "kinetic_release_J", "potential_change_J", "dissipated_J", "impact_loss_J"}
+    assert out["params"]["mu"] == 0.3 and out["params"]["mu_static"] == 0.3
+    assert out["slide_time_s"] >= 0.0
+    residual = e["work_J"] - e["kinetic_release_J"] - e["potential_change_J"] - e["dissipated_J"]
+    assert abs(residual) <= 1e-9 * e["work_J"]
+    assert main(base) == 0
+    text = capsys.readouterr().out
+    assert "energy      work" in text and "sliding" not in text
+
+
+def test_bad_mu_static_is_one_line_exit_2(capsys):
+    from pitchbot.cli import main
+
+    base = ["simulate", "--weights", "0.451", "0.364", "0.628", "0.170"]
+    code = main([*base, "--mu", "0.5", "--mu-static", "0.2"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "mu_static" in err[0] and "allowed" in err[0]
+
+
+def test_plan_help_explains_friction_options(capsys):
+    from pitchbot.cli import main
+
+    assert main(["plan", "--help"]) == 0
+    text = capsys.readouterr().out
+    for opt in ("--mu MU", "--mu-static MU_S", "--no-slip"):
+        assert opt in text

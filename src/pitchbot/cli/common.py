@@ -146,11 +146,8 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     # defaults follow the plane: the vertical plane starts from the vertical
     # defaults (pitchbot.params.default_params), then --config, then --set,
     # then --mu / --mu-static
-    extra = [
-        f"{name}={value}"
-        for name, value in (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
-        if value is not None
-    ]
+    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
+    extra = [f"{name}={value}" for name, value in pairs if value is not None]
     return load_params(
         getattr(args, "config", None),
         [*getattr(args, "assignments", ()), *extra],

@@ -57,12 +57,6 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
-
-SLIDING_OF_MODE = {
-    Mode.STOPPER: Mode.STOPPER_SLIDING,
-    Mode.FINGER_LINK: Mode.FINGER_LINK_SLIDING,
-    Mode.FINGERTIP: Mode.FINGERTIP_SLIDING,
-}
 from pitchbot.models import (
     finger_link,
     finger_link_sliding,
@@ -90,6 +84,11 @@ __all__ = [
 ]
 
 HALF_PI = 0.5 * math.pi
+SLIDING_OF_MODE = {
+    Mode.STOPPER: Mode.STOPPER_SLIDING,
+    Mode.FINGER_LINK: Mode.FINGER_LINK_SLIDING,
+    Mode.FINGERTIP: Mode.FINGERTIP_SLIDING,
+}
 BRENT_RTOL = 4 * np.finfo(float).eps
 GUARD_DT = 1e-4  # s between guard samples on the dense output (dips inside a step)
 RECONTACT_DS = 2e-5  # m of relative link-disk motion between gap samples

@@ -449,11 +449,12 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
     if fr is not None:
         pg.h2("friction", "What friction changes")
         pg.p(
-            "The paper assumes the disk never slips (anti-skid rubber; our mu = inf). With Coulomb friction "
-            "(kinetic mu, static equal) the disk slides when rolling needs more than mu times the normal force "
-            "(pitchbot.hybrid: finger-link-, fingertip- and stopper-sliding). The planned throws above, "
-            f"re-simulated unchanged at mu = {', '.join(str(m) for m in fr['mus'])}: the change of each release "
-            "value against mu = inf, when the disk starts to slide, and the energy sliding dissipates. Since "
+            "The paper assumes the disk never slips (anti-skid rubber; our mu = inf). With "
+            "Coulomb friction (kinetic mu, static equal) the disk slides when rolling needs more "
+            "than mu times the normal force (pitchbot.hybrid: finger-link-, fingertip- and "
+            "stopper-sliding). The planned throws above, re-simulated unchanged at mu = "
+            f"{', '.join(str(m) for m in fr['mus'])}: the change of each release value against "
+            "mu = inf, when the disk starts to slide, and the energy sliding dissipates. Since "
             "the normal force falls to zero at release while the friction rolling needs does not, nearly "
             f"every throw slides in its last instant; 'early' marks sliding that starts more than "
             f"{fr['no_slip_window_ms']:g} ms before release."
@@ -464,9 +465,11 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
                 continue
             frows.append(
                 [
-                    _e(r["throw"]), r["mu"], _e(r["status"]), r["dv"], r["ddirection_deg"], r["domega_deg_s"],
+                    _e(r["throw"]), r["mu"], _e(r["status"]), r["dv"], r["ddirection_deg"],
+                    r["domega_deg_s"],
                     r["before_release_ms"] if r["before_release_ms"] is not None else "never",
-                    "yes" if r["slides_early"] else "no", r["slide_time_ms"], r["dissipated_mJ"], r["work_mJ"],
+                    "yes" if r["slides_early"] else "no", r["slide_time_ms"], r["dissipated_mJ"],
+                    r["work_mJ"],
                 ]
             )  # fmt: skip
             fclasses.append("bad" if r["slides_early"] else "good")

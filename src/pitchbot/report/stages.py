@@ -544,7 +544,8 @@ def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
                     "work_mJ": float(b.work[i]) * 1e3,
                 }
             )
-    table = write_csv(tables / "friction_changes.csv", list(rows[0]), [[_cell(r[k]) for k in rows[0]] for r in rows])
+    head = list(rows[0])
+    table = write_csv(tables / "friction_changes.csv", head, [[_cell(r[k]) for k in head] for r in rows])
     # the ranges at mu = 1 with throws that do not slide before their last millisecond
     params = cfg.params.replace(mu=NO_SLIP_MU)
     ranges = independent_ranges(

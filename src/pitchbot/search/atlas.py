@@ -438,7 +438,9 @@ def load_atlas(
         np.stack([table.column(n).to_numpy() for n in names], axis=1) if len(table) else np.zeros((0, n_w))
     )
     cols = {
-        n: table.column(n).to_numpy(zero_copy_only=False) if n in table.column_names else np.full(len(table), np.nan)
+        n: table.column(n).to_numpy(zero_copy_only=False)
+        if n in table.column_names
+        else np.full(len(table), np.nan)
         for n in COLUMNS
     }
     return Atlas(weights=weights, meta=meta, path=path, **cols)
