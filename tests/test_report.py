@@ -112,12 +112,29 @@ def test_report_folder_has_every_part(quick_report: Path) -> None:
         "search-vertical",
         "two-variable",
         "three-variable",
+        "friction",
         "vertical-throws",
         "animation",
         "comparison",
     }
     for f in manifest["files"]:
         assert (out / f).is_file(), f
+
+
+@pytest.mark.slow
+def test_report_says_what_friction_changes(quick_report: Path) -> None:
+    """The planned throws re-simulated at mu = 0.5, 1, 2, inf; the ranges at mu = 1 without slip."""
+    rows = _csv(quick_report / "tables" / "friction_changes.csv")
+    assert {r["mu"] for r in rows} == {"0.5", "1.0", "2.0", "inf"}
+    names = {r["throw"] for r in rows}
+    assert {"base", "A", "E"} <= names
+    for r in rows:
+        if r["mu"] == "inf":
+            assert float(r["slide_time_ms"]) == 0.0 and float(r["dissipated_mJ"]) == 0.0
+            assert float(r["dv"]) == 0.0
+    ranges = _csv(quick_report / "tables" / "friction_ranges_no_slip.csv")
+    assert {r["variable"] for r in ranges} == {"v", "direction_deg", "omega_deg_s"}
+    assert "What friction changes" in (quick_report / "report.html").read_text()
 
 
 @pytest.mark.slow
