@@ -413,6 +413,20 @@ def parse_assignment(text: str) -> tuple[str, str]:
     return name, value.strip()
 
 
+def _not_utf8(path: str, raw: bytes, exc: UnicodeDecodeError) -> str:
+    """The error line of a --config file that is not UTF-8 (with a guess of what it is)."""
+    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        guess = "UTF-16 (byte-order mark)"
+    elif b"\x00" in raw[:200]:
+        guess = "UTF-16 or UTF-32 (zero bytes)"
+    else:
+        guess = "Latin-1 or another 8-bit encoding"
+    return (
+        f"--config file {path!r} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at position "
+        f"{exc.start}; looks like {guess}); allowed: a TOML file encoded as UTF-8"
+    )
+
+
 def load_params(
     config: str | Path | None = None,
     assignments: Iterable[str] = (),
@@ -429,9 +443,13 @@ def load_params(
     if config is not None:
         path = Path(config)
         try:
-            text = path.read_text(encoding="utf-8")
+            raw = path.read_bytes()
         except OSError as exc:
             raise ParameterError(f"cannot read config file {str(path)!r}: {exc.strerror}") from None
+        try:
+            text = raw.decode("utf-8-sig")  # a UTF-8 byte-order mark (Windows editors) is fine
+        except UnicodeDecodeError as exc:
+            raise ParameterError(_not_utf8(str(path), raw, exc)) from None
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

@@ -59,10 +59,13 @@ from collections.abc import Sequence
 from typing import Any
 
 from pitchbot.cli.common import (
+    MAX_ERROR_LINE,
     Command,
+    Parser,
     _Formatter,
     add_robot_options,
     check_output_path,
+    fit_line,
     print_json,
     read_weights_csv,
     robot_from_args,
@@ -116,7 +119,7 @@ def build_parser(commands: Sequence[Command] | None = None) -> argparse.Argument
     """The argparse parser of all commands (nested names become sub-parsers)."""
     from pitchbot import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="pitchbot",
         formatter_class=_Formatter,
         description="Simulate, search and plan throws of the one-joint pitching robot of Mori, Ueda and "
@@ -168,20 +171,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv : sequence of str, optional
         Arguments after the program name (default: ``sys.argv[1:]``).
     """
-    parser = build_parser()
     try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help, --version, usage errors: argparse has printed them
-        code = exc.code
-        return code if isinstance(code, int) else (0 if code is None else 2)
-    try:
-        return int(args._run(args) or 0)
-    except (ParameterError, OSError, tomllib.TOMLDecodeError, csv.Error, UnicodeDecodeError) as exc:
-        if isinstance(exc, BrokenPipeError):
-            return _broken_pipe()
-        print(f"pitchbot {args._name}: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as exc:  # --help, --version, usage errors: argparse has printed them
+            code = exc.code
+            return code if isinstance(code, int) else (0 if code is None else 2)
+        try:
+            return int(args._run(args) or 0)
+        except (ParameterError, OSError, tomllib.TOMLDecodeError, csv.Error, UnicodeDecodeError) as exc:
+            if isinstance(exc, BrokenPipeError):
+                return _broken_pipe()
+            prefix = f"pitchbot {args._name}: error: "
+            print(prefix + fit_line(_one_line(exc), MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
+            return 2
+    except KeyboardInterrupt:  # at any point: parser set-up, imports, numba's cache, the work
         print("pitchbot: interrupted", file=sys.stderr)
         return 130
 

@@ -7,10 +7,12 @@ import csv
 import json
 import math
 import os
+import re
+import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
 
@@ -21,8 +23,12 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Command",
+    "NUMBER_LIKE",
+    "Parser",
     "add_robot_options",
+    "MAX_ERROR_LINE",
     "check_output_path",
+    "fit_line",
     "print_json",
     "read_weights_csv",
     "robot_from_args",
@@ -56,6 +62,90 @@ class Command:
     run: Callable[[argparse.Namespace], int]
     description: str = ""
     epilog: str = ""
+
+
+NUMBER_LIKE = re.compile(r"^-(?:\.?\d|inf(?:inity)?$|nan$)", re.IGNORECASE)
+"""What argparse must read as a value, not an option: anything a user types that starts like a
+negative number (``-1e-3``, ``-.5``, ``-inf``, ``-1:1``, ``-50:50:50*4``, ``-0.4,0.3``)."""
+
+
+MAX_ERROR_LINE = 200
+"""Longest error line (characters) that pitchbot prints; longer bad values are cut (:func:`fit_line`)."""
+
+_QUOTED = re.compile(r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\"")
+
+
+def fit_line(text: str, limit: int = MAX_ERROR_LINE) -> str:
+    """``text`` as one line of at most ``limit`` characters, long quoted values cut in the middle.
+
+    Whitespace runs become one space.  While the line is too long, the longest quoted value
+    (a ``repr`` such as ``'0.1x...'``) keeps its first and last characters around ``...`` and
+    gets its length, e.g. ``'aaaaaaaaaaaa...aaaa' (5000 characters)``; what names the option
+    and what is allowed stays.  If that is not enough, the middle of the line is cut.
+
+    Parameters
+    ----------
+    text : str
+    limit : int
+        Characters, at least 40.
+    """
+    line = " ".join(str(text).split())
+    for _ in range(20):
+        if len(line) <= limit:
+            return line
+        spans = [m for m in _QUOTED.finditer(line) if m.end() - m.start() > 40]
+        if not spans:
+            break
+        m = max(spans, key=lambda m: m.end() - m.start())
+        value = m.group()
+        q = value[0]
+        excess = len(line) - limit
+        keep = max(16, len(value) - excess - 40)
+        head, tail = value[1 : 1 + keep * 2 // 3], value[len(value) - 1 - keep // 3 : -1]
+        cut = f"{q}{head}...{tail}{q} ({len(value) - 2} characters)"
+        if len(cut) >= len(value):
+            break
+        line = line[: m.start()] + cut + line[m.end() :]
+    if len(line) <= limit:
+        return line
+    tail = min(80, limit // 2)
+    return line[: limit - tail - 3] + "..." + line[-tail:]
+
+
+class Parser(argparse.ArgumentParser):
+    """The parser of every pitchbot command: values starting like negative numbers are values.
+
+    argparse's own test (``-1``, ``-1.5``) misses exponents (``-1e-3``), ``-inf`` and ranges such
+    as ``-1:1``, and takes them for options ("unrecognized arguments").  This parser and its
+    sub-parsers use :data:`NUMBER_LIKE` instead (no pitchbot option looks like a number).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._set_number_matcher(self)
+
+    def add_argument_group(self, *args: Any, **kwargs: Any) -> Any:
+        group = super().add_argument_group(*args, **kwargs)
+        self._set_number_matcher(group)
+        return group
+
+    def add_mutually_exclusive_group(self, *args: Any, **kwargs: Any) -> Any:
+        group = super().add_mutually_exclusive_group(*args, **kwargs)
+        self._set_number_matcher(group)
+        return group
+
+    def error(self, message: str) -> NoReturn:
+        """Usage, then one error line of at most :data:`MAX_ERROR_LINE` characters; exit 2."""
+        self.print_usage(sys.stderr)
+        prefix = f"{self.prog}: error: "
+        self.exit(2, prefix + fit_line(message, MAX_ERROR_LINE - len(prefix)) + "\n")
+
+    @staticmethod
+    def _set_number_matcher(container: Any) -> None:
+        # argparse (3.11-3.14) reads this private attribute in _parse_optional and _add_action
+        container._negative_number_matcher = NUMBER_LIKE
+        for group in getattr(container, "_action_groups", ()):
+            group._negative_number_matcher = NUMBER_LIKE
 
 
 class _Formatter(argparse.RawDescriptionHelpFormatter):
