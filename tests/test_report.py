@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pitchbot.outputs import file_sha256, read_manifest, write_manifest
 from pitchbot.params import ParameterError
 from pitchbot.report import ReportConfig, partial_dir_for, reproduce
 from pitchbot.report.pipeline import MARKER_DIR, _check_out, _move_into_place, strip_times
@@ -380,8 +381,9 @@ def test_pipeline_resumes_after_an_interrupt(tmp_path: Path, no_html) -> None:
     assert seen == [("one", True), ("two", False), ("three", False)]
     assert m["resumed"] is True
     assert sorted(p.name for p in out.iterdir()) == sorted(
-        ["one.txt", "two.txt", "three.txt", "numbers.json", "report.json", "report.html", "params"]
-    )
+        ["one.txt", "two.txt", "three.txt", "numbers.json", "report.json", "report.html", "params",
+         ".pitchbot-manifest.json"]
+    )  # fmt: skip
     numbers = json.loads((out / "numbers.json").read_text())
     assert numbers["stages"]["three"] == {"value": 2, "seed": 0}  # run times stripped
 
@@ -401,22 +403,89 @@ def test_existing_report_is_replaced_whole(tmp_path: Path, no_html) -> None:
     out = tmp_path / "rep"
     calls: list[str] = []
     reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages(calls))
-    (out / "stale.txt").write_text("from the old report")
+    listed = read_manifest(out)
+    assert listed is not None and {"one.txt", "report.json", "report.html", "numbers.json"} <= set(listed)
+    assert all(listed[f] == file_sha256(out / f) for f in listed)
+    (out / "two.txt").unlink()  # a listed file that is gone is fine
+    calls.clear()
     reproduce(out, ReportConfig(quick=True, seed=3), progress=None, stages=_fake_stages(calls))
-    assert not (out / "stale.txt").exists()
+    assert calls == ["one", "two", "three"]
+    assert (out / "two.txt").read_text() == "two"
     assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 3
-    assert [p.name for p in tmp_path.iterdir() if p.name.startswith("rep.")] == []  # no .old-* or .partial
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.lock", "rep"]  # no .old-*, no .partial
+    # a file of the old report changed by hand is the user's now: refused, named, kept
+    (out / "one.txt").write_text("edited by hand")
+    with pytest.raises(ParameterError, match=r"changed: 'one.txt'; allowed"):
+        reproduce(out, ReportConfig(quick=True, seed=4), progress=None, stages=_fake_stages(calls))
+    assert (out / "one.txt").read_text() == "edited by hand"
+
+
+def test_report_with_a_foreign_file_is_refused_untouched(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    calls: list[str] = []
+    reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages(calls))
+    (out / "notes.txt").write_text("mine")
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    calls.clear()
+    with pytest.raises(ParameterError, match="notes.txt") as err:
+        reproduce(out, ReportConfig(quick=True, seed=3), progress=None, stages=_fake_stages(calls))
+    assert calls == []  # refused before any work
+    assert "one.txt" not in str(err.value)  # names only the files that are not ours
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
+
+
+def test_folder_with_a_stray_report_json_survives_reproduce(tmp_path: Path) -> None:
+    """A folder of one's own holding a report.json (from anything) is not a pitchbot report."""
+    mine = tmp_path / "mine"
+    (mine / "sub").mkdir(parents=True)
+    files = {
+        mine / "report.json": b'{"format": "pitchbot-report", "files": ["report.json"]}',
+        mine / "thesis.tex": b"\\section{mine}",
+        mine / "sub" / "data.csv": b"1,2\n",
+    }
+    for p, data in files.items():
+        p.write_bytes(data)
+    proc = _run_cli(["reproduce", "--quick", "--out", str(mine)])
+    assert proc.returncode == 2 and proc.stdout == ""
+    line = proc.stderr.strip()
+    assert proc.stderr.count("\n") == 1 and len(line) <= 200
+    assert "not a pitchbot report" in line and "thesis.tex" in line
+    assert sorted(p for p in mine.rglob("*") if p.is_file()) == sorted(files)
+    assert all(p.read_bytes() == data for p, data in files.items())
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no partial, no lock left behind
+
+
+def test_foreign_file_added_during_the_run_stops_the_move(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages([]))
+    stages = _fake_stages([])
+    first = stages[0].run
+
+    def sneak(cfg, work, prev):
+        (out / "late.txt").write_text("written by the user while the report ran")
+        return first(cfg, work, prev)
+
+    stages[0] = Stage(stages[0].name, stages[0].title, sneak)
+    with pytest.raises(ParameterError, match="late.txt"):
+        reproduce(out, ReportConfig(quick=True, seed=5), progress=None, stages=stages)
+    assert (out / "late.txt").is_file()
+    assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 0  # the old report stays
+    (out / "late.txt").unlink()
+    calls: list[str] = []
+    reproduce(out, ReportConfig(quick=True, seed=5), progress=None, stages=_fake_stages(calls))
+    assert calls == []  # every stage of the stopped run is reused
+    assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 5
 
 
 def test_move_into_place_keeps_old_until_new_is_in(tmp_path: Path) -> None:
     out, work = tmp_path / "r", tmp_path / "r.partial"
     out.mkdir()
-    (out / "report.json").write_text("{}")
     (out / "old").write_text("old")
+    write_manifest(out)
     work.mkdir()
     (work / "new").write_text("new")
     _move_into_place(work, out)
-    assert sorted(p.name for p in out.iterdir()) == ["new"]
+    assert sorted(p.name for p in out.iterdir()) == [".pitchbot-manifest.json", "new"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r"]
 
 

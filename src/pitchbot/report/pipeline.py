@@ -18,11 +18,18 @@ How a run works
    left by a run with *other* settings is discarded.
 4. When every stage is done, ``report.html``, ``report.json`` (how the report
    was made) and ``numbers.json`` (every number, without run times or dates)
-   are written, the markers are removed, and the folder is moved into place:
-   an existing ``DIR`` is first renamed away (``DIR.old-<pid>``), then
-   ``DIR.partial`` is renamed to ``DIR``, then the old one is removed.  An
+   are written, then the manifest ``.pitchbot-manifest.json`` (every file
+   of the report with its SHA-256, :mod:`pitchbot.outputs`), the markers are
+   removed, and the folder is moved into place: an existing ``DIR`` is first
+   renamed away (``.DIR.old-<pid>``), then ``DIR.partial`` is renamed to
+   ``DIR``, then the files of the old one's manifest are removed.  An
    existing report is therefore never half-overwritten: ``DIR`` is always
    either the old report or the new one.
+
+Only a pitchbot report is replaced: a folder whose manifest lists every file
+in it, unchanged.  A folder with any other file (a ``report.json`` of one's
+own, a note added to an old report, an edited table) is refused before any
+work, with one line naming those files, and left untouched.
 
 A lock file ``.DIR.lock`` beside the folder keeps two runs from writing the
 same working folder at once (POSIX ``flock``).
@@ -66,7 +73,8 @@ MARKER_DIR = ".stages"
 """Folder of stage markers inside the working folder."""
 
 REPORT_MARKER = "report.json"
-"""A folder holding this file is a pitchbot report (and may be replaced by a new one)."""
+"""How the report was made (version, settings, run times, files).  What makes a folder a
+pitchbot report that may be replaced is its manifest (:data:`pitchbot.outputs.MANIFEST`)."""
 
 _TIME_KEYS = frozenset({"time_s", "elapsed_s", "wall_time_s", "wall_time_s_last_run", "date", "started"})
 
@@ -105,9 +113,9 @@ def _dump(obj: Any) -> str:
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and a rename."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    from pitchbot.outputs import atomic_write_text as write
+
+    write(path, text)
 
 
 @dataclass(frozen=True)
@@ -219,23 +227,27 @@ def partial_dir_for(out: str | Path) -> Path:
 
 
 def _check_out(out: Path) -> None:
+    """Refuse, before any work, a report folder that is a file or holds files pitchbot did not write."""
+    from pitchbot.outputs import MANIFEST, check_output_folder, foreign_files, named_files
+
     if out.exists() and not out.is_dir():
         raise ParameterError(
             f"--out {str(out)!r} is a file; allowed: a folder (created, or a previous report)"
         )
-    if out.is_dir() and any(out.iterdir()) and not (out / REPORT_MARKER).is_file():
+    if out.is_dir() and any(out.iterdir()) and foreign_files(out) is None:
+        mine = sorted(str(p.relative_to(out)) for p in out.rglob("*") if not p.is_dir())
         raise ParameterError(
-            f"--out {str(out)!r} is a folder that is not a pitchbot report (no {REPORT_MARKER}); "
-            "allowed: a new or empty folder, or a previous report (replaced)"
+            f"--out {str(out)!r} is a folder that is not a pitchbot report (no {MANIFEST}; holds "
+            f"{named_files(mine or [p.name for p in out.iterdir()])}); allowed: a new or empty folder, "
+            "or a previous report (replaced)"
         )
+    check_output_folder(out, "--out")
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise ParameterError(
             f"--out {str(out)!r}: folder {str(parent)!r} does not exist; allowed: a path "
             "in an existing folder"
         )
-    if not os.access(parent, os.W_OK):
-        raise ParameterError(f"--out {str(out)!r}: folder {str(parent)!r} is not writable")
 
 
 @contextlib.contextmanager
@@ -261,14 +273,26 @@ def _lock(out: Path) -> Iterator[None]:
 
 def _open_partial(work: Path, cfg: ReportConfig) -> bool:
     """Create or reuse the working folder; True if it was reused."""
+    from pitchbot.outputs import foreign_files
+
     key_file = work / MARKER_DIR / "key.json"
+    if work.exists() and not work.is_dir():
+        raise ParameterError(
+            f"the working folder {str(work)!r} is a file; allowed: no file of that name (move it away)"
+        )
     if work.is_dir():
         try:
-            same = json.loads(key_file.read_text(encoding="utf-8")).get("digest") == cfg.digest()
+            key = json.loads(key_file.read_text(encoding="utf-8"))
         except (OSError, ValueError):
-            same = False
-        if same:
+            key = None
+        if isinstance(key, dict) and key.get("digest") == cfg.digest():
             return True
+        ours = isinstance(key, dict) and "digest" in key  # a working folder of other settings
+        if not ours and any(work.iterdir()) and foreign_files(work) != []:
+            raise ParameterError(
+                f"the working folder {str(work)!r} exists and is not pitchbot's (no {MARKER_DIR}/key.json); "
+                "allowed: no folder of that name (move it away)"
+            )
         shutil.rmtree(work)
     (work / MARKER_DIR).mkdir(parents=True)
     atomic_write_text(key_file, _dump({"digest": cfg.digest(), "key": cfg.key()}))
@@ -422,18 +446,21 @@ def _finish(
     manifest["files"] = files + [REPORT_MARKER]
     atomic_write_text(work / REPORT_MARKER, _dump(manifest))
     _move_into_place(work, out)
-    shutil.rmtree(out / MARKER_DIR, ignore_errors=True)
     return manifest
 
 
 def _move_into_place(work: Path, out: Path) -> None:
-    """Replace ``out`` by ``work``: rename the old report away, rename the new one in, remove the old."""
-    old = None
+    """Replace ``out`` by ``work`` (:func:`pitchbot.outputs.replace_folder`).
+
+    ``work`` gets its manifest; ``out`` is checked again (files may have been added during
+    the run: then nothing moves, the markers stay, and a rerun after moving them away only
+    writes the report), the markers are removed, the old report is renamed away, the new one
+    renamed in, and the old one's manifest files are removed.
+    """
+    from pitchbot.outputs import check_output_folder, replace_folder, write_manifest
+
+    write_manifest(work, exclude=(MARKER_DIR,))
     if out.exists():
-        old = out.with_name(f"{out.name}.old-{os.getpid()}")
-        if old.exists():
-            shutil.rmtree(old)
-        os.rename(out, old)
-    os.rename(work, out)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+        check_output_folder(out, "--out")
+    shutil.rmtree(work / MARKER_DIR, ignore_errors=True)
+    replace_folder(work, out, "--out")
