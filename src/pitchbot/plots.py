@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 if TYPE_CHECKING:
     from pitchbot.params import RobotParams
     from pitchbot.simulate import ThrowResult, Trajectory
@@ -316,7 +318,7 @@ def plot_throw(
     ax_f.set_xlim(0.0, t_last)
     ax_f.legend(fontsize=8, loc="best", framealpha=0.85)
 
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 

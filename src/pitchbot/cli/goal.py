@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
 
 from pitchbot.cli.common import Command, check_output_path, print_json
+from pitchbot.outputs import check_output_folder, output_folder
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -255,7 +257,10 @@ def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
         "(format from the extension)",
     )
     out.add_argument(
-        "--export", metavar="DIR", help="write torque.csv (time_s, torque_Nm at 1 kHz) and plan.json into DIR"
+        "--export",
+        metavar="DIR",
+        help="write torque.csv (time_s, torque_Nm at 1 kHz) and plan.json into DIR: a new folder, an "
+        "empty one or one pitchbot wrote (replaced whole; a folder with other files is refused)",
     )
 
 
@@ -269,6 +274,8 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
         from pitchbot.plots import PLOT_FORMATS
 
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
+    if args.export:
+        check_output_folder(args.export, "--export")
     atlas = _atlas(args, params, args.plane)
     plan = plan_goal(box, params, args.plane, atlas, args.pick, options)
     if args.plot:
@@ -276,7 +283,8 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
 
         plot_goal_plan(plan, args.plot)
     if args.export and plan.chosen is not None:
-        export_goal_plan(plan, args.export)
+        with output_folder(args.export, "--export") as tmp:
+            export_goal_plan(plan, tmp)
     if args.json:
         print_json(plan.to_dict())
     else:
@@ -298,7 +306,8 @@ def _study_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         default=None,
         help="write v1.png, v2.png (Figs. 22-23), fig20.png (the atlas) and v1/, v2/ "
-        "(torque.csv, plan.json) into DIR",
+        "(torque.csv, plan.json) into DIR: a new folder, an empty one or one pitchbot wrote (replaced "
+        "whole; a folder with other files is refused) (default: no files)",
     )
     out.add_argument("--json", action="store_true", help="print the study as JSON")
 
@@ -308,8 +317,17 @@ def _study_run(args: argparse.Namespace) -> int:
 
     params = robot_for_goal(args)
     options = _options(args)
+    if args.out is not None:
+        check_output_folder(args.out, "--out")
     atlas = _atlas(args, params, args.plane)
-    study = run_vertical_study(params, atlas, args.out, args.plane, args.pick, options)
+    if args.out is None:
+        study = run_vertical_study(params, atlas, None, args.plane, args.pick, options)
+    else:  # a new folder, moved into place complete (nothing is left on failure)
+        with output_folder(args.out, "--out") as tmp:
+            study = run_vertical_study(params, atlas, tmp, args.plane, args.pick, options)
+        study.files = {
+            k: [Path(args.out) / Path(f).relative_to(tmp) for f in v] for k, v in study.files.items()
+        }
     if args.json:
         print_json(study.to_dict())
     else:

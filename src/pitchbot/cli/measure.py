@@ -282,7 +282,12 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
         "as comma-separated numbers, e.g. 0.451,0.364,0.628,0.170",
     )
     parser.add_argument(
-        "--out", required=True, metavar="VIDEO", help="output video (.avi, .mp4, .mkv) or folder"
+        "--out",
+        required=True,
+        metavar="VIDEO",
+        help="output video (.avi, .mp4, .mkv; a file of that name is replaced) or, for PNG frames, a new "
+        "folder, an empty one or one pitchbot wrote (replaced whole); the description goes to VIDEO.json "
+        "beside it. Written under temporary names and moved into place complete",
     )
     cam = parser.add_argument_group("camera")
     cam.add_argument(
@@ -338,8 +343,9 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _render_run(args: argparse.Namespace) -> int:
     from pitchbot.measure import RenderOptions, render_throw, simulate_for_render
-    from pitchbot.measure.render import load_throw_source
+    from pitchbot.measure.render import check_render_output, load_throw_source
 
+    check_render_output(args.out)  # before any work
     opt = RenderOptions(
         fps=args.fps,
         scale=args.scale,

@@ -11,9 +11,12 @@ nearest throw found is printed with its errors) or a re-simulation disagreed,
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from pathlib import Path
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.outputs import check_output_folder, output_folder
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -161,7 +164,8 @@ def _plan_arguments(parser: argparse.ArgumentParser) -> None:
         "--export",
         metavar="DIR",
         help="write DIR/torque.csv (time_s, torque_Nm at --rate) and DIR/plan.json (weights, "
-        "parameters, predicted release state) for a motor controller",
+        "parameters, predicted release state) for a motor controller; DIR: a new folder, an empty one "
+        "or one pitchbot wrote (replaced whole; a folder with other files is refused)",
     )
     out.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                      help="control rate of --export [Hz] (default: %(default)s)")  # fmt: skip
@@ -182,8 +186,10 @@ def _plan_run(args: argparse.Namespace) -> int:
         from pitchbot.plots import PLOT_FORMATS
 
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
-    if not args.rate > 0:
-        raise ParameterError(f"--rate {args.rate!r}; allowed: a number > 0 (Hz)")
+    if not (math.isfinite(args.rate) and args.rate > 0):
+        raise ParameterError(f"--rate {args.rate!r}; allowed: a finite number > 0 (Hz)")
+    if args.export:
+        check_output_folder(args.export, "--export")
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     result = plan(
         target, seeds, args.method, params, args.plane, bounds, tol, seed=args.seed, schedule=schedule,
@@ -194,9 +200,10 @@ def _plan_run(args: argparse.Namespace) -> int:
         from pitchbot.plan.plots import plot_plan
 
         files.append(str(plot_plan(result, args.plot)))
-    if args.export:
-        written = export_command(result, args.export, args.rate)
-        files += [str(written["csv"]), str(written["json"])]
+    if args.export:  # a new folder, moved into place complete (nothing is left on failure)
+        with output_folder(args.export, "--export") as tmp:
+            written = export_command(result, tmp, args.rate)
+        files += [str(Path(args.export) / written[k].name) for k in ("csv", "json")]
     if args.json:
         d = result.to_dict()
         d["atlas"] = atlas_path
@@ -250,15 +257,12 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
                        help="skip the search for the widest symmetric change of each variable")  # fmt: skip
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print the study as JSON")
-    out.add_argument("--plot-dir", metavar="DIR", help="write the study's figures into DIR (png)")
+    out.add_argument("--plot-dir", metavar="DIR", help="write the study's figures into DIR (png): a new "
+                     "folder, an empty one or one pitchbot wrote (replaced whole; other folders refused)")
 
 
 def _check_dir(path: str) -> None:
-    from pathlib import Path
-
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise ParameterError(f"--plot-dir {path!r} is a file; allowed: a folder (created if missing)")
+    check_output_folder(path, "--plot-dir")
 
 
 def _study_finish(args, study, figures) -> int:
@@ -289,13 +293,12 @@ def _independent_run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:
-        from pathlib import Path
-
         from pitchbot.plan.plots import plot_independent, plot_study_throws
 
-        Path(args.plot_dir).mkdir(parents=True, exist_ok=True)
-        figures.append(str(plot_independent(study, Path(args.plot_dir) / "fig9-independent.png")))
-        figures += [str(p) for p in plot_study_throws(study, args.plot_dir, prefix="throw")]
+        with output_folder(args.plot_dir, "--plot-dir") as tmp:
+            written = [plot_independent(study, tmp / "fig9-independent.png")]
+            written += plot_study_throws(study, tmp, prefix="throw")
+        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
     return _study_finish(args, study, figures)
 
 
@@ -314,13 +317,12 @@ def _two_variable_run(args: argparse.Namespace) -> int:
     )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:
-        from pathlib import Path
-
         from pitchbot.plan.plots import plot_study_throws, plot_two_variable
 
-        Path(args.plot_dir).mkdir(parents=True, exist_ok=True)
-        figures.append(str(plot_two_variable(study, Path(args.plot_dir) / "fig8-two-variable.png", seeds)))
-        figures += [str(p) for p in plot_study_throws(study, args.plot_dir, prefix="throw")]
+        with output_folder(args.plot_dir, "--plot-dir") as tmp:
+            written = [plot_two_variable(study, tmp / "fig8-two-variable.png", seeds)]
+            written += plot_study_throws(study, tmp, prefix="throw")
+        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
     return _study_finish(args, study, figures)
 
 

@@ -660,14 +660,16 @@ def export_goal_plan(plan: GoalPlan, out_dir: str | Path, rate_hz: float = 1000.
         raise ParameterError("nothing to export: the plan has no throw")
     if not (math.isfinite(rate_hz) and rate_hz > 0):
         raise ParameterError(f"control rate {rate_hz!r} Hz; allowed: a number > 0")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    from pitchbot.outputs import atomic_write_text, output_file
+
     p = plan.params
     n = int(math.floor(p.t_end * rate_hz + 1e-9)) + 1
     t = np.arange(n) / rate_hz
     tau = torque_profile(plan.chosen.weights, p, t, plan.plane)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "torque.csv"
-    with csv_path.open("w", encoding="utf-8") as fh:
+    with output_file(csv_path) as tmp, tmp.open("w", encoding="utf-8") as fh:
         fh.write("time_s,torque_Nm\n")
         for ti, xi in zip(t, tau, strict=True):
             fh.write(f"{ti:.6f},{xi:.9e}\n")
@@ -680,5 +682,5 @@ def export_goal_plan(plan: GoalPlan, out_dir: str | Path, rate_hz: float = 1000.
         "hold_torque_Nm": p.hold_torque_value(plan.plane),
     }
     json_path = out / "plan.json"
-    json_path.write_text(json.dumps(json_safe(doc), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    atomic_write_text(json_path, json.dumps(json_safe(doc), indent=2, allow_nan=False) + "\n")
     return {"csv": csv_path, "json": json_path}

@@ -19,6 +19,7 @@ import numpy as np
 
 from pitchbot.flight import ballistic, swing_radius
 from pitchbot.hybrid import Mode
+from pitchbot.outputs import save_figure
 
 __all__ = ["plot_goal_plan"]
 
@@ -176,5 +177,5 @@ def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 
     axt.set_ylabel("joint torque [N m]")
     axt.grid(alpha=0.3)
     fig.suptitle(title or f"Throw into the box at ({box.x:g}, {box.y:g}) m: {plan.status}")
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
     return out

@@ -189,7 +189,9 @@ def _csv_cells(row: ComparisonRow) -> list[Any]:
 
 def write_csv(rows: Sequence[ComparisonRow], path: str | Path) -> None:
     """CSV: one line per throw, units m/s, deg, deg/s; errors in percent of the simulation."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    from pitchbot.outputs import output_file
+
+    with output_file(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(CSV_HEADER)
         for row in rows:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 __all__ = ["PLOT_FORMATS", "plot_measurement"]
 
 PLOT_FORMATS = ("png", "pdf", "svg", "jpg", "jpeg")
@@ -80,5 +82,5 @@ def plot_measurement(m, path: str | Path) -> None:
     ax3.plot(t, np.degrees(a - f.angle0 - w * (t - f.t_ref)), ".-", ms=3, color="tab:green")
     ax3.set_ylabel("angle residual [deg]")
     ax3.set_xlabel("t [s] from frame 0")
-    fig.savefig(str(path), dpi=110, bbox_inches="tight")
+    save_figure(fig, path, dpi=110, bbox_inches="tight")
     plt.close(fig)

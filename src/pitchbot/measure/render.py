@@ -52,6 +52,7 @@ __all__ = [
     "RenderOptions",
     "RenderResult",
     "Scene",
+    "check_render_output",
     "render_throw",
     "load_throw_source",
     "simulate_for_render",
@@ -508,7 +509,10 @@ def render_throw(result, out: str | Path, options: RenderOptions | None = None) 
         Also written as JSON next to the video (``OUT.json``), usable as the
         PREDICTED file of ``pitchbot compare``.
     """
+    from pitchbot.outputs import output_file, output_folder
+
     opt = options or RenderOptions()
+    out_path, sidecar = check_render_output(out)
     if result.trajectory is None:
         raise ParameterError("render_throw needs a throw simulated with trajectory=True")
     scene = Scene(result)
@@ -523,13 +527,25 @@ def render_throw(result, out: str | Path, options: RenderOptions | None = None) 
     (w, h), cal = _framing(scene, opt, t_frames)
     p = scene.params
     speed = max(scene.release.v, abs(scene.release.link_rate) * (p.L + p.r))  # m/s
-    kind, frames_in_flight = render_scene(scene, out, t_frames, cal, (w, h), opt, speed, rng)
+    target = output_file(out_path) if _is_video_path(out_path) else output_folder(out_path, "--out")
+    # both written under temporary names, then moved into place (video first, then its description);
+    # an error or Ctrl-C on the way removes them and leaves nothing under the user's names
+    with output_file(sidecar) as tmp_sidecar, target as tmp_out:
+        kind, frames_in_flight = render_scene(scene, tmp_out, t_frames, cal, (w, h), opt, speed, rng)
+        info = _render_info(result, str(out), kind, n_frames, (w, h), cal, t_first, opt, frames_in_flight)
+        tmp_sidecar.write_text(
+            json.dumps(info.to_dict(), indent=2, default=_json_default) + "\n", encoding="utf-8"
+        )
+    return info
+
+
+def _render_info(result, path, kind, n_frames, size, cal, t_first, opt, frames_in_flight) -> RenderResult:
     rel = result.release
-    info = RenderResult(
-        path=str(out),
+    return RenderResult(
+        path=path,
         kind=kind,
         n_frames=n_frames,
-        size=(w, h),
+        size=size,
         calibration=cal,
         t_first=t_first,
         release=rel.to_dict(),
@@ -538,9 +554,63 @@ def render_throw(result, out: str | Path, options: RenderOptions | None = None) 
         options=opt,
         throw=result.to_dict(),
     )
-    sidecar = Path(str(out).rstrip("/") + ".json")
-    sidecar.write_text(json.dumps(info.to_dict(), indent=2, default=_json_default) + "\n")
-    return info
+
+
+def _is_video_path(path: Path) -> bool:
+    from pitchbot.measure.video import WRITE_FOURCC
+
+    return path.suffix.lower() in WRITE_FOURCC
+
+
+def _is_render_description(path: Path) -> bool:
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(doc, dict) and isinstance(doc.get("render"), dict) and "calibration" in doc["render"]
+
+
+def check_render_output(out: str | Path) -> tuple[Path, Path]:
+    """Check, before any work, where :func:`render_throw` may write; returns (output, OUT.json).
+
+    Allowed: a video file (``.avi``, ``.mkv``, ``.mp4``; an existing file of that name is
+    replaced), or for PNG frames a new folder, an empty one or one pitchbot wrote (replaced
+    whole); its description ``OUT.json`` beside it may only replace an earlier render's.
+
+    Raises
+    ------
+    ParameterError
+        ``''``, ``.`` or ``..``, a single image name, a folder with files pitchbot did not write,
+        a file where the frame folder should go, a missing or read-only folder, or an
+        ``OUT.json`` that is not an earlier render's description.
+    """
+    from pitchbot.measure.video import FRAME_EXTENSIONS
+    from pitchbot.outputs import check_output_file, check_output_folder
+
+    text = str(out)
+    p = Path(text)
+    if text.strip() == "" or p.name in ("", ".", ".."):
+        raise ParameterError(
+            f"--out {text!r} names no new video or folder; allowed: a video file (.avi, .mp4, .mkv) "
+            "or a folder name for PNG frames (not '', '.' or '..')"
+        )
+    if _is_video_path(p):
+        check_output_file(p, "--out")
+    elif p.suffix.lower() in FRAME_EXTENSIONS:
+        raise ParameterError(
+            f"--out {text!r} looks like one image; allowed: a .avi, .mp4 or .mkv video, or "
+            "a folder path for PNG frames"
+        )
+    else:
+        check_output_folder(p, "--out")
+    sidecar = Path(text.rstrip("/") + ".json")
+    if sidecar.exists() and (sidecar.is_dir() or not _is_render_description(sidecar)):
+        raise ParameterError(
+            f"--out {text!r}: its description {str(sidecar)!r} would replace a file that is not an "
+            "earlier render's; allowed: another --out, or move that file away"
+        )
+    check_output_file(sidecar, "--out description")
+    return p, sidecar
 
 
 def _json_default(x):

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from pitchbot.outputs import atomic_write_text, output_file
 from pitchbot.params import ParameterError
 from pitchbot.plan.criterion import PlanResult
 from pitchbot.torque import torque_profile
@@ -41,6 +42,10 @@ def command_samples(result: PlanResult, rate_hz: float = 1000.0) -> tuple[np.nda
 def export_command(result: PlanResult, out_dir: str | Path, rate_hz: float = 1000.0) -> dict[str, Path]:
     """Write ``torque.csv`` and ``plan.json`` into ``out_dir`` (created if needed).
 
+    Each file is written under a temporary name and renamed when complete; a bad rate is
+    refused before anything is written.  For a whole new folder (nothing left on failure), write
+    into :func:`pitchbot.outputs.output_folder`, as ``pitchbot plan --export`` does.
+
     Parameters
     ----------
     result : PlanResult
@@ -53,11 +58,11 @@ def export_command(result: PlanResult, out_dir: str | Path, rate_hz: float = 100
     dict
         ``{"csv": path, "json": path}``.
     """
+    t, tau = command_samples(result, rate_hz)  # checks the rate before anything is written
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    t, tau = command_samples(result, rate_hz)
     csv_path = out / "torque.csv"
-    with csv_path.open("w", encoding="utf-8") as fh:
+    with output_file(csv_path) as tmp, tmp.open("w", encoding="utf-8") as fh:
         fh.write("time_s,torque_Nm\n")
         for ti, xi in zip(t, tau, strict=True):
             fh.write(f"{ti:.6f},{xi:.9e}\n")
@@ -104,7 +109,7 @@ def export_command(result: PlanResult, out_dir: str | Path, rate_hz: float = 100
         },
     }
     json_path = out / "plan.json"
-    json_path.write_text(json.dumps(doc, indent=2, default=_json_default) + "\n", encoding="utf-8")
+    atomic_write_text(json_path, json.dumps(doc, indent=2, default=_json_default) + "\n")
     return {"csv": csv_path, "json": json_path}
 
 

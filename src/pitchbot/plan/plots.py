@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 if TYPE_CHECKING:
     from pitchbot.plan.criterion import PlanResult, Seeds
 
@@ -143,7 +145,7 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
         f"({result.method}, {result.status})",
         fontsize=10,
     )
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
@@ -184,7 +186,7 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
         "(x = unreachable, nearest throw)",
         fontsize=10,
     )
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
@@ -240,7 +242,7 @@ def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, 
         ax.set_ylabel("y [m]")
         ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=10)
         ax.legend(fontsize=7)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
 from pitchbot.plots import MODE_COLORS, PLOT_FORMATS
 
 __all__ = ["plot_atlas"]
@@ -129,5 +130,5 @@ def plot_atlas(
             f"{len(atlas):,} throws{shown}{rest}"
         )
     fig.suptitle(title)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    save_figure(fig, out, dpi=110, bbox_inches="tight")
     return out
