@@ -191,8 +191,8 @@ def _check_parent(path: Path, what: str) -> None:
         probe = probe.parent
     if probe.exists() and not probe.is_dir():
         raise ParameterError(
-            f"{what} {str(path)!r}: {str(probe)!r} is a file, not a folder; allowed: a path in a "
-            "writable folder"
+            f"{what} {str(path)!r}: {probe.name!r} in it is a file, not a folder; allowed: a path in "
+            "a writable folder"
         )
     if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
         raise ParameterError(
@@ -235,14 +235,14 @@ def check_output_folder(path: str | Path, what: str = "output folder") -> Path:
             foreign = foreign_files(p)
             if foreign is None:
                 raise ParameterError(
-                    f"{what} {text!r} is a folder pitchbot did not write (no {MANIFEST}; holds "
-                    f"{named_files(_files_under(p) or [x.name for x in p.iterdir()])}); allowed: a new "
-                    "folder, an empty one or one pitchbot wrote (replaced)"
+                    f"{what} {text!r} holds files pitchbot did not write: "
+                    f"{named_files(_files_under(p) or [x.name for x in p.iterdir()])}; allowed: a new "
+                    "folder, an empty one or one pitchbot wrote"
                 )
             if foreign:
                 raise ParameterError(
                     f"{what} {text!r} holds files pitchbot did not write or that changed: "
-                    f"{named_files(foreign)}; allowed: a folder of pitchbot's files only (move those away)"
+                    f"{named_files(foreign)}; allowed: a folder of pitchbot's files only"
                 )
         if not os.access(p, os.W_OK | os.X_OK):
             raise ParameterError(f"{what} {text!r} is not writable; allowed: a writable folder")

@@ -93,16 +93,16 @@ def fit_line(text: str, limit: int = MAX_ERROR_LINE) -> str:
     for _ in range(20):
         if len(line) <= limit:
             return line
-        spans = [m for m in _QUOTED.finditer(line) if m.end() - m.start() > 40]
+        spans = [m for m in _QUOTED.finditer(line) if m.end() - m.start() > 24]
         if not spans:
             break
         m = max(spans, key=lambda m: m.end() - m.start())
         value = m.group()
-        q = value[0]
-        excess = len(line) - limit
-        keep = max(16, len(value) - excess - 40)
-        head, tail = value[1 : 1 + keep * 2 // 3], value[len(value) - 1 - keep // 3 : -1]
-        cut = f"{q}{head}...{tail}{q} ({len(value) - 2} characters)"
+        q, inner = value[0], value[1:-1]
+        note = f" ({len(inner)} characters)"
+        keep = max(16, len(value) - (len(line) - limit) - len(note) - 5)  # 5: quotes and "..."
+        head, tail = inner[: keep // 2], inner[len(inner) - (keep - keep // 2) :]
+        cut = f"{q}{head}...{tail}{q}{note}"
         if len(cut) >= len(value):
             break
         line = line[: m.start()] + cut + line[m.end() :]

@@ -215,6 +215,13 @@ def _measure_run(args: argparse.Namespace) -> int:
         keep_frame="first" if args.plot else None,
     )
     m = measure_video(args.video, opt)
+    if args.plot is not None:  # before printing, so that a failed plot prints only the error
+        from pitchbot.measure.plots import plot_measurement
+
+        try:
+            plot_measurement(m, args.plot)
+        except OSError as exc:
+            raise ParameterError(f"cannot write --plot {args.plot!r}: {exc.strerror or exc}") from None
     if args.json:
         print_json(m.to_dict())
     else:
@@ -229,15 +236,8 @@ def _measure_run(args: argparse.Namespace) -> int:
         )
         print(f"residual   {f.rms_pos * m.options.calibration.scale:.3f} px, {f.rms_angle_deg:.3f} deg (rms)")
         print(f"position   ({f.x0:.4f}, {f.y0:.4f}) m at the first frame used")
-    if args.plot is not None:
-        from pitchbot.measure.plots import plot_measurement
-
-        try:
-            plot_measurement(m, args.plot)
-        except OSError as exc:
-            raise ParameterError(f"cannot write --plot {args.plot!r}: {exc.strerror or exc}") from None
-        if not args.json:
-            print(f"plot       {args.plot}")
+    if args.plot is not None and not args.json:
+        print(f"plot       {args.plot}")
     return 0
 
 
@@ -411,6 +411,11 @@ def _compare_run(args: argparse.Namespace) -> int:
         check_output_path(args.csv, ("csv",), "--csv")
     labels = [s.strip() for s in args.labels.split(",")] if args.labels else None
     rows = compare_throws(args.files, labels)
+    if args.csv is not None:  # before printing, so that a failed write prints only the error
+        try:
+            write_csv(rows, args.csv)
+        except OSError as exc:
+            raise ParameterError(f"cannot write --csv {args.csv!r}: {exc.strerror or exc}") from None
     if args.json:
         print_json(
             [
@@ -430,13 +435,8 @@ def _compare_run(args: argparse.Namespace) -> int:
         from rich.console import Console
 
         Console(soft_wrap=False, width=None if sys.stdout.isatty() else 200).print(comparison_table(rows))
-    if args.csv is not None:
-        try:
-            write_csv(rows, args.csv)
-        except OSError as exc:
-            raise ParameterError(f"cannot write --csv {args.csv!r}: {exc.strerror or exc}") from None
-        if not args.json:
-            print(f"csv        {args.csv}")
+    if args.csv is not None and not args.json:
+        print(f"csv        {args.csv}")
     return 0
 
 

@@ -237,9 +237,9 @@ def _check_out(out: Path) -> None:
     if out.is_dir() and any(out.iterdir()) and foreign_files(out) is None:
         mine = sorted(str(p.relative_to(out)) for p in out.rglob("*") if not p.is_dir())
         raise ParameterError(
-            f"--out {str(out)!r} is a folder that is not a pitchbot report (no {MANIFEST}; holds "
-            f"{named_files(mine or [p.name for p in out.iterdir()])}); allowed: a new or empty folder, "
-            "or a previous report (replaced)"
+            f"--out {str(out)!r} is not a pitchbot report (no {MANIFEST}) and holds "
+            f"{named_files(mine or [p.name for p in out.iterdir()])}; allowed: a new or empty folder, "
+            "or a previous report"
         )
     check_output_folder(out, "--out")
     parent = out.parent if str(out.parent) else Path(".")

@@ -132,8 +132,14 @@ def _open_parts(out: Path, key: dict[str, Any], fresh: bool) -> Path:
         try:
             manifest = json.loads((parts / MANIFEST).read_text(encoding="utf-8"))
             same = manifest.get("hash") == digest
-        except (OSError, ValueError):
-            same = False
+        except (OSError, ValueError, AttributeError):
+            manifest, same = None, False
+        if not isinstance(manifest, dict) and parts.is_dir() and any(parts.iterdir()):
+            # not a parts folder pitchbot wrote (no manifest.json): never removed, not even by --fresh
+            raise ParameterError(
+                f"{str(parts)!r} exists and is not a parts folder of a search (no {MANIFEST}); allowed: "
+                "another --out, or move that folder away"
+            )
         if not same:
             if not fresh:
                 raise ParameterError(
