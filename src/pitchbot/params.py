@@ -415,15 +415,17 @@ def parse_assignment(text: str) -> tuple[str, str]:
 
 def _not_utf8(path: str, raw: bytes, exc: UnicodeDecodeError) -> str:
     """The error line of a --config file that is not UTF-8 (with a guess of what it is)."""
-    if raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
-        guess = "UTF-16 (byte-order mark)"
+    if raw[:4] in (b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff"):
+        guess = "UTF-32"
+    elif raw[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        guess = "UTF-16"
     elif b"\x00" in raw[:200]:
-        guess = "UTF-16 or UTF-32 (zero bytes)"
+        guess = "UTF-16 or UTF-32"
     else:
-        guess = "Latin-1 or another 8-bit encoding"
+        guess = "Latin-1 or another 8-bit code"
     return (
-        f"--config file {path!r} is not UTF-8 text (byte 0x{raw[exc.start]:02x} at position "
-        f"{exc.start}; looks like {guess}); allowed: a TOML file encoded as UTF-8"
+        f"--config file {path!r} is not UTF-8 (byte 0x{raw[exc.start]:02x} at {exc.start}: {guess}?); "
+        "allowed: a TOML file in UTF-8"
     )
 
 

@@ -79,7 +79,7 @@ def fit_line(text: str, limit: int = MAX_ERROR_LINE) -> str:
     """``text`` as one line of at most ``limit`` characters, long quoted values cut in the middle.
 
     Whitespace runs become one space.  While the line is too long, the longest quoted value
-    (a ``repr`` such as ``'0.1x...'``) keeps its first and last characters around ``...`` and
+    (a ``repr`` such as ``'0.1x...'``) keeps its first third and last two thirds around ``...`` and
     gets its length, e.g. ``'aaaaaaaaaaaa...aaaa' (5000 characters)``; what names the option
     and what is allowed stays.  If that is not enough, the middle of the line is cut.
 
@@ -101,7 +101,7 @@ def fit_line(text: str, limit: int = MAX_ERROR_LINE) -> str:
         q, inner = value[0], value[1:-1]
         note = f" ({len(inner)} characters)"
         keep = max(16, len(value) - (len(line) - limit) - len(note) - 5)  # 5: quotes and "..."
-        head, tail = inner[: keep // 2], inner[len(inner) - (keep - keep // 2) :]
+        head, tail = inner[: keep // 3], inner[len(inner) - (keep - keep // 3) :]  # paths: the name
         cut = f"{q}{head}...{tail}{q}{note}"
         if len(cut) >= len(value):
             break
