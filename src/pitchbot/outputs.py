@@ -266,7 +266,7 @@ def check_output_file(path: str | Path, what: str = "output") -> Path:
         raise ParameterError(f"{what} {text!r} is a folder; allowed: a file path")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        _check_parent(p, what)
+        _check_parent(p, what)  # a file in the way, or a read-only folder
         raise ParameterError(
             f"{what} {text!r}: folder {str(parent)!r} does not exist; allowed: a path in an "
             "existing, writable folder"

@@ -281,6 +281,9 @@ def check_output_path(path: str, formats: Iterable[str], what: str = "output") -
         raise ParameterError(f"{what} {path!r} is a folder; allowed: a file path")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
+        from pitchbot.outputs import check_output_file
+
+        check_output_file(p, what)  # names a file in the way, if there is one
         raise ParameterError(
             f"{what} {path!r}: folder {str(parent)!r} does not exist; allowed: a path "
             "in an existing, writable folder"

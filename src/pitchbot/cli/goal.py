@@ -260,7 +260,8 @@ def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
         "--export",
         metavar="DIR",
         help="write torque.csv (time_s, torque_Nm at 1 kHz) and plan.json into DIR: a new folder, an "
-        "empty one or one pitchbot wrote (replaced whole; a folder with other files is refused)",
+        "empty one or one pitchbot wrote (replaced whole; a folder with other files is refused) "
+        "(default: none)",
     )
 
 

@@ -251,7 +251,8 @@ the video:
   Default framing: 1280x960 px, from 0.05 s before release (--pre) to 0.3 s after it (--flight); the
   joint's pixel is placed so that the disk's path fits (centred), or, if the path is too long, so that
   the release end stays in view. --size auto sizes the image to the path.
-  Writes OUT (.avi/.mkv: MJPG, .mp4: mp4v, any other path: a folder of PNG frames) and OUT.json: the
+  Writes OUT (.avi/.mkv: MJPG, .mp4: mp4v, any other path: a new, empty or pitchbot-made folder of PNG
+  frames; not '', '.' or '..') and OUT.json beside it (never over a file that is not a render's): the
   simulated throw (a PREDICTED file for `pitchbot compare`) with the camera settings, frame times and
   calibration (scale, origin) to pass to `pitchbot measure`.
 

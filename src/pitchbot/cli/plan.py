@@ -165,7 +165,7 @@ def _plan_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="write DIR/torque.csv (time_s, torque_Nm at --rate) and DIR/plan.json (weights, "
         "parameters, predicted release state) for a motor controller; DIR: a new folder, an empty one "
-        "or one pitchbot wrote (replaced whole; a folder with other files is refused)",
+        "or one pitchbot wrote (replaced whole; a folder with other files is refused) (default: none)",
     )
     out.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
                      help="control rate of --export [Hz] (default: %(default)s)")  # fmt: skip
@@ -258,7 +258,8 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print the study as JSON")
     out.add_argument("--plot-dir", metavar="DIR", help="write the study's figures into DIR (png): a new "
-                     "folder, an empty one or one pitchbot wrote (replaced whole; other folders refused)")
+                     "folder, an empty one or one pitchbot wrote (replaced whole; other folders refused) "
+                     "(default: no figures)")
 
 
 def _check_dir(path: str) -> None:

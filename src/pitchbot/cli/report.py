@@ -28,6 +28,9 @@ run times: the same seed gives the same file) and report.json (version, settings
 Resuming: the run writes into DIR.partial beside DIR, one marker per finished stage. After Ctrl-C,
 a crash or a kill, run the same command again: finished stages are reused. DIR is replaced only at
 the end, in one move (an existing report is renamed away first), so it is never half-overwritten.
+Only a report pitchbot wrote is replaced: its .pitchbot-manifest.json lists every file in it with
+its SHA-256. Any other file in DIR (or a listed file changed since) stops the run before any work,
+with one line naming it; nothing in DIR is touched.
 
 Robots: the horizontal stages use the built-in robot, then --config, then --set; the vertical
 stages start from the vertical-plane defaults (theta0 = 0, torque_gain = 0.25 N m, hold torque on;
@@ -48,7 +51,8 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         "--out",
         default="report",
         metavar="DIR",
-        help="report folder, created or replaced (default: %(default)s)",
+        help="report folder: a new or empty folder, or an earlier report (replaced; a folder with "
+        "other files is refused) (default: %(default)s)",
     )
     g.add_argument(
         "--quick",

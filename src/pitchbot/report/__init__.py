@@ -19,6 +19,8 @@ resumable pipeline of :mod:`pitchbot.report.pipeline`, and writes:
 ``params/*.toml``                the parameters in force (``--config`` files)
 ``numbers.json``                 every number, without run times or dates
 ``report.json``                  how it was made: version, settings, seeds, times
+``.pitchbot-manifest.json``      every file written, with its SHA-256: what makes
+                                 the folder a report that may be replaced
 ===============================  ==================================================
 
 Modules: :mod:`.pipeline` (settings, stages with markers, atomic move),
