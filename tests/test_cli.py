@@ -228,7 +228,7 @@ def _bad_inputs(tmp: Path) -> list[tuple[list[str], str]]:
         (["simulate", "--weights-file", str(tmp / "nan.csv")], "row 3: w3 = 'nan'"),
         (["simulate", "--weights-file", str(tmp / "empty.csv")], "no weight rows"),
         ([*sim, "--plot", str(tmp / "no" / "such" / "dir" / "t.png")], "does not exist"),
-        ([*sim, "--plot", str(tmp / "ok.csv" / "t.png")], "does not exist"),
+        ([*sim, "--plot", str(tmp / "ok.csv" / "t.png")], "'ok.csv' in it is a file"),
         ([*sim, "--plot", str(tmp / "t.gif")], "'.gif'"),
         ([*sim, "--plot", str(tmp / "folder.png")], "is a folder"),
         (["simulate", "--weights-file", str(tmp / "ok.csv"), "--plot", str(tmp / "t.png")], "--plot"),

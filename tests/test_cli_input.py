@@ -133,6 +133,11 @@ def test_fit_line_keeps_the_option_and_what_is_allowed():
     assert line.startswith("--weights-file 'www")
     assert line.endswith("'abc' is not a number; allowed: finite numbers")
     assert fit_line("short   line\n two") == "short line two"
+    # an apostrophe is no quote: only the long quoted value is cut, the words stay whole
+    text = f"--fps 120 disagrees with the file's 240 fps; allowed: the file's rate, got {'9' * 400!r}"
+    line = fit_line(text)
+    assert line.startswith("--fps 120 disagrees with the file's 240 fps; allowed: the file's rate, got '999")
+    assert line.endswith("999' (400 characters)") and len(line) <= MAX_ERROR_LINE
     unquoted = "x " * 400 + "allowed: a number"
     assert len(fit_line(unquoted)) <= MAX_ERROR_LINE and fit_line(unquoted).endswith("allowed: a number")
 

@@ -72,7 +72,8 @@ negative number (``-1e-3``, ``-.5``, ``-inf``, ``-1:1``, ``-50:50:50*4``, ``-0.4
 MAX_ERROR_LINE = 200
 """Longest error line (characters) that pitchbot prints; longer bad values are cut (:func:`fit_line`)."""
 
-_QUOTED = re.compile(r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\"")
+# a quoted value (a repr): the quotes not inside a word, so that "the file's" is no quote
+_QUOTED = re.compile(r"(?<!\w)(?:'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\")(?!\w)")
 
 
 def fit_line(text: str, limit: int = MAX_ERROR_LINE) -> str:

@@ -249,9 +249,8 @@ def measure_video(path: str, options: MeasureOptions) -> Measurement:
         if abs(ratio - 1.0) > FPS_TOLERANCE:
             raise ParameterError(
                 f"--fps {opt.fps:g} disagrees with the video file's {src.metadata_fps:g} fps "
-                f"(factor {ratio:.3g}); allowed: the file's rate within 5 %, or add --ignore-file-fps "
-                "if the file was re-timed "
-                "(e.g. a slow-motion export)"
+                f"(factor {ratio:.3g}); allowed: the file's rate within 5 %, or --ignore-file-fps "
+                "for a re-timed (slow-motion) file"
             )
     if opt.roi is not None:
         u, v, w, h = opt.roi
