@@ -320,3 +320,28 @@ def test_atomic_writes_use_hidden_names_beside_the_target(tmp_path: Path) -> Non
         seen.append(tmp.name)
         tmp.write_text("<svg/>")
     assert seen[0].startswith(".x.tmp-") and seen[0].endswith(f"{os.getpid()}.svg")
+
+
+def test_ctrl_c_between_the_renames_puts_the_old_folder_back(tmp_path: Path, monkeypatch) -> None:
+    import pitchbot.outputs as outputs
+
+    final, new = tmp_path / "out", tmp_path / "new"
+    final.mkdir()
+    (final / "a").write_text("old")
+    write_manifest(final)
+    new.mkdir()
+    (new / "a").write_text("new")
+    real_rename = os.rename
+    calls = []
+
+    def rename(src, dst):
+        calls.append((Path(src).name, Path(dst).name))
+        if Path(src) == new:
+            raise KeyboardInterrupt
+        real_rename(src, dst)
+
+    monkeypatch.setattr(outputs.os, "rename", rename)
+    with pytest.raises(KeyboardInterrupt):
+        replace_folder(new, final)
+    assert (final / "a").read_text() == "old" and (new / "a").read_text() == "new"
+    assert len(calls) == 3  # old away, new in (interrupted), old back

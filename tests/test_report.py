@@ -455,6 +455,20 @@ def test_folder_with_a_stray_report_json_survives_reproduce(tmp_path: Path) -> N
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]  # no partial, no lock left behind
 
 
+def test_report_of_an_earlier_pitchbot_without_manifest_is_replaced(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages([]))
+    (out / ".pitchbot-manifest.json").unlink()  # as an earlier pitchbot wrote it: report.json lists all
+    reproduce(out, ReportConfig(quick=True, seed=6), progress=None, stages=_fake_stages([]))
+    assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 6
+    # ... but not with a file its report.json does not list
+    (out / ".pitchbot-manifest.json").unlink()
+    (out / "mine.txt").write_text("mine")
+    with pytest.raises(ParameterError, match="not a pitchbot report"):
+        reproduce(out, ReportConfig(quick=True, seed=7), progress=None, stages=_fake_stages([]))
+    assert (out / "mine.txt").read_text() == "mine" and not (out / ".pitchbot-manifest.json").exists()
+
+
 def test_foreign_file_added_during_the_run_stops_the_move(tmp_path: Path, no_html) -> None:
     out = tmp_path / "rep"
     reproduce(out, ReportConfig(quick=True), progress=None, stages=_fake_stages([]))

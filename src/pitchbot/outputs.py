@@ -360,7 +360,12 @@ def replace_folder(new: Path, final: Path, what: str = "output folder") -> None:
             if old.exists():
                 remove_manifest_files(old)
             os.rename(final, old)
-    os.rename(new, final)
+    try:
+        os.rename(new, final)
+    except BaseException:  # e.g. Ctrl-C between the two renames: put the old folder back
+        if old is not None and not final.exists():
+            os.rename(old, final)
+        raise
     if old is not None:
         left = remove_manifest_files(old)
         if left:  # a file appeared between the check and the rename: keep it, and say where

@@ -235,6 +235,8 @@ def _check_out(out: Path) -> None:
             f"--out {str(out)!r} is a file; allowed: a folder (created, or a previous report)"
         )
     if out.is_dir() and any(out.iterdir()) and foreign_files(out) is None:
+        _adopt_earlier_report(out)
+    if out.is_dir() and any(out.iterdir()) and foreign_files(out) is None:
         mine = sorted(str(p.relative_to(out)) for p in out.rglob("*") if not p.is_dir())
         raise ParameterError(
             f"--out {str(out)!r} is not a pitchbot report (no {MANIFEST}) and holds "
@@ -248,6 +250,31 @@ def _check_out(out: Path) -> None:
             f"--out {str(out)!r}: folder {str(parent)!r} does not exist; allowed: a path "
             "in an existing folder"
         )
+
+
+def _adopt_earlier_report(out: Path) -> bool:
+    """Give a report of an earlier pitchbot (no manifest yet) its manifest, if it is one.
+
+    It is one if its ``report.json`` says ``"format": "pitchbot-report"`` and its ``"files"``
+    list every file in the folder: a ``report.json`` from anything else, or any file it does
+    not list, and the folder stays a stranger's (refused, untouched).
+    """
+    from pitchbot.outputs import write_manifest
+
+    try:
+        doc = json.loads((out / REPORT_MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    if not isinstance(doc, dict) or doc.get("format") != "pitchbot-report":
+        return False
+    listed = doc.get("files")
+    if not isinstance(listed, list) or not all(isinstance(f, str) for f in listed):
+        return False
+    present = {p.relative_to(out).as_posix() for p in out.rglob("*") if not p.is_dir()}
+    if not present or not present <= set(listed):
+        return False
+    write_manifest(out)
+    return True
 
 
 @contextlib.contextmanager
