@@ -176,6 +176,12 @@ def test_render_out_only_to_a_new_file_or_our_folder(tmp_path: Path, capsys, mon
     line = _one_error_line(capsys, ["render", ",".join(BASE), "--out", "clip.avi", *small])
     assert "clip.avi.json" in line
     (tmp_path / "clip.avi.json").unlink()
+    # an existing video that is not an earlier render is not replaced either
+    (tmp_path / "holiday.avi").write_bytes(b"my own video")
+    line = _one_error_line(capsys, ["render", ",".join(BASE), "--out", "holiday.avi", *small])
+    assert "holiday.avi" in line and "earlier render" in line
+    assert (tmp_path / "holiday.avi").read_bytes() == b"my own video"
+    (tmp_path / "holiday.avi").unlink()
     # a new folder: frames, manifest, description beside; rendering again replaces it
     assert main(["render", ",".join(BASE), "--out", "frames", *small]) == 0
     capsys.readouterr()
@@ -214,6 +220,18 @@ def test_interrupted_or_failed_render_leaves_nothing(tmp_path: Path, monkeypatch
     info = render_throw(result, tmp_path / out, opt)
     assert info.path == str(tmp_path / out) and (tmp_path / f"{out}.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([out, f"{out}.json"])
+    # an earlier render is replaced; a failure while replacing it leaves the earlier one whole
+    before = {p.name: (p.read_bytes() if p.is_file() else sorted(x.name for x in p.iterdir()))
+              for p in tmp_path.iterdir()}  # fmt: skip
+    monkeypatch.setattr(video.VideoOut, "write", failing_write)
+    with pytest.raises(OSError):
+        render_throw(result, tmp_path / out, opt)
+    after = {p.name: (p.read_bytes() if p.is_file() else sorted(x.name for x in p.iterdir()))
+             for p in tmp_path.iterdir()}  # fmt: skip
+    assert after == before
+    monkeypatch.setattr(video.VideoOut, "write", real_write)
+    render_throw(result, tmp_path / out, RenderOptions(fps=100.0, scale=800.0, size=(160, 120), flight=0.03))
+    assert json.loads((tmp_path / f"{out}.json").read_text())["render"]["fps"] == 100.0
 
 
 def test_plan_export_bad_rate_and_bad_paths_refused_before_the_work(tmp_path: Path, capsys, monkeypatch):

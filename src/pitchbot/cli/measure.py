@@ -286,9 +286,9 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
         "--out",
         required=True,
         metavar="VIDEO",
-        help="output video (.avi, .mp4, .mkv; a file of that name is replaced) or, for PNG frames, a new "
-        "folder, an empty one or one pitchbot wrote (replaced whole); the description goes to VIDEO.json "
-        "beside it. Written under temporary names and moved into place complete",
+        help="output video (.avi, .mp4, .mkv: a new file, or an earlier render, replaced) or, for PNG "
+        "frames, a new folder, an empty one or one pitchbot wrote (replaced whole); the description goes "
+        "to VIDEO.json beside it. Written under temporary names and moved into place complete",
     )
     cam = parser.add_argument_group("camera")
     cam.add_argument(

@@ -573,9 +573,9 @@ def _is_render_description(path: Path) -> bool:
 def check_render_output(out: str | Path) -> tuple[Path, Path]:
     """Check, before any work, where :func:`render_throw` may write; returns (output, OUT.json).
 
-    Allowed: a video file (``.avi``, ``.mkv``, ``.mp4``; an existing file of that name is
-    replaced), or for PNG frames a new folder, an empty one or one pitchbot wrote (replaced
-    whole); its description ``OUT.json`` beside it may only replace an earlier render's.
+    Allowed: a new video file (``.avi``, ``.mkv``, ``.mp4``) or an earlier render's (its
+    description ``OUT.json`` is beside it; replaced), or for PNG frames a new folder, an empty one
+    or one pitchbot wrote (replaced whole); ``OUT.json`` may only replace an earlier render's.
 
     Raises
     ------
@@ -594,8 +594,14 @@ def check_render_output(out: str | Path) -> tuple[Path, Path]:
             f"--out {text!r} names no new video or folder; allowed: a video file (.avi, .mp4, .mkv) "
             "or a folder name for PNG frames (not '', '.' or '..')"
         )
+    sidecar = Path(text.rstrip("/") + ".json")
     if _is_video_path(p):
         check_output_file(p, "--out")
+        if p.exists() and not _is_render_description(sidecar):
+            raise ParameterError(
+                f"--out {text!r} exists and is not an earlier render (no render description "
+                f"{sidecar.name!r} beside it); allowed: a new file, or an earlier render (replaced)"
+            )
     elif p.suffix.lower() in FRAME_EXTENSIONS:
         raise ParameterError(
             f"--out {text!r} looks like one image; allowed: a .avi, .mp4 or .mkv video, or "
@@ -603,7 +609,6 @@ def check_render_output(out: str | Path) -> tuple[Path, Path]:
         )
     else:
         check_output_folder(p, "--out")
-    sidecar = Path(text.rstrip("/") + ".json")
     if sidecar.exists() and (sidecar.is_dir() or not _is_render_description(sidecar)):
         raise ParameterError(
             f"--out {text!r}: its description {str(sidecar)!r} would replace a file that is not an "
