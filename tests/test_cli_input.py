@@ -103,6 +103,18 @@ def test_config_with_a_utf8_byte_order_mark_is_read(tmp_path, capsys):
     assert "L = 0.17" in capsys.readouterr().out
 
 
+def test_weights_file_encodings(tmp_path, capsys):
+    from pitchbot.cli import read_weights_csv
+
+    bom = tmp_path / "excel.csv"
+    bom.write_bytes("0.451,0.364,0.628,0.170\n".encode("utf-8-sig"))  # Excel's "CSV UTF-8"
+    assert read_weights_csv(str(bom), 4).tolist() == [[0.451, 0.364, 0.628, 0.170]]
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes("# Gewichte für Wurf A\n0.451,0.364,0.628,0.170\n".encode("latin-1"))
+    line = _error_line(capsys, ["simulate", "--weights-file", str(latin)])
+    assert "--weights-file" in line and "latin.csv" in line and "UTF-8" in line
+
+
 # ----------------------------------------------------------------------------- long values
 @pytest.mark.parametrize("size", [5_000, 100_000])
 def test_long_bad_values_are_cut_in_the_error_line(tmp_path, capsys, size):

@@ -319,14 +319,16 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
     import numpy as np
 
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
+        with open(path, newline="", encoding="utf-8-sig") as fh:  # Excel's "CSV UTF-8" starts with a BOM
             text = fh.read()
     except OSError as exc:
         raise ParameterError(
             f"cannot read weights file {path!r}: {exc.strerror or exc}; allowed: a readable CSV file"
         ) from None
     except UnicodeDecodeError:
-        raise ParameterError(f"weights file {path!r} is not UTF-8 text; allowed: a CSV text file") from None
+        raise ParameterError(
+            f"--weights-file {path!r} is not UTF-8 text; allowed: a CSV text file in UTF-8"
+        ) from None
     rows: list[list[float]] = []
     header_allowed = True
     reader = csv.reader(text.splitlines())
