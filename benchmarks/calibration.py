@@ -47,6 +47,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass, field
 
+from pitchbot.outputs import atomic_write_text, check_output_file
 from pitchbot.params import ParameterError, RobotParams
 from pitchbot.plan import Bounds, Target, plan, seeds_from_atlas
 from pitchbot.studies import BASE_POINT, PAPER_CHANGES, independent_ranges, recheck
@@ -243,6 +244,8 @@ def main(argv: list[str] | None = None) -> int:
                 parse_floats(args.i1_scale, "i1-scale"),
             )
         bounds = None if args.bounds is None else Bounds.parse(args.bounds, RobotParams().n_weights)
+        if args.json:
+            check_output_file(args.json, "--json")  # before the work
     except ParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -275,8 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     n_unreach = sum(not r.reachable for r in rows)
     print(f"base point unreachable for {n_unreach} of {len(rows)} robots")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump([dict(asdict(r), miss=r.miss) for r in rows], fh, indent=1)
+        atomic_write_text(args.json, json.dumps([dict(asdict(r), miss=r.miss) for r in rows], indent=1))
     return 0
 
 
