@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -181,6 +182,32 @@ def test_ctrl_c_during_start_up_exits_130_with_one_line(module):
     assert proc.returncode == 130, proc.stderr
     assert proc.stdout == ""
     assert proc.stderr == "pitchbot: interrupted\n"
+
+
+def test_real_sigint_during_start_up_exits_130_with_one_line():
+    """SIGINT as soon as a command module imports pitchbot.outputs: start-up (imports, numba's cache)."""
+    proc = subprocess.Popen(
+        [sys.executable, "-X", "importtime", "-m", "pitchbot", "simulate", "--weights", *BASE],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
+    )  # fmt: skip
+    try:
+        seen = []
+        for line in proc.stderr:  # -X importtime: one line per finished import
+            seen.append(line)
+            if line.rstrip().endswith(" pitchbot.outputs"):
+                proc.send_signal(signal.SIGINT)
+                break
+        rest = proc.stderr.read()
+        out = proc.stdout.read()
+        code = proc.wait(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert seen and seen[-1].rstrip().endswith(" pitchbot.outputs"), "the CLI was never imported"
+    ours = [ln for ln in rest.splitlines() if not ln.startswith("import time:")]
+    assert code == 130, rest[-2000:]
+    assert ours == ["pitchbot: interrupted"], ours
+    assert out == ""
 
 
 def test_ctrl_c_while_building_the_parser_exits_130(capsys, monkeypatch):

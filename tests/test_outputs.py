@@ -95,6 +95,10 @@ def test_output_folder_new_empty_or_ours_and_nothing_left_on_failure(tmp_path: P
         (tmp / "torque.csv").write_text("t")
         raise RuntimeError("export failed")
     assert list(tmp_path.iterdir()) == []  # neither exp/ nor a temporary folder
+    with pytest.raises(KeyboardInterrupt), output_folder(tmp_path / "a" / "b" / "exp") as tmp:
+        assert tmp.parent == tmp_path / "a" / "b"
+        raise KeyboardInterrupt
+    assert list(tmp_path.iterdir()) == []  # the parents it made are gone again
     with output_folder(out, "--export") as tmp:
         (tmp / "torque.csv").write_text("1")
         (tmp / "old-only.txt").write_text("x")

@@ -11,10 +11,11 @@ def run() -> int:
     """Run the ``pitchbot`` command line on ``sys.argv[1:]``; returns the exit code."""
     try:
         from pitchbot.cli import main
+
+        return main()  # handles Ctrl-C itself; this guard covers the import and the call
     except KeyboardInterrupt:
         print("pitchbot: interrupted", file=sys.stderr)
         return 130
-    return main()
 
 
 if __name__ == "__main__":

@@ -328,17 +328,21 @@ def output_folder(path: str | Path, what: str = "output folder") -> Iterator[Pat
     """
     final = Path(path)
     check_output_folder(final, what)
+    created = [p for p in final.parents if not p.exists()]  # missing parents, made now
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
     if tmp.exists():
         shutil.rmtree(tmp)  # our own leftover: the name carries this process's id
-    tmp.mkdir()
     try:
+        tmp.mkdir()
         yield tmp
         write_manifest(tmp)
         replace_folder(tmp, final, what)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        for p in created:  # innermost first; only if still empty
+            with contextlib.suppress(OSError):
+                p.rmdir()
         raise
 
 
