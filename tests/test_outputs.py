@@ -75,6 +75,22 @@ def test_manifest_lists_every_file_with_its_hash(tmp_path: Path) -> None:
     assert read_manifest(d) is None
 
 
+def test_a_link_in_a_pitchbot_folder_is_foreign_and_never_followed(tmp_path: Path) -> None:
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "precious.txt").write_text("mine")
+    d = tmp_path / "out"
+    d.mkdir()
+    (d / "a.txt").write_text("a")
+    write_manifest(d)
+    (d / "link").symlink_to(elsewhere, target_is_directory=True)
+    assert foreign_files(d) == ["link"]
+    with pytest.raises(ParameterError, match="'link'"):
+        check_output_folder(d)
+    assert remove_manifest_files(d) == ["link"]
+    assert (elsewhere / "precious.txt").read_text() == "mine" and (d / "link").is_symlink()
+
+
 def test_remove_manifest_files_keeps_everything_else(tmp_path: Path) -> None:
     d = tmp_path / "out"
     (d / "sub").mkdir(parents=True)

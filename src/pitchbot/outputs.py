@@ -85,7 +85,10 @@ def read_manifest(folder: str | Path) -> dict[str, str] | None:
 
 
 def _files_under(folder: Path) -> list[str]:
-    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if not p.is_dir())
+    """Every file and link under ``folder`` (a link to a folder counts as a file: never followed)."""
+    return sorted(
+        p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_symlink() or not p.is_dir()
+    )
 
 
 def write_manifest(folder: str | Path, exclude: Iterable[str] = ()) -> dict[str, str]:
@@ -132,7 +135,8 @@ def foreign_files(folder: str | Path) -> list[str] | None:
         if rel == MANIFEST:
             continue
         digest = listed.get(rel)
-        if digest is None or file_sha256(folder / rel) != digest:
+        p = folder / rel
+        if digest is None or p.is_symlink() or file_sha256(p) != digest:
             out.append(rel)
     return out
 
@@ -229,7 +233,8 @@ def check_output_folder(path: str | Path, what: str = "output folder") -> Path:
     if p.exists() or p.is_symlink():
         if not p.is_dir() or p.is_symlink():
             raise ParameterError(
-                f"{what} {text!r} is a file; allowed: a new folder, an empty one or one pitchbot wrote"
+                f"{what} {text!r} is a file or a link; allowed: a new folder, an empty one or one "
+                "pitchbot wrote"
             )
         if any(p.iterdir()):
             foreign = foreign_files(p)
