@@ -44,7 +44,16 @@ Rules for command modules:
 - Say the unit and the default of every option in its help text.
 - Raise :class:`~pitchbot.params.ParameterError` with a message naming the bad
   value and what is allowed; print results to stdout (JSON through
-  :func:`print_json`), nothing else.
+  :func:`print_json`), nothing else.  :func:`main` prints it as one line of at
+  most 200 characters (long values cut by :func:`~pitchbot.cli.common.fit_line`).
+- Check every output path before the work (:func:`check_output_path` for a
+  file, :func:`pitchbot.outputs.check_output_folder` for a folder), and write
+  through :mod:`pitchbot.outputs` (``output_file``, ``save_figure``,
+  ``atomic_write_text``, ``output_folder``): temporary names moved into place
+  when complete; folders only new, empty or pitchbot-made (a manifest).
+- Options that take numbers need nothing special: the parser
+  (:class:`~pitchbot.cli.common.Parser`) reads ``-1e-3``, ``-1:1``, ``-inf``
+  as values.
 """
 
 from __future__ import annotations
