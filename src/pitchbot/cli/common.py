@@ -22,11 +22,11 @@ if TYPE_CHECKING:
     from pitchbot.params import RobotParams
 
 __all__ = [
-    "Command",
+    "MAX_ERROR_LINE",
     "NUMBER_LIKE",
+    "Command",
     "Parser",
     "add_robot_options",
-    "MAX_ERROR_LINE",
     "check_output_path",
     "fit_line",
     "print_json",
