@@ -178,17 +178,23 @@ def test_mode_sequence_starts_with_stopper_at_zero(plane):
         assert np.all(b.modes[i, n:] == -1)
 
 
-def test_slip_flag_against_mu():
+def test_slip_flag_means_sliding_before_the_last_millisecond():
+    """With friction the disk slides when rolling needs more than mu_static f_n; ``slip``
+    flags sliding that starts before the last 1 ms before release (every throw slides
+    in its last instant, where f_n falls to zero)."""
     W = random_weights(200, seed=13)
     for mu in (0.01, 0.3, 1.0, math.inf):
         b = pitchbot.simulate_batch(W, params=RobotParams(mu=mu))
-        assert np.array_equal(b.slip, b.peak_friction_ratio > mu)
+        started = b.slide_start >= 0
+        early = started & (~b.released | (b.slide_start < b.t_release - 1e-3))
+        assert np.array_equal(b.slip, early)
+        assert np.array_equal(started, b.slide_time > 0) or mu == 0.01
         if mu == 0.01:
-            assert b.slip[b.released].all()
+            assert b.slip[b.released & (b.t_release > 2e-3)].all()
         if mu == math.inf:
-            assert not b.slip.any()
+            assert not b.slip.any() and not started.any()
     r = pitchbot.simulate([0.451, 0.364, 0.628, 0.170], params=RobotParams(mu=0.01))
-    assert r.slip and r.peak_friction_ratio > 0.01
+    assert r.slip and r.slide_time > 0.1
     assert r.to_dict()["flags"]["slip"] is True
 
 

@@ -24,6 +24,7 @@ _EXPORTS = {
     "RobotParams": "pitchbot.params",
     "load_params": "pitchbot.params",
     "BatchResult": "pitchbot.simulate",
+    "EnergyAccount": "pitchbot.simulate",
     "EngineOptions": "pitchbot.simulate",
     "Release": "pitchbot.simulate",
     "ThrowResult": "pitchbot.simulate",
