@@ -3,33 +3,115 @@
 The robot is the one of Mori, Ueda and Ogasawara, "1-DOF Dynamic Pitching
 Robot that Independently Controls Velocity, Angular Velocity, and Direction
 of a Ball".  Conventions (frames, signs, units, parameter names) follow
-MODEL.md.  The public API is re-exported here.
+MODEL.md: SI units inside; release speed ``v`` in m/s, direction
+``direction_deg`` = atan2(vy, vx) in [0, 360) deg, spin ``omega_deg_s`` in
+deg/s, positive clockwise.
+
+The public API is this namespace::
+
+    import pitchbot
+    r = pitchbot.simulate([0.451, 0.364, 0.628, 0.170])   # ThrowResult; r.plot()
+    df = pitchbot.simulate_batch(W).to_pandas()            # one row a throw
+    atlas = pitchbot.search("paper")                       # the paper's grid, cached
+    p = pitchbot.plan(1.23, 195.0, 868.4)                  # PlanResult; p.plot()
+
+Names are loaded on first use (PEP 562), so ``import pitchbot`` does not
+import numba, scipy or pyarrow until a name that needs them is touched.
+``pitchbot.simulate``, ``pitchbot.search``, ``pitchbot.plan`` and
+``pitchbot.measure`` are functions; the modules and subpackages of the same
+names are imported with ``from pitchbot.search import Atlas`` or
+``import pitchbot.search.atlas`` (attribute access ``pitchbot.search.atlas``
+gives the function's missing attribute, not the module).
 """
 
-from pitchbot.hybrid import Mode, Status
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
+
 from pitchbot.params import ParameterError, RobotParams, load_params
-from pitchbot.simulate import (
-    BatchResult,
-    EngineOptions,
-    Release,
-    ThrowResult,
-    simulate,
-    simulate_batch,
-)
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "BatchResult",
-    "EngineOptions",
-    "Mode",
-    "ParameterError",
-    "Release",
-    "RobotParams",
-    "Status",
-    "ThrowResult",
-    "__version__",
-    "load_params",
-    "simulate",
-    "simulate_batch",
-]
+# public name -> module that defines it
+_LAZY: dict[str, str] = {
+    "simulate": "pitchbot.simulate",
+    "simulate_batch": "pitchbot.simulate",
+    "BatchResult": "pitchbot.simulate",
+    "EngineOptions": "pitchbot.simulate",
+    "Release": "pitchbot.simulate",
+    "ThrowResult": "pitchbot.simulate",
+    "Trajectory": "pitchbot.simulate",
+    "Mode": "pitchbot.hybrid",
+    "Status": "pitchbot.hybrid",
+    "search": "pitchbot.api",
+    "seeds": "pitchbot.api",
+    "plan": "pitchbot.api",
+    "plan_goal": "pitchbot.api",
+    "study_independent": "pitchbot.api",
+    "measure": "pitchbot.api",
+    "Atlas": "pitchbot.search.atlas",
+    "load_atlas": "pitchbot.search.atlas",
+    "Target": "pitchbot.plan.criterion",
+    "PlanResult": "pitchbot.plan.criterion",
+    "export_command": "pitchbot.plan.export",
+    "GoalBox": "pitchbot.flight",
+    "GoalPlan": "pitchbot.goal.planner",
+    "IndependentStudy": "pitchbot.studies",
+    "Measurement": "pitchbot.measure.pipeline",
+    "render_throw": "pitchbot.measure.render",
+}
+
+# names that are also the names of submodules: the import system must not
+# rebind them to the module when the submodule is first imported
+_SHADOWED = frozenset({"simulate", "search", "plan", "measure"})
+
+__all__ = sorted([*_LAZY, "ParameterError", "RobotParams", "load_params", "__version__"])
+
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from __getattr__
+    from pitchbot.api import measure, plan, plan_goal, search, seeds, study_independent
+    from pitchbot.flight import GoalBox
+    from pitchbot.goal.planner import GoalPlan
+    from pitchbot.hybrid import Mode, Status
+    from pitchbot.measure.pipeline import Measurement
+    from pitchbot.measure.render import render_throw
+    from pitchbot.plan.criterion import PlanResult, Target
+    from pitchbot.plan.export import export_command
+    from pitchbot.search.atlas import Atlas, load_atlas
+    from pitchbot.simulate import (
+        BatchResult,
+        EngineOptions,
+        Release,
+        ThrowResult,
+        Trajectory,
+        simulate,
+        simulate_batch,
+    )
+    from pitchbot.studies import IndependentStudy
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'pitchbot' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # the module dict, not setattr: cached for the next lookup
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Namespace(types.ModuleType):
+    """The ``pitchbot`` module: keeps the public functions named like submodules."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            return  # `import pitchbot.search` binds the subpackage here; the function stays
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Namespace

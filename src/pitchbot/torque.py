@@ -14,7 +14,10 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
+from pitchbot.engine import announce_compiles
 from pitchbot.params import ParameterError, RobotParams
+
+announce_compiles()
 
 __all__ = [
     "RBFBasis",

@@ -3,10 +3,37 @@
 The coefficients are read from scipy (a dependency of pitchbot), whose
 ``DOP853`` is the tight-tolerance reference the fast engine is tested
 against, rather than re-typed by hand: one source of truth for ~300 digits.
+
+The coefficient file is loaded on its own, by path, without importing the
+``scipy.integrate`` package (about 0.5 s of start-up the engine does not need).
 """
 
+import importlib.util
+import sys
+
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+
+
+def _load_coefficients():
+    name = "scipy.integrate._ivp.dop853_coefficients"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.find_spec("scipy")  # finds the package without importing it
+    if spec is not None and spec.submodule_search_locations:
+        for root in spec.submodule_search_locations:
+            path = f"{root}/integrate/_ivp/dop853_coefficients.py"
+            file_spec = importlib.util.spec_from_file_location("_pitchbot_dop853_coefficients", path)
+            if file_spec is not None and file_spec.loader is not None:
+                try:
+                    module = importlib.util.module_from_spec(file_spec)
+                    file_spec.loader.exec_module(module)
+                    return module
+                except OSError:
+                    continue
+    return importlib.import_module(name)  # pragma: no cover - unusual scipy layout
+
+
+_dop = _load_coefficients()
 
 N_STAGES = 12
 A = np.ascontiguousarray(_dop.A[:N_STAGES, :N_STAGES], dtype=np.float64)

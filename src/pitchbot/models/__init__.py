@@ -8,6 +8,10 @@ parameter vector ``P`` (layout in :mod:`pitchbot.models.common`), callable
 from Python too.
 """
 
-from pitchbot.models import common, finger_link, fingertip, free_link, stopper
+from pitchbot.engine import announce_compiles
+
+announce_compiles()  # before the first numba function is defined or called
+
+from pitchbot.models import common, finger_link  # noqa: E402, fingertip, free_link, stopper
 
 __all__ = ["common", "finger_link", "fingertip", "free_link", "stopper"]
