@@ -68,7 +68,37 @@ _LAZY: dict[str, str] = {
 # rebind them to the module when the submodule is first imported
 _SHADOWED = frozenset({"simulate", "search", "plan", "measure"})
 
-__all__ = sorted([*_LAZY, "ParameterError", "RobotParams", "load_params", "__version__"])
+__all__ = [
+    "Atlas",
+    "BatchResult",
+    "EngineOptions",
+    "GoalBox",
+    "GoalPlan",
+    "IndependentStudy",
+    "Measurement",
+    "Mode",
+    "ParameterError",
+    "PlanResult",
+    "Release",
+    "RobotParams",
+    "Status",
+    "Target",
+    "ThrowResult",
+    "Trajectory",
+    "__version__",
+    "export_command",
+    "load_atlas",
+    "load_params",
+    "measure",
+    "plan",
+    "plan_goal",
+    "render_throw",
+    "search",
+    "seeds",
+    "simulate",
+    "simulate_batch",
+    "study_independent",
+]
 
 if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from __getattr__
     from pitchbot.api import measure, plan, plan_goal, search, seeds, study_independent

@@ -403,9 +403,56 @@ class BatchResult:
     def __len__(self) -> int:
         return int(self.status.shape[0])
 
+    def __repr__(self) -> str:
+        n = len(self)
+        counts = np.bincount(np.asarray(self.status, dtype=np.int64), minlength=1) if n else np.zeros(0)
+        parts = ", ".join(f"{Status(k).label} {c}" for k, c in enumerate(counts.tolist()) if c)
+        return f"<BatchResult: {n} throws, {self.plane} plane, n_weights={self.weights.shape[1]}" + (
+            f"; {parts}>" if parts else ">"
+        )
+
     @property
     def released(self) -> np.ndarray:
+        """(N,) bool: the disk left the link."""
         return self.status <= int(Status.RELEASED_FINGERTIP)
+
+    def to_arrow(self):
+        """The batch as a :class:`pyarrow.Table`, one row a throw.
+
+        Columns ``w1`` .. ``wn``, then every array field in order (``status`` and
+        ``final_mode`` as dictionary columns of their labels, ``modes`` as the mode
+        sequence ``"stopper > finger-link > fingertip"``, ``mode_times`` as a list, s);
+        the plane and the parameters are in the schema metadata (key ``pitchbot``).
+        See :mod:`pitchbot.columns`.
+        """
+        from pitchbot.columns import to_arrow
+
+        return to_arrow(self)
+
+    def to_pandas(self):
+        """The batch as a :class:`pandas.DataFrame`, one row a throw (needs pandas).
+
+        Columns as :meth:`to_arrow`, units as the attributes: ``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, ``t_release`` s, ``x``/``y`` m, ``vx``/``vy``
+        m/s; ``status``, ``final_mode`` and ``modes`` are categorical with string labels;
+        ``df.attrs["pitchbot"]`` holds the plane and the parameters.
+        """
+        from pitchbot.columns import to_pandas
+
+        return to_pandas(self)
+
+    def to_parquet(self, path):
+        """Write :meth:`to_arrow` to a Parquet file (complete or not at all); returns the Path.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file (``.parquet``; ``.csv`` and ``.jsonl`` work too, see
+            :func:`pitchbot.columns.write_batch`).
+        """
+        from pitchbot.columns import write_batch
+
+        return write_batch(self, path)
 
     def row(self, i: int) -> ThrowResult:
         """Row i as a :class:`ThrowResult` (no trajectory; the link state at release

@@ -222,8 +222,6 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
         Unreadable file, no rows, or a bad row; the message gives the file's
         line number, the bad value and what is allowed.
     """
-    import numpy as np
-
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             text = fh.read()
@@ -233,6 +231,59 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
         ) from None
     except UnicodeDecodeError:
         raise ParameterError(f"weights file {path!r} is not UTF-8 text; allowed: a CSV text file") from None
+    fast = _read_weights_fast(text, n_weights)
+    if fast is not None:
+        return fast
+    return _read_weights_checked(text, path, n_weights)
+
+
+def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
+    """The weights of a plain file (no quotes, every row right) in a few numpy calls, or None.
+
+    None means "not sure": the row-by-row reader then reads the file again and
+    names the bad line.  Both accept the same numbers (numpy parses text as
+    Python's ``float`` does).
+    """
+    import numpy as np
+
+    if '"' in text:
+        return None
+    kept = [s for s in map(str.strip, text.splitlines()) if s and s[0] != "#" and s.strip(", \t")]
+    if not kept:
+        return None
+    first = [c.strip() for c in kept[0].split(",")]
+    numeric = []
+    for cell in first:
+        try:
+            float(cell)
+            numeric.append(True)
+        except ValueError:
+            numeric.append(False)
+    if not any(numeric):  # a header row
+        if len(first) != n_weights:
+            return None
+        kept = kept[1:]
+        if not kept:
+            return None
+    elif not all(numeric):
+        return None
+    commas = n_weights - 1
+    if any(line.count(",") != commas for line in kept):
+        return None
+    try:
+        W = np.array(",".join(kept).split(",")).astype(np.float64)
+    except ValueError:
+        return None
+    W = W.reshape(len(kept), n_weights)
+    if not np.isfinite(W).all():
+        return None
+    return W
+
+
+def _read_weights_checked(text: str, path: str, n_weights: int) -> np.ndarray:
+    """Row by row with the csv module: the same result, and a message naming any bad line."""
+    import numpy as np
+
     rows: list[list[float]] = []
     header_allowed = True
     reader = csv.reader(text.splitlines())

@@ -14,14 +14,13 @@ from pitchbot.cli.common import (
     print_json,
     read_weights_csv,
     robot_from_args,
-    to_json,
 )
 from pitchbot.params import ParameterError
 
 if TYPE_CHECKING:
     from pitchbot.simulate import BatchResult, ThrowResult
 
-__all__ = ["COMMANDS", "format_throw"]
+__all__ = ["COMMANDS", "TABLE_HINT_ROWS", "format_batch_table", "format_throw"]
 
 
 # ----------------------------------------------------------------------------- output
@@ -60,42 +59,63 @@ def format_throw(result: ThrowResult) -> str:
     return "\n".join(lines)
 
 
-def _print_batch_table(batch: BatchResult) -> None:
-    from rich import box
-    from rich.console import Console
-    from rich.markup import escape
-    from rich.table import Table
+#: Rows above which the readable table of a batch suggests ``--out`` (on stderr).
+TABLE_HINT_ROWS = 5000
 
-    from pitchbot.hybrid import Mode, Status
 
-    n_w = batch.weights.shape[1]
-    table = Table(box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False, show_edge=False)
-    table.add_column("row", justify="right")
-    for k in range(n_w):
-        table.add_column(f"w{k + 1}", justify="right")
-    table.add_column("status")
-    table.add_column("modes")
-    for name in ("t [s]", "v [m/s]", "dir [deg]", "omega [deg/s]"):
-        table.add_column(escape(name), justify="right")
-    table.add_column("slip")
-    table.add_column("recontact")
-    for i in range(len(batch)):
-        modes = " > ".join(Mode(int(m)).label for m in batch.modes[i, : int(batch.n_modes[i])])
-        released = bool(batch.released[i])
-        table.add_row(
-            str(i + 1),
-            *(f"{w:g}" for w in batch.weights[i]),
-            Status(int(batch.status[i])).label,
-            modes,
-            f"{batch.t_release[i]:.4f}",
-            f"{batch.v[i]:.4f}" if released else "-",
-            f"{batch.direction_deg[i]:.2f}" if released else "-",
-            f"{batch.omega_deg_s[i]:.1f}" if released else "-",
-            "yes" if batch.slip[i] else "no",
-            "yes" if batch.recontact[i] else "no",
-        )
-    console = Console(soft_wrap=False, width=None if sys.stdout.isatty() else 200)
-    console.print(table)
+def format_batch_table(batch: BatchResult, chunk: int = 20_000):
+    """The readable table of a batch, one row a throw, built column by column.
+
+    Columns: row, w1 .. wn, status, modes, t [s], v [m/s], dir [deg], omega [deg/s]
+    (clockwise), slip, recontact; ``-`` where a throw did not release.
+
+    Yields
+    ------
+    str
+        Chunks of text (the header first), each ending with a newline.
+    """
+    import numpy as np
+
+    from pitchbot.columns import SEQUENCE_SEPARATOR, mode_sequences
+    from pitchbot.hybrid import Status
+
+    n = len(batch)
+    codes, labels = mode_sequences(batch)
+    seq = [lbl.replace(SEQUENCE_SEPARATOR, " > ") for lbl in labels]
+    status_label = {int(s): s.label for s in Status}
+    released = np.asarray(batch.released)
+
+    def num(values, digits: int) -> list[str]:
+        out = [f"{x:.{digits}f}" for x in np.asarray(values, dtype=float).tolist()]
+        for i in np.flatnonzero(~released).tolist():
+            out[i] = "-"
+        return out
+
+    W = np.asarray(batch.weights)
+    cols: list[tuple[str, list[str], bool]] = [("row", [str(i + 1) for i in range(n)], True)]
+    cols += [(f"w{k + 1}", [f"{w:g}" for w in W[:, k].tolist()], True) for k in range(W.shape[1])]
+    cols += [
+        ("status", [status_label.get(s, str(s)) for s in np.asarray(batch.status).tolist()], False),
+        ("modes", [seq[c] for c in codes.tolist()], False),
+        ("t [s]", [f"{x:.4f}" for x in np.asarray(batch.t_release, dtype=float).tolist()], True),
+        ("v [m/s]", num(batch.v, 4), True),
+        ("dir [deg]", num(batch.direction_deg, 2), True),
+        ("omega [deg/s]", num(batch.omega_deg_s, 1), True),
+        ("slip", ["yes" if b else "no" for b in np.asarray(batch.slip).tolist()], False),
+        ("recontact", ["yes" if b else "no" for b in np.asarray(batch.recontact).tolist()], False),
+    ]
+    widths = [max([len(name), *map(len, values)]) for name, values, _ in cols]
+    header = "  ".join(
+        name.rjust(w) if right else name.ljust(w) for (name, _, right), w in zip(cols, widths, strict=True)
+    ).rstrip()
+    yield header + "\n" + "  ".join("-" * w for w in widths) + "\n"
+    padded = [
+        [v.rjust(w) for v in values] if right else [v.ljust(w) for v in values]
+        for (_, values, right), w in zip(cols, widths, strict=True)
+    ]
+    for lo in range(0, n, chunk):
+        rows = zip(*(p[lo : lo + chunk] for p in padded), strict=True)
+        yield "".join("  ".join(r).rstrip() + "\n" for r in rows)
 
 
 # ----------------------------------------------------------------------------- params
@@ -139,6 +159,14 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         'object per line without params. Non-finite numbers are written as "inf"/"nan" strings',
     )
     out.add_argument(
+        "--out",
+        metavar="FILE",
+        help="with --weights-file: write the batch to FILE instead of the table, column by column: "
+        ".parquet (Arrow columns w1..wn, status and modes as categories, t_release [s], v [m/s], "
+        "direction_deg [deg], omega_deg_s [deg/s, clockwise], x, y [m], vx, vy [m/s], flags; plane "
+        "and parameters in the metadata), .csv (the same columns as text) or .jsonl (the --json lines)",
+    )
+    out.add_argument(
         "--plot",
         metavar="FILE",
         help="draw the throw (link and disk snapshots in the x-y plane [m], torque [N m] and contact "
@@ -153,6 +181,7 @@ examples:
   pitchbot simulate --weights 0.451 0.364 0.628 0.170 --plot throw.png
   pitchbot simulate --weights 0.5 0 0 0 --plane vertical --set L=0.18
   pitchbot simulate --weights-file weights.csv --json > throws.jsonl
+  pitchbot simulate --weights-file weights.csv --out throws.parquet
 """
 
 
@@ -171,16 +200,45 @@ def _simulate_run(args: argparse.Namespace) -> int:
 
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
 
+    if args.out is not None:
+        if args.weights_file is None:
+            raise ParameterError(
+                f"--out {args.out!r} writes a batch; allowed with --weights-file, not with --weights"
+            )
+        from pitchbot.columns import OUT_FORMATS
+
+        check_output_path(args.out, OUT_FORMATS, "--out")
+
     if args.weights_file is not None:
         from pitchbot import simulate_batch
 
         W = read_weights_csv(args.weights_file, n)
         batch = simulate_batch(W, params=params, plane=args.plane)
+        if args.out is not None:
+            from pitchbot.columns import write_batch
+
+            try:
+                write_batch(batch, args.out)
+            except OSError as exc:
+                raise ParameterError(
+                    f"cannot write --out {args.out!r}: {exc.strerror or exc}; allowed: a path in a "
+                    "writable folder"
+                ) from None
+            print(f"pitchbot simulate: wrote {len(batch)} throws to {args.out}", file=sys.stderr)
         if args.json:
-            for i in range(len(batch)):
-                print(to_json(batch.row(i).to_dict(include_params=False), compact=True))
-        else:
-            _print_batch_table(batch)
+            from pitchbot.columns import json_lines
+
+            for text in json_lines(batch):
+                sys.stdout.write(text)
+        elif args.out is None:
+            if len(batch) > TABLE_HINT_ROWS:
+                print(
+                    f"pitchbot simulate: {len(batch)} rows; --out FILE.parquet|.csv|.jsonl keeps "
+                    "every column in a file",
+                    file=sys.stderr,
+                )
+            for text in format_batch_table(batch):
+                sys.stdout.write(text)
         return 0
 
     weights = list(args.weights)
