@@ -24,6 +24,7 @@ from pitchbot.params import ParameterError, RobotParams, check_plane, default_pa
 if TYPE_CHECKING:
     from pitchbot.flight import GoalBox
     from pitchbot.goal.planner import GoalOptions, GoalPlan
+    from pitchbot.measure.calibration import Calibration
     from pitchbot.measure.pipeline import Measurement
     from pitchbot.plan.criterion import PlanResult, Seeds
     from pitchbot.search.atlas import Atlas
@@ -270,7 +271,7 @@ def plan_goal(
 def measure(
     video: str | Path,
     fps: float,
-    scale: float,
+    scale: float | Calibration,
     origin: tuple[float, float] = (0.0, 0.0),
     **options: Any,
 ) -> Measurement:
@@ -279,11 +280,13 @@ def measure(
     Parameters
     ----------
     video : str or Path
-        Video file (anything OpenCV reads, e.g. the AVI of ``pitchbot render``).
+        Video file (anything OpenCV reads, e.g. the AVI of ``pitchbot render``) or a folder of
+        frames.
     fps : float, frames/s
         Frame rate of the camera.
-    scale : float, px/m
-        Pixels per metre of the image.
+    scale : float (px/m) or Calibration
+        Pixels per metre of the image, or a whole calibration (e.g. ``render_throw(...).calibration``
+        or ``Calibration.from_two_points``); then ``origin`` is not used.
     origin : (u, v), px
         Pixel of the joint (the world origin).
     **options
@@ -293,11 +296,11 @@ def measure(
     Returns
     -------
     Measurement
-        ``.fit.v`` m/s, ``.fit.direction_deg`` deg, ``.fit.omega_deg_s`` deg/s with
+        ``.fit.v`` m/s, ``.fit.direction_deg`` deg, ``.fit.omega_deg_s`` deg/s (clockwise) with
         standard errors; ``.plot()``, ``.to_dict()``.
     """
     from pitchbot.measure import Calibration, MeasureOptions, measure_video
 
-    opt = MeasureOptions(fps=fps, calibration=Calibration(scale, *origin), **options)
+    cal = scale if isinstance(scale, Calibration) else Calibration(scale, *origin)
+    opt = MeasureOptions(fps=fps, calibration=cal, **options)
     return measure_video(str(video), opt)
-

@@ -14,6 +14,7 @@ changing ``L`` also changes the link inertia.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -262,8 +263,63 @@ class RobotParams:
         check_plane(plane)
         return self.g if plane == "vertical" else 0.0
 
+    def __repr__(self) -> str:
+        """``RobotParams(...)`` with the values that differ from the built-in robot (eval-able)."""
+        base = _defaults()
+        changed = []
+        for f in dataclasses.fields(self):
+            if f.name == "user_set":
+                continue
+            value = getattr(self, f.name)
+            if value != getattr(base, f.name):
+                changed.append(f"{f.name}={value!r}")
+        return f"RobotParams({', '.join(changed)})"
+
+    def describe(self) -> str:
+        """Every parameter with its value, unit and source, one a line (derived inertias resolved)."""
+        values = self.to_dict()
+        width = max(len(n) for n in CANONICAL_NAMES)
+        lines = []
+        for name in CANONICAL_NAMES:
+            doc = PARAM_DOCS[name]
+            value = values[name]
+            if isinstance(value, list):
+                text = ", ".join(f"{x:g}" for x in value)
+            else:
+                text = f"{value:.6g}" if isinstance(value, float) else repr(value)
+            if name in _OPTIONAL_NAMES and getattr(self, name) is None:
+                note = "derived (uniform body)"
+            elif name in self.user_set:
+                note = "set"
+            else:
+                note = "default"
+            lines.append(f"{name.ljust(width)}  {text} [{doc.unit}]  {note}")
+        return "\n".join(lines)
+
+    def _repr_pretty_(self, printer: Any, cycle: bool) -> None:  # IPython / Jupyter display
+        printer.text(repr(self) if cycle else repr(self) + "\n" + self.describe())
+
     def replace(self, **changes: Any) -> RobotParams:
-        """A copy with some values changed (validated); the names count as user-set."""
+        """A copy with some values changed (validated); the names count as user-set.
+
+        Derived values follow: ``I1`` and ``I2`` left unset (None) are the uniform
+        bar m1 (L^2 + d^2) / 12 and the uniform disk m2 r^2 / 2 of the new values,
+        kg m^2; set them (or pass ``I1=None`` to go back to the derived value).
+
+        Parameters
+        ----------
+        **changes
+            Canonical names and new values in SI units (e.g. ``L=0.17``, m).
+
+        Returns
+        -------
+        RobotParams
+
+        Raises
+        ------
+        ParameterError
+            An unknown name or a bad value.
+        """
         unknown = set(changes) - set(CANONICAL_NAMES)
         if unknown:
             name = sorted(unknown)[0]
@@ -293,7 +349,16 @@ class RobotParams:
             if name not in CANONICAL_NAMES:
                 raise ParameterError(f"unknown parameter {name!r}; allowed: {_fmt_allowed()}")
             changes[name] = _coerce(name, value)
-        return base.replace(**changes)
+        out = base.replace(**changes)
+        # an inertia equal to the uniform body's (as `to_dict` and `pitchbot params` write it)
+        # stays derived, so that a later change of m1, L, d, m2 or r moves it
+        for name in _OPTIONAL_NAMES:
+            value = getattr(out, name)
+            if name in changes and value is not None:
+                derived = getattr(dataclasses.replace(out, **{name: None}), f"{name}_value")
+                if math.isclose(value, derived, rel_tol=1e-12, abs_tol=0.0):
+                    out = dataclasses.replace(out, **{name: None}, user_set=out.user_set - {name})
+        return out
 
 
 # Vertical-plane defaults (our choice; the paper gives no vertical set-up).  With
@@ -311,6 +376,11 @@ VERTICAL_SOURCES: dict[str, str] = {
     "hold_torque": "our addition: the motor holds the initial pose against gravity and keeps that "
     "constant torque on (MODEL.md section 3)",
 }
+
+
+@functools.cache
+def _defaults() -> RobotParams:
+    return RobotParams()
 
 
 def default_params(plane: str = "horizontal") -> RobotParams:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,7 +18,16 @@ if TYPE_CHECKING:
     from pitchbot.params import RobotParams
     from pitchbot.simulate import ThrowResult, Trajectory
 
-__all__ = ["PLOT_FORMATS", "MODE_COLORS", "plot_throw", "snapshot_indices"]
+__all__ = [
+    "MODE_COLORS",
+    "PLOT_FORMATS",
+    "draw_forces",
+    "draw_snapshots",
+    "draw_torque",
+    "plot_throw",
+    "snapshot_indices",
+    "throw_figure",
+]
 
 # File extensions plot functions can write (matplotlib picks the writer by extension).
 PLOT_FORMATS: tuple[str, ...] = ("png", "svg", "pdf", "eps", "ps", "jpg", "jpeg", "tif", "tiff")
@@ -136,77 +145,43 @@ def _mode_intervals(result: ThrowResult, t_last: float) -> list[tuple[str, float
     return spans
 
 
-def plot_throw(
-    result: ThrowResult,
-    path: str | Path,
-    *,
-    snapshot_dt: float = 0.025,
-    flight_time: float = 0.15,
-    dpi: int = 150,
-) -> Path:
-    """Draw one throw as in the paper's Figs. 10-14 (a) and write it to ``path``.
-
-    Left: link and disk snapshots in the x-y plane (metres, equal axes), older
-    ones faded; the link is a bar of width ``d`` from the joint, the disk a
-    circle with a line showing its spin; the disk centre's path before release
-    is a thin line, its flight after release a dashed line with dashed disks.
-    Below: the joint torque and the contact forces (normal, friction) against
-    time, with the contact modes shaded and the release marked.
-
-    Parameters
-    ----------
-    result : ThrowResult
-        From ``simulate(..., trajectory=True)``.
-    path : str or Path
-        Output file; the format comes from the extension (see :data:`PLOT_FORMATS`).
-    snapshot_dt : float, s
-        Time between snapshots (default 0.025 s).
-    flight_time : float, s
-        How long the flight after release is drawn (default 0.15 s).
-    dpi : int
-        Resolution of raster formats, dots per inch.
-
-    Returns
-    -------
-    Path
-        The file written.
-
-    Raises
-    ------
-    ValueError
-        The result has no trajectory, or the extension is not a known format.
-    OSError
-        The file cannot be written.
-    """
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
-    tr = result.trajectory
-    if tr is None:
-        raise ValueError("plot_throw needs a trajectory: use simulate(..., trajectory=True)")
-    path = Path(path)
-    ext = path.suffix.lower().lstrip(".")
-    if ext not in PLOT_FORMATS:
-        raise ValueError(
-            f"plot file {str(path)!r}: unknown format {ext!r}; allowed: {', '.join(PLOT_FORMATS)}"
-        )
+def _check_throw(result: ThrowResult, snapshot_dt: float = 0.025, flight_time: float = 0.15) -> None:
+    if result.trajectory is None:
+        raise ValueError("plotting a throw needs its trajectory: use simulate(..., trajectory=True)")
     if not (snapshot_dt > 0 and flight_time >= 0):
         raise ValueError("snapshot_dt must be > 0 s and flight_time >= 0 s")
 
+
+def draw_snapshots(ax, result: ThrowResult, snapshot_dt: float = 0.025, flight_time: float = 0.15) -> None:
+    """Link and disk snapshots of a throw in the x-y plane (metres, equal axes) on ``ax``.
+
+    Older poses are faded; the link is a bar of width ``d`` from the joint, the
+    disk a circle with a line showing its spin; the disk centre's path before
+    release is a thin line, its flight after release a dashed line with dashed
+    disks, the link swinging on in grey.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    result : ThrowResult
+        With a trajectory (``simulate(..., trajectory=True)``).
+    snapshot_dt : float, s
+        Time between snapshots.
+    flight_time : float, s
+        How long the flight after release is drawn.
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    _check_throw(result, snapshot_dt, flight_time)
+    tr = result.trajectory
+    assert tr is not None
     params = result.params
     rel = result.release
     flight_id = 3  # Mode.FLIGHT
     contact = tr.mode != flight_id
     t_stop = rel.t if rel is not None else float(tr.t[contact][-1])
 
-    fig = Figure(figsize=(11.0, 9.0), layout="constrained")
-    gs = fig.add_gridspec(2, 2, height_ratios=(1.35, 1.0))
-    ax = fig.add_subplot(gs[0, :])
-    ax_tau = fig.add_subplot(gs[1, 0])
-    ax_f = fig.add_subplot(gs[1, 1], sharex=ax_tau)
-
-    # ---------------------------------------------------------------- x-y snapshots
     ic = np.flatnonzero(contact)
     snaps = _declutter(ic[snapshot_indices(tr.t[ic], t_stop, snapshot_dt)], tr, params.r)
     k = len(snaps)
@@ -281,41 +256,170 @@ def plot_throw(
         title = f"{result.status.label} ({result.plane} plane)"
     ax.set_title(title, fontsize=10)
 
-    # ---------------------------------------------------------------- time plots
+
+def _time_axes(ax, result: ThrowResult, flight_time: float) -> tuple[float, list[tuple[str, float, float]]]:
+    """Shade the contact modes and mark the release on a time axis; returns (t_last, spans)."""
+    tr = result.trajectory
+    assert tr is not None
+    rel = result.release
     t_last = float(tr.t[-1])
     if rel is not None:
         t_last = max(t_last, min(rel.t + flight_time, t_last))
     spans = _mode_intervals(result, t_last)
-    for a in (ax_tau, ax_f):
-        for label, t0, t1 in spans:
-            if t1 > t0:
-                a.axvspan(t0, t1, color=MODE_COLORS.get(label, "#cccccc"), alpha=0.16, lw=0)
-        for _, t0, _ in spans[1:]:
-            a.axvline(t0, color="#777777", lw=0.6, ls=":")
-        if rel is not None:
-            a.axvline(rel.t, color="black", lw=1.0, ls="--")
-        a.axhline(0.0, color="black", lw=0.5)
-        a.grid(True, lw=0.4, alpha=0.5)
-    ax_tau.plot(tr.t, tr.torque, color="black", lw=1.3)
-    ax_tau.set_ylabel("joint torque [N m]")
+    for label, t0, t1 in spans:
+        if t1 > t0:
+            ax.axvspan(t0, t1, color=MODE_COLORS.get(label, "#cccccc"), alpha=0.16, lw=0)
+    for _, t0, _ in spans[1:]:
+        ax.axvline(t0, color="#777777", lw=0.6, ls=":")
+    if rel is not None:
+        ax.axvline(rel.t, color="black", lw=1.0, ls="--")
+    ax.axhline(0.0, color="black", lw=0.5)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.set_xlabel("t [s]")
+    ax.set_xlim(0.0, t_last)
+    return t_last, spans
+
+
+def draw_torque(ax, result: ThrowResult, flight_time: float = 0.15) -> None:
+    """The joint torque [N m] against time [s] on ``ax``, contact modes shaded, release marked.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    result : ThrowResult
+        With a trajectory.
+    flight_time : float, s
+        How long after release the time axis runs (at most to the recorded end).
+    """
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    _check_throw(result, flight_time=flight_time)
+    tr = result.trajectory
+    assert tr is not None
+    rel = result.release
+    _, spans = _time_axes(ax, result, flight_time)
+    ax.plot(tr.t, tr.torque, color="black", lw=1.3)
+    ax.set_ylabel("joint torque [N m]")
     mode_handles = [
         Patch(facecolor=MODE_COLORS.get(label, "#cccccc"), alpha=0.4, label=label)
         for label in dict.fromkeys(label for label, t0, t1 in spans)
     ]
     if rel is not None:
         mode_handles.append(Line2D([], [], color="black", ls="--", label=f"release, t = {rel.t:.3f} s"))
-    ax_tau.legend(handles=mode_handles, fontsize=8, loc="best", framealpha=0.85)
-    ax_tau.set_title("joint torque (modes shaded)", fontsize=10)
-    ax_tau.set_xlabel("t [s]")
+    ax.legend(handles=mode_handles, fontsize=8, loc="best", framealpha=0.85)
+    ax.set_title("joint torque (modes shaded)", fontsize=10)
 
-    ax_f.plot(tr.t[ic], tr.normal_force[ic], color="#1565c0", lw=1.3, label="normal force")
-    ax_f.plot(tr.t[ic], tr.friction_force[ic], color="#ef6c00", lw=1.3, label="friction force")
-    ax_f.set_xlabel("t [s]")
-    ax_f.set_title("contact forces on the disk", fontsize=10)
-    ax_f.set_ylabel("force [N]")
-    ax_f.set_xlim(0.0, t_last)
-    ax_f.legend(fontsize=8, loc="best", framealpha=0.85)
 
+def draw_forces(ax, result: ThrowResult, flight_time: float = 0.15) -> None:
+    """The normal and friction forces on the disk [N] against time [s] on ``ax``, while in contact.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    result : ThrowResult
+        With a trajectory.
+    flight_time : float, s
+        How long after release the time axis runs (at most to the recorded end).
+    """
+    _check_throw(result, flight_time=flight_time)
+    tr = result.trajectory
+    assert tr is not None
+    _time_axes(ax, result, flight_time)
+    ic = np.flatnonzero(tr.mode != 3)  # Mode.FLIGHT
+    ax.plot(tr.t[ic], tr.normal_force[ic], color="#1565c0", lw=1.3, label="normal force")
+    ax.plot(tr.t[ic], tr.friction_force[ic], color="#ef6c00", lw=1.3, label="friction force")
+    ax.set_title("contact forces on the disk", fontsize=10)
+    ax.set_ylabel("force [N]")
+    ax.legend(fontsize=8, loc="best", framealpha=0.85)
+
+
+def throw_figure(
+    result: ThrowResult,
+    fig=None,
+    *,
+    snapshot_dt: float = 0.025,
+    flight_time: float = 0.15,
+):
+    """The figure of one throw as in the paper's Figs. 10-14 (a), on a new or given figure.
+
+    Top: :func:`draw_snapshots`; below: :func:`draw_torque` and :func:`draw_forces`.
+
+    Parameters
+    ----------
+    result : ThrowResult
+        With a trajectory.
+    fig : matplotlib.figure.Figure or SubFigure, optional
+        Where to draw (default: a new bare :class:`~matplotlib.figure.Figure`, 11 x 9 in,
+        without pyplot).
+    snapshot_dt, flight_time : float, s
+        As in :func:`draw_snapshots`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure (its axes in ``fig.axes``: snapshots, torque, forces).
+    """
+    from matplotlib.figure import Figure
+
+    _check_throw(result, snapshot_dt, flight_time)
+    if fig is None:
+        fig = Figure(figsize=(11.0, 9.0), layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=(1.35, 1.0))
+    ax = fig.add_subplot(gs[0, :])
+    ax_tau = fig.add_subplot(gs[1, 0])
+    ax_f = fig.add_subplot(gs[1, 1], sharex=ax_tau)
+    draw_snapshots(ax, result, snapshot_dt, flight_time)
+    draw_torque(ax_tau, result, flight_time)
+    draw_forces(ax_f, result, flight_time)
+    return fig
+
+
+def plot_throw(
+    result: ThrowResult,
+    path: str | Path,
+    *,
+    snapshot_dt: float = 0.025,
+    flight_time: float = 0.15,
+    dpi: int = 150,
+) -> Path:
+    """Draw one throw (:func:`throw_figure`) and write it to ``path``: the figure of
+    ``pitchbot simulate --plot``.
+
+    Parameters
+    ----------
+    result : ThrowResult
+        From ``simulate(..., trajectory=True)``.
+    path : str or Path
+        Output file; the format comes from the extension (see :data:`PLOT_FORMATS`).
+    snapshot_dt : float, s
+        Time between snapshots (default 0.025 s).
+    flight_time : float, s
+        How long the flight after release is drawn (default 0.15 s).
+    dpi : int
+        Resolution of raster formats, dots per inch.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    ValueError
+        The result has no trajectory, or the extension is not a known format.
+    OSError
+        The file cannot be written.
+    """
+    if result.trajectory is None:
+        raise ValueError("plot_throw needs a trajectory: use simulate(..., trajectory=True)")
+    path = Path(path)
+    ext = path.suffix.lower().lstrip(".")
+    if ext not in PLOT_FORMATS:
+        raise ValueError(
+            f"plot file {str(path)!r}: unknown format {ext!r}; allowed: {', '.join(PLOT_FORMATS)}"
+        )
+    fig = throw_figure(result, snapshot_dt=snapshot_dt, flight_time=flight_time)
     fig.savefig(path, dpi=dpi)
     return path
 
@@ -332,3 +436,34 @@ def _grey_link(theta: float, params: RobotParams):
         lw=0.6,
         zorder=1,
     )
+
+
+def shown(fig: Any, path: str | Path | None = None, dpi: int = 150) -> Any:
+    """Return a bare figure from a result's ``.plot()``, saved to ``path`` first if given.
+
+    The figure is not registered with pyplot (no window, no duplicate in a
+    notebook); pyplot is imported only so that IPython's display of figures is
+    set up, so Jupyter shows the returned figure inline.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : str or Path, optional
+        Also write the figure here (format from the extension).
+    dpi : int
+        Dots per inch of raster formats.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    try:  # loading the backend module sets up Jupyter's inline display (matplotlib_inline)
+        plt._get_backend_mod()
+    except AttributeError:  # pragma: no cover - a matplotlib without it
+        pass
+
+    if path is not None:
+        fig.savefig(Path(path), dpi=dpi)
+    return fig

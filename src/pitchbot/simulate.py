@@ -41,6 +41,9 @@ __all__ = [
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
 
+#: Kinds of :meth:`ThrowResult.plot`.
+PLOT_KINDS: tuple[str, ...] = ("all", "snapshots", "torque", "forces")
+
 
 @dataclass(frozen=True)
 class EngineOptions:
@@ -191,7 +194,70 @@ class ThrowResult:
 
     @property
     def released(self) -> bool:
+        """True when the disk left the link."""
         return self.release is not None
+
+    def with_trajectory(self) -> ThrowResult:
+        """This throw with its trajectory: ``self`` if it has one, else a re-simulation of the
+        same weights, parameters and plane with ``trajectory=True``."""
+        if self.trajectory is not None:
+            return self
+        return simulate(self.weights, self.params, self.plane, trajectory=True)
+
+    def plot(self, ax: Any = None, kind: str = "all", **kwargs: Any) -> Any:
+        """Draw the throw with the code of ``pitchbot simulate --plot``.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, Figure or SubFigure, optional
+            Where to draw: an Axes for one panel (``kind`` other than ``"all"``); a Figure or
+            SubFigure for ``"all"``.  Default: for one panel, new pyplot axes (like
+            ``DataFrame.plot``); for ``"all"``, a new bare Figure (not managed by pyplot), which
+            Jupyter shows inline as a cell's last expression.
+        kind : {"all", "snapshots", "torque", "forces"}
+            ``"snapshots"``: link and disk poses in the x-y plane, m; ``"torque"``: the joint
+            torque, N m, against time, s; ``"forces"``: the normal and friction forces on the
+            disk, N; ``"all"``: the three panels of Figs. 10-14 (a).
+        **kwargs
+            ``snapshot_dt`` (s, default 0.025) and ``flight_time`` (s, default 0.15).
+
+        Returns
+        -------
+        matplotlib.axes.Axes or matplotlib.figure.Figure
+            The Axes drawn on, or the Figure for ``"all"``.
+
+        Notes
+        -----
+        A result without a trajectory (``simulate(w)`` or ``BatchResult.row(i)``) is first
+        re-simulated with ``trajectory=True``.
+        """
+        from pitchbot import plots
+
+        if kind not in PLOT_KINDS:
+            raise ValueError(f"kind {kind!r} is not allowed; allowed: {', '.join(PLOT_KINDS)}")
+        throw = self.with_trajectory()
+        if self.trajectory is None and throw is not self:
+            self.trajectory = throw.trajectory  # keep it for the next plot
+        flight = {k: kwargs.pop(k) for k in ("flight_time",) if k in kwargs}
+        if kind == "all":
+            if ax is not None and not hasattr(ax, "add_gridspec"):
+                raise ValueError("kind='all' draws three panels: pass a Figure or SubFigure as ax, or None")
+            fig = plots.throw_figure(throw, ax, **flight, **kwargs)
+            return plots.shown(fig) if ax is None else fig
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            size = (8.0, 5.0) if kind == "snapshots" else (6.5, 4.0)
+            _, ax = plt.subplots(figsize=size, layout="constrained")
+        if kind == "snapshots":
+            plots.draw_snapshots(ax, throw, **flight, **kwargs)
+        elif kwargs:
+            raise TypeError(f"unexpected options for kind={kind!r}: {', '.join(kwargs)}")
+        elif kind == "torque":
+            plots.draw_torque(ax, throw, **flight)
+        else:
+            plots.draw_forces(ax, throw, **flight)
+        return ax
 
     def to_dict(self, include_params: bool = True) -> dict[str, Any]:
         """The JSON object of ``pitchbot simulate --json``."""

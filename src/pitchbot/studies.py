@@ -48,6 +48,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -313,6 +314,25 @@ class IndependentStudy:
         """Target, achieved and error of each throw as a text table (Table 3)."""
         return _table(self.throws) + ("" if self.ranges is None else "\n\n" + _range_table(self.ranges))
 
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Fig. 9: targets and planned throws in the (v m/s, d_b deg, omega deg/s) space and its
+        three projections (``pitchbot study independent --plot-dir``).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.plan.plots import independent_figure
+        from pitchbot.plots import shown
+
+        return shown(independent_figure(self), path)
+
     def to_dict(self) -> dict[str, Any]:
         return {
             "study": "independent",
@@ -417,7 +437,29 @@ class TwoVariableStudy:
     chosen: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def table(self) -> str:
+        """Target, achieved and error of each throw as a text table (Table 2's simulation column)."""
         return _table(self.throws)
+
+    def plot(self, path: str | Path | None = None, seeds: Seeds | None = None) -> Any:
+        """Figs. 8, 15, 16: throws A-E in the v-d_b plane (m/s, deg; over the atlas when
+        ``seeds`` is given) and the disk paths (m).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+        seeds : Seeds, optional
+            Draw these atlas throws behind (e.g. ``pitchbot.seeds()``).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.plan.plots import two_variable_figure
+        from pitchbot.plots import shown
+
+        return shown(two_variable_figure(self, seeds), path)
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -200,6 +200,25 @@ class GoalPlan:
         """Distinct candidates that enter the box (closed form)."""
         return [c for c in self.candidates if c.entered]
 
+    def plot(self, path: str | Path | None = None, title: str | None = None) -> Any:
+        """The figure of ``pitchbot plan-goal --plot`` (Figs. 22-23): the throw and its flight into
+        the box in the x-y plane (m), and the torque command (N m) against time (s).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.goal.plots import goal_plan_figure
+        from pitchbot.plots import shown
+
+        return shown(goal_plan_figure(self, title), path, dpi=110)
+
     def to_dict(self) -> dict[str, Any]:
         ch = self.chosen
         rel = None if ch is None or ch.throw.release is None else ch.throw.release.to_dict()

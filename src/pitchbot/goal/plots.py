@@ -14,29 +14,29 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from pitchbot.flight import ballistic, swing_radius
 from pitchbot.hybrid import Mode
 
-__all__ = ["plot_goal_plan"]
+__all__ = ["goal_plan_figure", "plot_goal_plan"]
 
 
-def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 0.03) -> Path:
-    """Draw a :class:`~pitchbot.goal.GoalPlan` (Figs. 22-23) into ``out`` (format by extension).
+def goal_plan_figure(plan: Any, title: str | None = None, dt: float = 0.03) -> Any:
+    """A :class:`~pitchbot.goal.GoalPlan` (Figs. 22-23) on a bare Figure.
 
     Parameters
     ----------
     plan : GoalPlan
-    out : path
     title : str, optional
     dt : float, s
         Time between snapshots.
 
     Returns
     -------
-    Path
+    matplotlib.figure.Figure
     """
     from matplotlib.figure import Figure
     from matplotlib.patches import Circle, Polygon, Rectangle
@@ -45,7 +45,6 @@ def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 
     from pitchbot.simulate import simulate
     from pitchbot.torque import torque_profile
 
-    out = Path(out)
     p, plane, box = plan.params, plan.plane, plan.goal
     g = p.gravity(plane)
     fig = Figure(figsize=(12, 5.2), layout="constrained")
@@ -176,5 +175,11 @@ def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 
     axt.set_ylabel("joint torque [N m]")
     axt.grid(alpha=0.3)
     fig.suptitle(title or f"Throw into the box at ({box.x:g}, {box.y:g}) m: {plan.status}")
-    fig.savefig(out, dpi=110)
+    return fig
+
+
+def plot_goal_plan(plan: Any, out: str | Path, title: str | None = None, dt: float = 0.03) -> Path:
+    """Draw :func:`goal_plan_figure` into ``out`` (format by extension); returns the Path."""
+    out = Path(out)
+    goal_plan_figure(plan, title, dt).savefig(out, dpi=110)
     return out

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -168,6 +169,26 @@ class Measurement:
     source: str
     metadata_fps: float | None
     frame: np.ndarray | None = field(default=None, repr=False)
+
+    def plot(self, path: str | Path | None = None) -> Any:
+        """The figure of ``pitchbot measure --plot``: the track and the fitted line over a frame
+        of the flight (px; needs ``keep_frame``, the default), and the position (mm) and angle
+        (deg) residuals of the fit against time (s).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.measure.plots import measurement_figure
+        from pitchbot.plots import shown
+
+        return shown(measurement_figure(self), path, dpi=110)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON of ``pitchbot measure --json`` (also the MEASURED file of ``pitchbot compare``)."""

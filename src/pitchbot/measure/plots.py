@@ -4,34 +4,35 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-__all__ = ["PLOT_FORMATS", "plot_measurement"]
+__all__ = ["PLOT_FORMATS", "measurement_figure", "plot_measurement"]
 
 PLOT_FORMATS = ("png", "pdf", "svg", "jpg", "jpeg")
 
 
-def plot_measurement(m, path: str | Path) -> None:
-    """Draw the track and the fit over a frame of the flight, and the fit residuals.
+def measurement_figure(m: Any) -> Any:
+    """The track and the fit over a frame of the flight (px), and the fit residuals (mm, deg)
+    against time (s), on a bare :class:`matplotlib.figure.Figure` (no pyplot).
 
     Parameters
     ----------
     m : Measurement
         From :func:`pitchbot.measure.measure_video`.
-    path : str or Path
-        Output file; format from the extension (png, pdf, svg, jpg).
-    """
-    import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
 
     tr = m.track
     f = m.fit
     cal = m.options.calibration
     idx = np.arange(m.first, m.last + 1)
-    fig = plt.figure(figsize=(10, 8.5))
+    fig = Figure(figsize=(10, 8.5))
     gs = fig.add_gridspec(3, 1, height_ratios=[3.2, 1, 1], hspace=0.35)
     ax = fig.add_subplot(gs[0])
     if m.frame is not None:
@@ -80,5 +81,17 @@ def plot_measurement(m, path: str | Path) -> None:
     ax3.plot(t, np.degrees(a - f.angle0 - w * (t - f.t_ref)), ".-", ms=3, color="tab:green")
     ax3.set_ylabel("angle residual [deg]")
     ax3.set_xlabel("t [s] from frame 0")
-    fig.savefig(str(path), dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    return fig
+
+
+def plot_measurement(m: Any, path: str | Path) -> None:
+    """Draw :func:`measurement_figure` into ``path`` (format from the extension: png, pdf, svg, jpg).
+
+    Parameters
+    ----------
+    m : Measurement
+        From :func:`pitchbot.measure.measure_video`.
+    path : str or Path
+        Output file.
+    """
+    measurement_figure(m).savefig(str(path), dpi=110, bbox_inches="tight")

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -459,6 +460,27 @@ class PlanResult:
     def peak_torque(self) -> float:
         """Largest |torque| of the command, N m."""
         return peak_torque(self.weights, self.params)
+
+    def plot(self, path: str | Path | None = None, title: str | None = None) -> Any:
+        """The per-throw figure of ``pitchbot plan --plot`` (Figs. 10-14 (a), (c), (d)): snapshots
+        in the x-y plane (m), J against iteration, the torque command (N m) against time (s).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+        title : str, optional
+            Title of the figure (default "planned throw").
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.plan.plots import plan_figure
+        from pitchbot.plots import shown
+
+        return shown(plan_figure(self, title), path)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON object of ``pitchbot plan --json``."""

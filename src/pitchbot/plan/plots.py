@@ -22,7 +22,15 @@ import numpy as np
 if TYPE_CHECKING:
     from pitchbot.plan.criterion import PlanResult, Seeds
 
-__all__ = ["plot_plan", "plot_independent", "plot_two_variable", "plot_study_throws"]
+__all__ = [
+    "independent_figure",
+    "plan_figure",
+    "plot_independent",
+    "plot_plan",
+    "plot_study_throws",
+    "plot_two_variable",
+    "two_variable_figure",
+]
 
 _LINK = "#555555"
 _DISK = "#1f5fbf"
@@ -86,24 +94,23 @@ def _draw_snapshots(ax: Any, throw: Any, n_snap: int = 10, flight_time: float = 
     ax.set_ylabel("y [m]")
 
 
-def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dpi: int = 150) -> Path:
-    """Draw the per-throw figure of a plan (paper Figs. 10-14 (a), (c), (d)) into ``path``.
+def plan_figure(result: PlanResult, title: str | None = None) -> Any:
+    """The per-throw figure of a plan (paper Figs. 10-14 (a), (c), (d)) on a bare Figure.
+
+    (a) link and disk snapshots in the x-y plane, m; (c) J against iteration;
+    (d) the torque command, N m, against time, s.
 
     Parameters
     ----------
     result : PlanResult
-    path : str or Path
-        Output file; format from the extension (png, svg, pdf, ...).
     title : str, optional
-    dpi : int
 
     Returns
     -------
-    Path
+    matplotlib.figure.Figure
     """
     from pitchbot.torque import torque_profile
 
-    path = Path(path)
     throw = _trajectory(result)
     fig = _figure(13, 4.2)
     axs = fig.subplots(1, 3, width_ratios=[1.2, 1, 1])
@@ -143,13 +150,32 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
         f"({result.method}, {result.status})",
         fontsize=10,
     )
-    fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dpi: int = 150) -> Path:
+    """Draw :func:`plan_figure` into ``path`` (format from the extension: png, svg, pdf, ...).
+
+    Parameters
+    ----------
+    result : PlanResult
+    path : str or Path
+    title : str, optional
+    dpi : int
+        Dots per inch of raster formats.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    plan_figure(result, title).savefig(path, dpi=dpi)
     return path
 
 
-def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
-    """Fig. 9: base point and throws 1-6 in the (v, d_b, omega) space, with the three 2-D projections."""
-    path = Path(path)
+def independent_figure(study: Any) -> Any:
+    """Fig. 9 on a bare Figure: base point and throws 1-6 in the (v m/s, d_b deg, omega deg/s)
+    space, with the three 2-D projections."""
     fig = _figure(12, 8)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     proj = [fig.add_subplot(2, 2, k) for k in (2, 3, 4)]
@@ -184,13 +210,19 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
         "(x = unreachable, nearest throw)",
         fontsize=10,
     )
-    fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
+    """Draw :func:`independent_figure` (Fig. 9) into ``path``; returns the Path."""
+    path = Path(path)
+    independent_figure(study).savefig(path, dpi=dpi)
     return path
 
 
-def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
-    """Fig. 8 (A-E in the v-d_b plane, over the atlas if ``seeds`` is given) with Figs. 15, 16 (paths)."""
-    path = Path(path)
+def two_variable_figure(study: Any, seeds: Seeds | None = None) -> Any:
+    """Fig. 8 on a bare Figure (A-E in the v-d_b plane, m/s and deg, over the atlas if ``seeds``
+    is given) with Figs. 15, 16 (the disk paths, m)."""
     fig = _figure(15, 4.8)
     axs = fig.subplots(1, 3)
     ax = axs[0]
@@ -240,7 +272,13 @@ def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, 
         ax.set_ylabel("y [m]")
         ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=10)
         ax.legend(fontsize=7)
-    fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
+    """Draw :func:`two_variable_figure` (Figs. 8, 15, 16) into ``path``; returns the Path."""
+    path = Path(path)
+    two_variable_figure(study, seeds).savefig(path, dpi=dpi)
     return path
 
 

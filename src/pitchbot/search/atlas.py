@@ -297,14 +297,29 @@ class Atlas:
             rows = rows[J < J_max]
         return rows
 
-    def to_pandas(self):  # pragma: no cover - convenience
-        """The atlas as a pandas DataFrame (needs pandas)."""
+    def to_pandas(self) -> Any:
+        """The atlas as a :class:`pandas.DataFrame`, one row a throw (needs pandas).
+
+        Columns ``w1`` .. ``wn`` and :data:`COLUMNS` with their units (``v`` m/s,
+        ``direction_deg`` deg, ``omega_deg_s`` deg/s clockwise, ...); integer enum
+        columns (``status``, ``final_mode``) become categoricals of their labels
+        (``"released-fingertip"``, ``"fingertip"``), every label a category.
+        ``df.attrs["pitchbot.atlas"]`` holds the metadata.
+        """
         import pandas as pd
 
-        data = {n: self.weights[:, i] for i, n in enumerate(weight_names(self.n_weights))}
+        from pitchbot.columns import ENUM_COLUMNS, _codes, _enum
+
+        data: dict[str, Any] = {n: self.weights[:, i] for i, n in enumerate(weight_names(self.n_weights))}
         for name in COLUMNS:
-            data[name] = getattr(self, name)
-        return pd.DataFrame(data)
+            values = getattr(self, name)
+            if name in ENUM_COLUMNS and np.issubdtype(np.asarray(values).dtype, np.integer):
+                members = list(_enum(name))
+                values = pd.Categorical.from_codes(_codes(values, members), [m.label for m in members])
+            data[name] = values
+        df = pd.DataFrame(data)
+        df.attrs["pitchbot.atlas"] = self.meta
+        return df
 
 
 def read_meta(path: str | Path) -> dict[str, Any]:
