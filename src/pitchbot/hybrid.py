@@ -38,7 +38,11 @@ MAX_SEGMENTS = 32
 
 
 class Mode(IntEnum):
-    """Contact modes; values are the engine's mode ids."""
+    """Contact modes of the hybrid system (paper Fig. 6); values are the engine's mode ids.
+
+    ``.label`` is the paper's name (``"stopper"``, ``"finger-link"``, ``"fingertip"``,
+    ``"flight"``), used in JSON, tables and DataFrames.
+    """
 
     STOPPER = STOPPER
     FINGER_LINK = FINGER_LINK
@@ -52,7 +56,11 @@ class Mode(IntEnum):
 
 
 class Status(IntEnum):
-    """How a throw ended."""
+    """How a throw ended: ``ThrowResult.status``; ``BatchResult.status`` holds the values.
+
+    ``.label`` is the name used in JSON, tables and DataFrames (``"released-fingertip"``),
+    ``.message`` a sentence, ``.released`` whether the disk left the link.
+    """
 
     RELEASED_STOPPER = 0
     RELEASED_FINGER_LINK = 1

@@ -305,13 +305,33 @@ def simulate(
     Parameters
     ----------
     weights : sequence of float, shape (n_weights,)
-        RBF weights W (dimensionless; torque = torque_gain * sum w_i psi_i).
+        RBF weights W (dimensionless; torque = torque_gain [N m] * sum w_i psi_i(t)).
     params : RobotParams, optional
-        Robot parameters (default: the built-in robot).
+        Robot parameters, SI units (default: the built-in robot).
     plane : {"horizontal", "vertical"}
+        The air table (no gravity) or a vertical plane (gravity g along -y).
     options : EngineOptions, optional
+        Integrator settings (tolerances, largest step in s).
     trajectory : bool
         Also record the accepted steps (for plots and animations).
+
+    Returns
+    -------
+    ThrowResult
+        Status, mode sequence with entry times (s), release (``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, position m, velocity m/s) or None, flags;
+        ``.plot()`` draws it, ``.to_dict()`` is the JSON of ``pitchbot simulate --json``.
+
+    Raises
+    ------
+    ParameterError
+        A weight that is not finite, or the wrong number of weights.
+
+    Examples
+    --------
+    >>> r = simulate([0.451, 0.364, 0.628, 0.170])
+    >>> r.status.label, round(r.release.v, 4)
+    ('released-fingertip', 1.2395)
     """
     params = params or RobotParams()
     options = options or EngineOptions()
@@ -620,12 +640,19 @@ def simulate_batch(
     Parameters
     ----------
     weights : array, shape (N, n_weights)
-    params, plane, options : as in :func:`simulate`
+        One weight vector (dimensionless) a row.
+    params : RobotParams, optional
+        Robot parameters, SI units (default: the built-in robot).
+    plane : {"horizontal", "vertical"}
+    options : EngineOptions, optional
+        Integrator settings.
 
     Returns
     -------
     BatchResult
-        Row i is identical to ``simulate(weights[i])``.
+        Arrays, one entry a throw (``v`` m/s, ``direction_deg`` deg, ``omega_deg_s`` deg/s
+        clockwise, ...); row i is identical to ``simulate(weights[i])``.  ``.to_pandas()``,
+        ``.to_arrow()`` and ``.to_parquet(path)`` convert it.
     """
     params = params or RobotParams()
     W, out, seq, seq_t = BatchSimulator(params, plane, options).run(weights)

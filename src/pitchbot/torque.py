@@ -91,8 +91,6 @@ def _taylor_tables(center: float, sigma: float, mids: np.ndarray) -> np.ndarray:
     g_m = He_m(x) / (m! sigma^m), x = (t - c) / sigma, from the Hermite recurrence
     g_{m+1} = (x g_m / sigma - g_{m-1} / sigma^2) / (m + 1).
     """
-    from scipy.special import erf
-
     x = (mids - center) / sigma
     psi = np.exp(-0.5 * x * x)
     n_ext = POLY_ROWS + 1
@@ -103,6 +101,7 @@ def _taylor_tables(center: float, sigma: float, mids: np.ndarray) -> np.ndarray:
         g[m + 1] = (x * g[m] / sigma - g[m - 1] / sigma**2) / (m + 1)
     a = psi * g * ((-1.0) ** np.arange(n_ext))[:, None]  # a[m] = psi^(m)(mid) / m!
     z = (mids - center) / (sigma * math.sqrt(2.0))
+    erf = np.vectorize(math.erf, otypes=[float])  # math, not scipy.special: no scipy on the simulate path
     f1 = sigma * math.sqrt(math.pi / 2) * erf(z)
     f2 = sigma * math.sqrt(math.pi / 2) * (mids - center) * erf(z) + sigma**2 * np.exp(-z * z)
     out = np.zeros((3, mids.size, POLY_ROWS))
