@@ -152,6 +152,40 @@ def batch_metadata(batch: BatchResult) -> dict[str, Any]:
     return _json_safe(meta)
 
 
+def _bitmap(valid: np.ndarray) -> Any:
+    import pyarrow as pa
+
+    return pa.py_buffer(np.packbits(np.asarray(valid, dtype=bool), bitorder="little"))
+
+
+def arrow_array(values: np.ndarray, valid: np.ndarray | None = None) -> pa.Array:
+    """A 1-D numpy array (numbers or bools) as an Arrow array, sharing the numbers' memory.
+
+    Built from buffers rather than with ``pa.array``, which imports pandas (about 0.5 s of
+    start-up for ``pitchbot simulate --out``) whenever pandas is installed.
+    """
+    import pyarrow as pa
+
+    a = np.ascontiguousarray(values)
+    n = int(a.shape[0])
+    mask = None if valid is None or bool(np.all(valid)) else _bitmap(valid)
+    if a.dtype == np.bool_:
+        return pa.Array.from_buffers(pa.bool_(), n, [mask, _bitmap(a)])
+    return pa.Array.from_buffers(pa.from_numpy_dtype(a.dtype), n, [mask, pa.py_buffer(a)])
+
+
+def arrow_strings(texts: list[str]) -> pa.Array:
+    """A list of str as an Arrow string array (from buffers, see :func:`arrow_array`)."""
+    import pyarrow as pa
+
+    encoded = [t.encode("utf-8") for t in texts]
+    offsets = np.zeros(len(encoded) + 1, dtype=np.int32)
+    np.cumsum([len(b) for b in encoded], out=offsets[1:])
+    return pa.Array.from_buffers(
+        pa.string(), len(encoded), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(encoded))]
+    )
+
+
 def to_arrow(batch: BatchResult) -> pa.Table:
     """The batch as a :class:`pyarrow.Table` (see the module docs for the columns)."""
     import pyarrow as pa
@@ -162,15 +196,16 @@ def to_arrow(batch: BatchResult) -> pa.Table:
         if isinstance(col, tuple):
             kind = col[0]
             if kind == "categorical":
-                codes = pa.array(col[1], type=pa.int32(), mask=col[1] < 0)
-                arr = pa.DictionaryArray.from_arrays(codes, pa.array(col[2], type=pa.string()))
+                codes = np.asarray(col[1], dtype=np.int32)
+                indices = arrow_array(np.maximum(codes, 0), valid=codes >= 0)
+                arr = pa.DictionaryArray.from_arrays(indices, arrow_strings(col[2]))
             elif kind == "list":
-                arr = pa.ListArray.from_arrays(pa.array(col[1]), pa.array(col[2]))
+                arr = pa.ListArray.from_arrays(arrow_array(col[1]), arrow_array(col[2]))
             else:
                 values = col[1]
-                arr = pa.FixedSizeListArray.from_arrays(pa.array(values.reshape(-1)), values.shape[1])
+                arr = pa.FixedSizeListArray.from_arrays(arrow_array(values.reshape(-1)), values.shape[1])
         else:
-            arr = pa.array(col)
+            arr = arrow_array(col)
         arrays.append(arr)
         names.append(name)
     table = pa.Table.from_arrays(arrays, names=names)
@@ -209,7 +244,7 @@ def _csv_table(table: pa.Table) -> pa.Table:
         if pa.types.is_dictionary(col.type):
             col = col.cast(pa.string())
         elif pa.types.is_list(col.type) or pa.types.is_fixed_size_list(col.type):
-            col = pa.array([";".join(repr(x) for x in v) if v is not None else None for v in col.to_pylist()])
+            col = arrow_strings([";".join(map(repr, v or ())) for v in col.to_pylist()])
         out.append(col)
     return pa.Table.from_arrays(out, names=table.column_names)
 

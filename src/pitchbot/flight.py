@@ -73,7 +73,7 @@ from typing import Any
 
 import numpy as np
 
-from pitchbot.params import ParameterError, RobotParams, finite_number
+from pitchbot.params import GOAL_BOX_DEFAULTS, ParameterError, RobotParams, finite_number
 
 __all__ = [
     "DEFAULT_BOX",
@@ -90,7 +90,7 @@ __all__ = [
 ]
 
 # default box: inner width 0.15 m (about two disk diameters), walls 0.10 m tall, 0.01 m thick
-DEFAULT_BOX = {"width": 0.15, "wall_height": 0.10, "wall_thickness": 0.01}
+DEFAULT_BOX = GOAL_BOX_DEFAULTS  # m (defined in pitchbot.params, which the CLI reads without numpy)
 WALLS = ("left", "right", "floor")
 
 

@@ -37,6 +37,10 @@ __all__ = [
 
 PLANES = ("horizontal", "vertical")
 
+#: Default goal box of the vertical plane, m: inner width, wall height, wall thickness
+#: (:class:`pitchbot.flight.GoalBox`; here so that the CLI's parser needs no numpy).
+GOAL_BOX_DEFAULTS: dict[str, float] = {"width": 0.15, "wall_height": 0.10, "wall_thickness": 0.01}
+
 
 class ParameterError(ValueError):
     """Bad robot parameters or torque-family settings given by a user."""

@@ -79,7 +79,7 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
-    from pitchbot.flight import DEFAULT_BOX
+    from pitchbot.params import GOAL_BOX_DEFAULTS as DEFAULT_BOX
 
     g = parser.add_argument_group("goal box")
     if goal:

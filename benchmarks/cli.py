@@ -1,0 +1,114 @@
+"""End to end: ``pitchbot simulate --weights-file`` of 50,000 rows, and start-up, in one run.
+
+Writes ``--n`` random weight vectors from the paper's ranges to a CSV file, then times, as
+separate processes (``python -m pitchbot``), the best of ``--repeat`` runs of:
+
+- start-up: ``simulate --weights-file`` of a 1-row file with ``--json`` (imports, numba cache
+  loading, parser, one throw): what every call pays;
+- ``simulate --weights-file F --out F.parquet``, ``--out F.jsonl`` and ``--json > F.jsonl``;
+- ``--help`` (the parser only).
+
+Throughput "net of start-up" is N / (wall time - start-up time).  With ``--before SRC`` the
+same commands run on another checkout's ``src`` folder (e.g. ``/work/main/src``, the code
+before this change) in the same run, with its own numba cache folder (so nothing is written
+into that checkout); its first call compiles (about a minute, not timed).  The scipy
+reference (solve_ivp DOP853, one process) runs on a sample for the ratio.  Timings depend
+on the load, printed alongside.
+
+    python benchmarks/cli.py [--n 50000] [--repeat 2] [--before /work/main/src]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def run(cmd: list[str], env: dict[str, str], stdout=subprocess.DEVNULL) -> float:
+    t0 = time.perf_counter()
+    subprocess.run(cmd, env=env, stdout=stdout, stderr=subprocess.DEVNULL, check=True)
+    return time.perf_counter() - t0
+
+
+def best(repeat: int, cmd: list[str], env: dict[str, str], out: Path | None = None) -> float:
+    times = []
+    for _ in range(repeat):
+        if out is not None:
+            with open(out, "w") as fh:
+                times.append(run(cmd, env, fh))
+        else:
+            times.append(run(cmd, env))
+    return min(times)
+
+
+def load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
+def measure(label: str, src: Path, tmp: Path, n: int, repeat: int, cache: Path | None) -> list[tuple]:
+    env = dict(os.environ, PYTHONPATH=str(src))
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = str(cache)
+    py = [sys.executable, "-m", "pitchbot", "simulate"]
+    one, big = tmp / "one.csv", tmp / "w.csv"
+    run([*py, "--weights-file", str(one), "--json"], env)  # warm-up (compiles on a cold cache)
+    rows = []
+    t_start = best(repeat, [*py, "--weights-file", str(one), "--json"], env)
+    rows.append((label, "start-up (1 row, --json)", t_start, None, load()))
+    t_help = best(repeat, [sys.executable, "-m", "pitchbot", "--help"], env)
+    rows.append((label, "--help", t_help, None, load()))
+    t = best(repeat, [*py, "--weights-file", str(big), "--json"], env, tmp / "out.jsonl")
+    rows.append((label, f"--json > F.jsonl ({n} rows)", t, n / max(t - t_start, 1e-9), load()))
+    help_text = subprocess.run([*py, "--help"], env=env, capture_output=True, text=True).stdout
+    if "--out" in help_text:
+        for ext in ("parquet", "jsonl", "csv"):
+            t = best(repeat, [*py, "--weights-file", str(big), "--out", str(tmp / f"o.{ext}")], env)
+            rows.append((label, f"--out F.{ext} ({n} rows)", t, n / max(t - t_start, 1e-9), load()))
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=50_000, help="rows of the weights file (default 50000)")
+    ap.add_argument("--repeat", type=int, default=2, help="timed runs of each command; the best counts")
+    ap.add_argument("--before", type=Path, default=None, metavar="SRC",
+                    help="also time the pitchbot in this src folder (e.g. /work/main/src)")  # fmt: skip
+    ap.add_argument("--sample", type=int, default=20, help="throws run on the scipy reference (default 20)")
+    ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    W = np.column_stack([rng.uniform(0, 1, args.n), rng.uniform(-1, 1, (args.n, 3))])
+    with tempfile.TemporaryDirectory(prefix="pitchbot-bench-cli-") as d:
+        tmp = Path(d)
+        np.savetxt(tmp / "w.csv", W, delimiter=",", header="w1,w2,w3,w4", comments="", fmt="%.6f")
+        (tmp / "one.csv").write_text("0.451,0.364,0.628,0.170\n")
+        rows = measure("this", ROOT / "src", tmp, args.n, args.repeat, None)
+        if args.before is not None:
+            rows += measure("before", args.before.resolve(), tmp, args.n, args.repeat, tmp / "numba-before")
+    sys.path.insert(0, str(ROOT / "src"))
+    from pitchbot import RobotParams
+    from pitchbot.engine.reference import reference_batch
+
+    t0 = time.perf_counter()
+    reference_batch(W[: args.sample], RobotParams(), "horizontal", processes=1)
+    ref = args.sample / (time.perf_counter() - t0)
+    head = f"{'code':<8}{'command':<32}{'wall [s]':>10}{'net throws/s':>14}{'x scipy':>9}"
+    print(head + "  load (1, 5, 15 min)")
+    for label, what, t, rate, ld in rows:
+        r = "" if rate is None else f"{rate:,.0f}"
+        x = "" if rate is None else f"{rate / ref:,.0f}"
+        print(f"{label:<8}{what:<32}{t:>10.2f}{r:>14}{x:>9}  {ld}")
+    print(f"{'scipy':<8}{'reference, 1 process':<32}{args.sample / ref:>10.2f}{ref:>14,.0f}{1:>9}  {load()}")
+
+
+if __name__ == "__main__":
+    main()
