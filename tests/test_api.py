@@ -118,9 +118,8 @@ def test_to_arrow_and_parquet_round_trip(batch, tmp_path):
     path = batch.to_parquet(tmp_path / "b.parquet")
     back = pd.read_parquet(path)
     assert isinstance(back["status"].dtype, pd.CategoricalDtype)
-    pd.testing.assert_frame_equal(
-        back.drop(columns=["mode_times"]), batch.to_pandas().drop(columns=["mode_times"]), check_categorical=False
-    )
+    direct = batch.to_pandas().drop(columns=["mode_times"])
+    pd.testing.assert_frame_equal(back.drop(columns=["mode_times"]), direct, check_categorical=False)
     assert not list(tmp_path.glob(".*tmp"))  # no temporary file left
 
 
