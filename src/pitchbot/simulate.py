@@ -163,7 +163,7 @@ class ThrowResult:
         Mode sequence with entry times, s; always starts with (STOPPER, 0).
     release : Release or None
     peak_friction_ratio : float
-        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`).
+        Largest ``|f_t| / f_n`` the throw needs (see :class:`EngineOptions`).
     slip : bool
         peak_friction_ratio > mu.
     recontact : bool
