@@ -238,6 +238,23 @@ def test_plan_draws_and_converts(coarse_atlas, tmp_path):
         pitchbot.plan(-1.0, 195.0, None, atlas=coarse_atlas)
 
 
+def test_studies_draw_and_convert(coarse_atlas):
+    from matplotlib.figure import Figure
+
+    from pitchbot.studies import study_two_variable
+
+    study = pitchbot.study_independent(atlas=coarse_atlas, ranges=False, dv=0.02, dd=1.0, domega=20.0)
+    assert [t.name for t in study.throws] == ["base", "1", "2", "3", "4", "5", "6"]
+    d = study.to_dict()
+    assert d["study"] == "independent" and len(d["throws"]) == 7
+    fig = study.plot()
+    assert isinstance(fig, Figure) and len(fig.axes) == 4
+    seeds = pitchbot.seeds(atlas=coarse_atlas)
+    two = study_two_variable(seeds)  # throws A-E
+    assert two.to_dict()["study"] == "two-variable"
+    assert isinstance(two.plot(), Figure)
+
+
 def test_measure_a_rendered_throw_draws_and_converts(tmp_path):
     from matplotlib.figure import Figure
 

@@ -334,6 +334,7 @@ class IndependentStudy:
         return shown(independent_figure(self), path)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``pitchbot study independent --json``: every throw's plan and the ranges."""
         return {
             "study": "independent",
             "method": self.method,
@@ -462,6 +463,7 @@ class TwoVariableStudy:
         return shown(two_variable_figure(self, seeds), path)
 
     def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``pitchbot study two-variable --json``: every throw's plan."""
         return {
             "study": "two-variable",
             "method": self.method,

@@ -35,7 +35,19 @@ class VerticalStudy:
     files: dict[str, list[Path]]
     region: list[dict[str, Any]]
 
+    def plot(self) -> dict[str, Any]:
+        """The figures of the throws (Figs. 22-23), by name: ``{"V1": Figure, "V2": Figure}``.
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            One bare figure a throw: the throw and its flight into the box (x-y plane, m) and
+            the torque command (N m) against time (s).
+        """
+        return {name: p.plot(title=f"Throw {name}") for name, p in self.plans.items()}
+
     def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``pitchbot study vertical --json``: the plans, the files, the reachable region."""
         return {
             "throws": {name: p.to_dict() for name, p in self.plans.items()},
             "files": {k: [str(p) for p in v] for k, v in self.files.items()},
