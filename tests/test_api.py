@@ -40,26 +40,28 @@ def test_public_names_resolve_with_docstrings():
         assert len(doc) > 20, f"pitchbot.{name} has no docstring"
     for name in ("simulate", "simulate_batch", "search", "plan", "plan_goal", "study_independent", "measure"):
         fn = getattr(pitchbot, name)
-        assert inspect.isfunction(fn), name
-        hints = inspect.signature(fn)
-        assert hints.return_annotation is not inspect.Signature.empty, name
-        assert "Parameters" in fn.__doc__ and "Returns" in fn.__doc__, name
+        assert callable(fn), name
+        impl = getattr(pitchbot.api, name) if name in ("search", "plan", "measure") else fn
+        assert inspect.signature(fn) == inspect.signature(impl)
+        assert inspect.signature(fn).return_annotation is not inspect.Signature.empty, name
+        assert "Parameters" in impl.__doc__ and "Returns" in impl.__doc__, name
     assert "pitchbot.simulate_batch" not in dir(pitchbot) and "search" in dir(pitchbot)
     with pytest.raises(AttributeError, match="no_such_name"):
         pitchbot.no_such_name  # noqa: B018
 
 
-def test_functions_named_like_subpackages_stay_functions():
-    import pitchbot.measure.fit  # noqa: F401  (first import of subpackages binds them on the parent)
+def test_callable_subpackages_keep_working_as_packages():
+    import pitchbot.measure.fit as fit  # the `import a.b.c as d` form goes through attributes
     import pitchbot.plan.export  # noqa: F401
-    import pitchbot.search.atlas  # noqa: F401
-    import pitchbot.simulate  # noqa: F401
+    import pitchbot.search.run as run
+    import pitchbot.simulate  # noqa: F401  (first import of a submodule binds it on the parent)
     from pitchbot.search import Atlas
 
-    for name in ("simulate", "search", "plan", "measure"):
-        assert inspect.isfunction(getattr(pitchbot, name)), name
-    assert pitchbot.Atlas is Atlas
-    assert sys.modules["pitchbot.search"].Atlas is Atlas
+    assert run.run_search is pitchbot.search.run_search and fit.FlightFit is pitchbot.measure.FlightFit
+    assert pitchbot.Atlas is Atlas is pitchbot.search.Atlas
+    assert inspect.isfunction(pitchbot.simulate)  # the function, not the module of that name
+    assert "grid" in inspect.signature(pitchbot.search).parameters
+    assert "pitchbot.api.search" in pitchbot.search.__doc__
 
 
 def _imports_after(code: str) -> set[str]:

@@ -25,7 +25,10 @@ def test_docs_build_without_warnings(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     api = (out / "api.html").read_text(encoding="utf-8")
-    missing = [n for n in pitchbot.__all__ if n != "__version__" and f'id="pitchbot.{n}"' not in api]
+    missing = [
+        n for n in pitchbot.__all__
+        if n != "__version__" and f'id="pitchbot.{n}"' not in api and f'id="pitchbot.api.{n}"' not in api
+    ]  # fmt: skip
     assert not missing, f"public names without an API entry: {missing}"
     guide = (out / "guide.html").read_text(encoding="utf-8")
     assert "fig07-search-horizontal.png" in guide

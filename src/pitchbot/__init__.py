@@ -17,11 +17,11 @@ The public API is this namespace::
 
 Names are loaded on first use (PEP 562), so ``import pitchbot`` does not
 import numba, scipy or pyarrow until a name that needs them is touched.
-``pitchbot.simulate``, ``pitchbot.search``, ``pitchbot.plan`` and
-``pitchbot.measure`` are functions; the modules and subpackages of the same
-names are imported with ``from pitchbot.search import Atlas`` or
-``import pitchbot.search.atlas`` (attribute access ``pitchbot.search.atlas``
-gives the function's missing attribute, not the module).
+``pitchbot.simulate`` is the function (the module of that name is imported
+with ``from pitchbot.simulate import ThrowResult``).  ``pitchbot.search``,
+``pitchbot.plan`` and ``pitchbot.measure`` are the subpackages of those names,
+made callable: ``pitchbot.search("paper")`` calls :func:`pitchbot.api.search`,
+and ``pitchbot.search.Atlas`` or ``import pitchbot.search.run`` work as usual.
 """
 
 from __future__ import annotations
@@ -46,12 +46,12 @@ _LAZY: dict[str, str] = {
     "Trajectory": "pitchbot.simulate",
     "Mode": "pitchbot.hybrid",
     "Status": "pitchbot.hybrid",
-    "search": "pitchbot.api",
+    "search": "pitchbot.search",  # the callable subpackage (pitchbot.api.callable_package)
+    "plan": "pitchbot.plan",
+    "measure": "pitchbot.measure",
     "seeds": "pitchbot.api",
-    "plan": "pitchbot.api",
     "plan_goal": "pitchbot.api",
     "study_independent": "pitchbot.api",
-    "measure": "pitchbot.api",
     "Atlas": "pitchbot.search.atlas",
     "load_atlas": "pitchbot.search.atlas",
     "Target": "pitchbot.plan.criterion",
@@ -64,9 +64,11 @@ _LAZY: dict[str, str] = {
     "render_throw": "pitchbot.measure.render",
 }
 
-# names that are also the names of submodules: the import system must not
-# rebind them to the module when the submodule is first imported
-_SHADOWED = frozenset({"simulate", "search", "plan", "measure"})
+# the callable subpackages: the name is the package itself
+_PACKAGES = frozenset({"search", "plan", "measure"})
+# a function named like its module: the import system must not rebind the name to the
+# module when ``pitchbot.simulate`` is first imported
+_SHADOWED = frozenset({"simulate"})
 
 __all__ = [
     "Atlas",
@@ -101,7 +103,7 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from __getattr__
-    from pitchbot.api import measure, plan, plan_goal, search, seeds, study_independent
+    from pitchbot.api import measure, plan, plan_goal, search, seeds, study_independent  # callables
     from pitchbot.flight import GoalBox
     from pitchbot.goal.planner import GoalPlan
     from pitchbot.hybrid import Mode, Status
@@ -126,7 +128,8 @@ def __getattr__(name: str) -> Any:
     module = _LAZY.get(name)
     if module is None:
         raise AttributeError(f"module 'pitchbot' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
+    imported = importlib.import_module(module)
+    value = imported if name in _PACKAGES else getattr(imported, name)
     globals()[name] = value  # the module dict, not setattr: cached for the next lookup
     return value
 

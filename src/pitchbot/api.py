@@ -6,15 +6,21 @@ of the parameters in force, the paper's base point.  Heavy modules (scipy,
 pyarrow, OpenCV) are imported inside the functions, so ``import pitchbot``
 stays cheap.
 
-The names ``pitchbot.search``, ``pitchbot.plan`` and ``pitchbot.measure`` are
-these functions; the subpackages of the same names stay importable as
-``from pitchbot.search import Atlas`` or ``import pitchbot.search.atlas``.
+``pitchbot.search``, ``pitchbot.plan`` and ``pitchbot.measure`` are the
+subpackages of those names, made callable (:func:`callable_package`):
+``pitchbot.search("paper")`` calls :func:`search` here, while
+``pitchbot.search.Atlas``, ``from pitchbot.search import run_search`` and
+``import pitchbot.search.run as run`` keep working.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib
+import inspect
 import json
+import sys
+import types
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -31,10 +37,36 @@ if TYPE_CHECKING:
     from pitchbot.simulate import EngineOptions
     from pitchbot.studies import IndependentStudy
 
-__all__ = ["measure", "plan", "plan_goal", "search", "seeds", "study_independent"]
+__all__ = ["callable_package", "measure", "plan", "plan_goal", "search", "seeds", "study_independent"]
 
 #: The paper's base point: v 1.23 m/s, direction 195.0 deg, omega 868.4 deg/s (clockwise).
 BASE_POINT: tuple[float, float, float] = (1.23, 195.0, 868.4)
+
+
+class CallablePackage(types.ModuleType):
+    """A subpackage that can be called: ``pitchbot.search(...)`` is ``pitchbot.api.search(...)``."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return getattr(importlib.import_module(__name__), self.__name__.rsplit(".", 1)[1])(*args, **kwargs)
+
+
+def callable_package(module_name: str) -> None:
+    """Make the package ``module_name`` (``pitchbot.search``, ...) call the function of this
+    module with its last name, with that function's signature for ``help`` and Jupyter.
+
+    Parameters
+    ----------
+    module_name : str
+        A key of ``sys.modules``.
+    """
+    module = sys.modules[module_name]
+    function = globals()[module_name.rsplit(".", 1)[1]]
+    module.__class__ = CallablePackage
+    module.__signature__ = inspect.signature(function)  # type: ignore[attr-defined]
+    module.__doc__ = (
+        f"{(module.__doc__ or '').rstrip()}\n\nCalling ``{module_name}(...)`` calls "
+        f":func:`pitchbot.api.{function.__name__}` (the signature above; see its docstring).\n"
+    )
 
 
 def _robot(params: RobotParams | None, plane: str) -> RobotParams:

@@ -33,3 +33,7 @@ __all__ = [
     "render_throw",
     "simulate_for_render",
 ]
+
+from pitchbot.api import callable_package  # noqa: E402
+
+callable_package(__name__)  # pitchbot.measure(...) calls pitchbot.api.measure(...)

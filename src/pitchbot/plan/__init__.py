@@ -54,3 +54,7 @@ __all__ = [
     "seeds_from_batch",
     "verify_plan",
 ]
+
+from pitchbot.api import callable_package  # noqa: E402
+
+callable_package(__name__)  # pitchbot.plan(...) calls pitchbot.api.plan(...)

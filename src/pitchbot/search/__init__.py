@@ -41,3 +41,7 @@ __all__ = [
     "parts_dir_for",
     "run_search",
 ]
+
+from pitchbot.api import callable_package  # noqa: E402
+
+callable_package(__name__)  # pitchbot.search(...) calls pitchbot.api.search(...)
