@@ -15,7 +15,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -26,6 +27,10 @@ from pitchbot.models import finger_link, fingertip, stopper
 from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER, pack_params
 from pitchbot.params import RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import pyarrow as pa
 
 __all__ = [
     "EngineOptions",
@@ -502,7 +507,7 @@ class BatchResult:
         """(N,) bool: the disk left the link."""
         return self.status <= int(Status.RELEASED_FINGERTIP)
 
-    def to_arrow(self):
+    def to_arrow(self) -> pa.Table:
         """The batch as a :class:`pyarrow.Table`, one row a throw.
 
         Columns ``w1`` .. ``wn``, then every array field in order (``status`` and
@@ -515,7 +520,7 @@ class BatchResult:
 
         return to_arrow(self)
 
-    def to_pandas(self):
+    def to_pandas(self) -> pd.DataFrame:
         """The batch as a :class:`pandas.DataFrame`, one row a throw (needs pandas).
 
         Columns as :meth:`to_arrow`, units as the attributes: ``v`` m/s, ``direction_deg``
@@ -527,7 +532,7 @@ class BatchResult:
 
         return to_pandas(self)
 
-    def to_parquet(self, path):
+    def to_parquet(self, path: str | Path) -> Path:
         """Write :meth:`to_arrow` to a Parquet file (complete or not at all); returns the Path.
 
         Parameters

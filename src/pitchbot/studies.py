@@ -302,7 +302,22 @@ def independent_ranges(
 
 @dataclass
 class IndependentStudy:
-    """Result of :func:`study_independent`."""
+    """Result of :func:`study_independent`: the base point and throws 1-6 (Table 3, Fig. 9).
+
+    Attributes
+    ----------
+    base : (v m/s, d_b deg, omega deg/s)
+        The base point (clockwise spin).
+    changes : dict
+        Full widths of the changes of ``v`` (m/s), ``direction_deg`` (deg) and ``omega_deg_s``
+        (deg/s) planned around the base point.
+    throws : list of StudyThrow
+        The base point and throws 1-6, each with its :class:`~pitchbot.plan.PlanResult`.
+    method : str
+        ``"exact"`` or ``"anneal"``.
+    ranges : dict of RangeResult or None
+        The widest independent change of each variable, when measured.
+    """
 
     base: tuple[float, float, float]
     changes: dict[str, float]
@@ -431,7 +446,17 @@ def study_independent(
 
 @dataclass
 class TwoVariableStudy:
-    """Result of :func:`study_two_variable` (throws A-E, spin free)."""
+    """Result of :func:`study_two_variable` (throws A-E, spin free).
+
+    Attributes
+    ----------
+    throws : list of StudyThrow
+        Throws A-E, each with its :class:`~pitchbot.plan.PlanResult`.
+    method : str
+        ``"exact"`` or ``"anneal"``.
+    chosen : dict
+        Name -> (v m/s, d_b deg) of each target.
+    """
 
     throws: list[StudyThrow]
     method: str

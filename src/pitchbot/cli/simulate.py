@@ -161,10 +161,11 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument(
         "--out",
         metavar="FILE",
-        help="with --weights-file: write the batch to FILE instead of the table, column by column: "
-        ".parquet (Arrow columns w1..wn, status and modes as categories, t_release [s], v [m/s], "
-        "direction_deg [deg], omega_deg_s [deg/s, clockwise], x, y [m], vx, vy [m/s], flags; plane "
-        "and parameters in the metadata), .csv (the same columns as text) or .jsonl (the --json lines)",
+        help="with --weights-file: write the batch to FILE instead of printing the table (--json still "
+        "prints), column by column: .parquet (Arrow columns w1..wn, status and modes as categories, "
+        "t_release [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], x, y [m], vx, vy "
+        "[m/s], flags; plane and parameters in the metadata), .csv (the same columns as text) or .jsonl "
+        "(the --json lines); written complete or not at all (default: no file, print the table)",
     )
     out.add_argument(
         "--plot",
