@@ -169,6 +169,17 @@ def test_throw_plot_kinds():
         r.plot(ax=own, kind="all")
 
 
+def test_throw_repr_and_trajectory_table():
+    pd = pytest.importorskip("pandas")
+    r = pitchbot.simulate(BASE, trajectory=True)
+    assert repr(r).startswith("<ThrowResult released-fingertip: v = 1.2395 m/s, direction = 195.28 deg")
+    assert "no release" in repr(pitchbot.simulate([0, 0, 0, 0]))
+    df = r.trajectory.to_pandas()
+    assert len(df) == len(r.trajectory) and isinstance(df["mode"].dtype, pd.CategoricalDtype)
+    assert set(df["mode"]) == {"stopper", "finger-link", "fingertip", "flight"}
+    np.testing.assert_array_equal(df["torque"].to_numpy(), r.trajectory.torque)
+
+
 def test_cli_plot_and_api_plot_draw_the_same(tmp_path):
     """`simulate --plot` and ThrowResult.plot() come from one function: same axes, same lines."""
     from pitchbot.plots import plot_throw, throw_figure

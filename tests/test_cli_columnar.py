@@ -48,6 +48,17 @@ def test_json_lines_are_the_row_by_row_bytes(weights_file, capsys):
     assert out == slow and err == ""
 
 
+def test_json_lines_of_grid_weights_and_signed_zeros():
+    """Few distinct values (a grid) are formatted once each; -0.0 stays "-0.0"."""
+    rng = np.random.default_rng(5)
+    W = np.round(np.column_stack([rng.uniform(0, 1, 300), rng.uniform(-1, 1, (300, 3))]), 1)
+    assert np.any(np.signbit(W) & (W == 0.0))
+    for weights in (W, np.abs(W)):
+        batch = pitchbot.simulate_batch(weights)
+        fast = "".join(json_lines(batch))
+        assert fast == "".join(_line_slow(batch, i) for i in range(len(weights)))
+
+
 def test_json_lines_write_non_finite_numbers_as_strings():
     batch = pitchbot.simulate_batch([[0.451, 0.364, 0.628, 0.170], [0, 0, 0, 0]])
     batch.peak_friction_ratio[0] = np.inf

@@ -294,7 +294,15 @@ def write_batch(batch: BatchResult, path: str | Path) -> Path:
 # ----------------------------------------------------------------------------- JSON lines
 def _json_floats(a: np.ndarray) -> list[str]:
     """JSON text of each float as ``json.dumps`` writes it, non-finite as "inf"/"-inf"/"nan"."""
-    out = list(map(float.__repr__, np.asarray(a, dtype=np.float64).tolist()))
+    a = np.asarray(a, dtype=np.float64)
+    # columns with few distinct values (grid weights, mode entry times 0.0): format each value
+    # once; not with a -0.0, which np.unique takes for 0.0 but JSON writes as "-0.0"
+    if a.size > 64 and not np.any(np.signbit(a) & (a == 0.0)):
+        uniq, inverse = np.unique(a, return_inverse=True)
+        if uniq.size * 4 <= a.size:
+            texts = _json_floats(uniq)
+            return [texts[i] for i in inverse.reshape(-1).tolist()]
+    out = list(map(float.__repr__, a.tolist()))
     bad = np.flatnonzero(~np.isfinite(a))
     for i in bad.tolist():
         x = float(a[i])

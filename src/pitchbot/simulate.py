@@ -12,6 +12,7 @@ velocity ``omega_deg_s`` positive *clockwise* seen from above.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -154,6 +155,24 @@ class Trajectory:
     normal_force: np.ndarray
     friction_force: np.ndarray
 
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The recorded points as a :class:`pandas.DataFrame`, one row a point, a column a field
+        (units as the attributes), ``mode`` as categorical labels (needs pandas)."""
+        import pandas as pd
+
+        data: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name == "mode":
+                members = list(Mode)
+                codes = np.searchsorted([int(m) for m in members], np.asarray(value))
+                value = pd.Categorical.from_codes(codes, [m.label for m in members])
+            data[f.name] = value
+        return pd.DataFrame(data)
+
 
 @dataclass
 class ThrowResult:
@@ -193,8 +212,21 @@ class ThrowResult:
     params: RobotParams
     trajectory: Trajectory | None = field(default=None, repr=False)
 
+    def __repr__(self) -> str:
+        rel = self.release
+        if rel is None:
+            what = f"no release, ended at t = {self.end_time:.4f} s"
+        else:
+            what = (
+                f"v = {rel.v:.4f} m/s, direction = {rel.direction_deg:.2f} deg, omega = "
+                f"{rel.omega_deg_s:.1f} deg/s (cw), t = {rel.t:.4f} s"
+            )
+        modes = " > ".join(m.label for m, _ in self.modes)
+        return f"<ThrowResult {self.status.label}: {what}; modes {modes}; {self.plane} plane>"
+
     @property
     def message(self) -> str:
+        """A sentence saying how the throw ended."""
         return self.status.message
 
     @property
