@@ -76,12 +76,11 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
     """
     import numpy as np
 
-    from pitchbot.columns import SEQUENCE_SEPARATOR, mode_sequences
+    from pitchbot.columns import mode_sequences
     from pitchbot.hybrid import Status
 
     n = len(batch)
-    codes, labels = mode_sequences(batch)
-    seq = [lbl.replace(SEQUENCE_SEPARATOR, " > ") for lbl in labels]
+    codes, seq = mode_sequences(batch)  # labels joined by " > "
     status_label = {int(s): s.label for s in Status}
     released = np.asarray(batch.released)
 
