@@ -122,7 +122,7 @@ def test_to_arrow_and_parquet_round_trip(batch, tmp_path):
     assert isinstance(back["status"].dtype, pd.CategoricalDtype)
     direct = batch.to_pandas().drop(columns=["mode_times"])
     pd.testing.assert_frame_equal(back.drop(columns=["mode_times"]), direct, check_categorical=False)
-    assert not list(tmp_path.glob(".*tmp"))  # no temporary file left
+    assert [p.name for p in tmp_path.iterdir()] == ["b.parquet"]  # no temporary file left
 
 
 def test_new_fields_flow_through_the_conversions(batch):

@@ -15,8 +15,11 @@ The public API is this namespace::
     atlas = pitchbot.search("paper")                       # the paper's grid, cached
     p = pitchbot.plan(1.23, 195.0, 868.4)                  # PlanResult; p.plot()
 
-Names are loaded on first use (PEP 562), so ``import pitchbot`` does not
-import numba, scipy or pyarrow until a name that needs them is touched.
+The names are loaded on first use (``pitchbot.simulate`` imports numpy, numba
+and the engine), so that ``import pitchbot`` and ``import pitchbot.cli`` are
+quick and a Ctrl-C during the command's start-up reaches
+:func:`pitchbot.cli.main`, which exits with one line and code 130.
+
 ``pitchbot.simulate`` is the function (the module of that name is imported
 with ``from pitchbot.simulate import ThrowResult``).  ``pitchbot.search``,
 ``pitchbot.plan`` and ``pitchbot.measure`` are the subpackages of those names,
@@ -24,28 +27,27 @@ made callable: ``pitchbot.search("paper")`` calls :func:`pitchbot.api.search`,
 and ``pitchbot.search.Atlas`` or ``import pitchbot.search.run`` work as usual.
 """
 
-from __future__ import annotations
-
 import importlib
 import sys
 import types
 from typing import TYPE_CHECKING, Any
 
-from pitchbot.params import ParameterError, RobotParams, load_params
-
 __version__ = "0.1.0"
 
 # public name -> module that defines it
-_LAZY: dict[str, str] = {
-    "simulate": "pitchbot.simulate",
-    "simulate_batch": "pitchbot.simulate",
+_EXPORTS: dict[str, str] = {
+    "Mode": "pitchbot.hybrid",
+    "Status": "pitchbot.hybrid",
+    "ParameterError": "pitchbot.params",
+    "RobotParams": "pitchbot.params",
+    "load_params": "pitchbot.params",
     "BatchResult": "pitchbot.simulate",
     "EngineOptions": "pitchbot.simulate",
     "Release": "pitchbot.simulate",
     "ThrowResult": "pitchbot.simulate",
     "Trajectory": "pitchbot.simulate",
-    "Mode": "pitchbot.hybrid",
-    "Status": "pitchbot.hybrid",
+    "simulate": "pitchbot.simulate",
+    "simulate_batch": "pitchbot.simulate",
     "search": "pitchbot.search",  # the callable subpackage (pitchbot.api.callable_package)
     "plan": "pitchbot.plan",
     "measure": "pitchbot.measure",
@@ -66,9 +68,6 @@ _LAZY: dict[str, str] = {
 
 # the callable subpackages: the name is the package itself
 _PACKAGES = frozenset({"search", "plan", "measure"})
-# a function named like its module: the import system must not rebind the name to the
-# module when ``pitchbot.simulate`` is first imported
-_SHADOWED = frozenset({"simulate"})
 
 __all__ = [
     "Atlas",
@@ -102,13 +101,14 @@ __all__ = [
     "study_independent",
 ]
 
-if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from __getattr__
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from _Package.__getattr__
     from pitchbot.api import measure, plan, plan_goal, search, seeds, study_independent  # callables
     from pitchbot.flight import GoalBox
     from pitchbot.goal.planner import GoalPlan
     from pitchbot.hybrid import Mode, Status
     from pitchbot.measure.pipeline import Measurement
     from pitchbot.measure.render import render_throw
+    from pitchbot.params import ParameterError, RobotParams, load_params
     from pitchbot.plan.criterion import PlanResult, Target
     from pitchbot.plan.export import export_command
     from pitchbot.search.atlas import Atlas, load_atlas
@@ -124,27 +124,27 @@ if TYPE_CHECKING:  # for type checkers and IDEs; at run time these come from __g
     from pitchbot.studies import IndependentStudy
 
 
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'pitchbot' has no attribute {name!r}")
-    imported = importlib.import_module(module)
-    value = imported if name in _PACKAGES else getattr(imported, name)
-    globals()[name] = value  # the module dict, not setattr: cached for the next lookup
-    return value
+class _Package(types.ModuleType):
+    """The ``pitchbot`` package: exports are imported when first read."""
 
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
-
-
-class _Namespace(types.ModuleType):
-    """The ``pitchbot`` module: keeps the public functions named like submodules."""
+    def __getattr__(self, name: str) -> Any:
+        module = _EXPORTS.get(name)
+        if module is None:
+            raise AttributeError(f"module 'pitchbot' has no attribute {name!r}")
+        imported = importlib.import_module(module)
+        value = imported if name in _PACKAGES else getattr(imported, name)
+        types.ModuleType.__setattr__(self, name, value)
+        return value
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name in _SHADOWED and isinstance(value, types.ModuleType):
-            return  # `import pitchbot.search` binds the subpackage here; the function stays
+        # Importing the submodule pitchbot.simulate sets the package's attribute "simulate" to
+        # the module; the package's `simulate` stays the function, as with eager re-exports.
+        if name in _EXPORTS and name not in _PACKAGES and isinstance(value, types.ModuleType):
+            return
         super().__setattr__(name, value)
 
+    def __dir__(self) -> list[str]:
+        return sorted(set(super().__dir__()) | set(_EXPORTS))
 
-sys.modules[__name__].__class__ = _Namespace
+
+sys.modules[__name__].__class__ = _Package

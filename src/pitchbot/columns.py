@@ -252,24 +252,20 @@ def _csv_table(table: pa.Table) -> pa.Table:
 def write_batch(batch: BatchResult, path: str | Path) -> Path:
     """Write the batch to ``path``: ``.parquet`` (the Arrow table with its metadata), ``.csv``
     (one header row, categories as labels, the mode times ``;``-joined, s) or ``.jsonl`` (the
-    lines of :func:`json_lines`).  The file appears complete or not at all (written beside it
-    under a temporary name, then renamed).
+    lines of :func:`json_lines`).  The file appears complete or not at all
+    (:func:`pitchbot.outputs.output_file`: a temporary name beside it, then a rename).
 
     Returns
     -------
     Path
     """
-    import os
-    import tempfile
+    from pitchbot.outputs import output_file
 
     path = Path(path)
     ext = path.suffix.lower().lstrip(".")
     if ext not in OUT_FORMATS:
         raise ValueError(f"unknown format {ext!r}; allowed: {', '.join(OUT_FORMATS)}")
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+    with output_file(path) as tmp:
         if ext == "jsonl":
             with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
                 for chunk in json_lines(batch):
@@ -284,10 +280,6 @@ def write_batch(batch: BatchResult, path: str | Path) -> Path:
                 import pyarrow.csv as pcsv
 
                 pcsv.write_csv(_csv_table(table), tmp, pcsv.WriteOptions(quoting_style="needed"))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

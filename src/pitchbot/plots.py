@@ -14,6 +14,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 if TYPE_CHECKING:
     from pitchbot.params import RobotParams
     from pitchbot.simulate import ThrowResult, Trajectory
@@ -420,7 +422,7 @@ def plot_throw(
             f"plot file {str(path)!r}: unknown format {ext!r}; allowed: {', '.join(PLOT_FORMATS)}"
         )
     fig = throw_figure(result, snapshot_dt=snapshot_dt, flight_time=flight_time)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
@@ -465,5 +467,5 @@ def shown(fig: Any, path: str | Path | None = None, dpi: int = 150) -> Any:
         pass
 
     if path is not None:
-        fig.savefig(Path(path), dpi=dpi)
+        save_figure(fig, path, dpi=dpi)
     return fig

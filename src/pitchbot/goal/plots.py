@@ -20,6 +20,7 @@ import numpy as np
 
 from pitchbot.flight import ballistic, swing_radius
 from pitchbot.hybrid import Mode
+from pitchbot.outputs import save_figure
 
 __all__ = ["goal_plan_figure", "plot_goal_plan"]
 
@@ -181,5 +182,5 @@ def goal_plan_figure(plan: Any, title: str | None = None, dt: float = 0.03) -> A
 def plot_goal_plan(plan: Any, out: str | Path, title: str | None = None, dt: float = 0.03) -> Path:
     """Draw :func:`goal_plan_figure` into ``out`` (format by extension); returns the Path."""
     out = Path(out)
-    goal_plan_figure(plan, title, dt).savefig(out, dpi=110)
+    save_figure(goal_plan_figure(plan, title, dt), out, dpi=110)
     return out

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 __all__ = ["PLOT_FORMATS", "measurement_figure", "plot_measurement"]
 
 PLOT_FORMATS = ("png", "pdf", "svg", "jpg", "jpeg")
@@ -94,4 +96,4 @@ def plot_measurement(m: Any, path: str | Path) -> None:
     path : str or Path
         Output file.
     """
-    measurement_figure(m).savefig(str(path), dpi=110, bbox_inches="tight")
+    save_figure(measurement_figure(m), path, dpi=110, bbox_inches="tight")

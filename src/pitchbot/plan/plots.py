@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 if TYPE_CHECKING:
     from pitchbot.plan.criterion import PlanResult, Seeds
 
@@ -169,7 +171,7 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
     Path
     """
     path = Path(path)
-    plan_figure(result, title).savefig(path, dpi=dpi)
+    save_figure(plan_figure(result, title), path, dpi=dpi)
     return path
 
 
@@ -216,7 +218,7 @@ def independent_figure(study: Any) -> Any:
 def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
     """Draw :func:`independent_figure` (Fig. 9) into ``path``; returns the Path."""
     path = Path(path)
-    independent_figure(study).savefig(path, dpi=dpi)
+    save_figure(independent_figure(study), path, dpi=dpi)
     return path
 
 
@@ -278,7 +280,7 @@ def two_variable_figure(study: Any, seeds: Seeds | None = None) -> Any:
 def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
     """Draw :func:`two_variable_figure` (Figs. 8, 15, 16) into ``path``; returns the Path."""
     path = Path(path)
-    two_variable_figure(study, seeds).savefig(path, dpi=dpi)
+    save_figure(two_variable_figure(study, seeds), path, dpi=dpi)
     return path
 
 
