@@ -6,7 +6,12 @@ separate processes (``python -m pitchbot``), the best of ``--repeat`` runs of:
 - start-up: ``simulate --weights-file`` of a 1-row file with ``--json`` (imports, numba cache
   loading, parser, one throw): what every call pays;
 - ``simulate --weights-file F --out F.parquet``, ``--out F.jsonl`` and ``--json > F.jsonl``;
-- ``--help`` (the parser only).
+- ``--help`` (the parser only);
+
+and, in this process, the steps around the engine for the same N rows, old way against new:
+the CSV reader (row by row with the csv module, as before, against the numpy fast path), the
+``--json`` lines (``row(i).to_dict()`` and ``json.dumps`` per row, as before, against the
+column-wise lines), the Parquet file and the plain table.
 
 Throughput "net of start-up" is N / (wall time - start-up time).  With ``--before SRC`` the
 same commands run on another checkout's ``src`` folder (e.g. ``/work/main/src``, the code
@@ -76,6 +81,39 @@ def measure(label: str, src: Path, tmp: Path, n: int, repeat: int, cache: Path |
     return rows
 
 
+def in_process(tmp: Path, n: int) -> list[tuple[str, float, float]]:
+    """(step, old s, new s) of the work around the engine, on the rows of ``tmp / "w.csv"``."""
+    sys.path.insert(0, str(ROOT / "src"))
+    from pitchbot import simulate_batch
+    from pitchbot.cli.common import _read_weights_checked, read_weights_csv, to_json
+    from pitchbot.cli.simulate import format_batch_table
+    from pitchbot.columns import json_lines, write_batch
+
+    path = tmp / "w.csv"
+    text = path.read_text()
+
+    def timed(fn) -> float:
+        t0 = time.perf_counter()
+        fn()
+        return time.perf_counter() - t0
+
+    rows = [("read the CSV", timed(lambda: _read_weights_checked(text, str(path), 4)),
+             timed(lambda: read_weights_csv(str(path), 4)))]  # fmt: skip
+    batch = simulate_batch(read_weights_csv(str(path), 4))
+    t_engine = timed(lambda: simulate_batch(read_weights_csv(str(path), 4)))
+
+    def old_json() -> None:
+        for i in range(len(batch)):
+            to_json(batch.row(i).to_dict(include_params=False), compact=True)
+
+    rows.append(("--json lines", timed(old_json), timed(lambda: "".join(json_lines(batch)))))
+    t_parquet = timed(lambda: write_batch(batch, tmp / "x.parquet"))
+    rows.append(("--out .parquet (write)", float("nan"), t_parquet))
+    rows.append(("plain table", float("nan"), timed(lambda: "".join(format_batch_table(batch)))))
+    rows.append(("(the engine, for scale)", float("nan"), t_engine))
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=50_000, help="rows of the weights file (default 50000)")
@@ -84,6 +122,7 @@ def main() -> None:
                     help="also time the pitchbot in this src folder (e.g. /work/main/src)")  # fmt: skip
     ap.add_argument("--sample", type=int, default=20, help="throws run on the scipy reference (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    ap.add_argument("--steps-only", action="store_true", help="only the in-process steps (no subprocesses)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
     W = np.column_stack([rng.uniform(0, 1, args.n), rng.uniform(-1, 1, (args.n, 3))])
@@ -91,9 +130,11 @@ def main() -> None:
         tmp = Path(d)
         np.savetxt(tmp / "w.csv", W, delimiter=",", header="w1,w2,w3,w4", comments="", fmt="%.6f")
         (tmp / "one.csv").write_text("0.451,0.364,0.628,0.170\n")
-        rows = measure("this", ROOT / "src", tmp, args.n, args.repeat, None)
-        if args.before is not None:
+        rows = [] if args.steps_only else measure("this", ROOT / "src", tmp, args.n, args.repeat, None)
+        if args.before is not None and not args.steps_only:
             rows += measure("before", args.before.resolve(), tmp, args.n, args.repeat, tmp / "numba-before")
+        steps = in_process(tmp, args.n)
+        steps_load = load()
     sys.path.insert(0, str(ROOT / "src"))
     from pitchbot import RobotParams
     from pitchbot.engine.reference import reference_batch
@@ -108,6 +149,12 @@ def main() -> None:
         x = "" if rate is None else f"{rate / ref:,.0f}"
         print(f"{label:<8}{what:<32}{t:>10.2f}{r:>14}{x:>9}  {ld}")
     print(f"{'scipy':<8}{'reference, 1 process':<32}{args.sample / ref:>10.2f}{ref:>14,.0f}{1:>9}  {load()}")
+    print(f"\nin one process, {args.n} rows (load {steps_load}):")
+    print(f"{'step':<28}{'old [s]':>9}{'new [s]':>9}{'old/new':>9}")
+    for what, old, new in steps:
+        ratio = "" if old != old else f"{old / new:.1f}x"  # NaN: no old way to compare
+        old_s = "" if old != old else f"{old:.3f}"
+        print(f"{what:<28}{old_s:>9}{new:>9.3f}{ratio:>9}")
 
 
 if __name__ == "__main__":

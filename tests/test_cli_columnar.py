@@ -190,7 +190,7 @@ def _files(tmp_path):
 def test_fast_reader_agrees_with_the_checked_reader(tmp_path):
     for name, (path, text, msg) in _files(tmp_path).items():
         if msg is None:
-            if name != "quoted":  # the plain files take the fast path (quotes go row by row)
+            if name not in ("quoted", "underscore"):  # plain files take the fast path; these go row by row
                 assert _read_weights_fast(text, 4) is not None, name
             got = read_weights_csv(str(path), 4)
             np.testing.assert_array_equal(got, _read_weights_checked(text, str(path), 4), err_msg=name)

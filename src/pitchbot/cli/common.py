@@ -337,8 +337,9 @@ def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
     """The weights of a plain file (no quotes, every row right) in a few numpy calls, or None.
 
     None means "not sure": the row-by-row reader then reads the file again and
-    names the bad line.  Both accept the same numbers (numpy parses text as
-    Python's ``float`` does).
+    names the bad line.  A finite number numpy's text parser reads is the double
+    Python's ``float`` reads (both round correctly); what numpy does not read
+    (underscores, non-ASCII digits) or reads as non-finite goes row by row.
     """
     import numpy as np
 
@@ -366,9 +367,15 @@ def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
     commas = n_weights - 1
     if any(line.count(",") != commas for line in kept):
         return None
-    try:
-        W = np.array(",".join(kept).split(",")).astype(np.float64)
-    except ValueError:
+    import warnings
+
+    with warnings.catch_warnings():  # numpy < 2 warns (and stops) at a cell it cannot read
+        warnings.simplefilter("error")
+        try:
+            W = np.fromstring(",".join(kept), dtype=np.float64, sep=",")
+        except (ValueError, DeprecationWarning):
+            return None
+    if W.size != len(kept) * n_weights:
         return None
     W = W.reshape(len(kept), n_weights)
     if not np.isfinite(W).all():
