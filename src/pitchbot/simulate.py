@@ -12,10 +12,12 @@ velocity ``omega_deg_s`` positive *clockwise* seen from above.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -34,6 +36,10 @@ from pitchbot.models.common import (
 from pitchbot.params import RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
 
+if TYPE_CHECKING:
+    import pandas as pd
+    import pyarrow as pa
+
 __all__ = [
     "EnergyAccount",
     "EngineOptions",
@@ -48,6 +54,9 @@ __all__ = [
 ]
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+
+#: Kinds of :meth:`ThrowResult.plot`.
+PLOT_KINDS: tuple[str, ...] = ("all", "snapshots", "torque", "forces")
 
 
 @dataclass(frozen=True)
@@ -206,6 +215,24 @@ class Trajectory:
     friction_force: np.ndarray
     slip_velocity: np.ndarray | None = None
 
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The recorded points as a :class:`pandas.DataFrame`, one row a point, a column a field
+        (units as the attributes), ``mode`` as categorical labels (needs pandas)."""
+        import pandas as pd
+
+        data: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name == "mode":
+                members = list(Mode)
+                codes = np.searchsorted([int(m) for m in members], np.asarray(value))
+                value = pd.Categorical.from_codes(codes, [m.label for m in members])
+            data[f.name] = value
+        return pd.DataFrame(data)
+
 
 @dataclass
 class ThrowResult:
@@ -220,7 +247,7 @@ class ThrowResult:
         Mode sequence with entry times, s; always starts with (STOPPER, 0).
     release : Release or None
     peak_friction_ratio : float
-        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`); mu
+        Largest ``|f_t| / f_n`` the throw needs (see :class:`EngineOptions`); mu
         itself while it slides.
     slip : bool
         The disk slides before the last :data:`NO_SLIP_WINDOW` (1 ms) before
@@ -256,13 +283,89 @@ class ThrowResult:
     slide_time: float = 0.0
     slide_start: float | None = None
 
+    def __repr__(self) -> str:
+        rel = self.release
+        if rel is None:
+            what = f"no release, ended at t = {self.end_time:.4f} s"
+        else:
+            what = (
+                f"v = {rel.v:.4f} m/s, direction = {rel.direction_deg:.2f} deg, omega = "
+                f"{rel.omega_deg_s:.1f} deg/s (cw), t = {rel.t:.4f} s"
+            )
+        modes = " > ".join(m.label for m, _ in self.modes)
+        return f"<ThrowResult {self.status.label}: {what}; modes {modes}; {self.plane} plane>"
+
     @property
     def message(self) -> str:
+        """A sentence saying how the throw ended."""
         return self.status.message
 
     @property
     def released(self) -> bool:
+        """True when the disk left the link."""
         return self.release is not None
+
+    def with_trajectory(self) -> ThrowResult:
+        """This throw with its trajectory: ``self`` if it has one, else a re-simulation of the
+        same weights, parameters and plane with ``trajectory=True``."""
+        if self.trajectory is not None:
+            return self
+        return simulate(self.weights, self.params, self.plane, trajectory=True)
+
+    def plot(self, ax: Any = None, kind: str = "all", **kwargs: Any) -> Any:
+        """Draw the throw with the code of ``pitchbot simulate --plot``.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, Figure or SubFigure, optional
+            Where to draw: an Axes for one panel (``kind`` other than ``"all"``); a Figure or
+            SubFigure for ``"all"``.  Default: for one panel, new pyplot axes (like
+            ``DataFrame.plot``); for ``"all"``, a new bare Figure (not managed by pyplot), which
+            Jupyter shows inline as a cell's last expression.
+        kind : {"all", "snapshots", "torque", "forces"}
+            ``"snapshots"``: link and disk poses in the x-y plane, m; ``"torque"``: the joint
+            torque, N m, against time, s; ``"forces"``: the normal and friction forces on the
+            disk, N; ``"all"``: the three panels of Figs. 10-14 (a).
+        **kwargs
+            ``snapshot_dt`` (s, default 0.025) and ``flight_time`` (s, default 0.15).
+
+        Returns
+        -------
+        matplotlib.axes.Axes or matplotlib.figure.Figure
+            The Axes drawn on, or the Figure for ``"all"``.
+
+        Notes
+        -----
+        A result without a trajectory (``simulate(w)`` or ``BatchResult.row(i)``) is first
+        re-simulated with ``trajectory=True``.
+        """
+        from pitchbot import plots
+
+        if kind not in PLOT_KINDS:
+            raise ValueError(f"kind {kind!r} is not allowed; allowed: {', '.join(PLOT_KINDS)}")
+        throw = self.with_trajectory()
+        if self.trajectory is None and throw is not self:
+            self.trajectory = throw.trajectory  # keep it for the next plot
+        flight = {k: kwargs.pop(k) for k in ("flight_time",) if k in kwargs}
+        if kind == "all":
+            if ax is not None and not hasattr(ax, "add_gridspec"):
+                raise ValueError("kind='all' draws three panels: pass a Figure or SubFigure as ax, or None")
+            fig = plots.throw_figure(throw, ax, **flight, **kwargs)
+            return plots.shown(fig) if ax is None else fig
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            size = (8.0, 5.0) if kind == "snapshots" else (6.5, 4.0)
+            _, ax = plt.subplots(figsize=size, layout="constrained")
+        if kind == "snapshots":
+            plots.draw_snapshots(ax, throw, **flight, **kwargs)
+        elif kwargs:
+            raise TypeError(f"unexpected options for kind={kind!r}: {', '.join(kwargs)}")
+        elif kind == "torque":
+            plots.draw_torque(ax, throw, **flight)
+        else:
+            plots.draw_forces(ax, throw, **flight)
+        return ax
 
     def to_dict(self, include_params: bool = True) -> dict[str, Any]:
         """The JSON object of ``pitchbot simulate --json``."""
@@ -324,13 +427,33 @@ def simulate(
     Parameters
     ----------
     weights : sequence of float, shape (n_weights,)
-        RBF weights W (dimensionless; torque = torque_gain * sum w_i psi_i).
+        RBF weights W (dimensionless; torque = torque_gain [N m] * sum w_i psi_i(t)).
     params : RobotParams, optional
-        Robot parameters (default: the built-in robot).
+        Robot parameters, SI units (default: the built-in robot).
     plane : {"horizontal", "vertical"}
+        The air table (no gravity) or a vertical plane (gravity g along -y).
     options : EngineOptions, optional
+        Integrator settings (tolerances, largest step in s).
     trajectory : bool
         Also record the accepted steps (for plots and animations).
+
+    Returns
+    -------
+    ThrowResult
+        Status, mode sequence with entry times (s), release (``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, position m, velocity m/s) or None, flags;
+        ``.plot()`` draws it, ``.to_dict()`` is the JSON of ``pitchbot simulate --json``.
+
+    Raises
+    ------
+    ParameterError
+        A weight that is not finite, or the wrong number of weights.
+
+    Examples
+    --------
+    >>> r = simulate([0.451, 0.364, 0.628, 0.170])
+    >>> r.status.label, round(r.release.v, 4)
+    ('released-fingertip', 1.2395)
     """
     params = params or RobotParams()
     options = options or EngineOptions()
@@ -524,9 +647,56 @@ class BatchResult:
     def __len__(self) -> int:
         return int(self.status.shape[0])
 
+    def __repr__(self) -> str:
+        n = len(self)
+        counts = np.bincount(np.asarray(self.status, dtype=np.int64), minlength=1) if n else np.zeros(0)
+        parts = ", ".join(f"{Status(k).label} {c}" for k, c in enumerate(counts.tolist()) if c)
+        return f"<BatchResult: {n} throws, {self.plane} plane, n_weights={self.weights.shape[1]}" + (
+            f"; {parts}>" if parts else ">"
+        )
+
     @property
     def released(self) -> np.ndarray:
+        """(N,) bool: the disk left the link."""
         return self.status <= int(Status.RELEASED_FINGERTIP)
+
+    def to_arrow(self) -> pa.Table:
+        """The batch as a :class:`pyarrow.Table`, one row a throw.
+
+        Columns ``w1`` .. ``wn``, then every array field in order (``status`` and
+        ``final_mode`` as dictionary columns of their labels, ``modes`` as the mode
+        sequence ``"stopper > finger-link > fingertip"``, ``mode_times`` as a list, s);
+        the plane and the parameters are in the schema metadata (key ``pitchbot``).
+        See :mod:`pitchbot.columns`.
+        """
+        from pitchbot.columns import to_arrow
+
+        return to_arrow(self)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The batch as a :class:`pandas.DataFrame`, one row a throw (needs pandas).
+
+        Columns as :meth:`to_arrow`, units as the attributes: ``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, ``t_release`` s, ``x``/``y`` m, ``vx``/``vy``
+        m/s; ``status``, ``final_mode`` and ``modes`` are categorical with string labels;
+        ``df.attrs["pitchbot"]`` holds the plane and the parameters.
+        """
+        from pitchbot.columns import to_pandas
+
+        return to_pandas(self)
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write :meth:`to_arrow` to a Parquet file (complete or not at all); returns the Path.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file (``.parquet``; ``.csv`` and ``.jsonl`` work too, see
+            :func:`pitchbot.columns.write_batch`).
+        """
+        from pitchbot.columns import write_batch
+
+        return write_batch(self, path)
 
     def row(self, i: int) -> ThrowResult:
         """Row i as a :class:`ThrowResult` (no trajectory; the link state at release
@@ -639,12 +809,19 @@ def simulate_batch(
     Parameters
     ----------
     weights : array, shape (N, n_weights)
-    params, plane, options : as in :func:`simulate`
+        One weight vector (dimensionless) a row.
+    params : RobotParams, optional
+        Robot parameters, SI units (default: the built-in robot).
+    plane : {"horizontal", "vertical"}
+    options : EngineOptions, optional
+        Integrator settings.
 
     Returns
     -------
     BatchResult
-        Row i is identical to ``simulate(weights[i])``.
+        Arrays, one entry a throw (``v`` m/s, ``direction_deg`` deg, ``omega_deg_s`` deg/s
+        clockwise, ...); row i is identical to ``simulate(weights[i])``.  ``.to_pandas()``,
+        ``.to_arrow()`` and ``.to_parquet(path)`` convert it.
     """
     params = params or RobotParams()
     W, out, seq, seq_t = BatchSimulator(params, plane, options).run(weights)
