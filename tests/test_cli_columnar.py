@@ -131,7 +131,8 @@ def test_table_is_plain_and_column_aligned(weights_file, capsys):
     lines = out.splitlines()
     assert len(lines) == len(W) + 2
     assert lines[0].split() == ["row", "w1", "w2", "w3", "w4", "status", "modes", "t", "[s]", "v", "[m/s]",
-                                "dir", "[deg]", "omega", "[deg/s]", "slip", "recontact"]  # fmt: skip
+                                "dir", "[deg]", "omega", "[deg/s]", "slip", "recontact", "work", "[mJ]",
+                                "dissipated", "[mJ]", "slide", "[ms]"]  # fmt: skip
     first = lines[2].split()
     assert first[:6] == ["1", "0.451", "0.364", "0.628", "0.17", "released-fingertip"]
     assert "1.2395" in first and "195.28" in first and "874.8" in first

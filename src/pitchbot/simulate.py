@@ -636,13 +636,13 @@ class BatchResult:
     slip: np.ndarray
     recontact: np.ndarray
     params: RobotParams
-    work: np.ndarray | None = None
-    kinetic_release: np.ndarray | None = None
-    potential_change: np.ndarray | None = None
-    dissipated: np.ndarray | None = None
-    impact_loss: np.ndarray | None = None
-    slide_time: np.ndarray | None = None
-    slide_start: np.ndarray | None = None
+    work: np.ndarray
+    kinetic_release: np.ndarray
+    potential_change: np.ndarray
+    dissipated: np.ndarray
+    impact_loss: np.ndarray
+    slide_time: np.ndarray
+    slide_start: np.ndarray
 
     def __len__(self) -> int:
         return int(self.status.shape[0])

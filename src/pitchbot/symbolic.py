@@ -30,6 +30,11 @@ derive_finger_link, derive_fingertip, derive_stopper
     The derivations (:class:`Derivation`, sympy expressions), cached.
 finger_link_functions, fingertip_functions, stopper_functions
     Numeric callables (:class:`ModelFunctions`), lambdified from the derivations, cached.
+derive_finger_link_sliding, derive_fingertip_sliding, derive_stopper_sliding
+    The sliding modes of finite Coulomb friction (:class:`SlidingDerivation`): the disk's
+    rotation psi is a coordinate, the slip velocity is derived from the contact kinematics,
+    friction enters as the generalised force f_t ds/dq_dot with f_t = -mu sign(s) f_n, and
+    the equations are solved for q_ddot; ``*_sliding_functions`` lambdify them.
 param_values
     The ``p`` mapping those callables take, from a :class:`~pitchbot.params.RobotParams`.
 appendix_a, paper_equation_checks

@@ -28,6 +28,16 @@ fingertip   pi/2 - phi                       rolled back  -
 any         t reaches t_end                  no release   -
 =========== ================================ ============ ==================================
 
+With a finite ``mu`` it walks the sliding rows of the table as well (the
+table in :mod:`pitchbot.hybrid`): a fourth event per rolling mode,
+``mu_static f_n - |f_t|`` (left out where the sliding equations have no
+solution, Painleve's paradox, as in the engine), and in a sliding mode the
+slip guard ``sign(s) s`` (not checked on entry, where the slip is zero by
+construction).  A sliding mode integrates seven states: (theta, q2, dtheta,
+dq2) and the disk's spin dpsi, the motor's work and the friction loss; with
+``work=True`` the rolling modes integrate the work too, so that every term of
+the energy account is the reference's own.
+
 Differences from the fast engine, all inside the engine's tolerances: the
 reference's event time is scipy's root (either side of the zero, within
 ~1e-15 s), where the engine returns the end of its bracket on the negative
@@ -66,7 +76,7 @@ from pitchbot.models import (
     stopper,
     stopper_sliding,
 )
-from pitchbot.models.common import P_G, P_L, P_L0, P_M1, P_M2, P_MU, P_MU_S, P_RG1, pack_params
+from pitchbot.models.common import P_G, P_I2, P_L, P_L0, P_M1, P_M2, P_MU, P_MU_S, P_RG1, pack_params
 from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.simulate import EnergyAccount, Release, ThrowResult, release_values, slipped
 from pitchbot.torque import check_weights, torque_profile
@@ -178,7 +188,7 @@ def kinetic_energy(
         The disk's own spin dpsi in a sliding mode (ignored when rolling).
     """
     m11, m12, m22 = _mass(mode, q2, P)
-    extra = 0.5 * float(P[7]) * spin * spin if Mode(mode).sliding else 0.0  # P_I2
+    extra = 0.5 * float(P[P_I2]) * spin * spin if Mode(mode).sliding else 0.0
     if mode in (Mode.STOPPER, Mode.STOPPER_SLIDING):
         return 0.5 * m11 * dtheta * dtheta + extra
     return 0.5 * (m11 * dtheta * dtheta + 2.0 * m12 * dtheta * dq2 + m22 * dq2 * dq2) + extra
@@ -193,7 +203,7 @@ def joint_momentum(
     dT/d(dpsi) = I2 dpsi (rotating link and disk together leaves T unchanged).
     """
     m11, m12, _ = _mass(mode, q2, P)
-    extra = float(P[7]) * spin if Mode(mode).sliding else 0.0
+    extra = float(P[P_I2]) * spin if Mode(mode).sliding else 0.0
     if mode in (Mode.STOPPER, Mode.STOPPER_SLIDING):
         return m11 * dtheta + extra
     return m11 * dtheta + m12 * dq2 + extra
