@@ -62,10 +62,12 @@ class Status(IntEnum):
     ROLLED_BACK = 5
     CHATTER = 6
     STEP_FAILURE = 7
+    NO_CLEAN_RELEASE = 8
+    LEFT_AT_REST = 9
 
     @property
     def released(self) -> bool:
-        """True when the disk left the link (statuses 0-2)."""
+        """True when the disk left the link (statuses 0-2); LEFT_AT_REST is not a release."""
         return self <= Status.RELEASED_FINGERTIP
 
     @property
@@ -90,6 +92,11 @@ STATUS_MESSAGES: dict[Status, str] = {
     Status.ROLLED_BACK: "failed: the disk rolled back from the tip onto the face (phi > pi/2)",
     Status.CHATTER: f"failed: more than {MAX_SEGMENTS} mode switches (stopper impacts chatter)",
     Status.STEP_FAILURE: "failed: the integrator's step size underflowed",
+    Status.NO_CLEAN_RELEASE: "no clean release: where the normal force reached zero the freed link "
+    "moves into the disk (it does not separate), or the link met the disk again where the model "
+    "cannot continue (its back or end face)",
+    Status.LEFT_AT_REST: "left at rest: the first torque swings the link away from the disk at "
+    "t = 0 and the disk stays where it lay (not a release)",
 }
 
 RELEASE_STATUS_OF_MODE = {

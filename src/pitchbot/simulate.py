@@ -24,7 +24,7 @@ from pitchbot.engine import core
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, stopper
 from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER, pack_params
-from pitchbot.params import RobotParams, check_plane
+from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
 
 __all__ = [
@@ -37,9 +37,28 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "release_values",
+    "throw_ending",
+    "ENDINGS",
 ]
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+ON_RECONTACT = ("continue", "flag")
+ENDINGS = (
+    "clean",
+    "after-recontact",
+    "recontact",
+    "not-separated",
+    "no-clean-release",
+    "left-at-rest",
+    "failed",
+)
+"""How a throw ended (:func:`throw_ending`): ``clean`` a release with no re-contact
+and no candidate release where the disk stayed; ``after-recontact`` a release
+reached only through re-contact impacts (``on_recontact="continue"``);
+``recontact`` a release followed by a flagged re-contact (``"flag"``);
+``not-separated`` a release reached after the freed link first moved into the
+disk, never deeper than the re-contact tolerance; ``no-clean-release``,
+``left-at-rest``: those statuses; ``failed``: every other status."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +77,13 @@ class EngineOptions:
         Penetration that counts as the link touching the disk again.
     recontact : bool
         Run the re-contact check after release.
+    on_recontact : {"continue", "flag"}
+        ``"continue"`` (default): a re-contact after release, and a candidate
+        release where the disk does not separate, go on through a plastic
+        impact into contact again and on to the next release (the mode
+        sequence shows a ``flight`` segment for each); ``"flag"``: a re-contact
+        is only reported, and a disk that does not separate ends the throw
+        with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
     """
 
     rtol: float = 1e-10
@@ -66,11 +92,19 @@ class EngineOptions:
     friction_floor: float = 0.05
     recontact_tol: float = 1e-6
     recontact: bool = True
+    on_recontact: str = "continue"
+
+    def __post_init__(self) -> None:
+        if self.on_recontact not in ON_RECONTACT:
+            raise ParameterError(
+                f"on_recontact = {self.on_recontact!r}; allowed: {', '.join(ON_RECONTACT)}"
+            )
 
     def as_array(self) -> np.ndarray:
         return core.default_options(
-            self.rtol, self.atol, self.h_max, self.friction_floor, self.recontact_tol, self.recontact
-        )
+            self.rtol, self.atol, self.h_max, self.friction_floor, self.recontact_tol, self.recontact,
+            self.on_recontact,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -166,6 +200,10 @@ class ThrowResult:
     recontact : bool
         The link touches the disk again after release, before t_end.
     recontact_time : float or None, s
+    impacts : int
+        Re-contacts the throw went on through (plastic impact, contact resumed).
+    not_separated : int
+        Candidate releases (normal force zero) where the freed link moved into the disk.
     end_time : float, s
         Release time, or when the throw failed.
     params : RobotParams
@@ -184,6 +222,13 @@ class ThrowResult:
     end_time: float
     params: RobotParams
     trajectory: Trajectory | None = field(default=None, repr=False)
+    impacts: int = 0
+    not_separated: int = 0
+
+    @property
+    def ending(self) -> str:
+        """How the throw ended, one of :data:`ENDINGS`."""
+        return ENDINGS[int(throw_ending(int(self.status), self.recontact, self.impacts, self.not_separated))]
 
     @property
     def message(self) -> str:
@@ -204,14 +249,38 @@ class ThrowResult:
             "flags": {
                 "slip": self.slip,
                 "recontact": self.recontact,
+                "impacts": self.impacts,
+                "not_separated": self.not_separated,
                 "peak_friction_ratio": self.peak_friction_ratio,
             },
+            "ending": self.ending,
             "weights": [float(x) for x in self.weights],
             "plane": self.plane,
         }
         if include_params:
             out["params"] = self.params.to_dict()
         return out
+
+
+def throw_ending(status, recontact, impacts, not_separated):
+    """Index into :data:`ENDINGS` of how each throw ended (scalars or arrays).
+
+    Parameters
+    ----------
+    status : int or (N,) int, :class:`~pitchbot.hybrid.Status` values
+    recontact : bool or (N,) bool, a re-contact after the final release (flagged)
+    impacts, not_separated : int or (N,) int, the engine's counts
+    """
+    status = np.asarray(status, dtype=np.int64)
+    released = status <= int(Status.RELEASED_FINGERTIP)
+    out = np.full(status.shape, ENDINGS.index("failed"), dtype=np.int8)
+    out[released] = ENDINGS.index("clean")
+    out[released & (np.asarray(not_separated) > 0)] = ENDINGS.index("not-separated")
+    out[released & (np.asarray(recontact, dtype=bool))] = ENDINGS.index("recontact")
+    out[released & (np.asarray(impacts) > 0)] = ENDINGS.index("after-recontact")
+    out[status == int(Status.NO_CLEAN_RELEASE)] = ENDINGS.index("no-clean-release")
+    out[status == int(Status.LEFT_AT_REST)] = ENDINGS.index("left-at-rest")
+    return out if out.ndim else out[()]
 
 
 def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
@@ -302,6 +371,8 @@ def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
         recontact_time=t_hit if t_hit >= 0 else None,
         end_time=float(out[core.O_T_RELEASE]),
         params=params,
+        impacts=int(out[core.O_N_IMPACTS]),
+        not_separated=int(out[core.O_N_NONSEP]),
     )
 
 
@@ -319,10 +390,12 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
     fn = np.zeros(n)
     ft = np.zeros(n)
     tau = torque_profile(w, params, t, plane)
-    rel = result.release
     g = params.gravity(plane)
+    free0 = None  # (t, x, y, vx, vy, spin) of the disk where it last left the link
     for i in range(n):
         m = mode[i]
+        if m != FREE_LINK:
+            free0 = None
         if m == STOPPER:
             ddth = stopper.acceleration(th[i], dth[i], tau[i], P)
             bx[i], by[i], bvx[i], bvy[i], spin[i] = stopper.ball_state(th[i], dth[i], P)
@@ -335,13 +408,16 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
             ddth, ddp = fingertip.accelerations(th[i], q2[i], dth[i], dq2[i], tau[i], P)
             bx[i], by[i], bvx[i], bvy[i], spin[i] = fingertip.ball_state(th[i], q2[i], dth[i], dq2[i], P)
             fn[i], ft[i] = fingertip.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddp, P)
-        elif m == FREE_LINK and rel is not None:
-            s = t[i] - rel.t
-            bx[i] = rel.position[0] + rel.velocity[0] * s
-            by[i] = rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s
-            bvx[i] = rel.velocity[0]
-            bvy[i] = rel.velocity[1] - g * s
-            spin[i] = -math.radians(rel.omega_deg_s)
+        elif m == FREE_LINK and i > 0:
+            if free0 is None:
+                # the disk leaves with the state of the last contact row
+                free0 = (t[i - 1], bx[i - 1], by[i - 1], bvx[i - 1], bvy[i - 1], spin[i - 1])
+            s = t[i] - free0[0]
+            bx[i] = free0[1] + free0[3] * s
+            by[i] = free0[2] + free0[4] * s - 0.5 * g * s * s
+            bvx[i] = free0[3]
+            bvy[i] = free0[4] - g * s
+            spin[i] = free0[5]
     # disk orientation: integrate the spin exactly from the rolling constraints
     angle = np.zeros(n)
     r = params.r
@@ -378,6 +454,9 @@ class BatchResult:
     final_mode : (N,) int8, last contact mode
     n_modes : (N,) int8;  modes : (N, MAX_SEGMENTS) int8 (-1 unused);  mode_times : (N, MAX_SEGMENTS) s
     peak_friction_ratio : (N,);  slip, recontact : (N,) bool
+    impacts, not_separated : (N,) int16, re-contacts continued through and candidate
+        releases where the disk did not separate
+    ending : (N,) int8, index into :data:`ENDINGS` (how each throw ended)
     """
 
     weights: np.ndarray
@@ -399,6 +478,25 @@ class BatchResult:
     slip: np.ndarray
     recontact: np.ndarray
     params: RobotParams
+    impacts: np.ndarray | None = None
+    not_separated: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = self.status.shape[0]
+        if self.impacts is None:
+            self.impacts = np.zeros(n, dtype=np.int16)
+        if self.not_separated is None:
+            self.not_separated = np.zeros(n, dtype=np.int16)
+
+    @property
+    def ending(self) -> np.ndarray:
+        """(N,) int8 index into :data:`ENDINGS`."""
+        return throw_ending(self.status, self.recontact, self.impacts, self.not_separated)
+
+    @property
+    def clean(self) -> np.ndarray:
+        """(N,) bool: released with no re-contact and no non-separating candidate release."""
+        return self.ending == ENDINGS.index("clean")
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
@@ -433,6 +531,8 @@ class BatchResult:
             recontact_time=None,
             end_time=float(self.t_release[i]),
             params=self.params,
+            impacts=int(self.impacts[i]),
+            not_separated=int(self.not_separated[i]),
         )
 
 
@@ -542,4 +642,6 @@ def simulate_batch(
         slip=peak > params.mu,
         recontact=out[:, core.O_RECONTACT] != 0.0,
         params=params,
+        impacts=out[:, core.O_N_IMPACTS].astype(np.int16),
+        not_separated=out[:, core.O_N_NONSEP].astype(np.int16),
     )

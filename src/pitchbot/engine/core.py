@@ -37,8 +37,10 @@ from pitchbot.models.common import (
     P_I1,
     P_INV_H,
     P_L,
+    P_I2,
     P_L0,
     P_M1,
+    P_M2,
     P_NPIECES,
     P_R,
     P_RG1,
@@ -57,6 +59,8 @@ ST_WRAPPED = 4
 ST_ROLLED_BACK = 5
 ST_CHATTER = 6
 ST_STEP_FAILURE = 7
+ST_NO_CLEAN_RELEASE = 8  # the normal force reached zero but the disk does not separate
+ST_LEFT_AT_REST = 9  # the first torque swings the link away from the disk at t = 0
 
 MAX_SEGMENTS = 32
 
@@ -78,7 +82,12 @@ O_FN_MAX = 13
 O_MIN_GAP = 14
 O_T_RECONTACT = 15
 O_T_CHECKED = 16  # time up to which re-contact was checked, s
-N_OUT = 17
+O_N_IMPACTS = 17  # re-contacts continued through (plastic impact, contact resumed)
+O_N_NONSEP = 18  # candidate releases where the disk did not separate
+O_SEP_ACC = 19  # gap acceleration of the freed disk and link at the last candidate release, m/s^2
+O_TH_HIT = 20  # link angle at the located re-contact, rad
+O_DTH_HIT = 21  # link rate at the located re-contact, rad/s
+N_OUT = 22
 
 # ---- options vector -----------------------------------------------------------
 OPT_RTOL = 0
@@ -87,7 +96,8 @@ OPT_HMAX = 2
 OPT_FRICTION_FLOOR = 3  # ratio counted where f_n >= floor * running max f_n
 OPT_RECONTACT_TOL = 4  # penetration, m, that counts as re-contact
 OPT_RECONTACT = 5  # 1: run the post-release re-contact check
-N_OPT = 6
+OPT_ON_RECONTACT = 6  # 1: continue through a re-contact (impact, contact resumes); 0: flag it
+N_OPT = 7
 
 N_STATE = 4
 N_GUARD = 3
@@ -111,6 +121,7 @@ def default_options(
     friction_floor: float = 0.05,
     recontact_tol: float = 1e-6,
     recontact: bool = True,
+    on_recontact: str = "continue",
 ) -> np.ndarray:
     """Options vector for the engine.
 
@@ -131,7 +142,14 @@ def default_options(
         Penetration of the link into the disk that counts as re-contact.
     recontact : bool
         Whether to run the post-release re-contact check.
+    on_recontact : {"continue", "flag"}
+        What a re-contact (or a candidate release where the disk does not
+        separate) does: ``"continue"`` the throw through a plastic impact into
+        contact again, ``"flag"`` only report it (a non-separating candidate
+        then ends the throw as "no clean release").
     """
+    if on_recontact not in ("continue", "flag"):
+        raise ValueError(f"on_recontact = {on_recontact!r}; allowed: continue, flag")
     o = np.zeros(N_OPT)
     o[OPT_RTOL] = rtol
     o[OPT_ATOL] = atol
@@ -139,6 +157,7 @@ def default_options(
     o[OPT_FRICTION_FLOOR] = friction_floor
     o[OPT_RECONTACT_TOL] = recontact_tol
     o[OPT_RECONTACT] = 1.0 if recontact else 0.0
+    o[OPT_ON_RECONTACT] = 1.0 if on_recontact == "continue" else 0.0
     return o
 
 
@@ -508,6 +527,104 @@ def link_gap(theta, bx, by, P):
 
 
 @njit(cache=True, error_model="numpy")
+def separation_acceleration(mode, t, y, w, basis, P):
+    """Gap acceleration, m/s^2, of the disk and the link freed from each other at a contact state.
+
+    At a candidate release the gap and its rate are zero, so its second
+    derivative decides: > 0 the disk separates, <= 0 the free link moves into
+    the free disk (the jump of the link's acceleration when the contact's
+    tangential force vanishes can do that) and the release is not clean.
+    With the contact's forces (f_n, f_t) removed the disk's acceleration changes
+    by -(f_n n + f_t t) / m2 and the link's by dd = ddtheta_free - ddtheta_contact;
+    along the contact normal that gives -f_n / m2 - arm * dd, with arm the
+    normal component of z x (contact point): l on the face (l0 on the stopper),
+    L sin(phi) - (d/2) cos(phi) at the tip corner.  The velocity terms are the
+    same in both and cancel.
+    """
+    tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    th = y[0]
+    q = y[1]
+    dth = y[2]
+    dq = y[3]
+    free = free_link.acceleration(th, dth, tau, P)
+    if mode == STOPPER:
+        contact = stopper.acceleration(th, dth, tau, P)
+        fn, _, _ = stopper.contact_forces(th, dth, contact, P)
+        arm = P[P_L0]
+    elif mode == FINGER_LINK:
+        contact, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+        fn, _ = finger_link.contact_forces(th, q, dth, dq, contact, ddq, P)
+        arm = q
+    else:
+        contact, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
+        fn, _ = fingertip.contact_forces(th, q, dth, dq, contact, ddq, P)
+        arm = P[P_L] * math.sin(q) - 0.5 * P[P_D] * math.cos(q)
+    return -fn / P[P_M2] - arm * (free - contact)
+
+
+@njit(cache=True, error_model="numpy")
+def impact(th, dth, bx, by, bvx, bvy, spin, P, y):
+    """Plastic re-contact of the free disk with the link; the contact mode it resumes, or -1.
+
+    The disk centre (bx, by) is within the link by the re-contact tolerance.
+    Where it meets the +n face (l0 <= l <= L) the finger-link contact resumes
+    with l = the centre's coordinate along the link; beyond the tip, at the
+    corner with 0 <= phi <= pi/2, the fingertip contact; anywhere else (the
+    back or end face, inside the stopper) -1: the model cannot continue.
+    The impulse acts at the contact point only: plastic along the normal
+    (no rebound) and sticking along the tangent (the contact rolls at once,
+    the rolling model's unbounded friction), so the mode's generalised
+    momentum G^T M V (G the mode's velocity map into the link angle, disk
+    centre and disk angle, M their masses) is kept; the disk is moved along
+    the normal onto the surface (by at most the tolerance).  Writes the new
+    state (theta, q2, dtheta, dq2) into y.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    L = P[P_L]
+    r = P[P_R]
+    hd = 0.5 * P[P_D]
+    a = r + hd
+    m2 = P[P_M2]
+    I2 = P[P_I2]
+    IL = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
+    sb = bx * c + by * s  # along e
+    wb = -bx * s + by * c  # along n
+    ve = bvx * c + bvy * s
+    vn = -bvx * s + bvy * c
+    if P[P_L0] <= sb <= L and wb > 0.0:
+        # p = l e + a n: dp/dtheta = l n - a e, dp/dl = e, disk angle: (1, -1/r)
+        m11, m12, m22 = finger_link.mass_matrix(sb, P)
+        b1 = IL * dth + m2 * (sb * vn - a * ve) + I2 * spin
+        b2 = m2 * ve - I2 * spin / r
+        mode = FINGER_LINK
+        q = sb
+    elif sb > L:
+        phi = math.atan2(wb - hd, sb - L)
+        if phi < 0.0 or phi > HALF_PI:
+            return -1
+        # p = P + r u: dp/dtheta = (L n - (d/2) e) + r u_perp, dp/dphi = r u_perp; disk angle (1, 1)
+        cp = math.cos(phi)
+        sp = math.sin(phi)
+        up_e = -sp  # u_perp in the link frame
+        up_n = cp
+        v_up = ve * up_e + vn * up_n
+        m11, m12, m22 = fingertip.mass_matrix(phi, P)
+        b1 = IL * dth + m2 * (L * vn - hd * ve + r * v_up) + I2 * spin
+        b2 = m2 * r * v_up + I2 * spin
+        mode = FINGERTIP
+        q = phi
+    else:
+        return -1
+    det = m11 * m22 - m12 * m12
+    y[0] = th
+    y[1] = q
+    y[2] = (m22 * b1 - m12 * b2) / det
+    y[3] = (m11 * b2 - m12 * b1) / det
+    return mode
+
+
+@njit(cache=True, error_model="numpy")
 def _ball_flight(t, t_rel, x, y, vx, vy, g):
     tau = t - t_rel
     return x + vx * tau, y + vy * tau - 0.5 * g * tau * tau
@@ -563,6 +680,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     t_hit = -1.0
     separated = False
     t = t_rel
+    t_prev = t_rel
     ys = np.zeros(N_STATE)
     while True:
         px = bx + bvx * (t - t_rel)
@@ -583,8 +701,24 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
-            if separated and gap < -tol:
-                t_hit = t
+            if gap < -tol:
+                # any penetration counts, also one that starts at the release
+                # (a disk that never separates); bisect to the crossing of -tol
+                a = t_prev
+                b = t
+                for _ in range(200):
+                    if b - a <= ROOT_XTOL * max(1.0, b):
+                        break
+                    m = 0.5 * (a + b)
+                    thm, _ = _free_link_closed_form(m, t_rel, th, dth, P, c1, c2, f1r, f2r)
+                    gm = link_gap(thm, bx + bvx * (m - t_rel), by + bvy * (m - t_rel), P)
+                    if gm < -tol:
+                        b = m
+                    else:
+                        a = m
+                t = b
+                t_hit = b
+                out[O_TH_HIT], out[O_DTH_HIT] = _free_link_closed_form(b, t_rel, th, dth, P, c1, c2, f1r, f2r)
                 break
             # the stride may move the two by at most max(gap, RECONTACT_DS), the link
             # speeding up within it included (a link at rest turning round was skipped)
@@ -593,6 +727,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             stride = 2.0 * dist / (vrel + math.sqrt(vrel * vrel + 3.0 * acc_max * reach * dist))
         if t >= t_end:
             break
+        t_prev = t
         t = min(t_end, t + stride)
     if rec.shape[0] > 0:
         # a coarse record of the link after release, for plots
@@ -606,6 +741,24 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     out[O_T_CHECKED] = t
     out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
     return nrec
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_hermite(s, t, h, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P):
+    """Link-disk gap at t + s h, the link angle from the step's cubic Hermite interpolant."""
+    px, py = _ball_flight(t + s * h, t_rel, bx, by, bvx, bvy, g)
+    rho2 = px * px + py * py
+    if rho2 > reach * reach:
+        return math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
+    s2 = s * s
+    s3 = s2 * s
+    thk = (
+        (2 * s3 - 3 * s2 + 1) * y[0]
+        + (s3 - 2 * s2 + s) * h * f[0]
+        + (-2 * s3 + 3 * s2) * y_new[0]
+        + (s3 - s2) * h * f_new[0]
+    )
+    return link_gap(thk, px, py, P)
 
 
 @njit(cache=True, error_model="numpy")
@@ -663,30 +816,34 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         v_ball = math.sqrt(bvx * bvx + bvy * bvy) + g * (t + h_eff - t_rel)
         sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
         nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
+        s_prev = 0.0
         for k in range(1, nsub + 1):
             s = k / nsub
-            tk = t + s * h_eff
-            px, py = _ball_flight(tk, t_rel, bx, by, bvx, bvy, g)
-            rho2 = px * px + py * py
-            if rho2 > reach * reach:
-                gap = math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
-            else:
-                s2 = s * s
-                s3 = s2 * s
-                thk = (
-                    (2 * s3 - 3 * s2 + 1) * y[0]
-                    + (s3 - 2 * s2 + s) * h_eff * f[0]
-                    + (-2 * s3 + 3 * s2) * y_new[0]
-                    + (s3 - s2) * h_eff * f_new[0]
-                )
-                gap = link_gap(thk, px, py, P)
+            gap = _gap_hermite(s, t, h_eff, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P)
             if gap > tol:
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
-            if separated and gap < -tol:
-                t_hit = tk
+            if gap < -tol:
+                # any penetration counts, also one that starts at the release;
+                # bisect on the interpolant, then step there exactly
+                a = s_prev
+                b = s
+                for _ in range(200):
+                    if (b - a) * h_eff <= ROOT_XTOL * max(1.0, t + h_eff):
+                        break
+                    m = 0.5 * (a + b)
+                    if _gap_hermite(m, t, h_eff, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P) < -tol:
+                        b = m
+                    else:
+                        a = m
+                t_hit = t + b * h_eff
+                _step(FREE_LINK, t, y, f, t_hit - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                out[O_TH_HIT] = y_new[0]
+                out[O_DTH_HIT] = y_new[2]
+                h_eff = t_hit - t
                 break
+            s_prev = s
         nrec = _record(rec, nrec, t + h_eff, FREE_LINK, y_new)
         t = t + h_eff
         for j in range(N_STATE):
@@ -700,6 +857,17 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     out[O_T_CHECKED] = t
     out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
     return nrec
+
+
+@njit(cache=True, error_model="numpy")
+def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
+    """Run the re-contact check of the plane after a (candidate) release."""
+    out[O_MIN_GAP] = 1e300
+    out[O_T_RECONTACT] = -1.0
+    out[O_RECONTACT] = 0.0
+    if P[P_G] == 0.0 and P[P_HOLD] == 0.0:
+        return _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
+    return _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
 
 
 @njit(cache=True, error_model="numpy")
@@ -729,6 +897,12 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     status = ST_NO_RELEASE
     total_steps = 0
     released = False
+    check = opts[OPT_RECONTACT] != 0.0
+    go_on = opts[OPT_ON_RECONTACT] != 0.0
+    n_impacts = 0
+    n_nonsep = 0
+    bx = by = bvx = bvy = spin = math.nan
+    th_rel = dth_rel = math.nan
     while True:
         event, t, h, nrec, nsteps = _integrate_mode(
             mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec
@@ -741,9 +915,59 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             status = ST_STEP_FAILURE
             break
         if event == 0:
-            released = True
-            status = mode  # ST_REL_* equal the mode ids
-            break
+            # a candidate release: the disk leaves only if the freed pair separates
+            sep = separation_acceleration(mode, t, y, w, basis, P)
+            out[O_SEP_ACC] = sep
+            bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+            th_rel = y[0]
+            dth_rel = y[2]
+            t_rel = t
+            clean = sep > 0.0
+            if not clean:
+                n_nonsep += 1
+                if not go_on:
+                    status = ST_NO_CLEAN_RELEASE
+                    break
+            elif not check:
+                released = True
+                status = ST_LEFT_AT_REST if (mode == STOPPER and t == 0.0) else mode
+                break
+            nrec = _check_recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+            t_hit = out[O_T_RECONTACT]
+            if t_hit < 0.0 or not go_on:
+                # free for good (or a re-contact only flagged): a release, or the
+                # disk left where it lay at t = 0
+                released = True
+                status = ST_LEFT_AT_REST if (mode == STOPPER and t == 0.0) else mode
+                break
+            # the link meets the disk again: plastic impact, contact resumes
+            sh = t_hit - t_rel
+            g = P[P_G]
+            new_mode = impact(
+                out[O_TH_HIT], out[O_DTH_HIT], bx + bvx * sh, by + bvy * sh - 0.5 * g * sh * sh,
+                bvx, bvy - g * sh, spin, P, y,
+            )  # fmt: skip
+            t = t_hit
+            if new_mode < 0:
+                status = ST_NO_CLEAN_RELEASE
+                break
+            if nseg + 2 > MAX_SEGMENTS:
+                status = ST_CHATTER
+                break
+            n_impacts += 1
+            seq[nseg] = FREE_LINK
+            seq_t[nseg] = t_rel
+            nseg += 1
+            mode = new_mode
+            seq[nseg] = mode
+            seq_t[nseg] = t
+            nseg += 1
+            out[O_RECONTACT] = 0.0
+            out[O_T_RECONTACT] = -1.0
+            out[O_MIN_GAP] = 1e300
+            h = 1e-4
+            nrec = _record(rec, nrec, t, mode, y)
+            continue
         # mode switch
         if mode == STOPPER:
             new_mode = FINGER_LINK
@@ -780,19 +1004,17 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     out[O_PEAK_RATIO] = fstate[1]
     out[O_FN_MAX] = fstate[0]
     out[O_T_RELEASE] = t
-    if released:
-        bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+    out[O_N_IMPACTS] = n_impacts
+    out[O_N_NONSEP] = n_nonsep
+    if released and status != ST_LEFT_AT_REST:
+        out[O_T_RELEASE] = t_rel
         out[O_X] = bx
         out[O_Y] = by
         out[O_VX] = bvx
         out[O_VY] = bvy
         out[O_SPIN] = spin
-        out[O_THETA_REL] = y[0]
-        out[O_DTHETA_REL] = y[2]
-        if opts[OPT_RECONTACT] != 0.0 and P[P_G] == 0.0 and P[P_HOLD] == 0.0:
-            nrec = _recontact_horizontal(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
-        elif opts[OPT_RECONTACT] != 0.0:
-            nrec = _recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+        out[O_THETA_REL] = th_rel
+        out[O_DTHETA_REL] = dth_rel
     else:
         out[O_X] = math.nan
         out[O_Y] = math.nan
