@@ -47,7 +47,6 @@ ENDINGS = (
     "clean",
     "after-recontact",
     "recontact",
-    "not-separated",
     "no-clean-release",
     "left-at-rest",
     "failed",
@@ -56,9 +55,8 @@ ENDINGS = (
 and no candidate release where the disk stayed; ``after-recontact`` a release
 reached only through re-contact impacts (``on_recontact="continue"``);
 ``recontact`` a release followed by a flagged re-contact (``"flag"``);
-``not-separated`` a release reached after the freed link first moved into the
-disk, never deeper than the re-contact tolerance; ``no-clean-release``,
-``left-at-rest``: those statuses; ``failed``: every other status."""
+``no-clean-release``, ``left-at-rest``: those statuses; ``failed``: every other
+status."""
 
 
 @dataclass(frozen=True)
@@ -275,7 +273,7 @@ def throw_ending(status, recontact, impacts, not_separated):
     released = status <= int(Status.RELEASED_FINGERTIP)
     out = np.full(status.shape, ENDINGS.index("failed"), dtype=np.int8)
     out[released] = ENDINGS.index("clean")
-    out[released & (np.asarray(not_separated) > 0)] = ENDINGS.index("not-separated")
+    out[released & (np.asarray(not_separated) > 0)] = ENDINGS.index("after-recontact")
     out[released & (np.asarray(recontact, dtype=bool))] = ENDINGS.index("recontact")
     out[released & (np.asarray(impacts) > 0)] = ENDINGS.index("after-recontact")
     out[status == int(Status.NO_CLEAN_RELEASE)] = ENDINGS.index("no-clean-release")

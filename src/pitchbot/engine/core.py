@@ -87,7 +87,8 @@ O_N_NONSEP = 18  # candidate releases where the disk did not separate
 O_SEP_ACC = 19  # gap acceleration of the freed disk and link at the last candidate release, m/s^2
 O_TH_HIT = 20  # link angle at the located re-contact, rad
 O_DTH_HIT = 21  # link rate at the located re-contact, rad/s
-N_OUT = 22
+O_HIT_EARLY = 22  # 1: the penetration came before the gap ever exceeded the tolerance
+N_OUT = 23
 
 # ---- options vector -----------------------------------------------------------
 OPT_RTOL = 0
@@ -719,6 +720,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
                 t = b
                 t_hit = b
                 out[O_TH_HIT], out[O_DTH_HIT] = _free_link_closed_form(b, t_rel, th, dth, P, c1, c2, f1r, f2r)
+                out[O_HIT_EARLY] = 0.0 if separated else 1.0
                 break
             # the stride may move the two by at most max(gap, RECONTACT_DS), the link
             # speeding up within it included (a link at rest turning round was skipped)
@@ -841,6 +843,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 _step(FREE_LINK, t, y, f, t_hit - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
                 out[O_TH_HIT] = y_new[0]
                 out[O_DTH_HIT] = y_new[2]
+                out[O_HIT_EARLY] = 0.0 if separated else 1.0
                 h_eff = t_hit - t
                 break
             s_prev = s
@@ -915,30 +918,42 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             status = ST_STEP_FAILURE
             break
         if event == 0:
-            # a candidate release: the disk leaves only if the freed pair separates
+            # A candidate release.  It is a release only if the freed disk and
+            # link separate: the look-ahead of the re-contact check decides
+            # (a penetration deeper than the tolerance before the gap ever
+            # opened beyond it: not separated); the gap's second derivative
+            # screens (> 0: the gap opens at once, the look-ahead is needed
+            # only for the re-contact check).
             sep = separation_acceleration(mode, t, y, w, basis, P)
             out[O_SEP_ACC] = sep
             bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
             th_rel = y[0]
             dth_rel = y[2]
             t_rel = t
-            clean = sep > 0.0
-            if not clean:
+            at_rest = mode == STOPPER and t == 0.0
+            t_hit = -1.0
+            out[O_HIT_EARLY] = 0.0
+            if check or sep <= 0.0:
+                nrec = _check_recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+                t_hit = out[O_T_RECONTACT]
+            stuck = t_hit >= 0.0 and out[O_HIT_EARLY] != 0.0
+            if stuck:
                 n_nonsep += 1
+                out[O_RECONTACT] = 0.0  # not a re-contact: the disk never got free
                 if not go_on:
-                    status = ST_NO_CLEAN_RELEASE
-                    break
-            elif not check:
-                released = True
-                status = ST_LEFT_AT_REST if (mode == STOPPER and t == 0.0) else mode
-                break
-            nrec = _check_recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
-            t_hit = out[O_T_RECONTACT]
-            if t_hit < 0.0 or not go_on:
+                    out[O_T_RECONTACT] = -1.0
+            elif t_hit >= 0.0 and not check:
+                t_hit = -1.0  # a re-contact after separation, not asked for
+                out[O_RECONTACT] = 0.0
+                out[O_T_RECONTACT] = -1.0
+            if t_hit < 0.0 or (not go_on and not stuck):
                 # free for good (or a re-contact only flagged): a release, or the
                 # disk left where it lay at t = 0
                 released = True
-                status = ST_LEFT_AT_REST if (mode == STOPPER and t == 0.0) else mode
+                status = ST_LEFT_AT_REST if at_rest else mode
+                break
+            if not go_on:
+                status = ST_NO_CLEAN_RELEASE
                 break
             # the link meets the disk again: plastic impact, contact resumes
             sh = t_hit - t_rel

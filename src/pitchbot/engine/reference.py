@@ -71,7 +71,9 @@ __all__ = [
     "joint_momentum",
     "potential_energy",
     "reference_batch",
+    "reference_impact",
     "reference_torque",
+    "separation_acceleration_fd",
     "simulate_reference",
 ]
 
@@ -423,13 +425,18 @@ def _gap(theta: np.ndarray, bx: np.ndarray, by: np.ndarray, L: float, d: float, 
 
 
 def _last_in_reach(x0: float, y0: float, vx: float, vy: float, g: float, reach: float) -> float:
-    """Largest s >= 0 with |p(s)| = reach, p(s) = p0 + v s - g s^2 / 2 y-hat (0 if none)."""
+    """Largest s >= 0 with |p(s)| = reach, p(s) = p0 + v s - g s^2 / 2 y-hat.
+
+    0 if none, inf if p stays within the reach (a disk at rest inside it).
+    """
     h = 0.5 * g
     coeffs = [h * h, -2.0 * vy * h, vx * vx + vy * vy - 2.0 * y0 * h, 2.0 * (x0 * vx + y0 * vy)]
     coeffs.append(x0 * x0 + y0 * y0 - reach * reach)
     roots = np.roots(np.trim_zeros(np.array(coeffs), "f"))
     real = [z.real for z in roots if abs(z.imag) <= 1e-9 * max(1.0, abs(z))]
     pos = [s for s in real if s > 0.0]
+    if not pos and x0 * x0 + y0 * y0 < reach * reach:
+        return math.inf  # never leaves the reach (a disk left at rest)
     return max(pos) if pos else 0.0
 
 
@@ -446,8 +453,14 @@ def _recontact(
     rtol: float,
     atol: float,
     method: str,
-) -> tuple[bool, float | None, float]:
-    """(re-contact?, its time s or None, smallest gap m after separation)."""
+) -> tuple[bool, float | None, float, np.ndarray | None, bool]:
+    """(hit?, its time s or None, smallest gap m after separation, link state there, early?).
+
+    Any penetration deeper than ``tol`` counts, also one that begins at the
+    release; ``early`` is true when it comes before the gap ever exceeded
+    ``tol`` (the disk never separated).  The link state (theta, -, dtheta, -)
+    is that of the dense output at the located hit (None without one).
+    """
     bx, by, bvx, bvy = ball
     g = params.gravity(plane)
     L, d, r = params.L, params.d, params.r
@@ -455,7 +468,7 @@ def _recontact(
     s_last = _last_in_reach(bx, by, bvx, bvy, g, reach)
     t_stop = min(params.t_end, t_rel + s_last * (1.0 + 1e-9) + 1e-12)
     if t_stop <= t_rel:
-        return False, None, math.inf
+        return False, None, math.inf, None, False
     seg = integrate_mode_reference(
         Mode.FLIGHT, t_rel, [theta, 0.0, dtheta, 0.0], t_stop, tau, P, rtol=max(rtol, 1e-12),
         atol=atol, method=method,
@@ -475,9 +488,22 @@ def _recontact(
         return _gap(th, bx + bvx * s, by + bvy * s - 0.5 * g * s * s, L, d, r)
 
     gaps = gap_at(ts)
+
+    def gap1(t):
+        return float(gap_at(np.array([t]))[0])
+
+    # any penetration counts, also one that starts at the release (a disk that
+    # never separates): the first sample deeper than tol, refined by Brent
+    deep = np.nonzero(gaps < -tol)[0]
+    t_first = None
+    if deep.size:
+        j = int(deep[0])
+        t_first = brentq(lambda t: gap1(t) + tol, ts[j - 1], ts[j], xtol=1e-15)
     sep = np.nonzero(gaps > tol)[0]
-    if sep.size == 0:
-        return False, None, math.inf
+    if sep.size == 0 or (t_first is not None and ts[sep[0]] > t_first):
+        if t_first is not None:  # the disk never got free: no separation
+            return True, float(t_first), math.inf, sol(t_first), True
+        return False, None, math.inf, None, False
     k0 = int(sep[0])
     after = gaps[k0:]
     first = np.nonzero(after < -tol)[0]
@@ -487,9 +513,6 @@ def _recontact(
         back = np.nonzero(after[first[0] :] >= -tol)[0]
         after = after[: first[0] + (int(back[0]) if back.size else after.size - first[0])]
 
-    def gap1(t):
-        return float(gap_at(np.array([t]))[0])
-
     # deepest approach after separation, refined between the neighbouring samples
     k = k0 + int(np.argmin(after))
     lo, hi = ts[max(k - 1, k0)], ts[min(k + 1, n)]
@@ -498,15 +521,99 @@ def _recontact(
         res = minimize_scalar(gap1, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
         if res.fun < gmin:
             gmin, t_min = float(res.fun), float(res.x)
-    hit = np.nonzero(after < -tol)[0]
-    if hit.size:
-        j = k0 + int(hit[0])
-        t_hit = brentq(lambda t: gap1(t) + tol, ts[j - 1], ts[j], xtol=1e-15)
-        return True, float(t_hit), gmin
+    if t_first is not None:
+        return True, float(t_first), gmin, sol(t_first), False
     if gmin < -tol:  # the refined minimum dips below -tol between two samples
         t_hit = brentq(lambda t: gap1(t) + tol, float(ts[max(k - 1, k0)]), t_min, xtol=1e-15)
-        return True, float(t_hit), gmin
-    return False, None, gmin
+        return True, float(t_hit), gmin, sol(t_hit), False
+    return False, None, gmin, None, False
+
+
+# ---------------------------------------------------------------------------
+# separation and impact
+# ---------------------------------------------------------------------------
+def _ball(mode: int, y, P: np.ndarray) -> tuple[float, float, float, float, float]:
+    """Disk (x, y, vx, vy, CCW spin) in a contact mode."""
+    if mode == Mode.STOPPER:
+        out = stopper.ball_state(y[0], y[2], P)
+    elif mode == Mode.FINGER_LINK:
+        out = finger_link.ball_state(y[0], y[1], y[2], y[3], P)
+    else:
+        out = fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+    return tuple(float(x) for x in out)
+
+
+def separation_acceleration_fd(
+    mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, params: RobotParams, plane: str,
+    dt: float = 2e-4,
+) -> float:
+    """Second derivative of the link-disk gap, m/s^2, once the disk and the link move freely.
+
+    Independent of the engine's closed form: both bodies are moved on by their
+    free second-order Taylor motion (the disk by gravity alone, the link by
+    :func:`pitchbot.models.free_link.acceleration`) and the gap to the link
+    rectangle is measured (:func:`_gap`); gap(s) = a s^2 + b s^3 + ..., and
+    Richardson's 2 G(dt) - G(2 dt) with G(s) = gap(s) / s^2 gives a = gap''/2.
+    A value <= 0 means the freed link moves into the disk: no separation.
+    """
+    bx, by, bvx, bvy, _ = _ball(mode, y, P)
+    g = params.gravity(plane)
+    th, dth = float(y[0]), float(y[2])
+    acc = free_link.acceleration(th, dth, tau(t), P)
+
+    def gap(s: float) -> float:
+        ths = th + dth * s + 0.5 * acc * s * s
+        px = bx + bvx * s
+        py = by + bvy * s - 0.5 * g * s * s
+        return float(_gap(np.array([ths]), np.array([px]), np.array([py]), params.L, params.d, params.r)[0])
+
+    g0 = gap(0.0)  # ~0: the contact touches
+
+    def G(s: float) -> float:
+        return (gap(s) - g0) / (s * s)
+
+    return 2.0 * (2.0 * G(dt) - G(2.0 * dt))
+
+
+def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: RobotParams):
+    """Plastic, sticking re-contact of the free disk with the link: (mode, state) or None.
+
+    Written apart from the engine's :func:`pitchbot.engine.core.impact`: the
+    contact point is the nearest point of the link rectangle to the disk
+    centre (the +n face with l0 <= l <= L: finger-link; the tip corner with
+    0 <= phi <= pi/2: fingertip; anything else: None); the velocity map G of
+    the mode (link rate, disk velocity, disk spin per unit generalised
+    velocity) is read from the models' ``ball_state`` (linear in the rates),
+    and the new rates solve (G^T M G) qd = G^T M V with M = diag(link inertia
+    about the joint, m2, m2, I2) and V the velocities before the impact.
+    """
+    bx, by, bvx, bvy, spin = disk
+    L, d, r = params.L, params.d, params.r
+    e = np.array([math.cos(theta), math.sin(theta)])
+    n = np.array([-math.sin(theta), math.cos(theta)])
+    p = np.array([bx, by])
+    sb, wb = float(p @ e), float(p @ n)
+    if params.l0 <= sb <= L and wb > 0.0:
+        mode, q = Mode.FINGER_LINK, sb
+        state = finger_link.ball_state
+    elif sb > L:
+        q = math.atan2(wb - 0.5 * d, sb - L)
+        if not 0.0 <= q <= HALF_PI:
+            return None
+        mode = Mode.FINGERTIP
+        state = fingertip.ball_state
+    else:
+        return None
+    cols = []
+    for rates in ((1.0, 0.0), (0.0, 1.0)):
+        _, _, vx, vy, om = state(theta, q, rates[0], rates[1], P)
+        cols.append([rates[0], vx, vy, om])
+    G = np.array(cols).T
+    inertia = params.I1_value + params.m1 * params.r_g1**2
+    M = np.diag([inertia, params.m2, params.m2, params.I2_value])
+    V = np.array([dtheta, bvx, bvy, spin])
+    qd = np.linalg.solve(G.T @ M @ G, G.T @ M @ V)
+    return mode, np.array([theta, q, qd[0], qd[1]])
 
 
 # ---------------------------------------------------------------------------
@@ -520,6 +627,9 @@ class ReferenceResult(ThrowResult):
     ----------
     segments : list of ReferenceSegment
         One per entry of ``modes`` (dense output of each).
+    separation_acc : float, m/s^2
+        Gap acceleration of the freed disk and link at the last candidate release
+        (:func:`separation_acceleration_fd`; NaN without one).
     min_gap : float, m
         Smallest link-disk gap after the disk first separated by more than
         ``recontact_tol``: over the whole checked window, or, after a re-contact, the
@@ -528,6 +638,7 @@ class ReferenceResult(ThrowResult):
 
     segments: list[ReferenceSegment] = field(default_factory=list, repr=False)
     min_gap: float = math.inf
+    separation_acc: float = math.nan
 
 
 def _peak_friction(segments: list[ReferenceSegment], tau, P, floor: float = FRICTION_FLOOR) -> float:
@@ -562,6 +673,7 @@ def simulate_reference(
     recontact: bool = True,
     recontact_tol: float = 1e-6,
     work: bool = False,
+    on_recontact: str = "continue",
 ) -> ReferenceResult:
     """Simulate one throw with scipy's ``solve_ivp`` (slow, for checking the fast engine).
 
@@ -583,6 +695,12 @@ def simulate_reference(
         Penetration that counts as re-contact.
     work : bool
         Integrate the motor's work as a fifth state (segments' y[4], J).
+    on_recontact : {"continue", "flag"}
+        As :class:`pitchbot.simulate.EngineOptions`: go on through a re-contact
+        (and a candidate release where the disk does not separate) by a plastic
+        impact, or only flag it (a disk that does not separate then ends the
+        throw as ``NO_CLEAN_RELEASE``).  Continuing runs the re-contact check
+        whatever ``recontact`` says.
 
     Returns
     -------
@@ -595,6 +713,8 @@ def simulate_reference(
     w = check_weights(weights, params.n_weights)
     if w.ndim != 1:
         raise ParameterError(f"simulate_reference takes one weight vector, got shape {w.shape}; allowed: 1-D")
+    if on_recontact not in ("continue", "flag"):
+        raise ParameterError(f"on_recontact = {on_recontact!r}; allowed: continue, flag")
     P = pack_params(params, plane)
     tau = reference_torque(w, params, plane)
     t_end = params.t_end
@@ -605,6 +725,12 @@ def simulate_reference(
     segments: list[ReferenceSegment] = []
     status = Status.NO_RELEASE
     released = False
+    impacts = 0
+    not_separated = 0
+    go_on = on_recontact == "continue"
+    hit, t_hit, min_gap = False, None, math.inf
+    ball = None
+    sep_acc = math.nan
     while True:
         seg = integrate_mode_reference(mode, t, y, t_end, tau, P, rtol, atol, method, max_step, work)
         segments.append(seg)
@@ -614,9 +740,49 @@ def simulate_reference(
             status = Status.NO_RELEASE
             break
         if seg.event == 0:
-            released = True
-            status = RELEASE_STATUS_OF_MODE[mode]
-            break
+            # candidate release: a release only if the freed disk and link separate
+            ball = _ball(mode, y, P)
+            t_rel, y_rel, mode_rel = t, y.copy(), mode
+            sep_acc = separation_acceleration_fd(mode, t, y, tau, P, params, plane)
+            at_rest = mode == Mode.STOPPER and t == 0.0
+            hit, t_hit, min_gap, link, early = False, None, math.inf, None, False
+            if recontact or sep_acc <= 0.0:
+                # the look-ahead: a penetration before the gap opens = no separation
+                hit, t_hit, min_gap, link, early = _recontact(
+                    t, float(y[0]), float(y[2]), ball[:4], tau, P, params, plane,
+                    recontact_tol, rtol, atol, method,
+                )  # fmt: skip
+            if early:
+                not_separated += 1
+            elif hit and not recontact:
+                hit, t_hit = False, None
+            if not hit or (not go_on and not early):
+                released = True
+                status = Status.LEFT_AT_REST if at_rest else RELEASE_STATUS_OF_MODE[mode]
+                break
+            if not go_on:
+                hit, t_hit = False, None  # not a re-contact: the disk never got free
+                status = Status.NO_CLEAN_RELEASE
+                break
+            g = params.gravity(plane)
+            sh = t_hit - t
+            bx, by, bvx, bvy, spin = ball
+            disk = (bx + bvx * sh, by + bvy * sh - 0.5 * g * sh * sh, bvx, bvy - g * sh, spin)
+            new = reference_impact(float(link[0]), float(link[2]), disk, P, params)
+            t = float(t_hit)
+            if new is None:
+                status = Status.NO_CLEAN_RELEASE
+                break
+            if len(modes) + 2 > MAX_SEGMENTS:
+                status = Status.CHATTER
+                break
+            impacts += 1
+            hit, t_hit, min_gap = False, None, math.inf
+            modes.append((Mode.FLIGHT, t_rel))
+            mode = new[0]
+            y = np.concatenate([new[1], y[4:]])  # the work integral (if any) goes on
+            modes.append((mode, t))
+            continue
         if mode == Mode.STOPPER:
             new_mode = Mode.FINGER_LINK
             y[1] = params.l0
@@ -643,25 +809,14 @@ def simulate_reference(
         mode = new_mode
         modes.append((mode, t))
     release = None
-    hit, t_hit, min_gap = False, None, math.inf
-    if released:
-        if mode == Mode.STOPPER:
-            bx, by, bvx, bvy, spin = stopper.ball_state(y[0], y[2], P)
-        elif mode == Mode.FINGER_LINK:
-            bx, by, bvx, bvy, spin = finger_link.ball_state(y[0], y[1], y[2], y[3], P)
-        else:
-            bx, by, bvx, bvy, spin = fingertip.ball_state(y[0], y[1], y[2], y[3], P)
+    if released and status != Status.LEFT_AT_REST:
+        bx, by, bvx, bvy, spin = ball
         v, d, om = release_values(np.float64(bvx), np.float64(bvy), np.float64(spin))
         release = Release(
-            t=float(t), v=float(v), direction_deg=float(d), omega_deg_s=float(om),
-            position=(float(bx), float(by)), velocity=(float(bvx), float(bvy)), mode=mode,
-            link_angle=float(y[0]), link_rate=float(y[2]),
+            t=float(t_rel), v=float(v), direction_deg=float(d), omega_deg_s=float(om),
+            position=(float(bx), float(by)), velocity=(float(bvx), float(bvy)), mode=mode_rel,
+            link_angle=float(y_rel[0]), link_rate=float(y_rel[2]),
         )  # fmt: skip
-        if recontact:
-            hit, t_hit, min_gap = _recontact(
-                t, float(y[0]), float(y[2]), (bx, by, bvx, bvy), tau, P, params, plane,
-                recontact_tol, rtol, atol, method,
-            )  # fmt: skip
     peak = _peak_friction(segments, tau, P)
     return ReferenceResult(
         weights=np.array(w, dtype=float),
@@ -673,10 +828,13 @@ def simulate_reference(
         slip=bool(peak > params.mu),
         recontact=bool(hit),
         recontact_time=t_hit,
-        end_time=float(t),
+        end_time=float(t_rel if release is not None else t),
         params=params,
         segments=segments,
         min_gap=float(min_gap),
+        impacts=impacts,
+        not_separated=not_separated,
+        separation_acc=float(sep_acc),
     )
 
 
@@ -699,6 +857,8 @@ def _summary_row(args) -> dict:
         "x": rel.position[0] if rel else nan,
         "y": rel.position[1] if rel else nan,
         "recontact": res.recontact,
+        "impacts": res.impacts,
+        "not_separated": res.not_separated,
         "min_gap": res.min_gap,
         "peak_friction_ratio": res.peak_friction_ratio,
     }
@@ -728,7 +888,8 @@ def reference_batch(
         ``status`` (N,) int, ``modes`` (N, MAX_SEGMENTS) int (-1 unused),
         ``mode_times`` (N, MAX_SEGMENTS) s, ``t_release`` s, ``v`` m/s,
         ``direction_deg`` deg, ``omega_deg_s`` deg/s clockwise, ``x``, ``y`` m,
-        ``recontact`` bool, ``min_gap`` m, ``peak_friction_ratio``.
+        ``recontact`` bool, ``impacts``, ``not_separated`` int, ``min_gap`` m,
+        ``peak_friction_ratio``.
     """
     params = params or RobotParams()
     check_plane(plane)
@@ -751,6 +912,8 @@ def reference_batch(
     for key in ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "min_gap", "peak_friction_ratio"):
         out[key] = np.array([r[key] for r in rows], dtype=float)
     out["recontact"] = np.array([r["recontact"] for r in rows], dtype=bool)
+    out["impacts"] = np.array([r["impacts"] for r in rows], dtype=np.int64)
+    out["not_separated"] = np.array([r["not_separated"] for r in rows], dtype=np.int64)
     modes = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
     times = np.zeros((n, MAX_SEGMENTS))
     for i, r in enumerate(rows):
