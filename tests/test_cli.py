@@ -63,7 +63,8 @@ def test_simulate_json_base_throw(capsys):
     assert 0.4 < rel["t"] < 0.8
     vx, vy = rel["velocity"]
     assert (vx**2 + vy**2) ** 0.5 == pytest.approx(rel["v"], rel=1e-12)
-    assert set(d["flags"]) == {"slip", "recontact", "peak_friction_ratio"}
+    assert set(d["flags"]) == {"slip", "recontact", "impacts", "not_separated", "peak_friction_ratio"}
+    assert d["ending"] == "clean" and d["on_recontact"] == "continue"
     assert d["flags"]["slip"] is False
     params = d["params"]
     assert params["L"] == 0.165 and params["torque_gain"] == 0.025 and params["m1"] == 0.096

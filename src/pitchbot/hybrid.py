@@ -4,20 +4,63 @@ This module holds the *table*; the compiled engine
 (:mod:`pitchbot.engine.core`) executes it.  Guards are written as functions
 that are >= 0 while a mode holds and cross below zero when it must be left:
 
-========== ============================== ============ =================================
-mode       guard (event when < 0)         next         reset
-========== ============================== ============ =================================
-stopper    normal force f_h               released     none
-stopper    stopper reaction               finger-link  l = l0, dl = 0
-finger-link normal force f_h              released     none
-finger-link L - l                         fingertip    phi = pi/2, dphi = -dl / r
-finger-link l - l0 (so dl < 0)            stopper      plastic impact: dl = 0, joint
-                                                       momentum M11 dth + M12 dl kept
-fingertip  normal force f_f               released     none
-fingertip  phi                            failed       (wrapped onto the end face)
-fingertip  pi/2 - phi                     failed       (rolled back onto the face)
-any        t reaches t_end                failed       (no release)
-========== ============================== ============ =================================
+=========== ============================== ================ =================================
+mode        guard (event when < 0)         next             reset
+=========== ============================== ================ =================================
+stopper     normal force f_h               candidate        none (see below)
+                                           release
+stopper     stopper reaction               finger-link      l = l0, dl = 0
+finger-link normal force f_h               candidate        none
+                                           release
+finger-link L - l                          fingertip        phi = pi/2, dphi = -dl / r
+finger-link l - l0 (so dl < 0)             stopper          plastic impact: dl = 0, joint
+                                                            momentum M11 dth + M12 dl kept
+fingertip   normal force f_f               candidate        none
+                                           release
+fingertip   phi                            failed           (wrapped onto the end face)
+fingertip   pi/2 - phi                     failed           (rolled back onto the face)
+any         t reaches t_end                failed           (no release)
+=========== ============================== ================ =================================
+
+A *candidate release* (the normal force reaches zero) is a release only if
+the disk separates (issue 17).  With the contact's forces gone, the free disk
+and the free link (driven by the command alone) are followed: if the link
+comes within the disk deeper than ``recontact_tol`` before the gap has ever
+opened beyond ``recontact_tol``, the disk does not separate (at f_n = 0 the
+rolling contact still needs a tangential force, which vanishes with the
+contact, and the jump of the link's acceleration can drive the link into the
+disk).  The gap's second derivative at the candidate instant,
+:func:`pitchbot.engine.core.separation_acceleration`, is reported and screens.
+After a real separation any later penetration deeper than ``recontact_tol``
+is a re-contact.  The rows this adds (``on_recontact`` is
+:class:`pitchbot.simulate.EngineOptions`' option, default ``continue``):
+
+=========== ============================== ================ =================================
+mode        condition                      next             reset
+=========== ============================== ================ =================================
+candidate   the disk separates, no         released         none (status RELEASED_<mode>)
+            re-contact follows
+candidate   the same at t = 0 from the     left at rest     none; not a release (LEFT_AT_REST)
+            stopper (the command swings
+            the link away)
+candidate   no separation, ``flag``        no clean release none (NO_CLEAN_RELEASE)
+candidate   re-contact after separation,   released         none; ``recontact`` flagged
+            ``flag``
+candidate   no separation or re-contact,   flight, then     plastic impact at the located
+            ``continue``                   finger-link or   penetration: no rebound along the
+                                           fingertip        normal, sticking along the tangent
+                                           (where it hits)  (rolling resumes); the mode's
+                                                            generalised momentum G^T M V kept;
+                                                            the disk moved onto the surface
+flight      the hit is on the back or end  no clean release (NO_CLEAN_RELEASE)
+            face, or inside the stopper
+=========== ============================== ================ =================================
+
+After an impact the machine goes on from the contact mode entered (its
+guards checked on entry, as always) to the next candidate release; the
+mode sequence records a ``flight`` segment (from the candidate release) and
+the contact mode (from the impact) for each.  A throw that switches more
+than :data:`MAX_SEGMENTS` times ends with CHATTER.
 
 Every guard is checked on entering a mode (the fingertip force jumps at
 the transition and is often negative at once) and located to the root

@@ -196,12 +196,16 @@ class ThrowResult:
     slip : bool
         peak_friction_ratio > mu.
     recontact : bool
-        The link touches the disk again after release, before t_end.
+        The link met the disk after a candidate release, before t_end: a re-contact
+        after release (flagged, or continued through: ``impacts`` > 0) or a disk
+        that never got free (``not_separated`` > 0).  Planners leave such throws out.
     recontact_time : float or None, s
     impacts : int
         Re-contacts the throw went on through (plastic impact, contact resumed).
     not_separated : int
         Candidate releases (normal force zero) where the freed link moved into the disk.
+    on_recontact : {"continue", "flag"}
+        The engine option the throw ran with (:class:`EngineOptions`).
     end_time : float, s
         Release time, or when the throw failed.
     params : RobotParams
@@ -222,6 +226,7 @@ class ThrowResult:
     trajectory: Trajectory | None = field(default=None, repr=False)
     impacts: int = 0
     not_separated: int = 0
+    on_recontact: str = "continue"
 
     @property
     def ending(self) -> str:
@@ -252,6 +257,7 @@ class ThrowResult:
                 "peak_friction_ratio": self.peak_friction_ratio,
             },
             "ending": self.ending,
+            "on_recontact": self.on_recontact,
             "weights": [float(x) for x in self.weights],
             "plane": self.plane,
         }
@@ -325,6 +331,7 @@ def simulate(
     seq_t = np.zeros(MAX_SEGMENTS)
     core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 6)))
     result = _result_from_row(w, plane, params, out, seq, seq_t)
+    result.on_recontact = options.on_recontact
     if trajectory:
         # a second run with short steps gives a smooth record for plots; the
         # result above stays the one the batch engine gives for these weights

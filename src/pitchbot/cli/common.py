@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 __all__ = [
     "Command",
     "add_robot_options",
+    "add_recontact_option",
     "check_output_path",
     "print_json",
     "read_weights_csv",
@@ -112,6 +113,21 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> No
         default=[],
         help="set one parameter, after --config; repeatable. Numbers may be written as pi/4 or inf, "
         "lists as 0.2,0.4, booleans as true/false. Names [units]: " + _param_list(),
+    )
+
+
+def add_recontact_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--on-recontact continue|flag`` (the result is ``args.on_recontact``)."""
+    parser.add_argument(
+        "--on-recontact",
+        choices=("continue", "flag"),
+        default="continue",
+        help="when the link meets the disk again after a release, or the freed link moves into the "
+        "disk where the normal force reached zero (no clean release): continue the throw through a "
+        "plastic impact (no rebound along the normal, sticking along the tangent: rolling resumes) "
+        "into contact and on to the next release, the mode sequence showing a flight segment for "
+        "each; or flag it (a re-contact is reported, a disk that does not separate ends the throw "
+        "as no-clean-release) (default: %(default)s)",
     )
 
 

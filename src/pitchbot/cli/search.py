@@ -11,7 +11,7 @@ import math
 import sys
 import time
 
-from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import Command, add_recontact_option, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -113,11 +113,13 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         help="throws per chunk (does not change the result; default: 20000)",
     )
     add_robot_options(parser)
+    add_recontact_option(parser.add_argument_group("contact"))
 
 
 def _search_run(args: argparse.Namespace) -> int:
     from pitchbot.search.grids import make_search_spec
     from pitchbot.search.run import DEFAULT_CHUNK, SearchInterrupted, run_search
+    from pitchbot.simulate import EngineOptions
 
     params = robot_from_args(args)
     refine_near = None if args.refine_near is None else _triple(args.refine_near)
@@ -141,6 +143,7 @@ def _search_run(args: argparse.Namespace) -> int:
             progress=progress,
             chunk_size=args.chunk_size or DEFAULT_CHUNK,
             fresh=args.fresh,
+            options=EngineOptions(on_recontact=args.on_recontact),
         )
     except SearchInterrupted as exc:
         print(
@@ -235,6 +238,7 @@ def _info_run(args: argparse.Namespace) -> int:
         "status       " + ", ".join(f"{k} {v:,}" for k, v in info["status_counts"].items()),
         "final mode   " + ", ".join(f"{k} {v:,}" for k, v in info["final_mode_counts"].items()),
         f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
+        "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
         f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
         f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",

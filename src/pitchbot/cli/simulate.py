@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from pitchbot.cli.common import (
     Command,
+    add_recontact_option,
     add_robot_options,
     check_output_path,
     print_json,
@@ -57,6 +58,16 @@ def format_throw(result: ThrowResult) -> str:
         f"flags       slip: {'yes' if result.slip else 'no'} (peak |f_t|/f_n = "
         f"{_fmt(result.peak_friction_ratio, 3)}, mu = {_fmt(mu, 3)}); recontact: {recontact}"
     )
+    ending = {
+        "clean": "clean (the disk separated and the link never met it again)",
+        "after-recontact": f"after re-contact: {result.impacts} plastic impact(s) continued through "
+        f"({result.not_separated} where the disk did not separate), then this release",
+        "recontact": "re-contact after release (flagged, not continued)",
+        "no-clean-release": "no clean release",
+        "left-at-rest": "left at rest (not a release)",
+        "failed": "failed",
+    }[result.ending]
+    lines.append(f"ending      {ending}; on re-contact: {result.on_recontact}")
     return "\n".join(lines)
 
 
@@ -67,6 +78,7 @@ def _print_batch_table(batch: BatchResult) -> None:
     from rich.table import Table
 
     from pitchbot.hybrid import Mode, Status
+    from pitchbot.simulate import ENDINGS
 
     n_w = batch.weights.shape[1]
     table = Table(box=box.SIMPLE_HEAD, header_style="bold", pad_edge=False, show_edge=False)
@@ -79,6 +91,7 @@ def _print_batch_table(batch: BatchResult) -> None:
         table.add_column(escape(name), justify="right")
     table.add_column("slip")
     table.add_column("recontact")
+    table.add_column("ending")
     for i in range(len(batch)):
         modes = " > ".join(Mode(int(m)).label for m in batch.modes[i, : int(batch.n_modes[i])])
         released = bool(batch.released[i])
@@ -93,6 +106,7 @@ def _print_batch_table(batch: BatchResult) -> None:
             f"{batch.omega_deg_s[i]:.1f}" if released else "-",
             "yes" if batch.slip[i] else "no",
             "yes" if batch.recontact[i] else "no",
+            ENDINGS[int(batch.ending[i])],
         )
     console = Console(soft_wrap=False, width=None if sys.stdout.isatty() else 200)
     console.print(table)
@@ -129,13 +143,16 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         "#-lines ignored): simulates the batch in parallel and prints one line per throw",
     )
     add_robot_options(parser)
+    add_recontact_option(parser.add_argument_group("contact"))
     out = parser.add_argument_group("output")
     out.add_argument(
         "--json",
         action="store_true",
         help="print JSON instead of text: one object (keys status, message, modes, mode_times [s], "
         "release {t [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], position [m], "
-        "velocity [m/s]} or null, flags, weights, plane, params); with --weights-file one compact "
+        "velocity [m/s]} or null, flags {slip, recontact, impacts, not_separated, peak_friction_ratio}, "
+        "ending (clean, after-recontact, recontact, no-clean-release, left-at-rest, failed), weights, "
+        "plane, params); with --weights-file one compact "
         'object per line without params. Non-finite numbers are written as "inf"/"nan" strings',
     )
     out.add_argument(
@@ -154,6 +171,12 @@ examples:
   pitchbot simulate --weights 0.5 0 0 0 --plane vertical --set L=0.18
   pitchbot simulate --weights-file weights.csv --json > throws.jsonl
 """
+
+
+def _options(args: argparse.Namespace):
+    from pitchbot.simulate import EngineOptions
+
+    return EngineOptions(on_recontact=args.on_recontact)
 
 
 def _simulate_run(args: argparse.Namespace) -> int:
@@ -175,7 +198,7 @@ def _simulate_run(args: argparse.Namespace) -> int:
         from pitchbot import simulate_batch
 
         W = read_weights_csv(args.weights_file, n)
-        batch = simulate_batch(W, params=params, plane=args.plane)
+        batch = simulate_batch(W, params=params, plane=args.plane, options=_options(args))
         if args.json:
             for i in range(len(batch)):
                 print(to_json(batch.row(i).to_dict(include_params=False), compact=True))
@@ -195,7 +218,9 @@ def _simulate_run(args: argparse.Namespace) -> int:
 
     from pitchbot import simulate
 
-    result = simulate(weights, params=params, plane=args.plane, trajectory=args.plot is not None)
+    result = simulate(
+        weights, params=params, plane=args.plane, trajectory=args.plot is not None, options=_options(args)
+    )
     if args.plot is not None:  # before printing, so that a failed plot prints only the error
         from pitchbot.plots import plot_throw
 

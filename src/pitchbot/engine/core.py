@@ -769,8 +769,8 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     t_end = P[P_TEND]
     g = P[P_G]
     tol = opts[OPT_RECONTACT_TOL]
-    rtol = max(opts[OPT_RTOL], 1e-9)
-    atol = max(opts[OPT_ATOL], 1e-11)
+    rtol = opts[OPT_RTOL]  # the hit time of a grazing re-contact needs the link angle as exact as the modes
+    atol = opts[OPT_ATOL]
     hmax = opts[OPT_HMAX]
     reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
     K = work[0:16]
@@ -828,14 +828,18 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 min_gap = gap
             if gap < -tol:
                 # any penetration counts, also one that starts at the release;
-                # bisect on the interpolant, then step there exactly
+                # bisect with the link state from an exact DOP853 step to each
+                # trial time (the interpolant only found the bracket)
                 a = s_prev
                 b = s
                 for _ in range(200):
                     if (b - a) * h_eff <= ROOT_XTOL * max(1.0, t + h_eff):
                         break
                     m = 0.5 * (a + b)
-                    if _gap_hermite(m, t, h_eff, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P) < -tol:
+                    tm = t + m * h_eff
+                    _step(FREE_LINK, t, y, f, tm - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                    px, py = _ball_flight(tm, t_rel, bx, by, bvx, bvy, g)
+                    if link_gap(y_new[0], px, py, P) < -tol:
                         b = m
                     else:
                         a = m
@@ -904,6 +908,7 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     go_on = opts[OPT_ON_RECONTACT] != 0.0
     n_impacts = 0
     n_nonsep = 0
+    t_first_hit = -1.0
     bx = by = bvx = bvy = spin = math.nan
     th_rel = dth_rel = math.nan
     while True:
@@ -937,11 +942,10 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
                 nrec = _check_recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
                 t_hit = out[O_T_RECONTACT]
             stuck = t_hit >= 0.0 and out[O_HIT_EARLY] != 0.0
+            if t_hit >= 0.0 and t_first_hit < 0.0 and (stuck or check):
+                t_first_hit = t_hit
             if stuck:
                 n_nonsep += 1
-                out[O_RECONTACT] = 0.0  # not a re-contact: the disk never got free
-                if not go_on:
-                    out[O_T_RECONTACT] = -1.0
             elif t_hit >= 0.0 and not check:
                 t_hit = -1.0  # a re-contact after separation, not asked for
                 out[O_RECONTACT] = 0.0
@@ -1021,6 +1025,11 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     out[O_T_RELEASE] = t
     out[O_N_IMPACTS] = n_impacts
     out[O_N_NONSEP] = n_nonsep
+    if n_impacts > 0 or n_nonsep > 0:
+        # the throw's re-contact flag: the link met the disk after some candidate
+        # release (flagged, continued through, or where the disk never got free)
+        out[O_RECONTACT] = 1.0
+        out[O_T_RECONTACT] = t_first_hit
     if released and status != ST_LEFT_AT_REST:
         out[O_T_RELEASE] = t_rel
         out[O_X] = bx

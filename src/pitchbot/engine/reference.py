@@ -545,15 +545,16 @@ def _ball(mode: int, y, P: np.ndarray) -> tuple[float, float, float, float, floa
 
 def separation_acceleration_fd(
     mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, params: RobotParams, plane: str,
-    dt: float = 2e-4,
+    dt: float = 1e-4,
 ) -> float:
     """Second derivative of the link-disk gap, m/s^2, once the disk and the link move freely.
 
     Independent of the engine's closed form: both bodies are moved on by their
     free second-order Taylor motion (the disk by gravity alone, the link by
     :func:`pitchbot.models.free_link.acceleration`) and the gap to the link
-    rectangle is measured (:func:`_gap`); gap(s) = a s^2 + b s^3 + ..., and
-    Richardson's 2 G(dt) - G(2 dt) with G(s) = gap(s) / s^2 gives a = gap''/2.
+    rectangle is measured (:func:`_gap`); gap(s) = a s^2 + b s^3 + c s^4 + ...,
+    and Richardson's (8 G(dt) - 6 G(2 dt) + G(4 dt)) / 3 with G(s) = gap(s) / s^2
+    gives a = gap''/2.
     A value <= 0 means the freed link moves into the disk: no separation.
     """
     bx, by, bvx, bvy, _ = _ball(mode, y, P)
@@ -572,7 +573,7 @@ def separation_acceleration_fd(
     def G(s: float) -> float:
         return (gap(s) - g0) / (s * s)
 
-    return 2.0 * (2.0 * G(dt) - G(2.0 * dt))
+    return 2.0 * (8.0 * G(dt) - 6.0 * G(2.0 * dt) + G(4.0 * dt)) / 3.0
 
 
 def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: RobotParams):
@@ -729,6 +730,7 @@ def simulate_reference(
     not_separated = 0
     go_on = on_recontact == "continue"
     hit, t_hit, min_gap = False, None, math.inf
+    t_first_hit = None
     ball = None
     sep_acc = math.nan
     while True:
@@ -756,13 +758,14 @@ def simulate_reference(
                 not_separated += 1
             elif hit and not recontact:
                 hit, t_hit = False, None
+            if hit and t_first_hit is None:
+                t_first_hit = t_hit
             if not hit or (not go_on and not early):
                 released = True
                 status = Status.LEFT_AT_REST if at_rest else RELEASE_STATUS_OF_MODE[mode]
                 break
             if not go_on:
-                hit, t_hit = False, None  # not a re-contact: the disk never got free
-                status = Status.NO_CLEAN_RELEASE
+                status = Status.NO_CLEAN_RELEASE  # the disk never got free
                 break
             g = params.gravity(plane)
             sh = t_hit - t
@@ -817,6 +820,9 @@ def simulate_reference(
             position=(float(bx), float(by)), velocity=(float(bvx), float(bvy)), mode=mode_rel,
             link_angle=float(y_rel[0]), link_rate=float(y_rel[2]),
         )  # fmt: skip
+    if impacts or not_separated:
+        # the throw's re-contact flag: the link met the disk after some candidate release
+        hit, t_hit = True, t_first_hit
     peak = _peak_friction(segments, tau, P)
     return ReferenceResult(
         weights=np.array(w, dtype=float),

@@ -219,6 +219,7 @@ def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
     rows += [[f"status: {k}", v, ""] for k, v in info["status_counts"].items()]
     rows += [[f"released from: {k}", v, ""] for k, v in info["release_mode_counts"].items()]
     rows += [["slip", info["slip"], ""], ["recontact", info["recontact"], ""]]
+    rows += [[f"ended: {k}", v, ""] for k, v in info.get("ending_counts", {}).items()]
     units = {"v": "m/s", "direction_deg": "deg", "omega_deg_s": "deg/s"}
     for k, (lo, hi) in info["ranges"].items():
         rows.append([f"min {k}", lo, units[k]])

@@ -15,9 +15,20 @@ One row per throw, in search order.  Columns (units):
 ``n_modes``                  int8     length of the mode sequence
 ``peak_friction_ratio``      -        largest |f_t| / f_n the throw needs
 ``slip``                     bool     peak_friction_ratio > mu
-``recontact``                bool     the link touches the disk again after release
+``recontact``                bool     the link met the disk after a candidate release
+                                      (flagged, continued through, or never free)
 ``stage``                    int8     0 first stage, 1 refinement
+``ending``                   int8     how the throw ended: index into
+                                      :data:`pitchbot.simulate.ENDINGS` (clean,
+                                      after-recontact, recontact, no-clean-release,
+                                      left-at-rest, failed); the labels are in the
+                                      metadata under ``endings``
 ============================ ======== ==============================================
+
+Only ``clean`` throws (released, the disk separated, the link never met it
+again) are offered by :meth:`Atlas.nearest` with ``exclude_recontact`` and by
+the planners' seeds.  An atlas written before the ``ending`` column existed
+is read with it derived from ``status`` and ``recontact``.
 
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
@@ -88,7 +99,9 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     "slip": (pa.bool_(), "-"),
     "recontact": (pa.bool_(), "-"),
     "stage": (pa.int8(), "0 first stage, 1 refinement"),
+    "ending": (pa.int8(), "index into pitchbot.simulate.ENDINGS"),
 }
+OPTIONAL_COLUMNS = ("ending",)  # derived when an older atlas lacks them
 
 
 def weight_names(n_weights: int) -> list[str]:
@@ -101,6 +114,9 @@ def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schem
     fields += [pa.field(n, t) for n, (t, _) in COLUMNS.items()]
     schema = pa.schema(fields)
     if meta is not None:
+        from pitchbot.simulate import ENDINGS
+
+        meta = {**meta, "endings": list(ENDINGS)}
         schema = schema.with_metadata({META_KEY: json.dumps(meta).encode()})
     return schema
 
@@ -154,6 +170,7 @@ class Atlas:
     t_release, v, direction_deg, omega_deg_s, x, y, vx, vy, peak_friction_ratio : (N,) float
         s, m/s, deg, deg/s (clockwise), m, m, m/s, m/s, -
     slip, recontact : (N,) bool
+    ending : (N,) int8, index into :data:`pitchbot.simulate.ENDINGS`
     meta : dict
         params, plane, torque_family, spec, engine_options, version, date, ...
     path : Path or None
@@ -177,7 +194,22 @@ class Atlas:
     stage: np.ndarray
     meta: dict[str, Any]
     path: Path | None = None
+    ending: np.ndarray | None = None
     _trees: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.ending is None:
+            from pitchbot.simulate import throw_ending
+
+            n = len(self.status)
+            self.ending = np.atleast_1d(throw_ending(self.status, self.recontact, np.zeros(n), np.zeros(n)))
+
+    @property
+    def clean(self) -> np.ndarray:
+        """(N,) bool: released, the disk separated and the link never met it again."""
+        from pitchbot.simulate import ENDINGS
+
+        return self.ending == ENDINGS.index("clean")
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
@@ -212,7 +244,7 @@ class Atlas:
 
             mask = self.released & np.isfinite(self.v)
             if exclude_recontact:
-                mask &= ~self.recontact
+                mask &= ~self.recontact & self.clean
             idx = np.flatnonzero(mask)
             kv, kd, kw = J_WEIGHTS
             pts = np.stack(
@@ -398,13 +430,13 @@ def load_atlas(
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     n_w = int(meta["torque_family"]["n_weights"])
     names = weight_names(n_w)
-    missing = [n for n in names + list(COLUMNS) if n not in table.column_names]
+    missing = [n for n in names + list(COLUMNS) if n not in table.column_names and n not in OPTIONAL_COLUMNS]
     if missing:
         raise ParameterError(f"{str(path)!r} is not an atlas: column {missing[0]!r} is missing")
     weights = (
         np.stack([table.column(n).to_numpy() for n in names], axis=1) if len(table) else np.zeros((0, n_w))
     )
-    cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in COLUMNS}
+    cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in COLUMNS if n in table.column_names}
     return Atlas(weights=weights, meta=meta, path=path, **cols)
 
 
@@ -463,6 +495,13 @@ def _slices(v: np.ndarray, d: np.ndarray, w: np.ndarray, at: tuple[float, float,
     return out
 
 
+def _ending_counts(atlas: Atlas) -> dict[str, int]:
+    from pitchbot.simulate import ENDINGS
+
+    counts = np.bincount(np.asarray(atlas.ending, dtype=np.int64), minlength=len(ENDINGS))
+    return {label: int(counts[i]) for i, label in enumerate(ENDINGS)}
+
+
 def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> dict[str, Any]:
     """A summary of an atlas.
 
@@ -478,7 +517,8 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
     dict
         ``n_throws``, ``n_released``, ``status_counts`` (label -> count),
         ``final_mode_counts`` (all throws) and ``release_mode_counts``
-        (released throws), ``slip`` and ``recontact`` counts, ``ranges``
+        (released throws), ``slip`` and ``recontact`` counts, ``ending_counts``
+        (label of :data:`pitchbot.simulate.ENDINGS` -> count), ``ranges``
         (min, max of v m/s, direction_deg deg, omega_deg_s deg/s over released
         throws that move), ``correlations`` (Pearson r of ``v-d``, ``w-d``, ``v-w`` over
         released throws that move, v >= :data:`V_MOVING`; directions unwrapped
@@ -535,6 +575,7 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
         "release_mode_counts": rel_modes,
         "slip": int(atlas.slip.sum()),
         "recontact": int(atlas.recontact.sum()),
+        "ending_counts": _ending_counts(atlas),
         "ranges": {
             "v": rng(v),
             "direction_deg": d_range,
