@@ -22,6 +22,10 @@ TOL_OMEGA = 1e-5  # deg/s
 TOL_T = 1e-8  # s
 RECONTACT_TOL = 1e-6  # m, the engine's default
 GRAZE_BAND = 1e-5  # m: re-contact flags may differ only for penetrations this close to the tolerance
+# Throws continued through a re-contact impact (on_recontact="continue"): the hit is where the
+# penetration reaches the tolerance, typically at a small approach speed, so its time is
+# ill-conditioned (dt = d(gap) / (dgap/dt)): a 1e-10 m difference in the gap moves it by ~1e-6 s.
+TOL_IMPACT = {"v": 1e-4, "direction_deg": 1e-3, "omega_deg_s": 0.1, "t_release": 1e-5, "mode_times": 1e-5}
 
 
 def paper_weights(n: int, seed: int) -> np.ndarray:
@@ -43,20 +47,38 @@ def compare(W: np.ndarray, plane: str, processes: int, params: RobotParams | Non
     n_ref = (ref["modes"] >= 0).sum(axis=1)
     assert np.array_equal(n_ref, fast.n_modes)
     assert np.array_equal(ref["modes"], fast.modes.astype(np.int64))
-    mask = ref["modes"] >= 0
-    err_tmodes = float(np.max(np.abs(ref["mode_times"] - fast.mode_times)[mask]))
-    rel = fast.released
+    impacted = fast.impacts > 0
+    assert np.array_equal(ref["impacts"], fast.impacts)
+    mask = (ref["modes"] >= 0) & ~impacted[:, None]
+    err_tmodes = float(np.max(np.abs(ref["mode_times"] - fast.mode_times)[mask], initial=0.0))
+    rel_all = fast.released
+    assert np.array_equal(rel_all, np.isfinite(ref["v"]))
+    if impacted.any():
+        ri = rel_all & impacted
+        ddir_i = (ref["direction_deg"] - fast.direction_deg + 180.0) % 360.0 - 180.0
+        errs_i = {
+            "v": float(np.max(np.abs(ref["v"] - fast.v)[ri], initial=0.0)),
+            "direction_deg": float(np.max(np.abs(ddir_i)[ri], initial=0.0)),
+            "omega_deg_s": float(np.max(np.abs(ref["omega_deg_s"] - fast.omega_deg_s)[ri], initial=0.0)),
+            "t_release": float(np.max(np.abs(ref["t_release"] - fast.t_release)[impacted])),
+            "mode_times": float(
+                np.max(np.abs(ref["mode_times"] - fast.mode_times)[(ref["modes"] >= 0) & impacted[:, None]])
+            ),
+        }
+        print(f"\n{plane}: {int(impacted.sum())} throws continued through re-contact, errors {errs_i}")
+        for k, tol in TOL_IMPACT.items():
+            assert errs_i[k] <= tol, (k, errs_i[k])
+    rel = rel_all & ~impacted
     ddir = (ref["direction_deg"] - fast.direction_deg + 180.0) % 360.0 - 180.0
-    assert np.array_equal(rel, np.isfinite(ref["v"]))
     errs = {
         "v": float(np.max(np.abs(ref["v"] - fast.v)[rel], initial=0.0)),
         "direction_deg": float(np.max(np.abs(ddir)[rel], initial=0.0)),
         "omega_deg_s": float(np.max(np.abs(ref["omega_deg_s"] - fast.omega_deg_s)[rel], initial=0.0)),
-        "t_release": float(np.max(np.abs(ref["t_release"] - fast.t_release))),
+        "t_release": float(np.max(np.abs(ref["t_release"] - fast.t_release)[~impacted], initial=0.0)),
         "mode_times": err_tmodes,
         "position": float(np.max(np.hypot(ref["x"] - fast.x, ref["y"] - fast.y)[rel], initial=0.0)),
     }
-    counts = np.bincount(fast.status, minlength=8)
+    counts = np.bincount(fast.status, minlength=10)
     print(f"\n{plane}: {len(W)} throws, statuses {counts}, largest errors {errs}")
     assert errs["v"] <= TOL_V
     assert errs["direction_deg"] <= TOL_DIR

@@ -14,6 +14,9 @@ from pitchbot import Mode, RobotParams, Status
 from pitchbot.engine.reference import simulate_reference
 from test_invariants import run_mode
 
+# the release itself (its guard, root, status) is seen best without continuing through re-contacts
+FLAG = pitchbot.EngineOptions(on_recontact="flag")
+
 
 def grid(step_values=(-0.5, 0.0, 0.5), w1_values=(0.2, 0.5, 0.8)) -> np.ndarray:
     return np.array(list(itertools.product(w1_values, step_values, step_values, step_values)), dtype=float)
@@ -43,11 +46,11 @@ def inside_release_rows(b, status: Status, k: int = 4) -> np.ndarray:
 )
 def test_release_located_at_the_root_of_the_normal_force(plane, status):
     W = random_weights(300, seed=4)
-    b = pitchbot.simulate_batch(W, plane=plane)
+    b = pitchbot.simulate_batch(W, plane=plane, options=FLAG)
     rows = inside_release_rows(b, status)
     assert len(rows) >= 1, f"no {status.label} release inside a mode"
     for i in rows:
-        r = pitchbot.simulate(W[i], plane=plane, trajectory=True)
+        r = pitchbot.simulate(W[i], plane=plane, trajectory=True, options=FLAG)
         tr = r.trajectory
         k = np.nonzero(tr.mode != int(Mode.FLIGHT))[0][-1]
         assert tr.t[k] == pytest.approx(r.release.t, abs=1e-9)  # the record is a second, finer run
@@ -104,26 +107,32 @@ def test_release_on_entering_the_fingertip():
         (Status.RELEASED_FINGER_LINK, "vertical"),
         (Status.RELEASED_FINGERTIP, "horizontal"),
         (Status.RELEASED_FINGERTIP, "vertical"),
+        (Status.NO_CLEAN_RELEASE, "horizontal"),
+        (Status.NO_CLEAN_RELEASE, "vertical"),
+        (Status.LEFT_AT_REST, "horizontal"),
     ],
 )
 def test_status_reachable_with_default_robot(status, plane):
     W = random_weights(3000, seed=1)
-    b = pitchbot.simulate_batch(W, plane=plane)
+    W[:100, 0] = 0.0  # some commands that start negative
+    b = pitchbot.simulate_batch(W, plane=plane, options=FLAG)
     rows = np.nonzero(b.status == int(status))[0]
     assert len(rows) >= 1
-    r = pitchbot.simulate(W[rows[0]], plane=plane)
+    r = pitchbot.simulate(W[rows[0]], plane=plane, options=FLAG)
     assert r.status == status
     assert r.released == status.released
     if status == Status.NO_RELEASE:
         assert r.release is None and r.end_time == RobotParams().t_end
+    elif not status.released:
+        assert r.release is None
     else:
         assert r.release.mode == Mode(int(status))
 
 
-def test_released_from_stopper_in_horizontal_plane_with_negative_start_torque():
-    # w1 = 0: the command starts negative, the link swings away from the disk at once
+def test_left_at_rest_in_horizontal_plane_with_negative_start_torque():
+    # w1 = 0: the command starts negative, the link swings away from the disk at once (issue 19)
     r = pitchbot.simulate([0.0, -1.0, 0.0, 0.0])
-    assert r.status == Status.RELEASED_STOPPER
+    assert r.status == Status.LEFT_AT_REST and r.release is None
     assert [m for m, _ in r.modes] == [Mode.STOPPER]
 
 
@@ -194,12 +203,13 @@ def test_slip_flag_against_mu():
 
 def test_recontact_flag_on_some_throws():
     W = random_weights(200, seed=14)
-    b = pitchbot.simulate_batch(W)
+    b = pitchbot.simulate_batch(W, options=FLAG)
     assert 0 < b.recontact.sum() < b.released.sum()
-    assert not b.recontact[~b.released].any()
-    i = int(np.nonzero(b.recontact)[0][0])
-    r = pitchbot.simulate(W[i])
+    # without a release only a disk that never got free carries the flag
+    assert np.all(b.status[b.recontact & ~b.released] == int(Status.NO_CLEAN_RELEASE))
+    i = int(np.nonzero(b.recontact & b.released)[0][0])
+    r = pitchbot.simulate(W[i], options=FLAG)
     assert r.recontact and r.recontact_time is not None and r.recontact_time > r.release.t
-    ref = simulate_reference(W[i])
+    ref = simulate_reference(W[i], on_recontact="flag")
     assert ref.recontact and ref.min_gap < -1e-6
     assert abs(ref.recontact_time - r.recontact_time) < 5e-3  # the engine samples every ~1 mm

@@ -196,7 +196,8 @@ def test_render_then_measure_within_tolerance(base_render):
 
 @pytest.mark.slow
 def test_render_measure_second_throw_avi(tmp_path):
-    result = simulate_for_render([0.3, -0.5, 0.8, -0.2], RobotParams())
+    # (a throw the link meets again after release would not be filmed as a clean flight: use a clean one)
+    result = simulate_for_render([0.6, 0.2, 0.3, 0.1], RobotParams())
     opt = RenderOptions(
         fps=240.0, scale=1000.0, noise=2.0, blur=0.5, size=(480, 320), flight=0.15, pre=0.03, seed=5
     )

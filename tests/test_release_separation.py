@@ -14,13 +14,18 @@ import math
 
 import numpy as np
 import pytest
-from penalty import simulate_penalty
 from scipy.integrate import solve_ivp
 
 import pitchbot
+from penalty import simulate_penalty
 from pitchbot import Mode, RobotParams, Status
 from pitchbot.engine import core
-from pitchbot.engine.reference import reference_impact, separation_acceleration_fd, simulate_reference
+from pitchbot.engine.reference import (
+    reference_impact,
+    reference_torque,
+    separation_acceleration_fd,
+    simulate_reference,
+)
 from pitchbot.models.common import pack_params
 from pitchbot.params import ParameterError
 from pitchbot.simulate import ENDINGS, EngineOptions
@@ -96,9 +101,8 @@ def test_separation_acceleration_closed_form_against_finite_differences():
                 continue
             y = np.asarray(seg.y1[:4], dtype=float)
             fast = core.separation_acceleration(int(seg.mode), seg.t1, y, np.asarray(w), basis.table, P)
-            from pitchbot.engine.reference import reference_torque
-
-            fd = separation_acceleration_fd(seg.mode, seg.t1, y, reference_torque(w, params, plane), P, params, plane)
+            tau = reference_torque(w, params, plane)
+            fd = separation_acceleration_fd(seg.mode, seg.t1, y, tau, P, params, plane)
             assert fast == pytest.approx(fd, rel=1e-6, abs=1e-6), (plane, w)
 
 
@@ -110,6 +114,12 @@ def _momenta(theta, dtheta, disk, contact, params):
     cx, cy = contact
     about_c = params.m2 * ((bx - cx) * vy - (by - cy) * vx) + params.I2_value * spin
     return joint, about_c
+
+
+def _energy(dtheta, disk, params):
+    """Kinetic energy of the free link and disk, J."""
+    IL = params.I1_value + params.m1 * params.r_g1**2
+    return 0.5 * (IL * dtheta**2 + params.m2 * (disk[2] ** 2 + disk[3] ** 2) + params.I2_value * disk[4] ** 2)
 
 
 def test_impact_engine_against_reference_and_conservation():
@@ -148,12 +158,7 @@ def test_impact_engine_against_reference_and_conservation():
         before = _momenta(th, dth, (post[0], post[1], *disk[2:]), contact, params)
         after = _momenta(y[0], y[2], post, contact, params)
         np.testing.assert_allclose(after, before, rtol=1e-6, atol=1e-12)
-        IL = params.I1_value + params.m1 * params.r_g1**2
-
-        def energy(dtheta, dsk):
-            return 0.5 * (IL * dtheta**2 + params.m2 * (dsk[2] ** 2 + dsk[3] ** 2) + params.I2_value * dsk[4] ** 2)
-
-        assert energy(y[2], post) <= energy(dth, disk) * (1 + 1e-12)
+        assert _energy(y[2], post, params) <= _energy(dth, disk, params) * (1 + 1e-12)
     assert seen == {int(Mode.FINGER_LINK), int(Mode.FINGERTIP)}
     # behind the link or on its end face: the model cannot continue
     y = np.zeros(4)
@@ -205,7 +210,8 @@ def _drive_link_alone(W, plane: str, window: float = 0.05, n_samples: int = 4001
         return np.concatenate([y[n:], (tau - g * p.m1 * p.r_g1 * np.cos(y[:n])) / IL])
 
     ss = np.linspace(0.0, window, n_samples)
-    sol = solve_ivp(f, (0.0, window), np.concatenate([th0, w0]), method="DOP853", rtol=1e-12, atol=1e-14, t_eval=ss)
+    y0 = np.concatenate([th0, w0])
+    sol = solve_ivp(f, (0.0, window), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=ss)
     th = sol.y[:n]
     pos = np.array([r.release.position for r in rs])
     vel = np.array([r.release.velocity for r in rs])
@@ -230,7 +236,7 @@ def test_no_clean_release_whose_link_driven_alone_enters_the_disk():
     idx, gmin = _drive_link_alone(W, "horizontal")
     assert len(idx) > 1500
     bad = idx[gmin < -1e-6]
-    assert bad.size == 0, f"clean releases whose link enters the disk: {W[bad][:5]} (gaps {gmin[gmin < -1e-6][:5]})"
+    assert bad.size == 0, f"link enters disk:: {W[bad][:5]}, gaps {gmin[gmin < -1e-6]}"
 
 
 def test_left_at_rest_is_not_a_release():

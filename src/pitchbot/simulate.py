@@ -94,9 +94,7 @@ class EngineOptions:
 
     def __post_init__(self) -> None:
         if self.on_recontact not in ON_RECONTACT:
-            raise ParameterError(
-                f"on_recontact = {self.on_recontact!r}; allowed: {', '.join(ON_RECONTACT)}"
-            )
+            raise ParameterError(f"on_recontact = {self.on_recontact!r}; allowed: {', '.join(ON_RECONTACT)}")
 
     def as_array(self) -> np.ndarray:
         return core.default_options(

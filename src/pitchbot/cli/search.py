@@ -11,7 +11,14 @@ import math
 import sys
 import time
 
-from pitchbot.cli.common import Command, add_recontact_option, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import (
+    Command,
+    add_recontact_option,
+    add_robot_options,
+    check_output_path,
+    print_json,
+    robot_from_args,
+)
 from pitchbot.params import PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]

@@ -35,9 +35,9 @@ from pitchbot.models.common import (
     P_GAIN,
     P_HOLD,
     P_I1,
+    P_I2,
     P_INV_H,
     P_L,
-    P_I2,
     P_L0,
     P_M1,
     P_M2,
@@ -939,7 +939,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             t_hit = -1.0
             out[O_HIT_EARLY] = 0.0
             if check or sep <= 0.0:
-                nrec = _check_recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+                nrec = _check_recontact(
+                    t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec
+                )
                 t_hit = out[O_T_RECONTACT]
             stuck = t_hit >= 0.0 and out[O_HIT_EARLY] != 0.0
             if t_hit >= 0.0 and t_first_hit < 0.0 and (stuck or check):

@@ -544,7 +544,13 @@ def _ball(mode: int, y, P: np.ndarray) -> tuple[float, float, float, float, floa
 
 
 def separation_acceleration_fd(
-    mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, params: RobotParams, plane: str,
+    mode: int,
+    t: float,
+    y,
+    tau: Callable[[float], float],
+    P: np.ndarray,
+    params: RobotParams,
+    plane: str,
     dt: float = 1e-4,
 ) -> float:
     """Second derivative of the link-disk gap, m/s^2, once the disk and the link move freely.
@@ -589,7 +595,7 @@ def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: R
     about the joint, m2, m2, I2) and V the velocities before the impact.
     """
     bx, by, bvx, bvy, spin = disk
-    L, d, r = params.L, params.d, params.r
+    L, d = params.L, params.d
     e = np.array([math.cos(theta), math.sin(theta)])
     n = np.array([-math.sin(theta), math.cos(theta)])
     p = np.array([bx, by])
