@@ -4,8 +4,12 @@ Integration is the Dormand-Prince 8(5,3) method (the method of scipy's
 ``DOP853``) with its 7th-order dense output; every guard of the hybrid
 machine (:mod:`pitchbot.hybrid`) is checked on entering a mode and located
 to the root on the dense output by the Illinois method (bracket width below
-``1e-14 s``).  After release the link goes on alone under the command until
-``t_end`` and the gap between link and disk is sampled for re-contact.
+``1e-14 s``).  At a candidate release (normal force zero) the link goes on
+alone under the command and the gap between link and disk is sampled: a
+penetration deeper than the re-contact tolerance before the gap has opened
+means the disk does not separate, one after it is a re-contact; either ends
+the throw (``flag``) or is continued through a plastic impact
+(:func:`impact`) into contact again (``continue``); see :mod:`pitchbot.hybrid`.
 
 The engine knows nothing of the robot beyond the packed vector ``P`` and
 the model functions; nothing here imports matplotlib, scipy's integrators

@@ -35,6 +35,18 @@ side; the peak friction ratio is sampled on the dense output (2,000 points a
 mode segment plus the segment ends) instead of at the accepted steps; as in
 the engine, a mode left on entry does not count.
 
+Candidate releases and re-contact (issue 17), written apart from the engine:
+a candidate release (the normal force reaches zero) is a release only if the
+freed disk and link separate, which the re-contact look-ahead below decides
+(a penetration deeper than ``recontact_tol`` before the gap ever exceeded it:
+no separation); the gap's second derivative there is reported from finite
+differences of the real gap under the free motion
+(:func:`separation_acceleration_fd`, not the engine's closed form).  With
+``on_recontact="continue"`` a hit is a plastic, sticking impact
+(:func:`reference_impact`, from the models' velocity maps, not the engine's
+formulas) and the machine goes on in the contact mode hit; with ``"flag"``
+a disk that never got free ends the throw as ``NO_CLEAN_RELEASE``.
+
 Re-contact after release: the link alone (:func:`pitchbot.models.free_link.acceleration`)
 is integrated with ``solve_ivp`` from the release to ``t_end`` or to the
 last instant the disk's path (a straight line, or a parabola under gravity)
@@ -42,8 +54,8 @@ is within the link's reach (the largest root of a polynomial), and the gap
 between the disk and the link rectangle ``0 <= s <= L, |w| <= d/2`` is
 sampled no further apart than ``RECONTACT_DS`` of relative motion (far finer
 than the engine's 1 mm); the first penetration deeper than
-``recontact_tol`` after the gap first exceeded ``recontact_tol`` counts and
-is refined by Brent's method.
+``recontact_tol`` counts (also one before the gap first exceeded it) and is
+refined by Brent's method.
 """
 
 from __future__ import annotations
