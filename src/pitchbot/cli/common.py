@@ -27,6 +27,7 @@ __all__ = [
     "Command",
     "Parser",
     "add_robot_options",
+    "add_recontact_option",
     "check_output_path",
     "fit_line",
     "print_json",
@@ -222,6 +223,21 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
             help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
             "it needs exceeds MU_S times the normal force (default: equal to mu)",
         )
+
+
+def add_recontact_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--on-recontact continue|flag`` (the result is ``args.on_recontact``)."""
+    parser.add_argument(
+        "--on-recontact",
+        choices=("continue", "flag"),
+        default="continue",
+        help="when the link meets the disk again after a release, or the freed link moves into the "
+        "disk where the normal force reached zero (no clean release): continue the throw through a "
+        "plastic impact (no rebound along the normal, sticking along the tangent: rolling resumes) "
+        "into contact and on to the next release, the mode sequence showing a flight segment for "
+        "each; or flag it (a re-contact is reported, a disk that does not separate ends the throw "
+        "as no-clean-release) (default: %(default)s)",
+    )
 
 
 def robot_from_args(args: argparse.Namespace) -> RobotParams:

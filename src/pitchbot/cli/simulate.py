@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from pitchbot.cli.common import (
     Command,
+    add_recontact_option,
     add_robot_options,
     check_output_path,
     print_json,
@@ -56,6 +57,16 @@ def format_throw(result: ThrowResult) -> str:
         f"flags       slip: {'yes' if result.slip else 'no'} (peak |f_t|/f_n = "
         f"{_fmt(result.peak_friction_ratio, 3)}, mu = {_fmt(mu, 3)}); recontact: {recontact}"
     )
+    ending = {
+        "clean": "clean (the disk separated and the link never met it again)",
+        "after-recontact": f"after re-contact: {result.impacts} plastic impact(s) continued through "
+        f"({result.not_separated} where the disk did not separate), then this release",
+        "recontact": "re-contact after release (flagged, not continued)",
+        "no-clean-release": "no clean release",
+        "left-at-rest": "left at rest (not a release)",
+        "failed": "failed",
+    }[result.ending]
+    lines.append(f"ending      {ending}; on re-contact: {result.on_recontact}")
     if result.params.sliding:
         start = "never" if result.slide_start is None else f"from t = {result.slide_start:.4f} s"
         lines.append(f"sliding     {result.slide_time * 1e3:.3f} ms in all, {start}")
@@ -77,7 +88,7 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
     """The readable table of a batch, one row a throw, built column by column.
 
     Columns: row, w1 .. wn, status, modes, t [s], v [m/s], dir [deg], omega [deg/s]
-    (clockwise), slip, recontact, work [mJ], dissipated [mJ], slide [ms]; ``-`` where a
+    (clockwise), slip, recontact, ending, work [mJ], dissipated [mJ], slide [ms]; ``-`` where a
     throw did not release.
 
     Yields
@@ -89,6 +100,7 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
 
     from pitchbot.columns import mode_sequences
     from pitchbot.hybrid import Status
+    from pitchbot.simulate import ENDINGS
 
     n = len(batch)
     codes, seq = mode_sequences(batch)  # labels joined by " > "
@@ -113,6 +125,7 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
         ("omega [deg/s]", num(batch.omega_deg_s, 1), True),
         ("slip", ["yes" if b else "no" for b in np.asarray(batch.slip).tolist()], False),
         ("recontact", ["yes" if b else "no" for b in np.asarray(batch.recontact).tolist()], False),
+        ("ending", [ENDINGS[e] for e in np.asarray(batch.ending).tolist()], False),
     ]
     if batch.work is not None:
         def milli(values, digits: int) -> list[str]:
@@ -168,15 +181,17 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         "#-lines ignored): simulates the batch in parallel and prints one line per throw",
     )
     add_robot_options(parser, friction=True)
+    add_recontact_option(parser.add_argument_group("contact"))
     out = parser.add_argument_group("output")
     out.add_argument(
         "--json",
         action="store_true",
         help="print JSON instead of text: one object (keys status, message, modes, mode_times [s], "
         "release {t [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], position [m], "
-        "velocity [m/s]} or null, flags, weights, plane, slide_time_s [s], slide_start_s [s] or null, "
-        "energy {work_J, kinetic_release_J, potential_change_J, dissipated_J, impact_loss_J [J]}, "
-        "params); with --weights-file one compact "
+        "velocity [m/s]} or null, flags {slip, recontact, impacts, not_separated, peak_friction_ratio}, "
+        "ending (clean, after-recontact, recontact, no-clean-release, left-at-rest, failed), weights, "
+        "plane, slide_time_s [s], slide_start_s [s] or null, energy {work_J, kinetic_release_J, "
+        "potential_change_J, dissipated_J, impact_loss_J [J]}, params); with --weights-file one compact "
         'object per line without params. Non-finite numbers are written as "inf"/"nan" strings',
     )
     out.add_argument(
@@ -207,6 +222,12 @@ examples:
 """
 
 
+def _options(args: argparse.Namespace):
+    from pitchbot.simulate import EngineOptions
+
+    return EngineOptions(on_recontact=args.on_recontact)
+
+
 def _simulate_run(args: argparse.Namespace) -> int:
     params = robot_from_args(args)
     from pitchbot.params import check_plane
@@ -235,7 +256,7 @@ def _simulate_run(args: argparse.Namespace) -> int:
         from pitchbot import simulate_batch
 
         W = read_weights_csv(args.weights_file, n)
-        batch = simulate_batch(W, params=params, plane=args.plane)
+        batch = simulate_batch(W, params=params, plane=args.plane, options=_options(args))
         if args.out is not None:
             from pitchbot.columns import write_batch
 
@@ -275,7 +296,9 @@ def _simulate_run(args: argparse.Namespace) -> int:
 
     from pitchbot import simulate
 
-    result = simulate(weights, params=params, plane=args.plane, trajectory=args.plot is not None)
+    result = simulate(
+        weights, params=params, plane=args.plane, trajectory=args.plot is not None, options=_options(args)
+    )
     if args.plot is not None:  # before printing, so that a failed plot prints only the error
         from pitchbot.plots import plot_throw
 

@@ -4,8 +4,12 @@ Integration is the Dormand-Prince 8(5,3) method (the method of scipy's
 ``DOP853``) with its 7th-order dense output; every guard of the hybrid
 machine (:mod:`pitchbot.hybrid`) is checked on entering a mode and located
 to the root on the dense output by the Illinois method (bracket width below
-``1e-14 s``).  After release the link goes on alone under the command until
-``t_end`` and the gap between link and disk is sampled for re-contact.
+``1e-14 s``).  At a candidate release (normal force zero) the link goes on
+alone under the command and the gap between link and disk is sampled: a
+penetration deeper than the re-contact tolerance before the gap has opened
+means the disk does not separate, one after it is a re-contact; either ends
+the throw (``flag``) or is continued through a plastic impact
+(:func:`impact`) into contact again (``continue``); see :mod:`pitchbot.hybrid`.
 
 The engine knows nothing of the robot beyond the packed vector ``P`` and
 the model functions; nothing here imports matplotlib, scipy's integrators
@@ -50,6 +54,7 @@ from pitchbot.models.common import (
     P_L,
     P_L0,
     P_M1,
+    P_M2,
     P_MU,
     P_MU_S,
     P_NPIECES,
@@ -71,6 +76,8 @@ ST_WRAPPED = 4
 ST_ROLLED_BACK = 5
 ST_CHATTER = 6
 ST_STEP_FAILURE = 7
+ST_NO_CLEAN_RELEASE = 8  # the normal force reached zero but the disk does not separate
+ST_LEFT_AT_REST = 9  # the first torque swings the link away from the disk at t = 0
 
 MAX_SEGMENTS = 32
 
@@ -92,15 +99,21 @@ O_FN_MAX = 13
 O_MIN_GAP = 14
 O_T_RECONTACT = 15
 O_T_CHECKED = 16  # time up to which re-contact was checked, s
+O_N_IMPACTS = 17  # re-contacts continued through (plastic impact, contact resumed)
+O_N_NONSEP = 18  # candidate releases where the disk did not separate
+O_SEP_ACC = 19  # gap acceleration of the freed disk and link at the last candidate release, m/s^2
+O_TH_HIT = 20  # link angle at the located re-contact, rad
+O_DTH_HIT = 21  # link rate at the located re-contact, rad/s
+O_HIT_EARLY = 22  # 1: the penetration came before the gap ever exceeded the tolerance
 # energy account (MODEL.md "Sliding"): work = kinetic + potential_change + dissipated
-O_WORK = 17  # motor's work integral tau dtheta up to the end, J
-O_KINETIC = 18  # kinetic energy of link and disk at the end (release), J
-O_POTENTIAL = 19  # potential energy change V(end) - V(0), J
-O_DISSIPATED = 20  # dissipated by sliding friction plus O_IMPACT_LOSS, J
-O_IMPACT_LOSS = 21  # lost at resets (plastic stopper impacts), J; part of O_DISSIPATED
-O_SLIDE_TIME = 22  # time spent in sliding modes, s
-O_T_SLIDE = 23  # first entry into a sliding mode, s (-1: never slid)
-N_OUT = 24
+O_WORK = 23  # motor's work integral tau dtheta up to the end, J
+O_KINETIC = 24  # kinetic energy of link and disk at the end (release), J
+O_POTENTIAL = 25  # potential energy change V(end) - V(0), J
+O_DISSIPATED = 26  # dissipated by sliding friction plus O_IMPACT_LOSS, J
+O_IMPACT_LOSS = 27  # lost in plastic impacts (stopper, re-contact), J; part of O_DISSIPATED
+O_SLIDE_TIME = 28  # time spent in sliding modes, s
+O_T_SLIDE = 29  # first entry into a sliding mode, s (-1: never slid)
+N_OUT = 30
 
 # ---- options vector -----------------------------------------------------------
 OPT_RTOL = 0
@@ -109,7 +122,8 @@ OPT_HMAX = 2
 OPT_FRICTION_FLOOR = 3  # ratio counted where f_n >= floor * running max f_n
 OPT_RECONTACT_TOL = 4  # penetration, m, that counts as re-contact
 OPT_RECONTACT = 5  # 1: run the post-release re-contact check
-N_OPT = 6
+OPT_ON_RECONTACT = 6  # 1: continue through a re-contact (impact, contact resumes); 0: flag it
+N_OPT = 7
 
 # State y = (theta, q2, dtheta, dq2, dpsi, work, dissipated).  Rolling modes (and
 # the link alone) integrate the first N_ROLL entries only, exactly as before
@@ -142,6 +156,7 @@ def default_options(
     friction_floor: float = 0.05,
     recontact_tol: float = 1e-6,
     recontact: bool = True,
+    on_recontact: str = "continue",
 ) -> np.ndarray:
     """Options vector for the engine.
 
@@ -162,7 +177,14 @@ def default_options(
         Penetration of the link into the disk that counts as re-contact.
     recontact : bool
         Whether to run the post-release re-contact check.
+    on_recontact : {"continue", "flag"}
+        What a re-contact (or a candidate release where the disk does not
+        separate) does: ``"continue"`` the throw through a plastic impact into
+        contact again, ``"flag"`` only report it (a non-separating candidate
+        then ends the throw as "no clean release").
     """
+    if on_recontact not in ("continue", "flag"):
+        raise ValueError(f"on_recontact = {on_recontact!r}; allowed: continue, flag")
     o = np.zeros(N_OPT)
     o[OPT_RTOL] = rtol
     o[OPT_ATOL] = atol
@@ -170,6 +192,7 @@ def default_options(
     o[OPT_FRICTION_FLOOR] = friction_floor
     o[OPT_RECONTACT_TOL] = recontact_tol
     o[OPT_RECONTACT] = 1.0 if recontact else 0.0
+    o[OPT_ON_RECONTACT] = 1.0 if on_recontact == "continue" else 0.0
     return o
 
 
@@ -766,6 +789,127 @@ def link_gap(theta, bx, by, P):
 
 
 @njit(cache=True, error_model="numpy")
+def separation_acceleration(mode, t, y, w, basis, P):
+    """Gap acceleration, m/s^2, of the disk and the link freed from each other at a contact state.
+
+    At a candidate release the gap and its rate are zero, so its second
+    derivative decides: > 0 the disk separates, <= 0 the free link moves into
+    the free disk (the jump of the link's acceleration when the contact's
+    tangential force vanishes can do that) and the release is not clean.
+    With the contact's forces (f_n, f_t) removed the disk's acceleration changes
+    by -(f_n n + f_t t) / m2 and the link's by dd = ddtheta_free - ddtheta_contact;
+    along the contact normal that gives -f_n / m2 - arm * dd, with arm the
+    normal component of z x (contact point): l on the face (l0 on the stopper),
+    L sin(phi) - (d/2) cos(phi) at the tip corner.  The velocity terms are the
+    same in both and cancel.
+    """
+    tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    th = y[0]
+    q = y[1]
+    dth = y[2]
+    dq = y[3]
+    free = free_link.acceleration(th, dth, tau, P)
+    if mode >= FINGER_LINK_SLIDING:
+        sigma = slip_sign(mode)
+        pub = public_mode(mode)
+        if pub == STOPPER_SLIDING:
+            contact, _, fn = stopper_sliding.accelerations(th, dth, tau, sigma, P)
+            arm = P[P_L0]
+        elif pub == FINGER_LINK_SLIDING:
+            contact, _, _, fn = finger_link_sliding.accelerations(th, q, dth, dq, tau, sigma, P)
+            arm = q
+        else:
+            contact, _, _, fn = fingertip_sliding.accelerations(th, q, dth, dq, tau, sigma, P)
+            arm = P[P_L] * math.sin(q) - 0.5 * P[P_D] * math.cos(q)
+        return -fn / P[P_M2] - arm * (free - contact)
+    if mode == STOPPER:
+        contact = stopper.acceleration(th, dth, tau, P)
+        fn, _, _ = stopper.contact_forces(th, dth, contact, P)
+        arm = P[P_L0]
+    elif mode == FINGER_LINK:
+        contact, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+        fn, _ = finger_link.contact_forces(th, q, dth, dq, contact, ddq, P)
+        arm = q
+    else:
+        contact, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
+        fn, _ = fingertip.contact_forces(th, q, dth, dq, contact, ddq, P)
+        arm = P[P_L] * math.sin(q) - 0.5 * P[P_D] * math.cos(q)
+    return -fn / P[P_M2] - arm * (free - contact)
+
+
+@njit(cache=True, error_model="numpy")
+def _free_energy(th, dth, by, bvx, bvy, spin, P):
+    """T + V, J, of the link alone (angle th, rate dth) and the free disk (height by,
+    velocity (bvx, bvy), CCW spin)."""
+    ink = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
+    t_kin = 0.5 * ink * dth * dth + 0.5 * P[P_M2] * (bvx * bvx + bvy * bvy) + 0.5 * P[P_I2] * spin * spin
+    g = P[P_G]
+    return t_kin + g * (P[P_M1] * P[P_RG1] * math.sin(th) + P[P_M2] * by)
+
+
+@njit(cache=True, error_model="numpy")
+def impact(th, dth, bx, by, bvx, bvy, spin, P, y):
+    """Plastic re-contact of the free disk with the link; the contact mode it resumes, or -1.
+
+    The disk centre (bx, by) is within the link by the re-contact tolerance.
+    Where it meets the +n face (l0 <= l <= L) the finger-link contact resumes
+    with l = the centre's coordinate along the link; beyond the tip, at the
+    corner with 0 <= phi <= pi/2, the fingertip contact; anywhere else (the
+    back or end face, inside the stopper) -1: the model cannot continue.
+    The impulse acts at the contact point only: plastic along the normal
+    (no rebound) and sticking along the tangent (the contact rolls at once,
+    the rolling model's unbounded friction), so the mode's generalised
+    momentum G^T M V (G the mode's velocity map into the link angle, disk
+    centre and disk angle, M their masses) is kept; the disk is moved along
+    the normal onto the surface (by at most the tolerance).  Writes the new
+    state (theta, q2, dtheta, dq2) into y.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    L = P[P_L]
+    r = P[P_R]
+    hd = 0.5 * P[P_D]
+    a = r + hd
+    m2 = P[P_M2]
+    I2 = P[P_I2]
+    IL = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
+    sb = bx * c + by * s  # along e
+    wb = -bx * s + by * c  # along n
+    ve = bvx * c + bvy * s
+    vn = -bvx * s + bvy * c
+    if P[P_L0] <= sb <= L and wb > 0.0:
+        # p = l e + a n: dp/dtheta = l n - a e, dp/dl = e, disk angle: (1, -1/r)
+        m11, m12, m22 = finger_link.mass_matrix(sb, P)
+        b1 = IL * dth + m2 * (sb * vn - a * ve) + I2 * spin
+        b2 = m2 * ve - I2 * spin / r
+        mode = FINGER_LINK
+        q = sb
+    elif sb > L:
+        phi = math.atan2(wb - hd, sb - L)
+        if phi < 0.0 or phi > HALF_PI:
+            return -1
+        # p = P + r u: dp/dtheta = (L n - (d/2) e) + r u_perp, dp/dphi = r u_perp; disk angle (1, 1)
+        cp = math.cos(phi)
+        sp = math.sin(phi)
+        up_e = -sp  # u_perp in the link frame
+        up_n = cp
+        v_up = ve * up_e + vn * up_n
+        m11, m12, m22 = fingertip.mass_matrix(phi, P)
+        b1 = IL * dth + m2 * (L * vn - hd * ve + r * v_up) + I2 * spin
+        b2 = m2 * r * v_up + I2 * spin
+        mode = FINGERTIP
+        q = phi
+    else:
+        return -1
+    det = m11 * m22 - m12 * m12
+    y[0] = th
+    y[1] = q
+    y[2] = (m22 * b1 - m12 * b2) / det
+    y[3] = (m11 * b2 - m12 * b1) / det
+    return mode
+
+
+@njit(cache=True, error_model="numpy")
 def _ball_flight(t, t_rel, x, y, vx, vy, g):
     tau = t - t_rel
     return x + vx * tau, y + vy * tau - 0.5 * g * tau * tau
@@ -821,6 +965,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     t_hit = -1.0
     separated = False
     t = t_rel
+    t_prev = t_rel
     ys = np.zeros(N_STATE)
     while True:
         px = bx + bvx * (t - t_rel)
@@ -841,8 +986,25 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
-            if separated and gap < -tol:
-                t_hit = t
+            if gap < -tol:
+                # any penetration counts, also one that starts at the release
+                # (a disk that never separates); bisect to the crossing of -tol
+                a = t_prev
+                b = t
+                for _ in range(200):
+                    if b - a <= ROOT_XTOL * max(1.0, b):
+                        break
+                    m = 0.5 * (a + b)
+                    thm, _ = _free_link_closed_form(m, t_rel, th, dth, P, c1, c2, f1r, f2r)
+                    gm = link_gap(thm, bx + bvx * (m - t_rel), by + bvy * (m - t_rel), P)
+                    if gm < -tol:
+                        b = m
+                    else:
+                        a = m
+                t = b
+                t_hit = b
+                out[O_TH_HIT], out[O_DTH_HIT] = _free_link_closed_form(b, t_rel, th, dth, P, c1, c2, f1r, f2r)
+                out[O_HIT_EARLY] = 0.0 if separated else 1.0
                 break
             # the stride may move the two by at most max(gap, RECONTACT_DS), the link
             # speeding up within it included (a link at rest turning round was skipped)
@@ -851,6 +1013,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             stride = 2.0 * dist / (vrel + math.sqrt(vrel * vrel + 3.0 * acc_max * reach * dist))
         if t >= t_end:
             break
+        t_prev = t
         t = min(t_end, t + stride)
     if rec.shape[0] > 0:
         # a coarse record of the link after release, for plots
@@ -867,13 +1030,31 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
 
 
 @njit(cache=True, error_model="numpy")
+def _gap_hermite(s, t, h, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P):
+    """Link-disk gap at t + s h, the link angle from the step's cubic Hermite interpolant."""
+    px, py = _ball_flight(t + s * h, t_rel, bx, by, bvx, bvy, g)
+    rho2 = px * px + py * py
+    if rho2 > reach * reach:
+        return math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
+    s2 = s * s
+    s3 = s2 * s
+    thk = (
+        (2 * s3 - 3 * s2 + 1) * y[0]
+        + (s3 - 2 * s2 + s) * h * f[0]
+        + (-2 * s3 + 3 * s2) * y_new[0]
+        + (s3 - s2) * h * f_new[0]
+    )
+    return link_gap(thk, px, py, P)
+
+
+@njit(cache=True, error_model="numpy")
 def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
     """Integrate the link alone after release and sample the link-disk gap."""
     t_end = P[P_TEND]
     g = P[P_G]
     tol = opts[OPT_RECONTACT_TOL]
-    rtol = max(opts[OPT_RTOL], 1e-9)
-    atol = max(opts[OPT_ATOL], 1e-11)
+    rtol = opts[OPT_RTOL]  # the hit time of a grazing re-contact needs the link angle as exact as the modes
+    atol = opts[OPT_ATOL]
     hmax = opts[OPT_HMAX]
     reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
     K = work[0:16]
@@ -921,30 +1102,39 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         v_ball = math.sqrt(bvx * bvx + bvy * bvy) + g * (t + h_eff - t_rel)
         sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
         nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
+        s_prev = 0.0
         for k in range(1, nsub + 1):
             s = k / nsub
-            tk = t + s * h_eff
-            px, py = _ball_flight(tk, t_rel, bx, by, bvx, bvy, g)
-            rho2 = px * px + py * py
-            if rho2 > reach * reach:
-                gap = math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
-            else:
-                s2 = s * s
-                s3 = s2 * s
-                thk = (
-                    (2 * s3 - 3 * s2 + 1) * y[0]
-                    + (s3 - 2 * s2 + s) * h_eff * f[0]
-                    + (-2 * s3 + 3 * s2) * y_new[0]
-                    + (s3 - s2) * h_eff * f_new[0]
-                )
-                gap = link_gap(thk, px, py, P)
+            gap = _gap_hermite(s, t, h_eff, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P)
             if gap > tol:
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
-            if separated and gap < -tol:
-                t_hit = tk
+            if gap < -tol:
+                # any penetration counts, also one that starts at the release;
+                # bisect with the link state from an exact DOP853 step to each
+                # trial time (the interpolant only found the bracket)
+                a = s_prev
+                b = s
+                for _ in range(200):
+                    if (b - a) * h_eff <= ROOT_XTOL * max(1.0, t + h_eff):
+                        break
+                    m = 0.5 * (a + b)
+                    tm = t + m * h_eff
+                    _step(FREE_LINK, t, y, f, tm - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                    px, py = _ball_flight(tm, t_rel, bx, by, bvx, bvy, g)
+                    if link_gap(y_new[0], px, py, P) < -tol:
+                        b = m
+                    else:
+                        a = m
+                t_hit = t + b * h_eff
+                _step(FREE_LINK, t, y, f, t_hit - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                out[O_TH_HIT] = y_new[0]
+                out[O_DTH_HIT] = y_new[2]
+                out[O_HIT_EARLY] = 0.0 if separated else 1.0
+                h_eff = t_hit - t
                 break
+            s_prev = s
         nrec = _record(rec, nrec, t + h_eff, FREE_LINK, y_new)
         t = t + h_eff
         for j in range(N_ROLL):
@@ -958,6 +1148,17 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     out[O_T_CHECKED] = t
     out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
     return nrec
+
+
+@njit(cache=True, error_model="numpy")
+def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
+    """Run the re-contact check of the plane after a (candidate) release."""
+    out[O_MIN_GAP] = 1e300
+    out[O_T_RECONTACT] = -1.0
+    out[O_RECONTACT] = 0.0
+    if P[P_G] == 0.0 and P[P_HOLD] == 0.0:
+        return _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
+    return _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
 
 
 @njit(cache=True, error_model="numpy")
@@ -997,9 +1198,16 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     total_steps = 0
     released = False
     _, v_start = mode_energy(mode, y, P)
-    impact = 0.0
+    lost = 0.0
     slide_time = 0.0
     dys = work[28]
+    check = opts[OPT_RECONTACT] != 0.0
+    go_on = opts[OPT_ON_RECONTACT] != 0.0
+    n_impacts = 0
+    n_nonsep = 0
+    t_first_hit = -1.0
+    bx = by = bvx = bvy = spin = math.nan
+    th_rel = dth_rel = math.nan
     while True:
         t_in = t
         if mode < FINGER_LINK_SLIDING:
@@ -1021,9 +1229,81 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             status = ST_STEP_FAILURE
             break
         if event == 0:
-            released = True
-            status = rolling_of(mode)  # ST_REL_* equal the rolling mode ids
-            break
+            # A candidate release.  It is a release only if the freed disk and
+            # link separate: the look-ahead of the re-contact check decides
+            # (a penetration deeper than the tolerance before the gap ever
+            # opened beyond it: not separated); the gap's second derivative
+            # screens (> 0: the gap opens at once, the look-ahead is needed
+            # only for the re-contact check).
+            sep = separation_acceleration(mode, t, y, w, basis, P)
+            out[O_SEP_ACC] = sep
+            bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+            th_rel = y[0]
+            dth_rel = y[2]
+            t_rel = t
+            at_rest = rolling_of(mode) == STOPPER and t == 0.0
+            t_hit = -1.0
+            out[O_HIT_EARLY] = 0.0
+            if check or sep <= 0.0:
+                nrec = _check_recontact(
+                    t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec
+                )
+                t_hit = out[O_T_RECONTACT]
+            stuck = t_hit >= 0.0 and out[O_HIT_EARLY] != 0.0
+            if t_hit >= 0.0 and t_first_hit < 0.0 and (stuck or check):
+                t_first_hit = t_hit
+            if stuck:
+                n_nonsep += 1
+            elif t_hit >= 0.0 and not check:
+                t_hit = -1.0  # a re-contact after separation, not asked for
+                out[O_RECONTACT] = 0.0
+                out[O_T_RECONTACT] = -1.0
+            if t_hit < 0.0 or (not go_on and not stuck):
+                # free for good (or a re-contact only flagged): a release, or the
+                # disk left where it lay at t = 0
+                released = True
+                status = ST_LEFT_AT_REST if at_rest else rolling_of(mode)  # ST_REL_* = rolling ids
+                break
+            if not go_on:
+                status = ST_NO_CLEAN_RELEASE
+                break
+            # the link meets the disk again: plastic impact, contact resumes
+            sh = t_hit - t_rel
+            g = P[P_G]
+            # energy: the link alone under the motor from the release to the hit
+            # (no loss), then the impact's loss
+            tk, vk = mode_energy(mode, y, P)
+            e_hit = _free_energy(out[O_TH_HIT], out[O_DTH_HIT], by + bvy * sh - 0.5 * g * sh * sh,
+                                 bvx, bvy - g * sh, spin, P)  # fmt: skip
+            y[5] += e_hit - tk - vk
+            new_mode = impact(
+                out[O_TH_HIT], out[O_DTH_HIT], bx + bvx * sh, by + bvy * sh - 0.5 * g * sh * sh,
+                bvx, bvy - g * sh, spin, P, y,
+            )  # fmt: skip
+            if new_mode >= 0:
+                tk, vk = mode_energy(new_mode, y, P)
+                lost += e_hit - tk - vk
+            t = t_hit
+            if new_mode < 0:
+                status = ST_NO_CLEAN_RELEASE
+                break
+            if nseg + 2 > MAX_SEGMENTS:
+                status = ST_CHATTER
+                break
+            n_impacts += 1
+            seq[nseg] = FREE_LINK
+            seq_t[nseg] = t_rel
+            nseg += 1
+            mode = new_mode
+            seq[nseg] = mode
+            seq_t[nseg] = t
+            nseg += 1
+            out[O_RECONTACT] = 0.0
+            out[O_T_RECONTACT] = -1.0
+            out[O_MIN_GAP] = 1e300
+            h = 1e-4
+            nrec = _record(rec, nrec, t, mode, y)
+            continue
         pub = public_mode(mode)
         t_before, _ = mode_energy(mode, y, P)
         new_mode = -1
@@ -1054,7 +1334,7 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             break
         if event == 2 and (pub == FINGER_LINK or pub == FINGER_LINK_SLIDING):
             t_after, _ = mode_energy(new_mode, y, P)
-            impact += t_before - t_after  # plastic impact on the stopper
+            lost += t_before - t_after  # plastic impact on the stopper
         if nseg >= MAX_SEGMENTS:
             status = ST_CHATTER
             break
@@ -1075,22 +1355,25 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     out[O_WORK] = y[5]
     out[O_KINETIC] = t_fin
     out[O_POTENTIAL] = v_fin - v_start
-    out[O_IMPACT_LOSS] = impact
-    out[O_DISSIPATED] = y[6] + impact
+    out[O_IMPACT_LOSS] = lost
+    out[O_DISSIPATED] = y[6] + lost
     out[O_SLIDE_TIME] = slide_time
-    if released:
-        bx, by, bvx, bvy, spin = ball_from_state(mode, y, P)
+    out[O_N_IMPACTS] = n_impacts
+    out[O_N_NONSEP] = n_nonsep
+    if n_impacts > 0 or n_nonsep > 0:
+        # the throw's re-contact flag: the link met the disk after some candidate
+        # release (flagged, continued through, or where the disk never got free)
+        out[O_RECONTACT] = 1.0
+        out[O_T_RECONTACT] = t_first_hit
+    if released and status != ST_LEFT_AT_REST:
+        out[O_T_RELEASE] = t_rel
         out[O_X] = bx
         out[O_Y] = by
         out[O_VX] = bvx
         out[O_VY] = bvy
         out[O_SPIN] = spin
-        out[O_THETA_REL] = y[0]
-        out[O_DTHETA_REL] = y[2]
-        if opts[OPT_RECONTACT] != 0.0 and P[P_G] == 0.0 and P[P_HOLD] == 0.0:
-            nrec = _recontact_horizontal(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
-        elif opts[OPT_RECONTACT] != 0.0:
-            nrec = _recontact(t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+        out[O_THETA_REL] = th_rel
+        out[O_DTHETA_REL] = dth_rel
     else:
         out[O_X] = math.nan
         out[O_Y] = math.nan

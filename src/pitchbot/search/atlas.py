@@ -16,17 +16,27 @@ One row per throw, in search order.  Columns (units):
 ``peak_friction_ratio``      -        largest |f_t| / f_n the throw needs (mu while sliding)
 ``slip``                     bool     the disk slides before the last 1 ms before release
                                       (finite mu; always false at mu = inf)
-``recontact``                bool     the link touches the disk again after release
+``recontact``                bool     the link met the disk after a candidate release
+                                      (flagged, continued through, or never free)
 ``stage``                    int8     0 first stage, 1 refinement
+``ending``                   int8     how the throw ended: index into
+                                      :data:`pitchbot.simulate.ENDINGS` (clean,
+                                      after-recontact, recontact, no-clean-release,
+                                      left-at-rest, failed); the labels are in the
+                                      metadata under ``endings``
 ``work_J``                   J        the motor's work up to release
 ``kinetic_release_J``        J        kinetic energy of link and disk at release
 ``potential_change_J``       J        potential energy change (vertical plane)
-``dissipated_J``             J        lost to sliding friction and stopper impacts
+``dissipated_J``             J        lost to sliding friction and plastic impacts
 ``slide_time_s``             s        time spent sliding
 ============================ ======== ==============================================
 
-The energy columns (:class:`pitchbot.simulate.EnergyAccount`) are optional on
-reading: an atlas written before they existed loads with NaN in them.
+Only ``clean`` throws (released, the disk separated, the link never met it
+again) are offered by :meth:`Atlas.nearest` with ``exclude_recontact`` and by
+the planners' seeds.  An atlas written before the ``ending`` column existed
+is read with it derived from ``status`` and ``recontact``; one written before
+the energy columns (:class:`pitchbot.simulate.EnergyAccount`) loads with None
+for them.
 
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
@@ -97,13 +107,13 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     "slip": (pa.bool_(), "-"),
     "recontact": (pa.bool_(), "-"),
     "stage": (pa.int8(), "0 first stage, 1 refinement"),
+    "ending": (pa.int8(), "index into pitchbot.simulate.ENDINGS"),
     "work_J": (pa.float64(), "J"),
     "kinetic_release_J": (pa.float64(), "J"),
     "potential_change_J": (pa.float64(), "J"),
     "dissipated_J": (pa.float64(), "J"),
     "slide_time_s": (pa.float64(), "s"),
 }
-
 #: Atlas columns taken from a BatchResult attribute of another name.
 _BATCH_ATTRIBUTE = {
     "work_J": "work",
@@ -112,8 +122,8 @@ _BATCH_ATTRIBUTE = {
     "dissipated_J": "dissipated",
     "slide_time_s": "slide_time",
 }
-#: Columns an older atlas may lack (filled with NaN on loading).
-_OPTIONAL_COLUMNS = tuple(_BATCH_ATTRIBUTE)
+# derived (ending) or None (the energy account) when an older atlas lacks them
+OPTIONAL_COLUMNS = ("ending", *_BATCH_ATTRIBUTE)
 
 
 def weight_names(n_weights: int) -> list[str]:
@@ -126,6 +136,9 @@ def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schem
     fields += [pa.field(n, t) for n, (t, _) in COLUMNS.items()]
     schema = pa.schema(fields)
     if meta is not None:
+        from pitchbot.simulate import ENDINGS
+
+        meta = {**meta, "endings": list(ENDINGS)}
         schema = schema.with_metadata({META_KEY: json.dumps(meta).encode()})
     return schema
 
@@ -180,6 +193,7 @@ class Atlas:
     t_release, v, direction_deg, omega_deg_s, x, y, vx, vy, peak_friction_ratio : (N,) float
         s, m/s, deg, deg/s (clockwise), m, m, m/s, m/s, -
     slip, recontact : (N,) bool
+    ending : (N,) int8, index into :data:`pitchbot.simulate.ENDINGS`
     work_J, kinetic_release_J, potential_change_J, dissipated_J : (N,) float, J
     slide_time_s : (N,) float, s
     meta : dict
@@ -205,12 +219,27 @@ class Atlas:
     stage: np.ndarray
     meta: dict[str, Any]
     path: Path | None = None
+    ending: np.ndarray | None = None
     work_J: np.ndarray | None = None
     kinetic_release_J: np.ndarray | None = None
     potential_change_J: np.ndarray | None = None
     dissipated_J: np.ndarray | None = None
     slide_time_s: np.ndarray | None = None
     _trees: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.ending is None:
+            from pitchbot.simulate import throw_ending
+
+            n = len(self.status)
+            self.ending = np.atleast_1d(throw_ending(self.status, self.recontact, np.zeros(n), np.zeros(n)))
+
+    @property
+    def clean(self) -> np.ndarray:
+        """(N,) bool: released, the disk separated and the link never met it again."""
+        from pitchbot.simulate import ENDINGS
+
+        return self.ending == ENDINGS.index("clean")
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
@@ -245,7 +274,7 @@ class Atlas:
 
             mask = self.released & np.isfinite(self.v)
             if exclude_recontact:
-                mask &= ~self.recontact
+                mask &= ~self.recontact & self.clean
             idx = np.flatnonzero(mask)
             kv, kd, kw = J_WEIGHTS
             pts = np.stack(
@@ -446,18 +475,13 @@ def load_atlas(
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     n_w = int(meta["torque_family"]["n_weights"])
     names = weight_names(n_w)
-    missing = [n for n in names + list(COLUMNS) if n not in table.column_names and n not in _OPTIONAL_COLUMNS]
+    missing = [n for n in names + list(COLUMNS) if n not in table.column_names and n not in OPTIONAL_COLUMNS]
     if missing:
         raise ParameterError(f"{str(path)!r} is not an atlas: column {missing[0]!r} is missing")
     weights = (
         np.stack([table.column(n).to_numpy() for n in names], axis=1) if len(table) else np.zeros((0, n_w))
     )
-    cols = {
-        n: table.column(n).to_numpy(zero_copy_only=False)
-        if n in table.column_names
-        else np.full(len(table), np.nan)
-        for n in COLUMNS
-    }
+    cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in COLUMNS if n in table.column_names}
     return Atlas(weights=weights, meta=meta, path=path, **cols)
 
 
@@ -516,6 +540,13 @@ def _slices(v: np.ndarray, d: np.ndarray, w: np.ndarray, at: tuple[float, float,
     return out
 
 
+def _ending_counts(atlas: Atlas) -> dict[str, int]:
+    from pitchbot.simulate import ENDINGS
+
+    counts = np.bincount(np.asarray(atlas.ending, dtype=np.int64), minlength=len(ENDINGS))
+    return {label: int(counts[i]) for i, label in enumerate(ENDINGS)}
+
+
 def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> dict[str, Any]:
     """A summary of an atlas.
 
@@ -531,7 +562,8 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
     dict
         ``n_throws``, ``n_released``, ``status_counts`` (label -> count),
         ``final_mode_counts`` (all throws) and ``release_mode_counts``
-        (released throws), ``slip`` and ``recontact`` counts, ``ranges``
+        (released throws), ``slip`` and ``recontact`` counts, ``ending_counts``
+        (label of :data:`pitchbot.simulate.ENDINGS` -> count), ``ranges``
         (min, max of v m/s, direction_deg deg, omega_deg_s deg/s over released
         throws that move), ``correlations`` (Pearson r of ``v-d``, ``w-d``, ``v-w`` over
         released throws that move, v >= :data:`V_MOVING`; directions unwrapped
@@ -588,6 +620,7 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
         "release_mode_counts": rel_modes,
         "slip": int(atlas.slip.sum()),
         "recontact": int(atlas.recontact.sum()),
+        "ending_counts": _ending_counts(atlas),
         "ranges": {
             "v": rng(v),
             "direction_deg": d_range,
