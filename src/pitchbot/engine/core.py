@@ -1275,14 +1275,20 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             tk, vk = mode_energy(mode, y, P)
             e_hit = _free_energy(out[O_TH_HIT], out[O_DTH_HIT], by + bvy * sh - 0.5 * g * sh * sh,
                                  bvx, bvy - g * sh, spin, P)  # fmt: skip
-            y[5] += e_hit - tk - vk
+            e_rel = tk + vk
+            for j in range(N_ROLL + 1):
+                dys[j] = y[j]  # the release state, kept should the model stop here
             new_mode = impact(
                 out[O_TH_HIT], out[O_DTH_HIT], bx + bvx * sh, by + bvy * sh - 0.5 * g * sh * sh,
                 bvx, bvy - g * sh, spin, P, y,
             )  # fmt: skip
             if new_mode >= 0:
+                y[5] += e_hit - e_rel
                 tk, vk = mode_energy(new_mode, y, P)
                 lost += e_hit - tk - vk
+            else:
+                for j in range(N_ROLL + 1):
+                    y[j] = dys[j]  # the account closes at the candidate release
             t = t_hit
             if new_mode < 0:
                 status = ST_NO_CLEAN_RELEASE

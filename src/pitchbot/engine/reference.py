@@ -954,7 +954,6 @@ def simulate_reference(
                 + 0.5 * params.I2_value * spin**2
                 + g * (params.m1 * params.r_g1 * math.sin(float(link[0])) + params.m2 * disk[1])
             )  # fmt: skip
-            full[5] += e_hit - e_rel
             t = float(t_hit)
             if new is None:
                 status = Status.NO_CLEAN_RELEASE
@@ -965,6 +964,7 @@ def simulate_reference(
             impacts += 1
             hit, t_hit, min_gap = False, None, math.inf
             modes.append((Mode.FLIGHT, t_rel))
+            full[5] += e_hit - e_rel
             mode = new[0]
             full[:4] = new[1][:4]
             lost += e_hit - kinetic(mode, full) - potential_energy(mode, full[0], full[1], P)
