@@ -151,9 +151,12 @@ def test_mu_1e6_agrees_with_rolling(plane):
     roll = simulate_batch(W, default_params(plane), plane)
     huge = simulate_batch(W, default_params(plane).replace(mu=1e6), plane)
     limit = simulate_batch(W, default_params(plane).replace(mu=1e8), plane)
-    np.testing.assert_array_equal(roll.status, huge.status)
-    rel = roll.released
-    assert rel.sum() > 200
+    # throws whose first candidate release is clean in both (a re-contact continued
+    # through, issue 17, makes the two throws different throws after it)
+    plain = (roll.impacts == 0) & (roll.not_separated == 0) & (huge.impacts == 0) & (huge.not_separated == 0)
+    np.testing.assert_array_equal(roll.status[plain], huge.status[plain])
+    rel = roll.released & plain
+    assert rel.sum() > 150
     never = rel & (huge.slide_start < 0)
     slid = rel & ~never
     assert never.sum() >= 20 and slid.sum() >= 1
