@@ -175,7 +175,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
     try:
-        return int(args._run(args) or 0)
+        with _cluster(args):
+            return int(args._run(args) or 0)
     except (ParameterError, OSError, tomllib.TOMLDecodeError, csv.Error, UnicodeDecodeError) as exc:
         if isinstance(exc, BrokenPipeError):
             return _broken_pipe()
@@ -184,6 +185,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pitchbot: interrupted", file=sys.stderr)
         return 130
+    except RuntimeError as exc:
+        from pitchbot.search.cluster import ClusterError
+
+        if not isinstance(exc, ClusterError):
+            raise
+        print(f"pitchbot {args._name}: error: {_one_line(exc)}", file=sys.stderr)
+        return 1
+
+
+def _cluster(args: argparse.Namespace) -> Any:
+    """The Dask cluster of ``--scheduler``/``--workers`` for the command's searches (opened on first use)."""
+    import contextlib
+
+    if not hasattr(args, "scheduler"):
+        return contextlib.nullcontext()
+    from pitchbot.cli.common import cluster_from_args
+    from pitchbot.search.cluster import use_cluster
+
+    return use_cluster(cluster_from_args(args))
 
 
 def _broken_pipe() -> int:

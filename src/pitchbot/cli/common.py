@@ -20,6 +20,8 @@ if TYPE_CHECKING:
     from pitchbot.params import RobotParams
 
 __all__ = [
+    "add_cluster_options",
+    "cluster_from_args",
     "Command",
     "add_robot_options",
     "check_output_path",
@@ -132,6 +134,66 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
         getattr(args, "assignments", ()),
         plane=getattr(args, "plane", None) or "horizontal",
     )
+
+
+_SCHEDULER_HELP = (
+    "run the searches as Dask tasks: 'local' starts a cluster of --workers processes on this machine "
+    "(127.0.0.1), stopped at the end; tcp://HOST:PORT uses a running scheduler (`dask scheduler` prints "
+    "its address; dask-jobqueue and dask-kubernetes clusters have one too); each worker needs the same "
+    "pitchbot installed. The atlas is the same on every back end. Default: in this process, no Dask"
+)
+
+
+def add_cluster_options(parser: argparse.ArgumentParser, parts: bool = False) -> None:
+    """Add ``--scheduler``, ``--workers``, ``--scheduler-timeout`` (and ``--parts`` if asked).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    parts : bool
+        Also add ``--parts URL`` (where the part files live; the ``search`` command).
+    """
+    g = parser.add_argument_group("cluster (optional: Dask distributed, `pip install 'pitchbot[dask]'`)")
+    g.add_argument("--scheduler", metavar="local|tcp://HOST:PORT", default=None, help=_SCHEDULER_HELP)
+    g.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        default=None,
+        help="worker processes of the local cluster; alone it means --scheduler local (default: one per "
+        "core; each chunk then runs on cores/N numba threads)",
+    )
+    g.add_argument(
+        "--scheduler-timeout",
+        type=float,
+        metavar="S",
+        default=10.0,
+        help="seconds to wait for the scheduler to answer before giving up (default: %(default)s)",
+    )
+    if parts:
+        g.add_argument(
+            "--parts",
+            metavar="DIR|URL",
+            default=None,
+            help="where the finished chunks live until the atlas is complete: a folder every worker can "
+            "reach (shared filesystem) or an fsspec URL such as s3://bucket/run.parts (needs s3fs on the "
+            "client and the workers) (default: FILE.parts/ next to --out)",
+        )
+
+
+def cluster_from_args(args: argparse.Namespace) -> Any:
+    """The :class:`~pitchbot.search.cluster.ClusterSpec` of the cluster options (None: in-process).
+
+    Raises
+    ------
+    ParameterError
+        A malformed address, ``--workers`` with an address, a bad number.
+    """
+    if getattr(args, "scheduler", None) is None and getattr(args, "workers", None) is None:
+        return None
+    from pitchbot.search.cluster import parse_cluster
+
+    return parse_cluster(args.scheduler, args.workers, args.scheduler_timeout)
 
 
 def _json_safe(value: Any) -> Any:

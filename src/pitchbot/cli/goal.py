@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from pitchbot.cli.common import Command, check_output_path, print_json
+from pitchbot.cli.common import Command, add_cluster_options, check_output_path, print_json
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -292,6 +292,7 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
 def _study_arguments(parser: argparse.ArgumentParser) -> None:
     _planner_arguments(parser)
     _robot_arguments(parser)
+    add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument(
         "--out",

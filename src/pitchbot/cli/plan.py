@@ -13,7 +13,14 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import (
+    Command,
+    add_cluster_options,
+    add_robot_options,
+    check_output_path,
+    print_json,
+    robot_from_args,
+)
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -235,6 +242,7 @@ def _plan_run(args: argparse.Namespace) -> int:
 def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
     _planner_arguments(parser, studies=True)
     add_robot_options(parser)
+    add_cluster_options(parser)
     g = parser.add_argument_group("study")
     if independent:
         g.add_argument("--dv", type=float, default=0.26, help="full width of the velocity change of throws "

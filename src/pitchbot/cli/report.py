@@ -12,7 +12,7 @@ import shlex
 import sys
 from typing import Any
 
-from pitchbot.cli.common import Command, add_robot_options
+from pitchbot.cli.common import Command, add_cluster_options, add_robot_options
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "format_stage"]
@@ -79,6 +79,7 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_robot_options(parser, plane=False)
+    add_cluster_options(parser)
 
 
 def _f(x: Any, digits: int = 4) -> str:

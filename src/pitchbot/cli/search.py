@@ -11,7 +11,14 @@ import math
 import sys
 import time
 
-from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import (
+    Command,
+    add_cluster_options,
+    add_robot_options,
+    check_output_path,
+    print_json,
+    robot_from_args,
+)
 from pitchbot.params import PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -110,9 +117,11 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="throws per chunk (does not change the result; default: 20000)",
+        help="throws per chunk (does not change the result; default: 20000); with --scheduler, one "
+        "chunk is one Dask task",
     )
     add_robot_options(parser)
+    add_cluster_options(parser, parts=True)
 
 
 def _search_run(args: argparse.Namespace) -> int:
@@ -141,6 +150,7 @@ def _search_run(args: argparse.Namespace) -> int:
             progress=progress,
             chunk_size=args.chunk_size or DEFAULT_CHUNK,
             fresh=args.fresh,
+            parts=args.parts,
         )
     except SearchInterrupted as exc:
         print(
@@ -156,6 +166,9 @@ def _search_run(args: argparse.Namespace) -> int:
     n = int(meta["n_throws"])
     print(f"atlas      {out}")
     print(f"throws     {n:,} in {dt:.1f} s ({n / dt:,.0f} throws/s, this run incl. resume and merge)")
+    backend = meta.get("backend") or {"kind": "in-process"}
+    if backend.get("kind") == "dask":
+        print(f"backend    dask, scheduler {backend.get('scheduler')}, {backend.get('workers')} workers")
     refine = meta["spec"].get("refine")
     if refine:
         print(f"refinement {refine['result']['n_points']:,} throws: {refine['rule']}")

@@ -22,6 +22,14 @@ atlas built and returns it.
 Memory stays bounded by the chunk size: no stage holds all its results.
 The refinement stage reads only the first stage's release values, part by
 part, to pick its centres.
+
+Back ends: by default the chunks run one after the other in this process
+(each on all cores through numba).  With ``backend=`` (or inside
+:func:`pitchbot.search.cluster.use_cluster`) they run as Dask tasks on a
+cluster (:mod:`pitchbot.search.cluster`); the workers write the parts into
+the same sidecar, which may then live at any fsspec URL every worker reaches
+(``parts=``, see :mod:`pitchbot.search.store`).  The atlas is the same on
+every back end except its ``backend`` and timing metadata.
 """
 
 from __future__ import annotations
@@ -32,7 +40,6 @@ import hashlib
 import json
 import os
 import re
-import shutil
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict
@@ -47,9 +54,10 @@ from pitchbot.engine import engine_fingerprint
 from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.search.atlas import COLUMNS, FORMAT, FORMAT_VERSION, atlas_schema, batch_table, criterion
 from pitchbot.search.grids import GridSpec, SearchSpec
+from pitchbot.search.store import PartStore
 from pitchbot.simulate import EngineOptions, simulate_batch
 
-__all__ = ["run_search", "DEFAULT_CHUNK", "parts_dir_for", "search_key", "SearchInterrupted"]
+__all__ = ["run_search", "DEFAULT_CHUNK", "part_name", "parts_dir_for", "search_key", "SearchInterrupted"]
 
 #: Rows per chunk (about 0.5-1 s of simulation on two cores).
 DEFAULT_CHUNK = 20_000
@@ -61,7 +69,7 @@ MANIFEST = "manifest.json"
 class SearchInterrupted(KeyboardInterrupt):
     """Ctrl-C during a search; finished chunks are kept in ``parts_dir``."""
 
-    def __init__(self, parts_dir: Path, done: int, total: int) -> None:
+    def __init__(self, parts_dir: Path | str, done: int, total: int) -> None:
         super().__init__(f"interrupted with {done:,} of {total:,} throws kept in {parts_dir}")
         self.parts_dir = parts_dir
         self.done = done
@@ -72,6 +80,11 @@ def parts_dir_for(out: str | Path) -> Path:
     """The sidecar directory that holds the finished chunks of a search into ``out``."""
     out = Path(out)
     return out.with_name(out.name + ".parts")
+
+
+def part_name(stage: int, start: int, stop: int) -> str:
+    """The file name of the part holding rows [start, stop) of a stage."""
+    return f"s{stage}-{start:012d}-{stop:012d}.parquet"
 
 
 def _version() -> str:
@@ -97,12 +110,6 @@ def _hash(key: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def _check_out(out: Path) -> None:
     parent = out.parent if str(out.parent) else Path(".")
     if out.is_dir():
@@ -125,57 +132,58 @@ def _check_out(out: Path) -> None:
             ) from None
 
 
-def _open_parts(out: Path, key: dict[str, Any], fresh: bool) -> Path:
-    parts = parts_dir_for(out)
+def _open_parts(out: Path, key: dict[str, Any], fresh: bool, location: str | Path | None) -> PartStore:
+    store = PartStore(parts_dir_for(out) if location is None else location)
     digest = _hash(key)
-    if parts.exists():
+    if store.exists():
         try:
-            manifest = json.loads((parts / MANIFEST).read_text(encoding="utf-8"))
+            manifest = json.loads(store.read_text(MANIFEST))
             same = manifest.get("hash") == digest
         except (OSError, ValueError):
             same = False
         if not same:
             if not fresh:
                 raise ParameterError(
-                    f"{str(parts)!r} holds the parts of a different search; allowed: the same "
+                    f"{str(store)!r} holds the parts of a different search; allowed: the same "
                     "command to resume it, --fresh to discard it, or another --out"
                 )
-            shutil.rmtree(parts)
-    if not parts.exists():
-        try:
-            parts.mkdir()
-        except OSError as exc:
-            raise ParameterError(f"cannot create {str(parts)!r}: {exc.strerror}") from None
+            store.remove_all()
+    if not store.exists(MANIFEST):
+        if store.is_local and not store.exists():
+            try:
+                os.mkdir(store.root)
+            except OSError as exc:
+                raise ParameterError(f"cannot create {str(store)!r}: {exc.strerror}") from None
+        else:
+            store.makedirs()
         started = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-        _atomic_write_text(
-            parts / MANIFEST, json.dumps({"hash": digest, "started": started, "key": key}, indent=1)
-        )
+        store.write_text(MANIFEST, json.dumps({"hash": digest, "started": started, "key": key}, indent=1))
     # leftovers of a killed write
-    for p in parts.glob(".*.tmp-*"):
-        with contextlib.suppress(OSError):
-            p.unlink()
-    return parts
+    for name in store.names():
+        if name.startswith(".") and ".tmp-" in name:
+            store.remove_quietly(name)
+    return store
 
 
-def _done_parts(parts: Path, stage: int) -> list[tuple[int, int, Path]]:
-    """Finished parts of a stage as (start, stop, path), sorted; unreadable ones are deleted."""
+def _done_parts(store: PartStore, stage: int) -> list[tuple[int, int, str]]:
+    """Finished parts of a stage as (start, stop, name), sorted; unreadable ones are deleted."""
     found = []
-    for p in parts.iterdir():
-        m = _PART_RE.match(p.name)
+    for name in store.names():
+        m = _PART_RE.match(name)
         if not m or int(m.group(1)) != stage:
             continue
         a, b = int(m.group(2)), int(m.group(3))
         try:
-            ok = pq.read_metadata(p).num_rows == b - a
+            ok = store.num_rows(name) == b - a
         except (pa.ArrowException, OSError):
             ok = False
         if not ok:
-            p.unlink()
+            store.remove_quietly(name)
             continue
-        found.append((a, b, p))
+        found.append((a, b, name))
     found.sort()
     # keep a non-overlapping cover (overlaps cannot arise from this runner; be safe)
-    kept: list[tuple[int, int, Path]] = []
+    kept: list[tuple[int, int, str]] = []
     end = 0
     for a, b, p in found:
         if a >= end:
@@ -184,7 +192,7 @@ def _done_parts(parts: Path, stage: int) -> list[tuple[int, int, Path]]:
     return kept
 
 
-def _missing(done: list[tuple[int, int, Path]], n: int, chunk: int) -> Iterator[tuple[int, int]]:
+def _missing(done: list[tuple[int, int, str]], n: int, chunk: int) -> Iterator[tuple[int, int]]:
     """Row ranges not yet done, cut into chunks aligned to multiples of ``chunk``."""
     pos = 0
     for a, b, _ in done + [(n, n, None)]:
@@ -195,11 +203,8 @@ def _missing(done: list[tuple[int, int, Path]], n: int, chunk: int) -> Iterator[
         pos = max(pos, b)
 
 
-def _write_part(parts: Path, stage: int, start: int, stop: int, table: pa.Table) -> None:
-    final = parts / f"s{stage}-{start:012d}-{stop:012d}.parquet"
-    tmp = parts / f".{final.name}.tmp-{os.getpid()}"
-    pq.write_table(table, tmp, compression="zstd")
-    os.replace(tmp, final)
+def _write_part(store: PartStore, stage: int, start: int, stop: int, table: pa.Table) -> None:
+    store.write_table(part_name(stage, start, stop), table)
 
 
 class _Progress:
@@ -255,7 +260,7 @@ class _Progress:
 
 
 def _run_stage(
-    parts: Path,
+    parts: PartStore,
     stage: int,
     n: int,
     points: Callable[[int, int], np.ndarray],
@@ -265,8 +270,13 @@ def _run_stage(
     chunk: int,
     bar: _Progress,
     on_chunk: Callable[[int, int, int], None] | None,
+    backend: Any = None,
+    source: Any = None,
 ) -> None:
     done = _done_parts(parts, stage)
+    if backend is not None:
+        _run_stage_dask(parts, stage, n, done, params, plane, options, chunk, bar, on_chunk, backend, source)
+        return
     for a, b in _missing(done, n, chunk):
         W = points(a, b)
         batch = simulate_batch(W, params=params, plane=plane, options=options)
@@ -276,11 +286,50 @@ def _run_stage(
             on_chunk(stage, a, b)
 
 
-def _stage_rows(parts: Path, stage: int) -> int:
+def _run_stage_dask(
+    parts: PartStore,
+    stage: int,
+    n: int,
+    done: list[tuple[int, int, str]],
+    params: RobotParams,
+    plane: str,
+    options: EngineOptions,
+    chunk: int,
+    bar: _Progress,
+    on_chunk: Callable[[int, int, int], None] | None,
+    backend: Any,
+    source: Any,
+) -> None:
+    """The chunks of a stage as Dask tasks; ``source`` is the stage-0 spec or the stage-1 points."""
+    from pitchbot.search.cluster import ChunkJob, _code_identity
+
+    code = _code_identity()
+
+    def jobs() -> Iterator[ChunkJob]:
+        for a, b in _missing(done, n, chunk):
+            src = source[a:b] if isinstance(source, np.ndarray) else source
+            yield ChunkJob(parts, stage, a, b, src, params, plane, options, code)
+
+    def finished(job: ChunkJob) -> None:
+        bar.advance(job.stop - job.start)
+        if on_chunk is not None:
+            on_chunk(job.stage, job.start, job.stop)
+
+    backend.run_chunks(jobs(), finished)
+    have = _stage_rows(parts, stage)
+    if have != n:
+        raise ParameterError(
+            f"the workers finished every chunk but {str(parts)!r} holds {have:,} of {n:,} rows of stage "
+            f"{stage}: the workers write to a folder the client cannot see; allowed: --parts on a "
+            "shared filesystem or an fsspec URL (s3://...) that the client and every worker reach"
+        )
+
+
+def _stage_rows(parts: PartStore, stage: int) -> int:
     return sum(b - a for a, b, _ in _done_parts(parts, stage))
 
 
-def _refine_centres(parts: Path, spec: SearchSpec, n_w: int) -> np.ndarray:
+def _refine_centres(parts: PartStore, spec: SearchSpec, n_w: int) -> np.ndarray:
     """Weights of the first-stage throws nearest the refinement target (streamed, exact top-k)."""
     refine = spec.refine
     assert refine is not None
@@ -289,7 +338,7 @@ def _refine_centres(parts: Path, spec: SearchSpec, n_w: int) -> np.ndarray:
     best_W = np.zeros((0, n_w))
     best_row = np.zeros(0, dtype=np.int64)
     for a, _, p in _done_parts(parts, 0):
-        t = pq.read_table(p, columns=names + ["status", "v", "direction_deg", "omega_deg_s"])
+        t = parts.read_table(p, columns=names + ["status", "v", "direction_deg", "omega_deg_s"])
         v = t.column("v").to_numpy()
         J = criterion(
             v, t.column("direction_deg").to_numpy(), t.column("omega_deg_s").to_numpy(), refine.target
@@ -305,14 +354,14 @@ def _refine_centres(parts: Path, spec: SearchSpec, n_w: int) -> np.ndarray:
     return best_W
 
 
-def _merge(out: Path, parts: Path, n_w: int, meta: dict[str, Any], stages: int) -> None:
+def _merge(out: Path, parts: PartStore, n_w: int, meta: dict[str, Any], stages: int) -> None:
     schema = atlas_schema(n_w, meta)
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:
         with pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
             for stage in range(stages):
                 for _, _, p in _done_parts(parts, stage):
-                    writer.write_table(pq.read_table(p).replace_schema_metadata(schema.metadata))
+                    writer.write_table(parts.read_table(p).replace_schema_metadata(schema.metadata))
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -330,6 +379,8 @@ def run_search(
     options: EngineOptions | None = None,
     fresh: bool = False,
     on_chunk: Callable[[int, int, int], None] | None = None,
+    parts: str | Path | None = None,
+    backend: Any = None,
 ) -> Path:
     """Run a global search into a Parquet atlas, resumably.
 
@@ -354,7 +405,17 @@ def run_search(
         (without it, that is an error).  Parts of the same search are always
         reused.
     on_chunk : callable(stage, start, stop), optional
-        Called after each chunk is on disk.
+        Called (in this process) after each chunk is on disk.
+    parts : str or Path, optional
+        Where the finished chunks live until the atlas is complete: a folder
+        or an fsspec URL (``s3://bucket/run.parts``) that every worker can
+        reach (default: ``OUT.parts/`` next to ``out``).
+    backend : ClusterSpec, DaskBackend or distributed.Client, optional
+        Run the chunks as Dask tasks on this cluster (a ClusterSpec is opened
+        for this call and closed after it).  Default: the cluster of an
+        enclosing :func:`pitchbot.search.cluster.use_cluster`, else in this
+        process.  The atlas does not depend on it (except its ``backend``
+        and timing metadata).
 
     Returns
     -------
@@ -384,7 +445,31 @@ def run_search(
     with _search_lock(out) as waited:
         if waited and _up_to_date(out, _hash(key)):
             return out  # another process just built this very atlas
-        return _run(spec, params, plane, out, progress, chunk_size, options, fresh, on_chunk, key)
+        with _backend(backend) as dask:
+            return _run(
+                spec, params, plane, out, progress, chunk_size, options, fresh, on_chunk, key, parts, dask
+            )
+
+
+@contextlib.contextmanager
+def _backend(backend: Any) -> Iterator[Any]:
+    """The DaskBackend to run on (None: in-process), opened and closed here if made here."""
+    from pitchbot.search import cluster
+
+    if backend is None:
+        yield cluster.current_backend()
+    elif isinstance(backend, cluster.DaskBackend):
+        yield backend.open()
+    elif isinstance(backend, cluster.ClusterSpec):
+        with cluster.DaskBackend(backend) as opened:
+            yield opened
+    elif type(backend).__name__ == "Client" and hasattr(backend, "submit"):
+        yield cluster.DaskBackend(client=backend)
+    else:
+        raise ParameterError(
+            f"backend {backend!r}; allowed: None (in-process), a ClusterSpec, a DaskBackend or a "
+            "distributed.Client"
+        )
 
 
 @contextlib.contextmanager
@@ -438,9 +523,11 @@ def _run(
     fresh: bool,
     on_chunk: Callable[[int, int, int], None] | None,
     key: dict[str, Any],
+    location: str | Path | None = None,
+    dask: Any = None,
 ) -> Path:
-    parts = _open_parts(out, key, fresh)
-    manifest = json.loads((parts / MANIFEST).read_text(encoding="utf-8"))
+    parts = _open_parts(out, key, fresh, location)
+    manifest = json.loads(parts.read_text(MANIFEST))
     n_w = spec.n_weights
     n0 = spec.first.n_points
     stages = 1 if spec.refine is None else 2
@@ -449,7 +536,10 @@ def _run(
     t0 = time.perf_counter()
     refine_meta: dict[str, Any] | None = None
     try:
-        _run_stage(parts, 0, n0, spec.first.points, params, plane, options, chunk_size, bar, on_chunk)
+        _run_stage(
+            parts, 0, n0, spec.first.points, params, plane, options, chunk_size, bar, on_chunk,
+            backend=dask, source=spec.first,
+        )  # fmt: skip
         if spec.refine is not None:
             centres = _refine_centres(parts, spec, n_w)
             lows, highs = spec.ranges()
@@ -460,7 +550,10 @@ def _run(
             n1 = int(pts.shape[0])
             bar.grow(n1, "search (0.01 refinement)")
             bar.advance(_stage_rows(parts, 1))
-            _run_stage(parts, 1, n1, lambda a, b: pts[a:b], params, plane, options, chunk_size, bar, on_chunk)
+            _run_stage(
+                parts, 1, n1, lambda a, b: pts[a:b], params, plane, options, chunk_size, bar, on_chunk,
+                backend=dask, source=pts,
+            )  # fmt: skip
             refine_meta = {
                 "centres": centres.tolist(),
                 "boxes": [spec.refine.box_bounds(c, lows, highs) for c in centres],
@@ -469,7 +562,8 @@ def _run(
     except KeyboardInterrupt:
         bar.close()
         total = _stage_rows(parts, 0) + _stage_rows(parts, 1)
-        raise SearchInterrupted(parts, total, n0) from None
+        where = parts_dir_for(out) if location is None else location
+        raise SearchInterrupted(where, total, n0) from None
     bar.close()
     spec_meta = spec.to_dict()
     if refine_meta is not None:
@@ -495,11 +589,12 @@ def _run(
         "started": manifest.get("started"),
         "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "n_throws": n_rows,
+        "backend": {"kind": "in-process"} if dask is None else dask.describe(),
         "wall_time_s_last_run": round(time.perf_counter() - t0, 3),
         "columns": {name: unit for name, (_, unit) in COLUMNS.items()},
     }
     _merge(out, parts, n_w, meta, stages)
-    shutil.rmtree(parts, ignore_errors=True)
+    parts.remove_all()
     return out
 
 
