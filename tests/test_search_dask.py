@@ -1,0 +1,338 @@
+"""The search on Dask distributed: same atlas as in-process on a LocalCluster, on a real `dask scheduler`
+with `dask worker` processes (127.0.0.1 only), with a worker killed mid-search, and with the client
+killed and rerun.  Every process started here is stopped here, each wait is bounded."""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from pitchbot.cli import main
+from pitchbot.search.atlas import META_KEY
+from pitchbot.search.grids import make_search_spec
+from pitchbot.search.run import parts_dir_for, run_search
+
+distributed = pytest.importorskip("distributed")
+
+from pitchbot.search.cluster import ClusterError, ClusterSpec, DaskBackend  # noqa: E402
+
+MID = "0:1:0.1,-1:1:0.2*3"  # 14,641 throws
+ONLY_BACKEND = {"backend", "date", "started", "wall_time_s_last_run"}  # what may differ across back ends
+
+
+def _meta(path: Path) -> dict:
+    return json.loads(pq.read_schema(path).metadata[META_KEY])
+
+
+def assert_same_atlas(got: Path, ref: Path) -> None:
+    """Rows, order, row groups and metadata (except back end and timings) identical, floats bit for bit."""
+    t1, t2 = pq.read_table(got), pq.read_table(ref)
+    assert t1.schema.remove_metadata() == t2.schema.remove_metadata()
+    assert t1.num_rows == t2.num_rows
+    for name in t1.column_names:
+        a, b = t1.column(name).to_numpy(), t2.column(name).to_numpy()
+        if a.dtype.kind == "f":
+            a, b = a.view(np.uint64), b.view(np.uint64)
+        assert np.array_equal(a, b), f"column {name} differs"
+    assert pq.ParquetFile(got).metadata.num_row_groups == pq.ParquetFile(ref).metadata.num_row_groups
+    m1, m2 = _meta(got), _meta(ref)
+    assert {k: v for k, v in m1.items() if k not in ONLY_BACKEND} == {
+        k: v for k, v in m2.items() if k not in ONLY_BACKEND
+    }
+
+
+@pytest.fixture(scope="module")
+def mid_reference(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ref") / "mid.parquet"
+    run_search(make_search_spec(MID), out=out, progress=False, chunk_size=1000)
+    assert _meta(out)["backend"] == {"kind": "in-process"}
+    return out
+
+
+# ----------------------------------------------------------------------------- real processes
+def _dask_cli() -> list[str]:
+    exe = Path(sys.executable).with_name("dask")
+    return [str(exe)] if exe.exists() else [sys.executable, "-m", "dask"]
+
+
+def _stop(procs: list[subprocess.Popen]) -> None:
+    for p in procs:
+        if p.poll() is None:
+            with contextlib.suppress(ProcessLookupError):
+                p.terminate()
+    for p in procs:
+        try:
+            p.wait(timeout=15)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait(timeout=15)
+
+
+class Cluster:
+    """`dask scheduler` and `dask worker` processes on 127.0.0.1, started and stopped by the test."""
+
+    def __init__(self, tmp: Path, n_workers: int) -> None:
+        self.tmp = tmp
+        self.procs: list[subprocess.Popen] = []
+        self.workers: list[subprocess.Popen] = []
+        env = {**os.environ, "PITCHBOT_ENGINE_THREADS": "1"}
+        self.env = env
+        sched_file = tmp / "scheduler.json"
+        log = open(tmp / "scheduler.log", "w")  # noqa: SIM115 - closed with the process
+        self.procs.append(
+            subprocess.Popen(
+                [*_dask_cli(), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                 "--scheduler-file", str(sched_file)],
+                cwd=tmp, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+            )  # fmt: skip
+        )
+        deadline = time.monotonic() + 60
+        while not sched_file.exists() and time.monotonic() < deadline:
+            assert self.procs[0].poll() is None, (tmp / "scheduler.log").read_text()
+            time.sleep(0.1)
+        assert sched_file.exists(), "the scheduler did not start within 60 s"
+        time.sleep(0.2)
+        self.address = json.loads(sched_file.read_text())["address"]
+        assert self.address.startswith("tcp://127.0.0.1:")
+        for i in range(n_workers):
+            self.add_worker(f"w{i}")
+        self.wait_for_workers(n_workers)
+
+    def add_worker(self, name: str) -> subprocess.Popen:
+        log = open(self.tmp / f"worker-{name}.log", "w")  # noqa: SIM115
+        p = subprocess.Popen(
+            [*_dask_cli(), "worker", self.address, "--host", "127.0.0.1", "--nthreads", "1", "--no-nanny",
+             "--no-dashboard", "--name", name, "--death-timeout", "60", "--memory-limit", "0"],
+            cwd=self.tmp, env=self.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True,
+        )  # fmt: skip
+        self.procs.append(p)
+        self.workers.append(p)
+        return p
+
+    def wait_for_workers(self, n: int) -> None:
+        with distributed.Client(self.address, timeout="30s") as c:
+            c.wait_for_workers(n, timeout=90)
+
+    def close(self) -> None:
+        _stop(self.procs[1:])
+        _stop(self.procs[:1])
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    c = Cluster(tmp_path_factory.mktemp("dask"), 2)
+    try:
+        yield c
+    finally:
+        c.close()
+
+
+@pytest.mark.slow
+def test_real_scheduler_and_two_workers_give_the_same_atlas(cluster, mid_reference, tmp_path, capsys):
+    out = tmp_path / "tcp.parquet"
+    code = main(["search", "--grid", MID, "--chunk-size", "1000", "--out", str(out), "--quiet",
+                 "--scheduler", cluster.address])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert f"dask: scheduler {cluster.address} with 2 workers" in captured.err
+    assert "dask" not in captured.out.split("backend")[0]  # status lines go to stderr only
+    assert_same_atlas(out, mid_reference)
+    assert _meta(out)["backend"] == {"kind": "dask", "scheduler": cluster.address, "workers": 2}
+    assert not parts_dir_for(out).exists()
+    # the workers loaded the engine from numba's on-disk cache instead of compiling it
+    with DaskBackend(client=distributed.Client(cluster.address, timeout="30s")) as be:
+        stats = be.engine_stats()
+        be.client.close()
+    assert len(stats) == 2
+    for s in stats.values():
+        assert s["cache_misses"] == 0 and s["cache_hits"] >= 1, stats
+        assert s["engine_threads"] == 1
+
+
+@pytest.mark.slow
+def test_parts_at_a_url_and_unreachable_parts(cluster, mid_reference, tmp_path):
+    out = tmp_path / "url.parquet"
+    client = distributed.Client(cluster.address, timeout="30s")
+    try:
+        parts = f"file://{tmp_path}/shared/url.parts"
+        (tmp_path / "shared").mkdir()
+        run_search(make_search_spec(MID), out=out, progress=False, chunk_size=1000, parts=parts,
+                   backend=client)  # fmt: skip
+        assert_same_atlas(out, mid_reference)
+        assert not (tmp_path / "shared" / "url.parts").exists()
+        # memory:// lives in each process: the workers cannot see the client's parts folder
+        with pytest.raises(ClusterError, match="cannot see"):
+            run_search(make_search_spec("0:1:0.5*4"), out=tmp_path / "mem.parquet", progress=False,
+                       parts="memory://pitchbot-test/mem.parts", backend=client)  # fmt: skip
+    finally:
+        client.close()
+
+
+@pytest.mark.slow
+def test_worker_killed_mid_search_still_gives_the_same_atlas(mid_reference, tmp_path):
+    c = Cluster(tmp_path, 2)
+    try:
+        victim = c.workers[1]
+        seen: list[int] = []
+
+        def kill_one(stage: int, start: int, stop: int) -> None:
+            seen.append(start)
+            if len(seen) == 2:
+                os.kill(victim.pid, signal.SIGKILL)
+
+        out = tmp_path / "killed-worker.parquet"
+        client = distributed.Client(c.address, timeout="30s")
+        try:
+            run_search(make_search_spec(MID), out=out, progress=False, chunk_size=500, backend=client,
+                       on_chunk=kill_one)  # fmt: skip
+        finally:
+            client.close()
+        victim.wait(timeout=15)
+        assert victim.returncode == -signal.SIGKILL
+        assert len(seen) == 30 and sorted(seen) == list(range(0, 14_641, 500))  # chunks after the kill too
+        assert_same_atlas_rows(out, mid_reference)
+    finally:
+        c.close()
+
+
+def assert_same_atlas_rows(got: Path, ref: Path) -> None:
+    """As assert_same_atlas, but the chunk size (hence the row groups) may differ."""
+    t1, t2 = pq.read_table(got), pq.read_table(ref)
+    assert t1.num_rows == t2.num_rows
+    for name in t1.column_names:
+        a, b = t1.column(name).to_numpy(), t2.column(name).to_numpy()
+        if a.dtype.kind == "f":
+            a, b = a.view(np.uint64), b.view(np.uint64)
+        assert np.array_equal(a, b), f"column {name} differs"
+
+
+# ----------------------------------------------------------------------------- LocalCluster
+@pytest.mark.slow
+def test_paper_grid_on_a_local_cluster_equals_in_process(tmp_path, capsys):
+    from pitchbot import RobotParams
+    from pitchbot.plan.cache import cached_atlas_path
+
+    ref = cached_atlas_path(RobotParams(), "horizontal")  # the in-process paper grid, shared by the suite
+    if not ref.exists():
+        from pitchbot.plan.cache import cached_atlas
+
+        cached_atlas(RobotParams(), "horizontal", progress=False)
+    out = tmp_path / "paper.parquet"
+    code = main(["search", "--grid", "paper", "--scheduler", "local", "--workers", "2", "--out", str(out),
+                 "--quiet"])  # fmt: skip
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert "dask: local cluster of 2 workers at tcp://127.0.0.1:" in captured.err
+    assert "dask: dashboard http://127.0.0.1:" in captured.err
+    assert _meta(ref)["backend"] == {"kind": "in-process"} or "backend" not in _meta(ref)
+    assert _meta(out)["backend"] == {"kind": "dask", "scheduler": "local", "workers": 2}
+    assert pq.read_metadata(out).num_rows == 101_871
+    assert_same_atlas(out, ref)
+
+
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+@pytest.mark.slow
+def test_killed_client_resumes_from_its_parts(mid_reference, tmp_path):
+    out = tmp_path / "client.parquet"
+    parts = parts_dir_for(out)
+    cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", MID, "--out", str(out), "--quiet",
+           "--chunk-size", "250", "--workers", "2"]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(
+        cmd, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
+    )
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if parts.exists() and len(list(parts.glob("s0-*.parquet"))) >= 4:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, "the search ended before it was killed: " + proc.stderr.read().decode()
+        # the client and its local cluster die at once, as when the client's machine goes away
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if _group_alive(proc.pid):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.stderr.close()
+    deadline = time.monotonic() + 30
+    while _group_alive(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _group_alive(proc.pid), "processes of the killed client are still running"
+    kept = sorted(p.name for p in parts.glob("s0-*.parquet"))
+    assert 4 <= len(kept) < 59 and not out.exists()
+    redone: list[int] = []
+    local = ClusterSpec("local", workers=2)
+    run_search(make_search_spec(MID), out=out, progress=False, chunk_size=250, backend=local,
+               on_chunk=lambda s, a, b: redone.append(a))  # fmt: skip
+    assert len(redone) == 59 - len(kept)  # only the missing chunks ran again
+    assert not {f"s0-{a:012d}" for a in redone} & {k[:15] for k in kept}
+    assert_same_atlas_rows(out, mid_reference)
+    assert not parts.exists()
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--scheduler", "foo"], "--scheduler 'foo'; allowed: local, or a scheduler address"),
+        (["--scheduler", "tcp://127.0.0.1:99999"], "allowed: local, or a scheduler address"),
+        (["--workers", "0"], "--workers 0; allowed: an integer >= 1"),
+        (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "--workers only with a local cluster"),
+        (["--workers", "2", "--scheduler-timeout", "0"], "--scheduler-timeout 0.0; allowed"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "1"], "no Dask scheduler answered"),
+    ],
+)
+def test_bad_cluster_options_exit_2_with_one_line(argv, needle, tmp_path, capsys):
+    out = tmp_path / "x.parquet"
+    assert main(["search", "--grid", "0:1:0.5*4", "--out", str(out), *argv]) == 2
+    err = capsys.readouterr().err
+    assert needle in err and len(err.strip().splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_cluster_options_in_help(capsys):
+    for cmd in (["search"], ["study", "independent"], ["study", "two-variable"], ["study", "vertical"],
+                ["reproduce"]):  # fmt: skip
+        with pytest.raises(SystemExit):
+            from pitchbot.cli import build_parser
+
+            build_parser().parse_args([*cmd, "--help"])
+        text = capsys.readouterr().out
+        assert "--scheduler" in text and "--workers" in text and "--scheduler-timeout" in text, cmd
+    with pytest.raises(SystemExit):
+        from pitchbot.cli import build_parser
+
+        build_parser().parse_args(["search", "--help"])
+    assert "--parts" in capsys.readouterr().out
+
+
+def test_parts_at_an_fsspec_url_in_process(tmp_path, capsys):
+    ref = tmp_path / "ref.parquet"
+    spec = make_search_spec("0:1:0.5,-1:1:0.5*3")
+    run_search(spec, out=ref, progress=False, chunk_size=30)
+    out = tmp_path / "mem.parquet"
+    run_search(spec, out=out, progress=False, chunk_size=30, parts="memory://pitchbot-test/inproc.parts")
+    assert_same_atlas(out, ref)
+    import fsspec
+
+    assert not fsspec.filesystem("memory").exists("/pitchbot-test/inproc.parts")
+    shutil.rmtree(tmp_path, ignore_errors=True)
