@@ -2,6 +2,16 @@
 
     python benchmarks/search.py                    # wall time, throughput, identity check, findings
     python benchmarks/search.py --memory 10000000  # peak memory of a 10M-throw search (stand-in engine)
+    python benchmarks/search.py --scheduler local --workers 2   # Dask against in-process, same run
+
+The Dask mode times the paper's grid in process and on a Dask cluster (a
+LocalCluster of N workers, or a running scheduler at tcp://HOST:PORT),
+alternately, best of --repeat each, checks that both atlases hold the same
+rows bit for bit, and prints throws/s of both, the overhead per chunk and in
+per cent, the cluster's start-up (not in the timings), the per-chunk costs
+the workers measured, the merge rate and the scheduler's rate on empty tasks;
+from these it models the 820-million-throw fine grid (step 0.01 over the whole
+box) on 1, 8, 64 and 512 workers.
 
 The first mode warms the compile cache, then times ``run_search`` on the
 paper's grid (chunks, part files, merge into Parquet: the whole command's
@@ -171,6 +181,127 @@ def memory_benchmark(n: int, chunk: int) -> None:
     print(f"peak memory                  {_rss_mib():8.0f} MiB (of which {base:.0f} MiB before the search)")
 
 
+FINE_GRID = 101 * 201**3  # step 0.01: 0<=w1<=1 (101 values), -1<=w2..w4<=1 (201 values each)
+
+
+def _noop(i: int) -> int:
+    return i
+
+
+def dask_benchmark(scheduler: str | None, workers: int | None, repeat: int, chunk: int | None) -> None:
+    import math
+    import os
+
+    import pyarrow.parquet as pq
+
+    from pitchbot import simulate_batch
+    from pitchbot.search.cluster import DaskBackend, parse_cluster
+    from pitchbot.search.grids import make_search_spec
+    from pitchbot.search.run import DEFAULT_CHUNK, run_search
+
+    t = time.perf_counter()
+    simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]] * 4))
+    print(f"warm-up (compile cache)      {time.perf_counter() - t:8.2f} s")
+    spec = make_search_spec("paper")
+    n = spec.first.n_points
+    t = time.perf_counter()
+    backend = DaskBackend(parse_cluster(scheduler, workers)).open()
+    try:
+        backend.warm()
+        t_start = time.perf_counter() - t
+        threads = backend.threads()
+        print(f"cluster                      {backend.describe()}, {threads} worker threads, "
+              f"started in {t_start:.2f} s (not in the timings below)")  # fmt: skip
+        with tempfile.TemporaryDirectory() as tmp:
+            results: dict[str, list[tuple[float, float]]] = {"in-process": [], "dask": []}
+            n_chunks = {}
+            for r in range(repeat):
+                for kind in ("in-process", "dask") if r % 2 == 0 else ("dask", "in-process"):
+                    out = Path(tmp) / f"{kind}.parquet"
+                    stamps: list[float] = []
+                    backend.chunk_times.clear()
+                    t = time.perf_counter()
+                    run_search(spec, out=out, progress=False, chunk_size=chunk,
+                               backend=backend if kind == "dask" else None,
+                               on_chunk=lambda *_, s=stamps: s.append(time.perf_counter()))  # fmt: skip
+                    end = time.perf_counter()
+                    results[kind].append((end - t, end - stamps[-1]))
+                    n_chunks[kind] = len(stamps)
+                    if kind == "dask":
+                        chunk_times = list(backend.chunk_times)
+            t1 = pq.read_table(Path(tmp) / "in-process.parquet")
+            t2 = pq.read_table(Path(tmp) / "dask.parquet")
+            same = t1.num_rows == t2.num_rows and all(
+                np.array_equal(
+                    t1.column(c).to_numpy().view(np.uint64) if t1.column(c).type == "double"
+                    else t1.column(c).to_numpy(),
+                    t2.column(c).to_numpy().view(np.uint64) if t2.column(c).type == "double"
+                    else t2.column(c).to_numpy(),
+                )  # fmt: skip
+                for c in t1.column_names
+            )
+        w_in, m_in = min(results["in-process"])
+        w_dk, m_dk = min(results["dask"])
+        c_in, c_dk = n_chunks["in-process"], n_chunks["dask"]
+        print(f"paper grid                   {n:,} throws; best of {repeat} runs each, alternating")
+        print(f"in-process                   {w_in:8.2f} s  {n / w_in:9,.0f} throws/s  ({c_in} chunks)")
+        print(f"dask                         {w_dk:8.2f} s  {n / w_dk:9,.0f} throws/s  ({c_dk} chunks)  "
+              f"= {w_in / w_dk:.2f} x in-process")  # fmt: skip
+        over = w_dk - w_in
+        print(f"overhead                     {100 * over / w_in:+8.1f} %  "
+              f"({1e3 * over / c_dk:+.1f} ms per chunk; target <= 20 %)")  # fmt: skip
+        runs_in = ", ".join(f"{w:.2f}" for w, _ in results["in-process"])
+        runs_dk = ", ".join(f"{w:.2f}" for w, _ in results["dask"])
+        print(f"all runs (s)                 in-process {runs_in}; dask {runs_dk}")
+        print(f"same rows bit for bit        {same}")
+        rows = np.array([c[0] for c in chunk_times], dtype=float)
+        sim = np.array([c[1] for c in chunk_times])
+        wri = np.array([c[2] for c in chunk_times])
+        per_throw = float(sim.sum() / rows.sum())
+        per_write = float(wri.sum() / rows.sum())
+        eng = int(os.environ.get("PITCHBOT_ENGINE_THREADS", "0")) or max(1, (os.cpu_count() or 1) // threads)
+        print(f"per chunk on a worker        simulate {1e6 * per_throw:.1f} us/throw, write "
+              f"{1e6 * per_write:.2f} us/throw ({len(chunk_times)} chunks of the last dask run, "
+              f"{eng} engine thread(s) each)")  # fmt: skip
+        merge_rate = n / min(m_in, m_dk)
+        print(f"merge into one file          {min(m_in, m_dk):8.2f} s  "
+              f"({merge_rate:,.0f} rows/s on the client)")  # fmt: skip
+        k = 2000
+        t = time.perf_counter()
+        futs = backend.client.map(_noop, range(k), pure=False)
+        backend.client.gather(futs)
+        sched = (time.perf_counter() - t) / k
+        del futs
+        print(f"scheduler, empty tasks       {1e3 * sched:8.3f} ms per task ({k} tasks)")
+    finally:
+        backend.close()
+    # model: one worker = one core running one chunk at a time (per-throw cost as measured above,
+    # times the engine threads it had); rounds of equal chunks; the scheduler's per-task cost bounds
+    # the task rate; the merge runs on the client after the last chunk.
+    core_s = (per_throw + per_write) * eng
+    ch = DEFAULT_CHUNK
+    n_ch = math.ceil(FINE_GRID / ch)
+    print()
+    print(f"model: fine grid, step 0.01 over the whole box: {FINE_GRID:,} throws in {n_ch:,} chunks "
+          f"of {ch:,}")  # fmt: skip
+    print(f"  per throw on one core {1e6 * core_s:.1f} us, scheduler {1e3 * sched:.2f} ms/task, "
+          f"merge {merge_rate:,.0f} rows/s")  # fmt: skip
+    print("  workers  chunks/worker    compute       merge       total")
+    for w in (1, 8, 64, 512):
+        rounds = math.ceil(n_ch / w)
+        compute = max(rounds * ch * core_s, n_ch * sched)
+        merge = FINE_GRID / merge_rate
+        print(f"  {w:7d}  {rounds:13,d}  {_hms(compute):>9}  {_hms(merge):>10}  {_hms(compute + merge):>10}")
+
+
+def _hms(s: float) -> str:
+    if s < 120:
+        return f"{s:.0f} s"
+    if s < 7200:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -183,10 +314,16 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2, help="timed runs; the best is reported (default 2)")
     ap.add_argument("--no-raw", action="store_true", help="skip timing simulate_batch on the whole grid")
     ap.add_argument("--memory", type=int, default=None, metavar="N", help="memory benchmark with N throws")
-    ap.add_argument("--chunk-size", type=int, default=20_000, help="chunk size of the memory benchmark")
+    ap.add_argument("--chunk-size", type=int, default=None,
+                    help="chunk size (default: 20,000 for the memory benchmark, the runner's own otherwise)")
+    ap.add_argument("--scheduler", default=None, metavar="local|tcp://HOST:PORT",
+                    help="compare the Dask back end with in-process on the paper grid")
+    ap.add_argument("--workers", type=int, default=None, metavar="N", help="local cluster workers")
     args = ap.parse_args()
-    if args.memory:
-        memory_benchmark(args.memory, args.chunk_size)
+    if args.scheduler or args.workers:
+        dask_benchmark(args.scheduler, args.workers, args.repeat, args.chunk_size)
+    elif args.memory:
+        memory_benchmark(args.memory, args.chunk_size or 20_000)
     else:
         paper_grid_benchmark(args.check_rows, args.seed, args.keep, not args.no_raw, args.repeat)
 

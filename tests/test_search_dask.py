@@ -325,6 +325,17 @@ def test_cluster_options_in_help(capsys):
     assert "--parts" in capsys.readouterr().out
 
 
+def test_row_groups_do_not_depend_on_the_chunk_size(tmp_path):
+    spec = make_search_spec("0:1:0.25,-1:1:0.5*3")  # 625 throws
+    a, b = tmp_path / "a.parquet", tmp_path / "b.parquet"
+    run_search(spec, out=a, progress=False, chunk_size=7)
+    run_search(spec, out=b, progress=False, chunk_size=625)
+    assert_same_atlas(a, b)
+    import pitchbot.search.run as run
+
+    assert run.ROW_GROUP == 20_000 and pq.ParquetFile(a).metadata.num_row_groups == 1
+
+
 def test_parts_at_an_fsspec_url_in_process(tmp_path, capsys):
     ref = tmp_path / "ref.parquet"
     spec = make_search_spec("0:1:0.5,-1:1:0.5*3")

@@ -117,8 +117,8 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="throws per chunk (does not change the result; default: 20000); with --scheduler, one "
-        "chunk is one Dask task",
+        help="throws per chunk (does not change the result; default: 20000, on a cluster enough chunks "
+        "for 8 per worker thread, 2000-20000 throws each); with --scheduler, one chunk is one Dask task",
     )
     add_robot_options(parser)
     add_cluster_options(parser, parts=True)
@@ -126,7 +126,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _search_run(args: argparse.Namespace) -> int:
     from pitchbot.search.grids import make_search_spec
-    from pitchbot.search.run import DEFAULT_CHUNK, SearchInterrupted, run_search
+    from pitchbot.search.run import SearchInterrupted, run_search
 
     params = robot_from_args(args)
     refine_near = None if args.refine_near is None else _triple(args.refine_near)
@@ -148,7 +148,7 @@ def _search_run(args: argparse.Namespace) -> int:
             plane=args.plane,
             out=args.out,
             progress=progress,
-            chunk_size=args.chunk_size or DEFAULT_CHUNK,
+            chunk_size=args.chunk_size,
             fresh=args.fresh,
             parts=args.parts,
         )

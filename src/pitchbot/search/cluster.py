@@ -50,6 +50,7 @@ import os
 import re
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -219,12 +220,13 @@ class ChunkJob:
 _ENGINE_LOCK = threading.Lock()
 
 
-def simulate_chunk(job: ChunkJob) -> tuple[int, int, int]:
+def simulate_chunk(job: ChunkJob) -> tuple[int, int, int, float, float]:
     """Run on a worker: simulate one chunk and write its part file.
 
     Returns
     -------
-    (stage, start, stop)
+    (stage, start, stop, simulate_s, write_s)
+        The chunk, and the seconds spent simulating it and writing its part.
 
     Raises
     ------
@@ -246,12 +248,14 @@ def simulate_chunk(job: ChunkJob) -> tuple[int, int, int]:
             f"worker cannot see {job.store}/{MANIFEST}: the parts folder is not shared with the client; "
             "put it on a shared filesystem or an fsspec URL (--parts)"
         )
+    t0 = time.perf_counter()
     W = job.source if isinstance(job.source, np.ndarray) else job.source.points(job.start, job.stop)
     # one engine call at a time per process: numba's parallel region is not re-entrant
     with _ENGINE_LOCK, _engine_threads():
         batch = simulate_batch(W, params=job.params, plane=job.plane, options=job.options)
+    t1 = time.perf_counter()
     job.store.write_table(part_name(job.stage, job.start, job.stop), batch_table(batch, stage=job.stage))
-    return job.stage, job.start, job.stop
+    return job.stage, job.start, job.stop, t1 - t0, time.perf_counter() - t1
 
 
 @contextlib.contextmanager
@@ -319,6 +323,8 @@ class DaskBackend:
         self._owns = client is None
         self._cluster: Any = None
         self._warm = False
+        #: (rows, simulate_s, write_s) of every chunk this back end ran, as the workers timed them
+        self.chunk_times: list[tuple[int, float, float]] = []
 
     # -- opening and closing -------------------------------------------------------------------
     def open(self) -> DaskBackend:
@@ -470,7 +476,9 @@ class DaskBackend:
                         f"chunk {job.key} failed on the cluster after {RETRIES} retries: "
                         f"{type(exc).__name__}: {exc}"
                     )
+                _, a, b, t_sim, t_write = fut.result()
                 fut.release()
+                self.chunk_times.append((b - a, t_sim, t_write))
                 on_done(job)
                 submit_more()
         except BaseException:

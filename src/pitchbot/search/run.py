@@ -62,6 +62,16 @@ __all__ = ["run_search", "DEFAULT_CHUNK", "part_name", "parts_dir_for", "search_
 #: Rows per chunk (about 0.5-1 s of simulation on two cores).
 DEFAULT_CHUNK = 20_000
 
+#: Rows per Parquet row group of the atlas, whatever the chunk size or back end, so that the
+#: file's layout does not depend on how the work was cut.
+ROW_GROUP = 20_000
+
+#: Smallest automatic chunk on a Dask cluster (a Dask task costs about a millisecond).
+MIN_DASK_CHUNK = 2_000
+
+#: Automatic chunks on a Dask cluster: at least this many per worker thread, for balance.
+DASK_CHUNKS_PER_THREAD = 8
+
 _PART_RE = re.compile(r"^s(\d)-(\d{12})-(\d{12})\.parquet$")
 MANIFEST = "manifest.json"
 
@@ -267,13 +277,19 @@ def _run_stage(
     params: RobotParams,
     plane: str,
     options: EngineOptions,
-    chunk: int,
+    chunk: int | None,
     bar: _Progress,
     on_chunk: Callable[[int, int, int], None] | None,
     backend: Any = None,
     source: Any = None,
 ) -> None:
     done = _done_parts(parts, stage)
+    if chunk is None:
+        if backend is None:
+            chunk = DEFAULT_CHUNK
+        else:
+            per = -(-n // (DASK_CHUNKS_PER_THREAD * backend.threads()))
+            chunk = min(DEFAULT_CHUNK, max(MIN_DASK_CHUNK, per))
     if backend is not None:
         _run_stage_dask(parts, stage, n, done, params, plane, options, chunk, bar, on_chunk, backend, source)
         return
@@ -359,9 +375,20 @@ def _merge(out: Path, parts: PartStore, n_w: int, meta: dict[str, Any], stages: 
     tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
     try:
         with pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
+            buffered: list[pa.Table] = []
+            rows = 0
             for stage in range(stages):
                 for _, _, p in _done_parts(parts, stage):
-                    writer.write_table(parts.read_table(p).replace_schema_metadata(schema.metadata))
+                    t = parts.read_table(p).replace_schema_metadata(schema.metadata)
+                    buffered.append(t)
+                    rows += t.num_rows
+                    if rows >= ROW_GROUP:
+                        whole = pa.concat_tables(buffered)
+                        cut = rows - rows % ROW_GROUP
+                        writer.write_table(whole.slice(0, cut), row_group_size=ROW_GROUP)
+                        buffered, rows = [whole.slice(cut)], rows - cut
+            if rows:
+                writer.write_table(pa.concat_tables(buffered), row_group_size=ROW_GROUP)
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -375,7 +402,7 @@ def run_search(
     plane: str = "horizontal",
     out: str | Path = "atlas.parquet",
     progress: bool = True,
-    chunk_size: int = DEFAULT_CHUNK,
+    chunk_size: int | None = None,
     options: EngineOptions | None = None,
     fresh: bool = False,
     on_chunk: Callable[[int, int, int], None] | None = None,
@@ -397,8 +424,12 @@ def run_search(
         the atlas is complete.
     progress : bool
         Show a progress bar (throws done, throws/s, time left) on stderr.
-    chunk_size : int
-        Rows per chunk (does not change the result).
+    chunk_size : int, optional
+        Rows per chunk (does not change the result, nor the file's row
+        groups).  Default: :data:`DEFAULT_CHUNK` in this process; on a Dask
+        cluster, enough chunks for every worker thread (at least
+        :data:`DASK_CHUNKS_PER_THREAD` each, of :data:`MIN_DASK_CHUNK` to
+        :data:`DEFAULT_CHUNK` rows).
     options : EngineOptions, optional
     fresh : bool
         Discard the parts of a *different* search found in ``OUT.parts/``
@@ -437,7 +468,9 @@ def run_search(
             f"the search has {spec.n_weights} weights but the torque family has {params.n_weights} "
             "(rbf_centers); allowed: one axis per basis function"
         )
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
+    if chunk_size is not None and (
+        isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
+    ):
         raise ParameterError(f"chunk size {chunk_size!r}; allowed: an integer >= 1")
     out = Path(out)
     _check_out(out)
@@ -518,7 +551,7 @@ def _run(
     plane: str,
     out: Path,
     progress: bool,
-    chunk_size: int,
+    chunk_size: int | None,
     options: EngineOptions,
     fresh: bool,
     on_chunk: Callable[[int, int, int], None] | None,
