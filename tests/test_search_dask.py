@@ -161,6 +161,18 @@ def test_real_scheduler_and_two_workers_give_the_same_atlas(cluster, mid_referen
 
 
 @pytest.mark.slow
+def test_dataset_layout_on_the_cluster(cluster, mid_reference, tmp_path):
+    out = tmp_path / "mid.atlas"
+    client = distributed.Client(cluster.address, timeout="30s")
+    try:
+        run_search(make_search_spec(MID), out=out, progress=False, backend=client, layout="dataset")
+    finally:
+        client.close()
+    assert len(list(out.glob("s0-*.parquet"))) == 8  # automatic chunks: 8 per worker thread
+    _same_loaded(out, mid_reference)
+
+
+@pytest.mark.slow
 def test_parts_at_a_url_and_unreachable_parts(cluster, mid_reference, tmp_path):
     out = tmp_path / "url.parquet"
     client = distributed.Client(cluster.address, timeout="30s")
@@ -323,6 +335,52 @@ def test_cluster_options_in_help(capsys):
 
         build_parser().parse_args(["search", "--help"])
     assert "--parts" in capsys.readouterr().out
+
+
+def _same_loaded(a: Path, b: Path) -> None:
+    from pitchbot.search.atlas import COLUMNS, load_atlas
+
+    x, y = load_atlas(a), load_atlas(b)
+    assert np.array_equal(x.weights.view(np.uint64), y.weights.view(np.uint64))
+    for name in COLUMNS:
+        u, v = getattr(x, name), getattr(y, name)
+        if u.dtype.kind == "f":
+            u, v = u.view(np.uint64), v.view(np.uint64)
+        assert np.array_equal(u, v), name
+    assert {k: v for k, v in x.meta.items() if k not in ONLY_BACKEND} == {
+        k: v for k, v in y.meta.items() if k not in ONLY_BACKEND
+    }
+
+
+def test_dataset_layout_is_read_like_the_file(tmp_path, capsys):
+    grid = "0:1:0.25,-1:1:0.5*3"  # 625 throws
+    f, d = tmp_path / "a.parquet", tmp_path / "a.atlas"
+    run_search(make_search_spec(grid), out=f, progress=False)
+    argv = ["search", "--grid", grid, "--layout", "dataset", "--chunk-size", "100", "--out", str(d),
+            "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    assert d.is_dir() and (d / "_common_metadata").is_file() and not parts_dir_for(d).exists()
+    assert len(list(d.glob("s0-*.parquet"))) == 7 and not list(d.glob("manifest*"))
+    _same_loaded(d, f)
+    import pandas as pd
+
+    assert pd.read_parquet(d).equals(pd.read_parquet(f))
+    capsys.readouterr()
+    infos = []
+    for path in (d, f):
+        assert main(["atlas", "info", str(path), "--json"]) == 0
+        info = json.loads(capsys.readouterr().out)
+        info.pop("path"), info["meta"].pop("date")
+        infos.append(info)
+    assert infos[0] == infos[1]
+    # the same command again replaces the dataset; a folder that is not an atlas is refused
+    assert main(argv) == 0
+    other = tmp_path / "other"
+    other.mkdir()
+    assert main(["search", "--grid", grid, "--layout", "dataset", "--out", str(other)]) == 2
+    assert "is not a pitchbot atlas" in capsys.readouterr().err
+    assert main(["atlas", "info", str(other)]) == 2
+    assert "without _common_metadata" in capsys.readouterr().err
 
 
 def test_row_groups_do_not_depend_on_the_chunk_size(tmp_path):

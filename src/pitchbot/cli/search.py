@@ -106,6 +106,14 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     o.add_argument(
         "--out", default="atlas.parquet", metavar="FILE", help="atlas file to write (default: %(default)s)"
     )
+    o.add_argument(
+        "--layout",
+        choices=("file", "dataset"),
+        default="file",
+        help="file: one Parquet file at --out; dataset: --out is a folder, a partitioned Parquet dataset "
+        "(the part files and _common_metadata, no merge: for searches too big for one file; atlas info, "
+        "plot atlas, --atlas and pandas.read_parquet read it too) (default: %(default)s)",
+    )
     o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
     o.add_argument(
         "--fresh",
@@ -151,6 +159,7 @@ def _search_run(args: argparse.Namespace) -> int:
             chunk_size=args.chunk_size,
             fresh=args.fresh,
             parts=args.parts,
+            layout=args.layout,
         )
     except SearchInterrupted as exc:
         print(
@@ -194,7 +203,9 @@ def _asked_params(args: argparse.Namespace):
 
 
 def _info_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument(
+        "file", metavar="FILE", help="an atlas made by pitchbot search (a file, or a --layout dataset folder)"
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(
         "--near",
@@ -291,7 +302,9 @@ def _info_run(args: argparse.Namespace) -> int:
 
 
 def _plot_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument(
+        "file", metavar="FILE", help="an atlas made by pitchbot search (a file, or a --layout dataset folder)"
+    )
     parser.add_argument(
         "--out",
         required=True,

@@ -19,6 +19,13 @@ One row per throw, in search order.  Columns (units):
 ``stage``                    int8     0 first stage, 1 refinement
 ============================ ======== ==============================================
 
+An atlas is one Parquet file or, for searches too big to merge into one file
+(``pitchbot search --layout dataset``), a partitioned Parquet dataset: a
+folder of part files (``s0-<start>-<stop>.parquet``, in row order by name)
+with the metadata in ``_common_metadata``; :func:`load_atlas`,
+:func:`read_meta` and ``pitchbot atlas info`` read both, and so do pandas
+and pyarrow (``pandas.read_parquet(folder)``).
+
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
 version and date, so an atlas describes itself; pandas and pyarrow open it
@@ -58,6 +65,7 @@ __all__ = [
     "COLUMNS",
     "atlas_info",
     "criterion",
+    "dataset_files",
     "load_atlas",
     "read_meta",
     "batch_table",
@@ -307,8 +315,22 @@ class Atlas:
         return pd.DataFrame(data)
 
 
+#: The file of a partitioned atlas that holds its schema and metadata.
+DATASET_META = "_common_metadata"
+
+
+def dataset_files(path: str | Path) -> list[Path]:
+    """The part files of a partitioned atlas, in row order (sorted names; ``_*`` and ``.*`` left out)."""
+    path = Path(path)
+    return sorted(
+        p
+        for p in path.iterdir()
+        if p.suffix == ".parquet" and not p.name.startswith(("_", ".")) and p.is_file()
+    )
+
+
 def read_meta(path: str | Path) -> dict[str, Any]:
-    """The metadata of an atlas file, without reading its rows.
+    """The metadata of an atlas (a file, or a partitioned dataset folder), without reading its rows.
 
     Raises
     ------
@@ -316,10 +338,18 @@ def read_meta(path: str | Path) -> dict[str, Any]:
         The file is missing, not Parquet, or not a pitchbot atlas.
     """
     path = Path(path)
-    if not path.is_file():
+    where = path
+    if path.is_dir():
+        where = path / DATASET_META
+        if not where.is_file():
+            raise ParameterError(
+                f"{str(path)!r} is a folder without {DATASET_META}; allowed: an atlas file or an atlas "
+                "dataset folder from pitchbot search --layout dataset"
+            )
+    elif not path.is_file():
         raise ParameterError(f"atlas file {str(path)!r} does not exist; allowed: a file from pitchbot search")
     try:
-        schema = pq.read_schema(path)
+        schema = pq.read_schema(where)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(
             f"{str(path)!r} is not an atlas: not a Parquet file ({str(exc).splitlines()[0][:80]})"
@@ -393,7 +423,12 @@ def load_atlas(
     meta = read_meta(path)
     check_meta(meta, path, params, plane)
     try:
-        table = pq.read_table(path)
+        if path.is_dir():
+            n_w = int(meta["torque_family"]["n_weights"])
+            pieces = [pq.read_table(f).replace_schema_metadata(None) for f in dataset_files(path)]
+            table = pa.concat_tables(pieces) if pieces else atlas_schema(n_w).empty_table()
+        else:
+            table = pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     n_w = int(meta["torque_family"]["n_weights"])

@@ -40,6 +40,7 @@ import hashlib
 import json
 import os
 import re
+import shutil
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict
@@ -120,16 +121,21 @@ def _hash(key: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
-def _check_out(out: Path) -> None:
+def _check_out(out: Path, layout: str = "file") -> None:
     parent = out.parent if str(out.parent) else Path(".")
-    if out.is_dir():
+    if layout == "dataset":
+        if out.is_file():
+            raise ParameterError(
+                f"--out {str(out)!r} is a file; allowed: a folder path with --layout dataset"
+            )
+    elif out.is_dir():
         raise ParameterError(f"--out {str(out)!r} is a directory; allowed: a file path such as atlas.parquet")
     if not parent.is_dir():
         raise ParameterError(f"cannot write {str(out)!r}: directory {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise ParameterError(f"cannot write {str(out)!r}: directory {str(parent)!r} is not writable")
     if out.exists():
-        if not os.access(out, os.W_OK):
+        if not os.access(out, os.W_OK) and layout == "file":
             raise ParameterError(f"cannot write {str(out)!r}: the file is not writable")
         from pitchbot.search.atlas import read_meta
 
@@ -408,6 +414,7 @@ def run_search(
     on_chunk: Callable[[int, int, int], None] | None = None,
     parts: str | Path | None = None,
     backend: Any = None,
+    layout: str = "file",
 ) -> Path:
     """Run a global search into a Parquet atlas, resumably.
 
@@ -447,6 +454,12 @@ def run_search(
         enclosing :func:`pitchbot.search.cluster.use_cluster`, else in this
         process.  The atlas does not depend on it (except its ``backend``
         and timing metadata).
+    layout : {"file", "dataset"}
+        ``file``: one Parquet file at ``out`` (the parts are merged into it).
+        ``dataset``: ``out`` becomes a folder, a partitioned Parquet dataset
+        made of the part files themselves plus ``_common_metadata`` (no merge:
+        for searches too big for one file; ``parts`` must then be a folder on
+        the same filesystem, not a URL).
 
     Returns
     -------
@@ -472,16 +485,24 @@ def run_search(
         isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
     ):
         raise ParameterError(f"chunk size {chunk_size!r}; allowed: an integer >= 1")
+    if layout not in ("file", "dataset"):
+        raise ParameterError(f"layout {layout!r}; allowed: file, dataset")
     out = Path(out)
-    _check_out(out)
+    _check_out(out, layout)
+    if layout == "dataset" and parts is not None and PartStore(parts).local_path() is None:
+        raise ParameterError(
+            f"--parts {str(parts)!r} with --layout dataset; allowed: a folder (the parts become the "
+            "dataset at --out), or --layout file to merge parts at a URL into one file"
+        )
     key = search_key(spec, params, plane, options)
     with _search_lock(out) as waited:
         if waited and _up_to_date(out, _hash(key)):
             return out  # another process just built this very atlas
         with _backend(backend) as dask:
             return _run(
-                spec, params, plane, out, progress, chunk_size, options, fresh, on_chunk, key, parts, dask
-            )
+                spec, params, plane, out, progress, chunk_size, options, fresh, on_chunk, key, parts, dask,
+                layout,
+            )  # fmt: skip
 
 
 @contextlib.contextmanager
@@ -540,7 +561,7 @@ def _up_to_date(out: Path, digest: str) -> bool:
     from pitchbot.search.atlas import read_meta
 
     try:
-        return out.is_file() and read_meta(out).get("search_hash") == digest
+        return out.exists() and read_meta(out).get("search_hash") == digest
     except ParameterError:
         return False
 
@@ -558,6 +579,7 @@ def _run(
     key: dict[str, Any],
     location: str | Path | None = None,
     dask: Any = None,
+    layout: str = "file",
 ) -> Path:
     parts = _open_parts(out, key, fresh, location)
     manifest = json.loads(parts.read_text(MANIFEST))
@@ -626,9 +648,41 @@ def _run(
         "wall_time_s_last_run": round(time.perf_counter() - t0, 3),
         "columns": {name: unit for name, (_, unit) in COLUMNS.items()},
     }
-    _merge(out, parts, n_w, meta, stages)
-    parts.remove_all()
+    if layout == "dataset":
+        _finish_dataset(out, parts, n_w, meta, stages)
+    else:
+        _merge(out, parts, n_w, meta, stages)
+        parts.remove_all()
     return out
+
+
+def _finish_dataset(out: Path, parts: PartStore, n_w: int, meta: dict[str, Any], stages: int) -> None:
+    """Turn the parts folder into the partitioned atlas at ``out`` (metadata file, then one move)."""
+    from pitchbot.search.atlas import DATASET_META
+
+    root = parts.local_path()
+    assert root is not None
+    keep = {name for stage in range(stages) for _, _, name in _done_parts(parts, stage)}
+    for name in parts.names():
+        if name not in keep:
+            parts.remove_quietly(name)  # the manifest, leftovers of killed writes
+    pq.write_metadata(atlas_schema(n_w, meta), root / DATASET_META)
+    old = None
+    if out.exists():
+        old = out.with_name(f".{out.name}.old-{os.getpid()}")
+        os.replace(out, old)
+    try:
+        shutil.move(str(root), str(out))
+    except BaseException:
+        if old is not None and not out.exists():
+            os.replace(old, out)
+        raise
+    if old is not None:
+        if old.is_dir():
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                old.unlink()
 
 
 def _grid_points_in_boxes(grid: GridSpec, centres: np.ndarray, spec: SearchSpec) -> np.ndarray:
