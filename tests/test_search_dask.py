@@ -253,6 +253,27 @@ def test_paper_grid_on_a_local_cluster_equals_in_process(tmp_path, capsys):
     assert_same_atlas(out, ref)
 
 
+@pytest.mark.slow
+def test_study_builds_its_atlas_on_the_cluster_and_only_when_needed(tmp_path, monkeypatch, capsys):
+    from pitchbot import RobotParams
+    from pitchbot.plan.cache import cached_atlas, cached_atlas_path
+
+    ref, _, _ = cached_atlas(RobotParams(), "horizontal", progress=False)  # in-process, shared by the suite
+    ref_path = ref.path
+    monkeypatch.setenv("PITCHBOT_CACHE", str(tmp_path / "cache"))
+    argv = ["study", "two-variable", "--method", "exact", "--workers", "2"]
+    assert main(argv) == 0
+    first = capsys.readouterr()
+    assert "dask: local cluster of 2 workers" in first.err and "dask" not in first.out
+    built = cached_atlas_path(RobotParams(), "horizontal")
+    assert _meta(built)["backend"] == {"kind": "dask", "scheduler": "local", "workers": 2}
+    assert_same_atlas(built, ref_path)
+    assert main(argv) == 0  # the atlas is cached now: no cluster is started
+    second = capsys.readouterr()
+    assert "dask" not in second.err
+    assert second.out == first.out.replace("(cached, built now)", "(cached)")
+
+
 def _group_alive(pgid: int) -> bool:
     try:
         os.killpg(pgid, 0)
