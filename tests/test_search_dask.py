@@ -426,3 +426,25 @@ def test_parts_at_an_fsspec_url_in_process(tmp_path, capsys):
 
     assert not fsspec.filesystem("memory").exists("/pitchbot-test/inproc.parts")
     shutil.rmtree(tmp_path, ignore_errors=True)
+
+
+def test_a_worker_with_other_code_refuses_the_chunk(tmp_path):
+    from pitchbot import RobotParams
+    from pitchbot.search.cluster import ChunkJob, _code_identity, simulate_chunk
+    from pitchbot.search.store import PartStore
+    from pitchbot.simulate import EngineOptions
+
+    store = PartStore(tmp_path)
+    first = make_search_spec("0:1:0.5*4").first
+    job = ChunkJob(store, 0, 0, 10, first, RobotParams(), "horizontal", EngineOptions(),
+                   {"version": "0.0.1", "engine": "0123456789abcdef"})  # fmt: skip
+    with pytest.raises(RuntimeError, match="install the same pitchbot on every worker"):
+        simulate_chunk(job)
+    job.code = _code_identity()
+    with pytest.raises(RuntimeError, match="cannot see"):  # no manifest: not the client's parts folder
+        simulate_chunk(job)
+    assert list(tmp_path.iterdir()) == []
+    store.write_text("manifest.json", "{}")
+    stage, a, b, t_sim, t_write = simulate_chunk(job)
+    assert (stage, a, b) == (0, 0, 10) and t_sim > 0 and t_write > 0
+    assert store.num_rows("s0-000000000000-000000000010.parquet") == 10
