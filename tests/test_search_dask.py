@@ -129,73 +129,54 @@ class Cluster:
         _stop(self.procs[:1])
 
 
-@pytest.fixture(scope="module")
-def cluster(tmp_path_factory):
-    c = Cluster(tmp_path_factory.mktemp("dask"), 2)
-    try:
-        yield c
-    finally:
-        c.close()
-
-
 @pytest.mark.slow
-def test_real_scheduler_and_two_workers_give_the_same_atlas(cluster, mid_reference, tmp_path, capsys):
-    out = tmp_path / "tcp.parquet"
-    code = main(["search", "--grid", MID, "--chunk-size", "1000", "--out", str(out), "--quiet",
-                 "--scheduler", cluster.address])  # fmt: skip
-    captured = capsys.readouterr()
-    assert code == 0, captured.err
-    assert f"dask: scheduler {cluster.address} with 2 workers" in captured.err
-    assert "dask" not in captured.out.split("backend")[0]  # status lines go to stderr only
-    assert_same_atlas(out, mid_reference)
-    assert _meta(out)["backend"] == {"kind": "dask", "scheduler": cluster.address, "workers": 2}
-    assert not parts_dir_for(out).exists()
-    # the workers loaded the engine from numba's on-disk cache instead of compiling it
-    with DaskBackend(client=distributed.Client(cluster.address, timeout="30s")) as be:
-        stats = be.engine_stats()
-        be.client.close()
-    assert len(stats) == 2
-    for s in stats.values():
-        assert s["cache_misses"] == 0 and s["cache_hits"] >= 1, stats
-        assert s["engine_threads"] == 1
-
-
-@pytest.mark.slow
-def test_dataset_layout_on_the_cluster(cluster, mid_reference, tmp_path):
-    out = tmp_path / "mid.atlas"
-    client = distributed.Client(cluster.address, timeout="30s")
+def test_real_scheduler_and_workers_on_loopback(mid_reference, tmp_path, capsys):
+    """`dask scheduler` and two `dask worker` processes on 127.0.0.1, one cluster for four checks (a
+    cluster costs seconds to start): the CLI gives the same atlas and the workers loaded numba's cache;
+    the dataset layout; parts at a file:// URL, and a parts folder the workers cannot see; and last,
+    one worker SIGKILLed mid-search, the search still completes with the same rows."""
+    (tmp_path / "dask").mkdir()
+    cluster = Cluster(tmp_path / "dask", 2)
+    client = None
     try:
-        run_search(make_search_spec(MID), out=out, progress=False, backend=client, layout="dataset")
-    finally:
-        client.close()
-    assert len(list(out.glob("s0-*.parquet"))) == 8  # automatic chunks: 8 per worker thread
-    _same_loaded(out, mid_reference)
-
-
-@pytest.mark.slow
-def test_parts_at_a_url_and_unreachable_parts(cluster, mid_reference, tmp_path):
-    out = tmp_path / "url.parquet"
-    client = distributed.Client(cluster.address, timeout="30s")
-    try:
-        parts = f"file://{tmp_path}/shared/url.parts"
-        (tmp_path / "shared").mkdir()
-        run_search(make_search_spec(MID), out=out, progress=False, chunk_size=1000, parts=parts,
-                   backend=client)  # fmt: skip
+        # 1. pitchbot search --scheduler tcp://127.0.0.1:PORT
+        out = tmp_path / "tcp.parquet"
+        code = main(["search", "--grid", MID, "--chunk-size", "1000", "--out", str(out), "--quiet",
+                     "--scheduler", cluster.address])  # fmt: skip
+        captured = capsys.readouterr()
+        assert code == 0, captured.err
+        assert f"dask: scheduler {cluster.address} with 2 workers" in captured.err
+        assert "dask:" not in captured.out  # status lines go to stderr only
         assert_same_atlas(out, mid_reference)
+        assert _meta(out)["backend"] == {"kind": "dask", "scheduler": cluster.address, "workers": 2}
+        assert not parts_dir_for(out).exists()
+        client = distributed.Client(cluster.address, timeout="30s")
+        stats = DaskBackend(client=client).engine_stats()
+        assert len(stats) == 2
+        for s in stats.values():  # the engine came from numba's on-disk cache, not a compile
+            assert s["cache_misses"] == 0 and s["cache_hits"] >= 1, stats
+            assert s["engine_threads"] == 1
+
+        # 2. --layout dataset, automatic chunks (8 per worker thread)
+        ds = tmp_path / "mid.atlas"
+        run_search(make_search_spec(MID), out=ds, progress=False, backend=client, layout="dataset")
+        assert len(list(ds.glob("s0-*.parquet"))) == 8
+        _same_loaded(ds, mid_reference)
+
+        # 3. parts at a URL; memory:// lives in each process, so the workers cannot see it
+        url_out = tmp_path / "url.parquet"
+        (tmp_path / "shared").mkdir()
+        run_search(make_search_spec(MID), out=url_out, progress=False, chunk_size=1000,
+                   parts=f"file://{tmp_path}/shared/url.parts", backend=client)  # fmt: skip
+        assert_same_atlas(url_out, mid_reference)
+        assert _meta(url_out)["backend"] == {"kind": "dask", "scheduler": cluster.address, "workers": 2}
         assert not (tmp_path / "shared" / "url.parts").exists()
-        # memory:// lives in each process: the workers cannot see the client's parts folder
         with pytest.raises(ClusterError, match="cannot see"):
             run_search(make_search_spec("0:1:0.5*4"), out=tmp_path / "mem.parquet", progress=False,
                        parts="memory://pitchbot-test/mem.parts", backend=client)  # fmt: skip
-    finally:
-        client.close()
 
-
-@pytest.mark.slow
-def test_worker_killed_mid_search_still_gives_the_same_atlas(mid_reference, tmp_path):
-    c = Cluster(tmp_path, 2)
-    try:
-        victim = c.workers[1]
+        # 4. one worker killed (SIGKILL) after the second chunk: its tasks go to the other one
+        victim = cluster.workers[1]
         seen: list[int] = []
 
         def kill_one(stage: int, start: int, stop: int) -> None:
@@ -203,19 +184,17 @@ def test_worker_killed_mid_search_still_gives_the_same_atlas(mid_reference, tmp_
             if len(seen) == 2:
                 os.kill(victim.pid, signal.SIGKILL)
 
-        out = tmp_path / "killed-worker.parquet"
-        client = distributed.Client(c.address, timeout="30s")
-        try:
-            run_search(make_search_spec(MID), out=out, progress=False, chunk_size=500, backend=client,
-                       on_chunk=kill_one)  # fmt: skip
-        finally:
-            client.close()
+        killed = tmp_path / "killed-worker.parquet"
+        run_search(make_search_spec(MID), out=killed, progress=False, chunk_size=500, backend=client,
+                   on_chunk=kill_one)  # fmt: skip
         victim.wait(timeout=15)
         assert victim.returncode == -signal.SIGKILL
-        assert len(seen) == 30 and sorted(seen) == list(range(0, 14_641, 500))  # chunks after the kill too
-        assert_same_atlas_rows(out, mid_reference)
+        assert sorted(seen) == list(range(0, 14_641, 500))  # every chunk once, 28 of them after the kill
+        assert_same_atlas_rows(killed, mid_reference)
     finally:
-        c.close()
+        if client is not None:
+            client.close()
+        cluster.close()
 
 
 def assert_same_atlas_rows(got: Path, ref: Path) -> None:
@@ -255,17 +234,19 @@ def test_paper_grid_on_a_local_cluster_equals_in_process(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_study_builds_its_atlas_on_the_cluster_and_only_when_needed(tmp_path, monkeypatch, capsys):
+    import pitchbot.plan.cache as cache
     from pitchbot import RobotParams
-    from pitchbot.plan.cache import cached_atlas, cached_atlas_path
 
-    ref, _, _ = cached_atlas(RobotParams(), "horizontal", progress=False)  # in-process, shared by the suite
-    ref_path = ref.path
+    quick = make_search_spec("0:1:0.2,-1:1:0.2*3")  # reproduce --quick's grid: 7,986 throws
+    monkeypatch.setattr(cache, "default_spec", lambda params: quick)
+    ref_path = tmp_path / "ref.parquet"
+    run_search(quick, out=ref_path, progress=False)
     monkeypatch.setenv("PITCHBOT_CACHE", str(tmp_path / "cache"))
-    argv = ["study", "two-variable", "--method", "exact", "--workers", "2"]
+    argv = ["study", "two-variable", "--method", "exact", "--scheduler", "local", "--workers", "2"]
     assert main(argv) == 0
     first = capsys.readouterr()
     assert "dask: local cluster of 2 workers" in first.err and "dask" not in first.out
-    built = cached_atlas_path(RobotParams(), "horizontal")
+    built = cache.cached_atlas_path(RobotParams(), "horizontal")
     assert _meta(built)["backend"] == {"kind": "dask", "scheduler": "local", "workers": 2}
     assert_same_atlas(built, ref_path)
     assert main(argv) == 0  # the atlas is cached now: no cluster is started
@@ -287,7 +268,7 @@ def test_killed_client_resumes_from_its_parts(mid_reference, tmp_path):
     out = tmp_path / "client.parquet"
     parts = parts_dir_for(out)
     cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", MID, "--out", str(out), "--quiet",
-           "--chunk-size", "250", "--workers", "2"]  # fmt: skip
+           "--chunk-size", "250", "--scheduler", "local", "--workers", "2"]  # fmt: skip
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
         cmd, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True

@@ -51,6 +51,7 @@ import re
 import sys
 import threading
 import time
+import uuid
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
@@ -403,11 +404,13 @@ class DaskBackend:
         """What the atlas metadata records about this back end."""
         self.open()
         workers = self.client.scheduler_info().get("workers", {})
-        return {
-            "kind": "dask",
-            "scheduler": "local" if self.spec.is_local and self._cluster is not None else self.spec.scheduler,
-            "workers": len(workers),
-        }
+        if self._cluster is not None:
+            scheduler = "local"
+        elif not self._owns:  # a client given by the caller
+            scheduler = str(self.client.scheduler.address)
+        else:
+            scheduler = self.spec.scheduler
+        return {"kind": "dask", "scheduler": scheduler, "workers": len(workers)}
 
     def threads(self) -> int:
         """Total worker threads (task slots) in the cluster now (at least 1)."""
@@ -418,7 +421,8 @@ class DaskBackend:
         if self._warm:
             return
         self.open()
-        fut = self.client.submit(_warm_engine, pure=False, retries=RETRIES, key=f"pitchbot-warm-{id(self):x}")
+        key = f"pitchbot-warm-{uuid.uuid4().hex[:12]}"
+        fut = self.client.submit(_warm_engine, pure=False, retries=RETRIES, key=key)
         fut.result()
         self._warm = True
 
@@ -454,13 +458,18 @@ class DaskBackend:
         by_key: dict[str, ChunkJob] = {}
         pending = as_completed()
 
+        run_id = uuid.uuid4().hex[:12]
+        window = [0, -math.inf]  # tasks in flight, time it was computed
+
         def submit_more() -> None:
-            window = 4 * self.threads()
-            while pending.count() < window:
+            now = time.monotonic()
+            if now - window[1] > 2.0:  # follow a cluster that grows or shrinks, without an RPC per chunk
+                window[:] = [4 * self.threads(), now]
+            while pending.count() < window[0]:
                 job = next(it, None)
                 if job is None:
                     return
-                tag = f"pitchbot-chunk-{job.key}-{os.getpid()}-{id(job):x}"
+                tag = f"pitchbot-chunk-{job.key}-{run_id}"
                 fut = client.submit(simulate_chunk, job, key=tag, pure=False, retries=RETRIES)
                 by_key[fut.key] = job
                 pending.add(fut)
