@@ -371,6 +371,8 @@ class DaskBackend:
                 ) from None
             n = len(self.client.scheduler_info().get("workers", {}))
             self.log(f"dask: scheduler {self.spec.scheduler} with {n} workers")
+            if n == 0:
+                self.log("dask: no workers yet; the search waits for them (Ctrl-C keeps its parts)")
         link = self._dashboard()
         if link:
             self.log(f"dask: dashboard {link}")
