@@ -42,8 +42,10 @@ weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s,
 release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
-Finished chunks are kept in FILE.parts/ while the search runs: after Ctrl-C, a crash or a kill,
-run the same command again to resume; the atlas is identical to an uninterrupted run.
+Finished chunks are kept in FILE.parts/ (or --parts) while the search runs: after Ctrl-C, a crash
+or a kill, run the same command again to resume; the atlas is identical to an uninterrupted run,
+on any back end (in-process, a local Dask cluster or a remote one; only the recorded back end and
+timings differ).
 
 examples:
   pitchbot search --out paper.parquet
@@ -51,6 +53,9 @@ examples:
   pitchbot search --grid paper-fine --refine-near 1.0,190,700 --out fine2.parquet
   pitchbot search --grid 0:1,-1:1*3 --samples 1000000 --sampler sobol --seed 1 --out sobol.parquet
   pitchbot search --plane vertical --out vertical.parquet
+  pitchbot search --grid paper --scheduler local --workers 2 --out paper.parquet
+  pitchbot search --grid 0:1:0.01,-1:1:0.01*3 --scheduler tcp://10.0.0.1:8786 \\
+      --parts /shared/fine.parts --layout dataset --out /shared/fine.atlas
   pitchbot atlas info paper.parquet
   pitchbot plot atlas paper.parquet --out fig7.png
 """
