@@ -325,7 +325,7 @@ def test_bad_cluster_options_exit_2_with_one_line(argv, needle, tmp_path, capsys
 
 def test_cluster_options_in_help(capsys):
     for cmd in (["search"], ["study", "independent"], ["study", "two-variable"], ["study", "vertical"],
-                ["reproduce"]):  # fmt: skip
+                ["reproduce"], ["plan"], ["plan-goal"]):  # fmt: skip
         with pytest.raises(SystemExit):
             from pitchbot.cli import build_parser
 

@@ -240,6 +240,7 @@ def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
     _box_arguments(parser, goal=True)
     _planner_arguments(parser)
     _robot_arguments(parser)
+    add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument(
         "--json",

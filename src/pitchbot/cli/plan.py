@@ -154,6 +154,7 @@ def _plan_arguments(parser: argparse.ArgumentParser) -> None:
     _target_arguments(parser)
     _planner_arguments(parser)
     add_robot_options(parser)
+    add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print JSON: weights, achieved {v [m/s], "
                      "direction_deg [deg], omega_deg_s [deg/s]}, errors (achieved - target, same units), J, "
