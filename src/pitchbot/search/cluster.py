@@ -485,7 +485,12 @@ class DaskBackend:
                     exc = fut.exception()
                     raise ClusterError(
                         f"chunk {job.key} failed on the cluster after {RETRIES} retries: "
-                        f"{type(exc).__name__}: {exc}"
+                        f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
+                    )
+                if fut.status != "finished":
+                    raise ClusterError(
+                        f"chunk {job.key} was {fut.status} by the cluster (a scheduler restart or a lost "
+                        "connection); the finished parts are kept: run the same command again to resume"
                     )
                 _, a, b, t_sim, t_write = fut.result()
                 fut.release()
