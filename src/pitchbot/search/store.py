@@ -59,6 +59,7 @@ class PartStore:
                 "folder or an fsspec URL whose package is installed (s3:// needs s3fs, gcs:// gcsfs)"
             ) from None
         self.root = root.rstrip("/") or "/"
+        self._rows: dict[str, int] = {}  # footers already read (a part never changes once written)
         self.protocol = self.location.split("://", 1)[0] if is_url(self.location) else "file"
 
     def __repr__(self) -> str:
@@ -130,9 +131,15 @@ class PartStore:
             raise
 
     def num_rows(self, name: str) -> int:
-        """Rows of a Parquet file (raises on an unreadable or truncated file)."""
-        with self.fs.open(self.path(name), "rb") as fh:
-            return int(pq.read_metadata(fh).num_rows)
+        """Rows of a Parquet file (raises on an unreadable or truncated file).
+
+        Each file's footer is read once per store object: on an object store
+        a search of 40,000 parts would otherwise re-read them at every stage.
+        """
+        if name not in self._rows:
+            with self.fs.open(self.path(name), "rb") as fh:
+                self._rows[name] = int(pq.read_metadata(fh).num_rows)
+        return self._rows[name]
 
     def read_table(self, name: str, columns: list[str] | None = None) -> pa.Table:
         with self.fs.open(self.path(name), "rb") as fh:
@@ -140,6 +147,7 @@ class PartStore:
 
     def remove_quietly(self, name: str, full: bool = False) -> None:
         """Delete a file, ignoring a missing one."""
+        self._rows.pop(name, None)
         try:
             self.fs.rm(name if full else self.path(name))
         except (FileNotFoundError, OSError):
@@ -147,6 +155,7 @@ class PartStore:
 
     def remove_all(self) -> None:
         """Delete the folder and everything in it (a missing folder is fine)."""
+        self._rows.clear()
         try:
             self.fs.rm(self.root, recursive=True)
         except (FileNotFoundError, OSError):
