@@ -263,41 +263,62 @@ def _group_alive(pgid: int) -> bool:
     return True
 
 
+def _run_until_parts(
+    cmd: list[str], cwd: Path, parts: Path, n: int, sig: int, group: bool
+) -> tuple[int, str]:
+    """Start a search in its own session, send ``sig`` once ``n`` parts exist; wait until every process
+    of the session is gone (SIGKILL to the session after 30 s). Returns (exit code, stderr)."""
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and proc.poll() is None:
+            if parts.exists() and len(list(parts.glob("s0-*.parquet"))) >= n:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, "the search ended before it was stopped: " + proc.stderr.read()
+        if group:
+            os.killpg(proc.pid, sig)
+        else:
+            os.kill(proc.pid, sig)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        deadline = time.monotonic() + 30
+        while _group_alive(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        alive = _group_alive(proc.pid)
+        if alive:
+            os.killpg(proc.pid, signal.SIGKILL)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert not alive, "processes of the stopped client were still running 30 s later"
+    return proc.returncode, err
+
+
 @pytest.mark.slow
-def test_killed_client_resumes_from_its_parts(mid_reference, tmp_path):
+def test_interrupted_and_killed_client_resumes_from_its_parts(mid_reference, tmp_path):
     out = tmp_path / "client.parquet"
     parts = parts_dir_for(out)
     cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", MID, "--out", str(out), "--quiet",
            "--chunk-size", "250", "--scheduler", "local", "--workers", "2"]  # fmt: skip
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(
-        cmd, env=env, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True
-    )
-    try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            if parts.exists() and len(list(parts.glob("s0-*.parquet"))) >= 4:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, "the search ended before it was killed: " + proc.stderr.read().decode()
-        # the client and its local cluster die at once, as when the client's machine goes away
-        os.killpg(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=30)
-    finally:
-        if _group_alive(proc.pid):
-            os.killpg(proc.pid, signal.SIGKILL)
-        proc.stderr.close()
-    deadline = time.monotonic() + 30
-    while _group_alive(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not _group_alive(proc.pid), "processes of the killed client are still running"
+    # 1. Ctrl-C (SIGINT to the client): exit 130, one line on stderr, parts kept, the cluster stopped
+    code, err = _run_until_parts(cmd, tmp_path, parts, 3, signal.SIGINT, group=False)
+    assert code == 130, err
+    assert "interrupted" in err and "resume" in err and "Traceback" not in err
+    n_int = len(list(parts.glob("s0-*.parquet")))
+    # 2. rerun, then SIGKILL the client and its local cluster at once (its machine going away)
+    code, _ = _run_until_parts(cmd, tmp_path, parts, n_int + 3, signal.SIGKILL, group=True)
+    assert code == -signal.SIGKILL
     kept = sorted(p.name for p in parts.glob("s0-*.parquet"))
-    assert 4 <= len(kept) < 59 and not out.exists()
+    assert n_int + 3 <= len(kept) < 59 and not out.exists()
+    # 3. rerun: only the missing chunks run, and the atlas is the in-process one
     redone: list[int] = []
     local = ClusterSpec("local", workers=2)
     run_search(make_search_spec(MID), out=out, progress=False, chunk_size=250, backend=local,
                on_chunk=lambda s, a, b: redone.append(a))  # fmt: skip
-    assert len(redone) == 59 - len(kept)  # only the missing chunks ran again
+    assert len(redone) == 59 - len(kept)
     assert not {f"s0-{a:012d}" for a in redone} & {k[:15] for k in kept}
     assert_same_atlas_rows(out, mid_reference)
     assert not parts.exists()

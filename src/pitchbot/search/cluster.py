@@ -355,7 +355,7 @@ class DaskBackend:
                 processes=True,
                 host="127.0.0.1",
                 dashboard_address="127.0.0.1:0",
-                silence_logs=logging.ERROR,
+                silence_logs=logging.CRITICAL,  # workers report errors through their tasks
                 env={ENGINE_THREADS_ENV: str(threads)},
             )
             self.client = distributed.Client(self._cluster, timeout=timeout)
