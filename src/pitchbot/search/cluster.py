@@ -37,7 +37,10 @@ Use from Python::
         run_search(make_search_spec("paper"), out="paper.parquet")
 
 or pass ``backend=ClusterSpec(...)`` (or a :class:`distributed.Client`) to
-:func:`~pitchbot.search.run.run_search`.
+:func:`~pitchbot.search.run.run_search`.  A script that starts a local
+cluster needs the ``if __name__ == "__main__":`` guard: the workers are new
+Python processes that import the script's main module (multiprocessing
+"spawn").
 """
 
 from __future__ import annotations
@@ -349,15 +352,21 @@ class DaskBackend:
         if self.spec.is_local:
             n = self.spec.workers or (os.cpu_count() or 1)
             threads = max(1, (os.cpu_count() or 1) // n)
-            self._cluster = distributed.LocalCluster(
-                n_workers=n,
-                threads_per_worker=1,
-                processes=True,
-                host="127.0.0.1",
-                dashboard_address="127.0.0.1:0",
-                silence_logs=logging.CRITICAL,  # workers report errors through their tasks
-                env={ENGINE_THREADS_ENV: str(threads)},
-            )
+            try:
+                self._cluster = distributed.LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0",
+                    silence_logs=logging.CRITICAL,  # workers report errors through their tasks
+                    env={ENGINE_THREADS_ENV: str(threads)},
+                )
+            except Exception as exc:  # noqa: BLE001 - e.g. a script without the __main__ guard
+                raise ClusterError(
+                    f"could not start a local Dask cluster of {n} workers: {type(exc).__name__}: {exc} "
+                    "(a Python script that starts one needs the `if __name__ == '__main__':` guard)"
+                ) from exc
             self.client = distributed.Client(self._cluster, timeout=timeout)
             self.log(f"dask: local cluster of {n} workers at {self._cluster.scheduler_address}")
         else:
