@@ -404,6 +404,10 @@ def test_dataset_layout_is_read_like_the_file(tmp_path, capsys):
     assert "is not a pitchbot atlas" in capsys.readouterr().err
     assert main(["atlas", "info", str(other)]) == 2
     assert "without _common_metadata" in capsys.readouterr().err
+    (d / "notes.txt").write_text("mine")  # a file of the user's in the dataset: the folder is not replaced
+    assert main(argv) == 2
+    assert "holds 'notes.txt' (not an atlas part)" in capsys.readouterr().err
+    assert (d / "notes.txt").read_text() == "mine" and (d / "_common_metadata").is_file()
 
 
 def test_row_groups_do_not_depend_on_the_chunk_size(tmp_path):

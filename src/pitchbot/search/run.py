@@ -128,6 +128,18 @@ def _check_out(out: Path, layout: str = "file") -> None:
             raise ParameterError(
                 f"--out {str(out)!r} is a file; allowed: a folder path with --layout dataset"
             )
+        if out.is_dir() and not out.is_symlink():
+            from pitchbot.search.atlas import DATASET_META
+
+            for p in sorted(out.iterdir()):
+                ours = p.name == DATASET_META or _PART_RE.match(p.name)
+                if p.is_symlink() or not p.is_file() or not ours:
+                    raise ParameterError(
+                        f"--out {str(out)!r} holds {p.name!r} (not an atlas part); allowed: a new folder, "
+                        "or an atlas dataset to replace"
+                    )
+        elif out.is_symlink():
+            raise ParameterError(f"--out {str(out)!r} is a link; allowed: a new folder or an atlas dataset")
     elif out.is_dir():
         raise ParameterError(f"--out {str(out)!r} is a directory; allowed: a file path such as atlas.parquet")
     if not parent.is_dir():
@@ -155,8 +167,14 @@ def _open_parts(out: Path, key: dict[str, Any], fresh: bool, location: str | Pat
         try:
             manifest = json.loads(store.read_text(MANIFEST))
             same = manifest.get("hash") == digest
-        except (OSError, ValueError):
-            same = False
+        except (OSError, ValueError, AttributeError):
+            manifest, same = None, False
+        if not isinstance(manifest, dict) and store.names():
+            # not a parts folder pitchbot wrote (no manifest.json): never removed, not even by --fresh
+            raise ParameterError(
+                f"{str(store)!r} exists and is not a parts folder of a search (no {MANIFEST}); allowed: "
+                "another --out, or move that folder away"
+            )
         if not same:
             if not fresh:
                 raise ParameterError(
