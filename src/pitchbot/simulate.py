@@ -12,10 +12,12 @@ velocity ``omega_deg_s`` positive *clockwise* seen from above.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numba
 import numpy as np
@@ -24,8 +26,12 @@ from pitchbot.engine import core
 from pitchbot.hybrid import MAX_SEGMENTS, RELEASE_STATUS_OF_MODE, Mode, Status
 from pitchbot.models import finger_link, fingertip, stopper
 from pitchbot.models.common import FINGER_LINK, FINGERTIP, FREE_LINK, STOPPER, pack_params
-from pitchbot.params import RobotParams, check_plane
+from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.torque import RBFBasis, check_weights, torque_profile
+
+if TYPE_CHECKING:
+    import pandas as pd
+    import pyarrow as pa
 
 __all__ = [
     "EngineOptions",
@@ -37,9 +43,29 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "release_values",
+    "throw_ending",
+    "ENDINGS",
 ]
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+ON_RECONTACT = ("continue", "flag")
+ENDINGS = (
+    "clean",
+    "after-recontact",
+    "recontact",
+    "no-clean-release",
+    "left-at-rest",
+    "failed",
+)
+"""How a throw ended (:func:`throw_ending`): ``clean`` a release with no re-contact
+and no candidate release where the disk stayed; ``after-recontact`` a release
+reached only through re-contact impacts (``on_recontact="continue"``);
+``recontact`` a release followed by a flagged re-contact (``"flag"``);
+``no-clean-release``, ``left-at-rest``: those statuses; ``failed``: every other
+status."""
+
+#: Kinds of :meth:`ThrowResult.plot`.
+PLOT_KINDS: tuple[str, ...] = ("all", "snapshots", "torque", "forces")
 
 
 @dataclass(frozen=True)
@@ -58,6 +84,13 @@ class EngineOptions:
         Penetration that counts as the link touching the disk again.
     recontact : bool
         Run the re-contact check after release.
+    on_recontact : {"continue", "flag"}
+        ``"continue"`` (default): a re-contact after release, and a candidate
+        release where the disk does not separate, go on through a plastic
+        impact into contact again and on to the next release (the mode
+        sequence shows a ``flight`` segment for each); ``"flag"``: a re-contact
+        is only reported, and a disk that does not separate ends the throw
+        with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
     """
 
     rtol: float = 1e-10
@@ -66,11 +99,17 @@ class EngineOptions:
     friction_floor: float = 0.05
     recontact_tol: float = 1e-6
     recontact: bool = True
+    on_recontact: str = "continue"
+
+    def __post_init__(self) -> None:
+        if self.on_recontact not in ON_RECONTACT:
+            raise ParameterError(f"on_recontact = {self.on_recontact!r}; allowed: {', '.join(ON_RECONTACT)}")
 
     def as_array(self) -> np.ndarray:
         return core.default_options(
-            self.rtol, self.atol, self.h_max, self.friction_floor, self.recontact_tol, self.recontact
-        )
+            self.rtol, self.atol, self.h_max, self.friction_floor, self.recontact_tol, self.recontact,
+            self.on_recontact,
+        )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -146,6 +185,24 @@ class Trajectory:
     normal_force: np.ndarray
     friction_force: np.ndarray
 
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The recorded points as a :class:`pandas.DataFrame`, one row a point, a column a field
+        (units as the attributes), ``mode`` as categorical labels (needs pandas)."""
+        import pandas as pd
+
+        data: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name == "mode":
+                members = list(Mode)
+                codes = np.searchsorted([int(m) for m in members], np.asarray(value))
+                value = pd.Categorical.from_codes(codes, [m.label for m in members])
+            data[f.name] = value
+        return pd.DataFrame(data)
+
 
 @dataclass
 class ThrowResult:
@@ -160,12 +217,20 @@ class ThrowResult:
         Mode sequence with entry times, s; always starts with (STOPPER, 0).
     release : Release or None
     peak_friction_ratio : float
-        Largest |f_t| / f_n the throw needs (see :class:`EngineOptions`).
+        Largest ``|f_t| / f_n`` the throw needs (see :class:`EngineOptions`).
     slip : bool
         peak_friction_ratio > mu.
     recontact : bool
-        The link touches the disk again after release, before t_end.
+        The link met the disk after a candidate release, before t_end: a re-contact
+        after release (flagged, or continued through: ``impacts`` > 0) or a disk
+        that never got free (``not_separated`` > 0).  Planners leave such throws out.
     recontact_time : float or None, s
+    impacts : int
+        Re-contacts the throw went on through (plastic impact, contact resumed).
+    not_separated : int
+        Candidate releases (normal force zero) where the freed link moved into the disk.
+    on_recontact : {"continue", "flag"}
+        The engine option the throw ran with (:class:`EngineOptions`).
     end_time : float, s
         Release time, or when the throw failed.
     params : RobotParams
@@ -184,14 +249,98 @@ class ThrowResult:
     end_time: float
     params: RobotParams
     trajectory: Trajectory | None = field(default=None, repr=False)
+    impacts: int = 0
+    not_separated: int = 0
+    on_recontact: str = "continue"
+
+    @property
+    def ending(self) -> str:
+        """How the throw ended, one of :data:`ENDINGS`."""
+        return ENDINGS[int(throw_ending(int(self.status), self.recontact, self.impacts, self.not_separated))]
+
+    def __repr__(self) -> str:
+        rel = self.release
+        if rel is None:
+            what = f"no release, ended at t = {self.end_time:.4f} s"
+        else:
+            what = (
+                f"v = {rel.v:.4f} m/s, direction = {rel.direction_deg:.2f} deg, omega = "
+                f"{rel.omega_deg_s:.1f} deg/s (cw), t = {rel.t:.4f} s"
+            )
+        modes = " > ".join(m.label for m, _ in self.modes)
+        return f"<ThrowResult {self.status.label}: {what}; modes {modes}; {self.plane} plane>"
 
     @property
     def message(self) -> str:
+        """A sentence saying how the throw ended."""
         return self.status.message
 
     @property
     def released(self) -> bool:
+        """True when the disk left the link."""
         return self.release is not None
+
+    def with_trajectory(self) -> ThrowResult:
+        """This throw with its trajectory: ``self`` if it has one, else a re-simulation of the
+        same weights, parameters and plane with ``trajectory=True``."""
+        if self.trajectory is not None:
+            return self
+        return simulate(self.weights, self.params, self.plane, trajectory=True)
+
+    def plot(self, ax: Any = None, kind: str = "all", **kwargs: Any) -> Any:
+        """Draw the throw with the code of ``pitchbot simulate --plot``.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, Figure or SubFigure, optional
+            Where to draw: an Axes for one panel (``kind`` other than ``"all"``); a Figure or
+            SubFigure for ``"all"``.  Default: for one panel, new pyplot axes (like
+            ``DataFrame.plot``); for ``"all"``, a new bare Figure (not managed by pyplot), which
+            Jupyter shows inline as a cell's last expression.
+        kind : {"all", "snapshots", "torque", "forces"}
+            ``"snapshots"``: link and disk poses in the x-y plane, m; ``"torque"``: the joint
+            torque, N m, against time, s; ``"forces"``: the normal and friction forces on the
+            disk, N; ``"all"``: the three panels of Figs. 10-14 (a).
+        **kwargs
+            ``snapshot_dt`` (s, default 0.025) and ``flight_time`` (s, default 0.15).
+
+        Returns
+        -------
+        matplotlib.axes.Axes or matplotlib.figure.Figure
+            The Axes drawn on, or the Figure for ``"all"``.
+
+        Notes
+        -----
+        A result without a trajectory (``simulate(w)`` or ``BatchResult.row(i)``) is first
+        re-simulated with ``trajectory=True``.
+        """
+        from pitchbot import plots
+
+        if kind not in PLOT_KINDS:
+            raise ValueError(f"kind {kind!r} is not allowed; allowed: {', '.join(PLOT_KINDS)}")
+        throw = self.with_trajectory()
+        if self.trajectory is None and throw is not self:
+            self.trajectory = throw.trajectory  # keep it for the next plot
+        flight = {k: kwargs.pop(k) for k in ("flight_time",) if k in kwargs}
+        if kind == "all":
+            if ax is not None and not hasattr(ax, "add_gridspec"):
+                raise ValueError("kind='all' draws three panels: pass a Figure or SubFigure as ax, or None")
+            fig = plots.throw_figure(throw, ax, **flight, **kwargs)
+            return plots.shown(fig) if ax is None else fig
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            size = (8.0, 5.0) if kind == "snapshots" else (6.5, 4.0)
+            _, ax = plt.subplots(figsize=size, layout="constrained")
+        if kind == "snapshots":
+            plots.draw_snapshots(ax, throw, **flight, **kwargs)
+        elif kwargs:
+            raise TypeError(f"unexpected options for kind={kind!r}: {', '.join(kwargs)}")
+        elif kind == "torque":
+            plots.draw_torque(ax, throw, **flight)
+        else:
+            plots.draw_forces(ax, throw, **flight)
+        return ax
 
     def to_dict(self, include_params: bool = True) -> dict[str, Any]:
         """The JSON object of ``pitchbot simulate --json``."""
@@ -204,14 +353,39 @@ class ThrowResult:
             "flags": {
                 "slip": self.slip,
                 "recontact": self.recontact,
+                "impacts": self.impacts,
+                "not_separated": self.not_separated,
                 "peak_friction_ratio": self.peak_friction_ratio,
             },
+            "ending": self.ending,
+            "on_recontact": self.on_recontact,
             "weights": [float(x) for x in self.weights],
             "plane": self.plane,
         }
         if include_params:
             out["params"] = self.params.to_dict()
         return out
+
+
+def throw_ending(status, recontact, impacts, not_separated):
+    """Index into :data:`ENDINGS` of how each throw ended (scalars or arrays).
+
+    Parameters
+    ----------
+    status : int or (N,) int, :class:`~pitchbot.hybrid.Status` values
+    recontact : bool or (N,) bool, a re-contact after the final release (flagged)
+    impacts, not_separated : int or (N,) int, the engine's counts
+    """
+    status = np.asarray(status, dtype=np.int64)
+    released = status <= int(Status.RELEASED_FINGERTIP)
+    out = np.full(status.shape, ENDINGS.index("failed"), dtype=np.int8)
+    out[released] = ENDINGS.index("clean")
+    out[released & (np.asarray(not_separated) > 0)] = ENDINGS.index("after-recontact")
+    out[released & (np.asarray(recontact, dtype=bool))] = ENDINGS.index("recontact")
+    out[released & (np.asarray(impacts) > 0)] = ENDINGS.index("after-recontact")
+    out[status == int(Status.NO_CLEAN_RELEASE)] = ENDINGS.index("no-clean-release")
+    out[status == int(Status.LEFT_AT_REST)] = ENDINGS.index("left-at-rest")
+    return out if out.ndim else out[()]
 
 
 def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
@@ -239,13 +413,33 @@ def simulate(
     Parameters
     ----------
     weights : sequence of float, shape (n_weights,)
-        RBF weights W (dimensionless; torque = torque_gain * sum w_i psi_i).
+        RBF weights W (dimensionless; torque = torque_gain [N m] * sum w_i psi_i(t)).
     params : RobotParams, optional
-        Robot parameters (default: the built-in robot).
+        Robot parameters, SI units (default: the built-in robot).
     plane : {"horizontal", "vertical"}
+        The air table (no gravity) or a vertical plane (gravity g along -y).
     options : EngineOptions, optional
+        Integrator settings (tolerances, largest step in s).
     trajectory : bool
         Also record the accepted steps (for plots and animations).
+
+    Returns
+    -------
+    ThrowResult
+        Status, mode sequence with entry times (s), release (``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, position m, velocity m/s) or None, flags;
+        ``.plot()`` draws it, ``.to_dict()`` is the JSON of ``pitchbot simulate --json``.
+
+    Raises
+    ------
+    ParameterError
+        A weight that is not finite, or the wrong number of weights.
+
+    Examples
+    --------
+    >>> r = simulate([0.451, 0.364, 0.628, 0.170])
+    >>> r.status.label, round(r.release.v, 4)
+    ('released-fingertip', 1.2395)
     """
     params = params or RobotParams()
     options = options or EngineOptions()
@@ -258,6 +452,7 @@ def simulate(
     seq_t = np.zeros(MAX_SEGMENTS)
     core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 6)))
     result = _result_from_row(w, plane, params, out, seq, seq_t)
+    result.on_recontact = options.on_recontact
     if trajectory:
         # a second run with short steps gives a smooth record for plots; the
         # result above stays the one the batch engine gives for these weights
@@ -302,6 +497,8 @@ def _result_from_row(w, plane, params, out, seq, seq_t) -> ThrowResult:
         recontact_time=t_hit if t_hit >= 0 else None,
         end_time=float(out[core.O_T_RELEASE]),
         params=params,
+        impacts=int(out[core.O_N_IMPACTS]),
+        not_separated=int(out[core.O_N_NONSEP]),
     )
 
 
@@ -319,10 +516,12 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
     fn = np.zeros(n)
     ft = np.zeros(n)
     tau = torque_profile(w, params, t, plane)
-    rel = result.release
     g = params.gravity(plane)
+    free0 = None  # (t, x, y, vx, vy, spin) of the disk where it last left the link
     for i in range(n):
         m = mode[i]
+        if m != FREE_LINK:
+            free0 = None
         if m == STOPPER:
             ddth = stopper.acceleration(th[i], dth[i], tau[i], P)
             bx[i], by[i], bvx[i], bvy[i], spin[i] = stopper.ball_state(th[i], dth[i], P)
@@ -335,13 +534,16 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
             ddth, ddp = fingertip.accelerations(th[i], q2[i], dth[i], dq2[i], tau[i], P)
             bx[i], by[i], bvx[i], bvy[i], spin[i] = fingertip.ball_state(th[i], q2[i], dth[i], dq2[i], P)
             fn[i], ft[i] = fingertip.contact_forces(th[i], q2[i], dth[i], dq2[i], ddth, ddp, P)
-        elif m == FREE_LINK and rel is not None:
-            s = t[i] - rel.t
-            bx[i] = rel.position[0] + rel.velocity[0] * s
-            by[i] = rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s
-            bvx[i] = rel.velocity[0]
-            bvy[i] = rel.velocity[1] - g * s
-            spin[i] = -math.radians(rel.omega_deg_s)
+        elif m == FREE_LINK and i > 0:
+            if free0 is None:
+                # the disk leaves with the state of the last contact row
+                free0 = (t[i - 1], bx[i - 1], by[i - 1], bvx[i - 1], bvy[i - 1], spin[i - 1])
+            s = t[i] - free0[0]
+            bx[i] = free0[1] + free0[3] * s
+            by[i] = free0[2] + free0[4] * s - 0.5 * g * s * s
+            bvx[i] = free0[3]
+            bvy[i] = free0[4] - g * s
+            spin[i] = free0[5]
     # disk orientation: integrate the spin exactly from the rolling constraints
     angle = np.zeros(n)
     r = params.r
@@ -378,6 +580,9 @@ class BatchResult:
     final_mode : (N,) int8, last contact mode
     n_modes : (N,) int8;  modes : (N, MAX_SEGMENTS) int8 (-1 unused);  mode_times : (N, MAX_SEGMENTS) s
     peak_friction_ratio : (N,);  slip, recontact : (N,) bool
+    impacts, not_separated : (N,) int16, re-contacts continued through and candidate
+        releases where the disk did not separate
+    ending : (N,) int8, index into :data:`ENDINGS` (how each throw ended)
     """
 
     weights: np.ndarray
@@ -399,13 +604,80 @@ class BatchResult:
     slip: np.ndarray
     recontact: np.ndarray
     params: RobotParams
+    impacts: np.ndarray | None = None
+    not_separated: np.ndarray | None = None
+    on_recontact: str = "continue"
+
+    def __post_init__(self) -> None:
+        n = self.status.shape[0]
+        if self.impacts is None:
+            self.impacts = np.zeros(n, dtype=np.int16)
+        if self.not_separated is None:
+            self.not_separated = np.zeros(n, dtype=np.int16)
+
+    @property
+    def ending(self) -> np.ndarray:
+        """(N,) int8 index into :data:`ENDINGS`."""
+        return throw_ending(self.status, self.recontact, self.impacts, self.not_separated)
+
+    @property
+    def clean(self) -> np.ndarray:
+        """(N,) bool: released with no re-contact and no non-separating candidate release."""
+        return self.ending == ENDINGS.index("clean")
 
     def __len__(self) -> int:
         return int(self.status.shape[0])
 
+    def __repr__(self) -> str:
+        n = len(self)
+        counts = np.bincount(np.asarray(self.status, dtype=np.int64), minlength=1) if n else np.zeros(0)
+        parts = ", ".join(f"{Status(k).label} {c}" for k, c in enumerate(counts.tolist()) if c)
+        return f"<BatchResult: {n} throws, {self.plane} plane, n_weights={self.weights.shape[1]}" + (
+            f"; {parts}>" if parts else ">"
+        )
+
     @property
     def released(self) -> np.ndarray:
+        """(N,) bool: the disk left the link."""
         return self.status <= int(Status.RELEASED_FINGERTIP)
+
+    def to_arrow(self) -> pa.Table:
+        """The batch as a :class:`pyarrow.Table`, one row a throw.
+
+        Columns ``w1`` .. ``wn``, then every array field in order (``status`` and
+        ``final_mode`` as dictionary columns of their labels, ``modes`` as the mode
+        sequence ``"stopper > finger-link > fingertip"``, ``mode_times`` as a list, s);
+        the plane and the parameters are in the schema metadata (key ``pitchbot``).
+        See :mod:`pitchbot.columns`.
+        """
+        from pitchbot.columns import to_arrow
+
+        return to_arrow(self)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The batch as a :class:`pandas.DataFrame`, one row a throw (needs pandas).
+
+        Columns as :meth:`to_arrow`, units as the attributes: ``v`` m/s, ``direction_deg``
+        deg, ``omega_deg_s`` deg/s clockwise, ``t_release`` s, ``x``/``y`` m, ``vx``/``vy``
+        m/s; ``status``, ``final_mode`` and ``modes`` are categorical with string labels;
+        ``df.attrs["pitchbot"]`` holds the plane and the parameters.
+        """
+        from pitchbot.columns import to_pandas
+
+        return to_pandas(self)
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write :meth:`to_arrow` to a Parquet file (complete or not at all); returns the Path.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file (``.parquet``; ``.csv`` and ``.jsonl`` work too, see
+            :func:`pitchbot.columns.write_batch`).
+        """
+        from pitchbot.columns import write_batch
+
+        return write_batch(self, path)
 
     def row(self, i: int) -> ThrowResult:
         """Row i as a :class:`ThrowResult` (no trajectory; the link state at release
@@ -433,6 +705,9 @@ class BatchResult:
             recontact_time=None,
             end_time=float(self.t_release[i]),
             params=self.params,
+            impacts=int(self.impacts[i]),
+            not_separated=int(self.not_separated[i]),
+            on_recontact=self.on_recontact,
         )
 
 
@@ -507,12 +782,19 @@ def simulate_batch(
     Parameters
     ----------
     weights : array, shape (N, n_weights)
-    params, plane, options : as in :func:`simulate`
+        One weight vector (dimensionless) a row.
+    params : RobotParams, optional
+        Robot parameters, SI units (default: the built-in robot).
+    plane : {"horizontal", "vertical"}
+    options : EngineOptions, optional
+        Integrator settings.
 
     Returns
     -------
     BatchResult
-        Row i is identical to ``simulate(weights[i])``.
+        Arrays, one entry a throw (``v`` m/s, ``direction_deg`` deg, ``omega_deg_s`` deg/s
+        clockwise, ...); row i is identical to ``simulate(weights[i])``.  ``.to_pandas()``,
+        ``.to_arrow()`` and ``.to_parquet(path)`` convert it.
     """
     params = params or RobotParams()
     W, out, seq, seq_t = BatchSimulator(params, plane, options).run(weights)
@@ -542,4 +824,7 @@ def simulate_batch(
         slip=peak > params.mu,
         recontact=out[:, core.O_RECONTACT] != 0.0,
         params=params,
+        impacts=out[:, core.O_N_IMPACTS].astype(np.int16),
+        not_separated=out[:, core.O_N_NONSEP].astype(np.int16),
+        on_recontact=(options or EngineOptions()).on_recontact,
     )

@@ -28,6 +28,7 @@ __all__ = [
     "Parser",
     "add_cluster_options",
     "add_robot_options",
+    "add_recontact_option",
     "check_output_path",
     "cluster_from_args",
     "fit_line",
@@ -208,6 +209,21 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> No
     )
 
 
+def add_recontact_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--on-recontact continue|flag`` (the result is ``args.on_recontact``)."""
+    parser.add_argument(
+        "--on-recontact",
+        choices=("continue", "flag"),
+        default="continue",
+        help="when the link meets the disk again after a release, or the freed link moves into the "
+        "disk where the normal force reached zero (no clean release): continue the throw through a "
+        "plastic impact (no rebound along the normal, sticking along the tangent: rolling resumes) "
+        "into contact and on to the next release, the mode sequence showing a flight segment for "
+        "each; or flag it (a re-contact is reported, a disk that does not separate ends the throw "
+        "as no-clean-release) (default: %(default)s)",
+    )
+
+
 def robot_from_args(args: argparse.Namespace) -> RobotParams:
     """The :class:`~pitchbot.params.RobotParams` given by ``--config`` and ``--set``.
 
@@ -378,8 +394,6 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
         Unreadable file, no rows, or a bad row; the message gives the file's
         line number, the bad value and what is allowed.
     """
-    import numpy as np
-
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:  # Excel's "CSV UTF-8" starts with a BOM
             text = fh.read()
@@ -391,6 +405,66 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
         raise ParameterError(
             f"--weights-file {path!r} is not UTF-8 text; allowed: a CSV text file in UTF-8"
         ) from None
+    fast = _read_weights_fast(text, n_weights)
+    if fast is not None:
+        return fast
+    return _read_weights_checked(text, path, n_weights)
+
+
+def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
+    """The weights of a plain file (no quotes, every row right) in a few numpy calls, or None.
+
+    None means "not sure": the row-by-row reader then reads the file again and
+    names the bad line.  A finite number numpy's text parser reads is the double
+    Python's ``float`` reads (both round correctly); what numpy does not read
+    (underscores, non-ASCII digits) or reads as non-finite goes row by row.
+    """
+    import numpy as np
+
+    if '"' in text:
+        return None
+    kept = [s for s in map(str.strip, text.splitlines()) if s and s[0] != "#" and s.strip(", \t")]
+    if not kept:
+        return None
+    first = [c.strip() for c in kept[0].split(",")]
+    numeric = []
+    for cell in first:
+        try:
+            float(cell)
+            numeric.append(True)
+        except ValueError:
+            numeric.append(False)
+    if not any(numeric):  # a header row
+        if len(first) != n_weights:
+            return None
+        kept = kept[1:]
+        if not kept:
+            return None
+    elif not all(numeric):
+        return None
+    commas = n_weights - 1
+    if any(line.count(",") != commas for line in kept):
+        return None
+    import warnings
+
+    with warnings.catch_warnings():  # numpy < 2 warns (and stops) at a cell it cannot read
+        warnings.simplefilter("error")
+        try:
+            W = np.fromstring(",".join(kept), dtype=np.float64, sep=",")
+        except (ValueError, DeprecationWarning):
+            return None
+    if W.size != len(kept) * n_weights:
+        return None
+    W = W.reshape(len(kept), n_weights)
+    if not np.isfinite(W).all():
+        return None
+    return W
+
+
+def _read_weights_checked(text: str, path: str, n_weights: int) -> np.ndarray:
+    """Row by row with the csv module: the same result, and a message naming any bad line."""
+    import numpy as np
+
     rows: list[list[float]] = []
     header_allowed = True
     reader = csv.reader(text.splitlines())
