@@ -323,7 +323,7 @@ def test_killed_run_resumes_and_gives_the_same_numbers(quick_report: Path, tmp_p
     assert work.is_dir()
     done = _run_cli(["reproduce", "--quick", "--out", str(out)])
     assert done.returncode == 0, done.stderr[-3000:]
-    assert "resuming" in done.stderr
+    assert "resuming" not in done.stderr  # status lines only when stderr is a terminal
     manifest = json.loads((out / "report.json").read_text())
     assert manifest["resumed"] is True and manifest["stage_reused"]["derivation"] is True
     assert manifest["stage_reused"]["animation"] is False

@@ -64,6 +64,7 @@ from pitchbot.plan import (
     plan,
 )
 from pitchbot.plan.criterion import VARIABLES, release_errors
+from pitchbot.progress import ProgressCallback
 from pitchbot.simulate import simulate
 
 __all__ = [
@@ -222,6 +223,7 @@ def independent_ranges(
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> dict[str, RangeResult]:
     """For each variable, the widest symmetric change around ``base`` that the exact planner achieves.
 
@@ -233,6 +235,8 @@ def independent_ranges(
     variables : names among "v", "direction_deg", "omega_deg_s"
     resolution : dict, optional
         Bisection resolution per variable (default 0.001 m/s, 0.02 deg, 0.2 deg/s).
+    progress : callable(done, total, what), optional
+        Called as each variable's search starts and with each plan tried (one step a variable).
 
     Returns
     -------
@@ -241,8 +245,10 @@ def independent_ranges(
     res = dict(_RANGE_RESOLUTION, **(resolution or {}))
     params = params or RobotParams()
     out: dict[str, RangeResult] = {}
-    for var in variables:
+    tell = progress or (lambda _d, _n, _w: None)
+    for i_var, var in enumerate(variables):
         k = VARIABLES.index(var)
+        tell(i_var, len(variables), f"range of {var}")
         extra: list[PlanResult] = []
         n_plans = 0
 
@@ -258,6 +264,7 @@ def independent_ranges(
                     allow_recontact=allow_recontact, allow_slip=allow_slip,
                 )  # fmt: skip
                 n_plans += 1
+                tell(i_var, len(variables), f"range of {var}: {n_plans} plans, +-{delta:.4g}")  # noqa: B023
                 results.append(r)
             ok = [r.ok and recheck(r) for r in results]
             side = "both" if not any(ok) else ("-" if not ok[0] else ("+" if not ok[1] else ""))
@@ -296,6 +303,7 @@ def independent_ranges(
             low=good_plans[0],
             high=good_plans[1],
         )
+    tell(len(variables), len(variables), "ranges done")
     return out
 
 
@@ -332,11 +340,16 @@ def _plan_all(
     plane: str,
     seed: int,
     kwargs: dict[str, Any],
+    progress: ProgressCallback | None = None,
 ) -> list[StudyThrow]:
     out = []
     for i, (name, target, varied) in enumerate(items):
+        if progress is not None:
+            progress(i, len(items), f"planning {name}")
         r = plan(target, seeds, method, params, plane, seed=seed + i, **kwargs)
         out.append(StudyThrow(name, target, r, varied, recheck(r)))
+    if progress is not None:
+        progress(len(items), len(items), "planned")
     return out
 
 
@@ -359,6 +372,7 @@ def study_independent(
     allow_recontact: bool = False,
     allow_slip: bool = False,
     at_range: float | None = None,
+    progress: ProgressCallback | None = None,
 ) -> IndependentStudy:
     """Plan the base point and throws 1-6 (Table 3, Fig. 9) and, optionally, the ranges.
 
@@ -381,6 +395,8 @@ def study_independent(
     at_range : float, optional
         Measure the ranges first and plan throws 1-6 at this fraction of them
         (e.g. 0.9: each change 90 % of the widest one found) instead of dv, dd, domega.
+    progress : callable(done, total, what), optional
+        Told of each step: one per variable of the ranges, then one per throw.
     """
     params = params or RobotParams()
     kw = dict(
@@ -388,17 +404,29 @@ def study_independent(
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
     rng = None
+    n_range = len(VARIABLES) if (ranges or at_range is not None) else 0
+    n_steps = n_range + 7
+
+    def tell_ranges(done: int, _total: int, what: str) -> None:
+        if progress is not None:
+            progress(done, n_steps, what)
+
+    def tell_throws(done: int, _total: int, what: str) -> None:
+        if progress is not None:
+            progress(n_range + done, n_steps, what)
+
     if ranges or at_range is not None:
         rng = independent_ranges(
             seeds, params, plane, base, resolution=range_resolution, bounds=bounds, tolerance=tolerance,
-            exact=exact, allow_recontact=allow_recontact, allow_slip=allow_slip,
+            exact=exact, allow_recontact=allow_recontact, allow_slip=allow_slip, progress=tell_ranges,
         )  # fmt: skip
     if at_range is not None:
         assert rng is not None
         if not 0 < at_range <= 1:
             raise ParameterError(f"at_range = {at_range!r}; allowed: a fraction in (0, 1]")
         dv, dd, domega = (at_range * rng[k].width for k in VARIABLES)
-    throws = _plan_all(independent_targets(base, dv, dd, domega), seeds, method, params, plane, seed, kw)
+    targets = independent_targets(base, dv, dd, domega)
+    throws = _plan_all(targets, seeds, method, params, plane, seed, kw, tell_throws)
     return IndependentStudy(
         base=tuple(float(x) for x in base),  # type: ignore[arg-type]
         changes={"v": dv, "direction_deg": dd, "omega_deg_s": domega},
@@ -441,6 +469,7 @@ def study_two_variable(
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> TwoVariableStudy:
     """Plan throws A-E (v, d_b set; spin free): Figs. 8, 15, 16 and Table 2's simulation column.
 
@@ -449,7 +478,7 @@ def study_two_variable(
     seeds : Seeds
     throws : dict name -> (v m/s, d_b deg), optional
         Default :data:`TWO_VARIABLE_THROWS`.
-    other parameters : as in :func:`study_independent`
+    other parameters : as in :func:`study_independent` (``progress``: one step per throw)
     """
     params = params or RobotParams()
     chosen = dict(throws or TWO_VARIABLE_THROWS)
@@ -458,7 +487,8 @@ def study_two_variable(
         bounds=bounds, tolerance=tolerance, schedule=schedule, exact=exact,
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
-    return TwoVariableStudy(_plan_all(items, seeds, method, params, plane, seed, kw), method, chosen)
+    planned = _plan_all(items, seeds, method, params, plane, seed, kw, progress)
+    return TwoVariableStudy(planned, method, chosen)
 
 
 # ----------------------------------------------------------------------------- text tables

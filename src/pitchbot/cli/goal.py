@@ -309,7 +309,12 @@ def _study_run(args: argparse.Namespace) -> int:
     params = robot_for_goal(args)
     options = _options(args)
     atlas = _atlas(args, params, args.plane)
-    study = run_vertical_study(params, atlas, args.out, args.plane, args.pick, options)
+    from pitchbot.progress import StepBar
+
+    with StepBar("study vertical") as bar:
+        study = run_vertical_study(
+            params, atlas, args.out, args.plane, args.pick, options, progress=bar.update
+        )
     if args.json:
         print_json(study.to_dict())
     else:

@@ -214,7 +214,10 @@ def _measure_run(args: argparse.Namespace) -> int:
         max_spin=args.max_spin,
         keep_frame="first" if args.plot else None,
     )
-    m = measure_video(args.video, opt)
+    from pitchbot.progress import StepBar
+
+    with StepBar("measure") as bar:
+        m = measure_video(args.video, opt, progress=bar.update)
     if args.json:
         print_json(m.to_dict())
     else:

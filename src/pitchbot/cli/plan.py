@@ -11,7 +11,6 @@ nearest throw found is printed with its errors) or a re-simulation disagreed,
 from __future__ import annotations
 
 import argparse
-import sys
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import ParameterError
@@ -128,11 +127,12 @@ def _load_seeds(args: argparse.Namespace, params, plane: str):
         path, note = args.atlas, "given"
     else:
         from pitchbot.plan.cache import cached_atlas, cached_atlas_path
+        from pitchbot.progress import status
 
         path = cached_atlas_path(params, plane)
         if not path.exists():
-            print(f"building the atlas cache {path} (once for these parameters)", file=sys.stderr)
-        atlas, path, built = cached_atlas(params, plane, progress=sys.stderr.isatty())
+            status(f"building the atlas cache {path} (once for these parameters)")
+        atlas, path, built = cached_atlas(params, plane, progress=True)
         note = "cached, built now" if built else "cached"
     seeds = seeds_from_atlas(atlas, args.allow_recontact, args.allow_slip)
     if len(seeds) == 0:
@@ -282,11 +282,15 @@ def _independent_run(args: argparse.Namespace) -> int:
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     if not args.json:
         print(f"atlas {atlas_path} ({note}); method {args.method}")
-    study = study_independent(
-        seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
-        ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
-        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
-    )  # fmt: skip
+    from pitchbot.progress import StepBar
+
+    with StepBar("study independent") as bar:
+        study = study_independent(
+            seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
+            ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
+            schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+            progress=bar.update,
+        )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:
         from pathlib import Path
@@ -308,10 +312,14 @@ def _two_variable_run(args: argparse.Namespace) -> int:
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     if not args.json:
         print(f"atlas {atlas_path} ({note}); method {args.method}; spin free")
-    study = study_two_variable(
-        seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
-        schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
-    )  # fmt: skip
+    from pitchbot.progress import StepBar
+
+    with StepBar("study two-variable") as bar:
+        study = study_two_variable(
+            seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
+            schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=args.allow_slip,
+            progress=bar.update,
+        )  # fmt: skip
     figures: list[str] = []
     if args.plot_dir:
         from pathlib import Path

@@ -2,7 +2,7 @@
 
 Registered in :mod:`pitchbot.cli` through :data:`COMMANDS`.  The command only
 parses, calls :func:`pitchbot.report.reproduce` and prints: progress lines on
-stderr, each stage's results on stdout.
+stderr (when it is a terminal), each stage's results on stdout.
 """
 
 from __future__ import annotations
@@ -77,7 +77,8 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="annealing iterations per throw (default: 3000, --quick 1000)",
     )
-    g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    g.add_argument("--quiet", action="store_true", help="no progress lines or bars on stderr (they are "
+                   "shown only when stderr is a terminal anyway)")  # fmt: skip
     add_robot_options(parser, plane=False)
 
 
@@ -182,7 +183,10 @@ def _run(args: argparse.Namespace) -> int:
             print(f"== {rec.title}" + (" (reused)" if rec.reused else ""))
             print(text, flush=True)
 
+    from pitchbot.progress import quiet
+
     try:
+        quiet(args.quiet)
         reproduce(args.out, cfg, progress=None if args.quiet else _err, on_stage=on_stage)
     except KeyboardInterrupt:
         print(
@@ -191,12 +195,16 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    finally:
+        quiet(False)
     print(f"report     {args.out}/report.html")
     return 0
 
 
 def _err(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+    from pitchbot.progress import status
+
+    status(msg)  # progress lines go to stderr only when it is a terminal
 
 
 COMMANDS = [

@@ -99,7 +99,9 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     o.add_argument(
         "--out", default="atlas.parquet", metavar="FILE", help="atlas file to write (default: %(default)s)"
     )
-    o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
+    o.add_argument(
+        "--quiet", action="store_true", help="no progress bar (drawn on stderr only when it is a terminal)"
+    )
     o.add_argument(
         "--fresh",
         action="store_true",
@@ -130,7 +132,7 @@ def _search_run(args: argparse.Namespace) -> int:
         refine_near=refine_near,
         refine_k=args.refine_k,
     )
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not args.quiet  # drawn on stderr only when it is a terminal
     t0 = time.perf_counter()
     try:
         out = run_search(

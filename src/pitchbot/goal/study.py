@@ -21,6 +21,7 @@ from typing import Any
 from pitchbot.flight import DEFAULT_BOX, GoalBox
 from pitchbot.goal.planner import GoalOptions, GoalPlan, export_goal_plan, plan_goal
 from pitchbot.params import RobotParams
+from pitchbot.progress import ProgressCallback
 
 __all__ = ["VERTICAL_GOALS", "VerticalStudy", "run_vertical_study"]
 
@@ -52,6 +53,7 @@ def run_vertical_study(
     options: GoalOptions | None = None,
     fmt: str = "png",
     goals: dict[str, tuple[float, float]] | None = None,
+    progress: ProgressCallback | None = None,
 ) -> VerticalStudy:
     """Plan (and, with ``out_dir``, draw and export) throws V1 and V2.
 
@@ -67,6 +69,8 @@ def run_vertical_study(
         Figure format (png, svg, pdf, ...).
     goals : dict, optional
         Other goals by name, (x, y) m.
+    progress : callable(done, total, what), optional
+        Told of each step: one per goal planned, the reachable region, and the figures.
     """
     from pitchbot.goal.flights import FlightTable, flight_table
     from pitchbot.goal.region import reachable_region
@@ -74,11 +78,17 @@ def run_vertical_study(
     table = atlas if isinstance(atlas, FlightTable) else flight_table(atlas)
     plans: dict[str, GoalPlan] = {}
     files: dict[str, list[Path]] = {}
-    for name, (x, y) in (goals or VERTICAL_GOALS).items():
+    goals = goals or VERTICAL_GOALS
+    n_steps = len(goals) + 1 + (out_dir is not None)
+    tell = progress or (lambda _d, _n, _w: None)
+    for k, (name, (x, y)) in enumerate(goals.items()):
+        tell(k, n_steps, f"planning {name}")
         box = GoalBox(x, y, **DEFAULT_BOX)
         plans[name] = plan_goal(box, params, plane, table, pick, options)
+    tell(len(goals), n_steps, "reachable region")
     region = reachable_region(table, params, plane)
     if out_dir is not None:
+        tell(len(goals) + 1, n_steps, "figures")
         from pitchbot.goal import plots
 
         out = Path(out_dir)
@@ -96,4 +106,5 @@ def run_vertical_study(
                     atlas, out / f"fig20.{fmt}", mark=None, title="Fig. 20: global search, vertical plane"
                 )
             ]
+    tell(n_steps, n_steps, "done")
     return VerticalStudy(plans, files, region)

@@ -34,6 +34,7 @@ from pitchbot.measure.detect import Detection, detect_disk, frame_levels
 from pitchbot.measure.fit import FlightFit, find_free_flight, fit_flight, unwrap_angles
 from pitchbot.measure.video import open_video
 from pitchbot.params import ParameterError, RobotParams
+from pitchbot.progress import ProgressCallback
 
 __all__ = ["MeasureOptions", "Measurement", "Track", "measure_video", "FPS_TOLERANCE"]
 
@@ -223,7 +224,9 @@ def _frames_text(idx: np.ndarray) -> str:
     return ", ".join(parts)
 
 
-def measure_video(path: str, options: MeasureOptions) -> Measurement:
+def measure_video(
+    path: str, options: MeasureOptions, progress: ProgressCallback | None = None
+) -> Measurement:
     """Measure a thrown disk's speed, direction and spin from overhead video.
 
     Parameters
@@ -231,6 +234,8 @@ def measure_video(path: str, options: MeasureOptions) -> Measurement:
     path : str
         Video file or folder of frames.
     options : MeasureOptions
+    progress : callable(done, total, what), optional
+        Told of the frames read (every 16th frame and the last).
 
     Returns
     -------
@@ -270,7 +275,10 @@ def measure_video(path: str, options: MeasureOptions) -> Measurement:
     signs = {"bright": [1.0], "dark": [-1.0], "auto": [1.0, -1.0]}[opt.polarity]
     dets: list[Detection] = []
     frames: dict[int, np.ndarray] = {}
+    n_total = max(1, int(src.n_frames))
     for k, gray in src.frames():
+        if progress is not None and k % 16 == 0:
+            progress(k, max(n_total, k + 1), f"frame {k}")
         levels = frame_levels(
             gray
             if opt.roi is None
@@ -287,6 +295,8 @@ def measure_video(path: str, options: MeasureOptions) -> Measurement:
             if opt.keep_frame == "last" or not frames:
                 frames = {k: gray}
     n = len(dets)
+    if progress is not None:
+        progress(n, max(n, 1), f"{n} frames read; fitting")
     if n == 0:
         raise ParameterError(
             f"cannot read video {path!r}: no frames decoded; allowed: a readable video or frames"

@@ -25,7 +25,7 @@ How a run works
    either the old report or the new one.
 
 A lock file ``.DIR.lock`` beside the folder keeps two runs from writing the
-same working folder at once (POSIX ``flock``).
+same working folder at once (POSIX ``flock``); it is removed when the run ends.
 
 Determinism: every random choice takes ``seed`` (the annealing of throw i uses
 ``seed + i``, the vertical planner ``seed``, the subset of points drawn in
@@ -42,7 +42,6 @@ import json
 import math
 import os
 import shutil
-import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
@@ -240,23 +239,15 @@ def _check_out(out: Path) -> None:
 
 @contextlib.contextmanager
 def _lock(out: Path) -> Iterator[None]:
+    from pitchbot.locking import LockHeld, exclusive_lock
+
     try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
-        yield
-        return
-    lock = out.with_name(f".{out.name}.lock")
-    with open(lock, "a") as fh:
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise ParameterError(
-                f"another pitchbot reproduce is writing {str(out)!r}; allowed: one run per folder at a time"
-            ) from None
-        try:
+        with exclusive_lock(out.with_name(f".{out.name}.lock"), blocking=False):
             yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    except LockHeld:
+        raise ParameterError(
+            f"another pitchbot reproduce is writing {str(out)!r}; allowed: one run per folder at a time"
+        ) from None
 
 
 def _open_partial(work: Path, cfg: ReportConfig) -> bool:
@@ -284,7 +275,9 @@ def _load_marker(path: Path, digest: str) -> dict[str, Any] | None:
 
 
 def _print_err(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+    from pitchbot.progress import status
+
+    status(msg)  # on stderr, only when it is a terminal
 
 
 def reproduce(
@@ -303,7 +296,8 @@ def reproduce(
     cfg : ReportConfig, optional
         Settings (default: the built-in robots, seed 0, full size).
     progress : callable(str), optional
-        Receives one line per stage start and end (default: print to stderr; None: silent).
+        Receives one line per stage start and end (default: print to stderr when it is a terminal;
+        None: silent).
     on_stage : callable(StageRecord), optional
         Called after each stage, finished now or reused.
     stages : sequence of Stage, optional

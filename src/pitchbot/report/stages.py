@@ -27,11 +27,12 @@ from __future__ import annotations
 import csv
 import math
 import re
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from pitchbot.progress import StepBar
 
 __all__ = ["STAGES", "Stage", "write_csv"]
 
@@ -199,7 +200,7 @@ def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
     grid = cfg.grid_for(params)
     spec = make_search_spec(grid, n_weights=params.n_weights)
     path = atlases / f"{plane}.parquet"
-    run_search(spec, params, plane, path, progress=sys.stderr.isatty(), fresh=True)
+    run_search(spec, params, plane, path, progress=True, fresh=True)  # drawn only on a terminal
     atlas = load_atlas(path, params=params, plane=plane)
     info = atlas_info(atlas)
     fig = "fig07-search-horizontal" if plane == "horizontal" else "fig20-search-vertical"
@@ -399,8 +400,14 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
 
     _, tables, throws = _dirs(work)
     seeds = _seeds(cfg, work)
-    study = study_two_variable(seeds, cfg.params, "horizontal", cfg.method, **_planner_kwargs(cfg))
-    check = study_two_variable(seeds, cfg.params, "horizontal", _other(cfg.method), **_planner_kwargs(cfg))
+    with StepBar(f"A-E, {cfg.method}") as bar:
+        study = study_two_variable(
+            seeds, cfg.params, "horizontal", cfg.method, progress=bar.update, **_planner_kwargs(cfg)
+        )
+    with StepBar(f"A-E, {_other(cfg.method)}") as bar:
+        check = study_two_variable(
+            seeds, cfg.params, "horizontal", _other(cfg.method), progress=bar.update, **_planner_kwargs(cfg)
+        )
     rows = [
         _throw_row(t, work, throws / f"throw-{t.name}", o)
         for t, o in zip(study.throws, check.throws, strict=True)
@@ -430,18 +437,22 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
 
     _, tables, throws = _dirs(work)
     seeds = _seeds(cfg, work)
-    study = study_independent(
-        seeds,
-        cfg.params,
-        "horizontal",
-        cfg.method,
-        ranges=True,
-        range_resolution=cfg.range_resolution,
-        **_planner_kwargs(cfg),
-    )
-    check = study_independent(
-        seeds, cfg.params, "horizontal", _other(cfg.method), ranges=False, **_planner_kwargs(cfg)
-    )
+    with StepBar(f"ranges, 1-6, {cfg.method}") as bar:
+        study = study_independent(
+            seeds,
+            cfg.params,
+            "horizontal",
+            cfg.method,
+            ranges=True,
+            range_resolution=cfg.range_resolution,
+            progress=bar.update,
+            **_planner_kwargs(cfg),
+        )
+    with StepBar(f"1-6, {_other(cfg.method)}") as bar:
+        check = study_independent(
+            seeds, cfg.params, "horizontal", _other(cfg.method), ranges=False, progress=bar.update,
+            **_planner_kwargs(cfg),
+        )  # fmt: skip
     rows = [
         _throw_row(t, work, throws / f"throw-{t.name}", o)
         for t, o in zip(study.throws, check.throws, strict=True)
@@ -512,7 +523,10 @@ def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
         if not cfg.quick
         else GoalOptions(seed=cfg.seed, n_seeds=4, anneal_iterations=20)
     )
-    study = run_vertical_study(cfg.vertical, atlas, None, "vertical", "fastest", options)
+    with StepBar("V1, V2") as bar:
+        study = run_vertical_study(
+            cfg.vertical, atlas, None, "vertical", "fastest", options, progress=bar.update
+        )
     rows = []
     figs = {}
     for k, (name, plan) in enumerate(study.plans.items()):

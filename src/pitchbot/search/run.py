@@ -203,42 +203,18 @@ def _write_part(parts: Path, stage: int, start: int, stop: int, table: pa.Table)
 
 
 class _Progress:
-    """A rich progress bar (throws done, throws/s, time left), or nothing."""
+    """A rich progress bar (throws done, throws/s, time left) on stderr, or nothing.
+
+    Drawn only when ``enabled`` and stderr is a terminal (:mod:`pitchbot.progress`).
+    """
 
     def __init__(self, enabled: bool, total: int, done: int, label: str) -> None:
+        from pitchbot.progress import stderr_is_terminal, throw_bar
+
         self.bar = None
-        if not enabled:
+        if not (enabled and stderr_is_terminal()):
             return
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            ProgressColumn,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-        from rich.text import Text
-
-        class Speed(ProgressColumn):
-            def render(self, task):  # noqa: ANN001, ANN202
-                s = task.finished_speed or task.speed
-                return Text("-- throws/s" if s is None else f"{s:,.0f} throws/s")
-
-        self.bar = Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("throws"),
-            Speed(),
-            TextColumn("elapsed"),
-            TimeElapsedColumn(),
-            TextColumn("left"),
-            TimeRemainingColumn(),
-            transient=False,
-        )
-        self.bar.start()
-        self.task = self.bar.add_task(label, total=total, completed=done)
+        self.bar, self.task = throw_bar(label, total, done)
 
     def advance(self, n: int) -> None:
         if self.bar is not None:
@@ -345,7 +321,7 @@ def run_search(
         The atlas file to write.  Finished chunks live in ``OUT.parts/`` until
         the atlas is complete.
     progress : bool
-        Show a progress bar (throws done, throws/s, time left) on stderr.
+        Show a progress bar (throws done, throws/s, time left) on stderr, when stderr is a terminal.
     chunk_size : int
         Rows per chunk (does not change the result).
     options : EngineOptions, optional
@@ -393,29 +369,18 @@ def _search_lock(out: Path) -> Iterator[bool]:
 
     Two processes building the same atlas (e.g. parallel tests filling a
     cache) then take turns instead of sharing one sidecar directory.  The
-    empty lock file is left in place (removing it would race).
+    lock file is removed on release (:mod:`pitchbot.locking`).
     """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
-        yield False
-        return
+    from pitchbot.locking import exclusive_lock
+
     lock = out.with_name(f".{out.name}.lock")
     try:
-        fh = open(lock, "a")
-    except OSError as exc:
-        raise ParameterError(f"cannot write {str(out)!r}: {exc.strerror}") from None
-    with fh:
-        waited = False
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            waited = True
-            fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
+        with exclusive_lock(lock) as waited:
             yield waited
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    except OSError as exc:
+        if exc.filename is not None and Path(exc.filename) == lock:
+            raise ParameterError(f"cannot write {str(out)!r}: {exc.strerror}") from None
+        raise
 
 
 def _up_to_date(out: Path, digest: str) -> bool:
