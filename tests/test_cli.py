@@ -75,7 +75,7 @@ def test_simulate_plain_summary(capsys):
     code, out, err = run(capsys, "simulate", "--weights", *BASE)
     assert code == 0 and err == ""
     assert "released-fingertip" in out
-    assert "stopper (0.0000 s) -> finger-link (0.0000 s) -> fingertip (0.5994 s)" in out
+    assert "stopper at 0.0000 s -> finger-link at 0.0000 s -> fingertip at 0.5994 s" in out
     assert "1.2395 m/s" in out
     assert "195.28 deg" in out
     assert "874.8 deg/s" in out

@@ -273,3 +273,42 @@ def test_unwritable_output_is_refused_before_any_work(tmp_path):
         run_search(make_search_spec(SMALL), out=tmp_path / "no" / "a.parquet", progress=False)
     with pytest.raises(ParameterError, match="is a directory"):
         run_search(make_search_spec(SMALL), out=tmp_path, progress=False)
+
+
+def test_atlas_names_status_and_mode_for_pandas(small_atlas):
+    # readable without pitchbot: the *_name columns are categoricals whose codes are the integer columns
+    from pitchbot import Mode
+
+    df = pd.read_parquet(small_atlas)
+    assert str(df["status_name"].dtype) == "category" and str(df["final_mode_name"].dtype) == "category"
+    for i in (0, 17, 312, 449, 624):
+        assert df["status_name"].iloc[i] == Status(int(df["status"].iloc[i])).label
+        assert df["final_mode_name"].iloc[i] == Mode(int(df["final_mode"].iloc[i])).label
+    assert (df["status_name"].cat.codes == df["status"]).all()
+    assert (df["final_mode_name"].cat.codes == df["final_mode"]).all()
+    counts = df.groupby("status_name", observed=True).size()
+    assert counts.sum() == 625 and counts["released-fingertip"] == int((df["status"] == 2).sum())
+    meta = json.loads(pq.read_schema(small_atlas).metadata[b"pitchbot.atlas"])
+    assert meta["columns"]["status_name"] == "name of status"
+
+
+def test_search_leaves_no_lock_file(small_atlas, tmp_path):
+    out = tmp_path / "a.parquet"
+    run_search(make_search_spec(SMALL), out=out, progress=False, chunk_size=300)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.parquet"]
+
+
+def test_parts_written_before_the_name_columns_still_merge(small_atlas, tmp_path):
+    # an interrupted search of an older pitchbot left parts without status_name/final_mode_name
+    out = tmp_path / "old.parquet"
+
+    def stop(stage, a, b):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_search(make_search_spec(SMALL), out=out, progress=False, chunk_size=200, on_chunk=stop)
+    (part,) = parts_dir_for(out).glob("s0-*.parquet")
+    t = pq.read_table(part)
+    pq.write_table(t.drop_columns(["status_name", "final_mode_name"]), part)
+    run_search(make_search_spec(SMALL), out=out, progress=False, chunk_size=200)
+    assert same_tables(out, small_atlas)

@@ -526,6 +526,9 @@ def _table(throws: Sequence[StudyThrow]) -> str:
     return "\n".join(lines)
 
 
+_SIDE = {"both": "both sides", "-": "the - side", "+": "the + side", "cap": "the search cap", "": "-"}
+
+
 def _range_table(ranges: dict[str, RangeResult]) -> str:
     lines = [
         "widest symmetric change that can be planned (other two variables within tolerance):",
@@ -535,6 +538,6 @@ def _range_table(ranges: dict[str, RangeResult]) -> str:
         paper = "-" if r.paper_width is None else f"{r.paper_width:g}"
         lines.append(
             f"{_LABEL[var]:<18}{r.half_width:>10.4g}{r.width:>10.4g}{paper:>8}  {_UNIT[var]:<6} "
-            f"+-{r.failed_at:.4g} fails ({r.failed_side} side)"
+            f"+-{r.failed_at:.4g} fails ({_SIDE.get(r.failed_side, r.failed_side)})"
         )
     return "\n".join(lines)

@@ -30,13 +30,23 @@ _PICK_HELP = (
     "slowest = the longest, safest = the largest smaller rim margin (default: %(default)s)"
 )
 
-_NOTE = """\
+_BOX_NOTE = """\
 The box: an open-top box whose opening is centred at (x, y) (y = rim level, the top of the walls),
 inner width --width, walls --wall-height tall and --wall-thickness thick, with a floor.  The disk
 enters when its centre comes down through the rim level with the whole disk inside the opening,
 without touching a wall or rim from outside first and without being struck again by the link.
 Margins (m): the smaller of the clearance at that crossing and the closest approach to each wall.
+"""
 
+_STUDY_BOX_NOTE = """\
+The boxes: V1 has its opening centred at (-0.70, -0.10) m, V2 at (-1.30, -0.30) m (y = rim level,
+the top of the walls); both {width:g} m wide inside, walls {wall_height:g} m tall and {wall_thickness:g} m
+thick, with a floor (pitchbot.flight.DEFAULT_BOX; use plan-goal for other boxes).  The disk enters
+when its centre comes down through the rim level with the whole disk inside the opening, without
+touching a wall or rim from outside first and without being struck again by the link.
+"""
+
+_NOTE = """\
 Planner: seeds from the atlas (the paper's grid, 101,871 throws, cached in $PITCHBOT_CACHE or
 ~/.cache/pitchbot unless --atlas is given), annealing then bounded least squares on the landing
 error, re-simulation with the closed-form box test, then the independent check of the pick: the
@@ -51,7 +61,10 @@ the horizontal robot), or --base horizontal; then --config, then --set.
 def _robot_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("robot")
     g.add_argument(
-        "--plane", choices=PLANES, default="vertical", help="plane of the throw (default: %(default)s)"
+        "--plane",
+        choices=PLANES,
+        default="vertical",
+        help="plane of the throw; a box goal needs gravity, so horizontal is refused (default: %(default)s)",
     )
     g.add_argument(
         "--base",
@@ -149,6 +162,17 @@ def robot_for_goal(args: argparse.Namespace):
     from pitchbot.params import load_params
 
     return load_params(args.config, args.assignments, base=base_params(args.base))
+
+
+def _check_gravity(params, plane: str) -> None:
+    """A box goal needs a falling disk: refuse the air table (or g = 0) before any work."""
+    if plane != "vertical":
+        raise ParameterError(
+            f"--plane {plane}: a box goal needs gravity (the disk must come down into the box), but the "
+            "horizontal plane is the air table; allowed: --plane vertical"
+        )
+    if not params.gravity(plane) > 0:
+        raise ParameterError(f"g = {params.g!r} m/s^2: a box goal needs gravity; allowed: g > 0")
 
 
 def _options(args: argparse.Namespace):
@@ -263,6 +287,7 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
     from pitchbot.goal import export_goal_plan, plan_goal
 
     params = robot_for_goal(args)
+    _check_gravity(params, args.plane)
     box = _box(args, args.goal[0], args.goal[1], params)
     options = _options(args)
     if args.plot:
@@ -275,16 +300,17 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
         from pitchbot.goal.plots import plot_goal_plan
 
         plot_goal_plan(plan, args.plot)
+    written = {}
     if args.export and plan.chosen is not None:
-        export_goal_plan(plan, args.export)
+        written = export_goal_plan(plan, args.export)
     if args.json:
         print_json(plan.to_dict())
     else:
         print(format_plan(plan))
         if args.plot:
             print(f"plot       {args.plot}")
-        if args.export and plan.chosen is not None:
-            print(f"export     {args.export}/torque.csv, {args.export}/plan.json")
+        if written:
+            print("export     " + ", ".join(str(p) for p in written.values()))
     return 0 if plan.ok else 1
 
 
@@ -307,6 +333,7 @@ def _study_run(args: argparse.Namespace) -> int:
     from pitchbot.goal import run_vertical_study
 
     params = robot_for_goal(args)
+    _check_gravity(params, args.plane)
     options = _options(args)
     atlas = _atlas(args, params, args.plane)
     from pitchbot.progress import StepBar
@@ -326,12 +353,19 @@ def _study_run(args: argparse.Namespace) -> int:
         print("  rim y [m]   throws   x 5%..95% [m]       x min..max [m]")
         for row in study.region:
             print(
-                f"  {row['y']:+8.2f}  {row['n']:7d}   {row['x_p5']:+.3f} .. {row['x_p95']:+.3f}   "
+                f"  {round(row['y'], 6) + 0.0:+8.2f}  {row['n']:7d}   {row['x_p5']:+.3f} .. "
+                f"{row['x_p95']:+.3f}   "
                 f"{row['x_min']:+.3f} .. {row['x_max']:+.3f}"
             )
         for name, files in study.files.items():
             print(f"files {name}: " + ", ".join(str(f) for f in files))
     return 0 if all(p.ok for p in study.plans.values()) else 1
+
+
+def _study_note() -> str:
+    from pitchbot.flight import DEFAULT_BOX
+
+    return _STUDY_BOX_NOTE.format(**DEFAULT_BOX) + "\n" + _NOTE
 
 
 COMMANDS = [
@@ -342,7 +376,7 @@ COMMANDS = [
         _plan_goal_run,
         description="Plan a torque command that throws the disk into an open-top box at --goal X Y "
         "(paper section 6).",
-        epilog=_NOTE + "\nexamples:\n  pitchbot plan-goal --goal -0.7 -0.1\n"
+        epilog=_BOX_NOTE + "\n" + _NOTE + "\nexamples:\n  pitchbot plan-goal --goal -0.7 -0.1\n"
         "  pitchbot plan-goal --goal -1.3 -0.3 --pick safest --json\n"
         "  pitchbot plan-goal --goal -0.7 -0.1 --plot v.png --export out/\n",
     ),
@@ -353,7 +387,7 @@ COMMANDS = [
         _study_run,
         description="Plan, draw and export throws V1 (box at (-0.70, -0.10) m) and V2 (box at (-1.30, -0.30) "
         "m), and print the reachable region.",
-        epilog=_NOTE,
+        epilog=_study_note(),
     ),
 ]
 

@@ -26,7 +26,7 @@ camera model:
   --points U1 V1 X1 Y1 U2 V2 X2 Y2 calibrates from two marks of known world position instead (pixels,
   then metres): it gives the scale, the origin and the camera's small rotation about the vertical.
   Frame k is taken at t = k / fps. Directions are atan2(vy, vx) in [0, 360) deg; omega is positive
-  CLOCKWISE seen from above (MODEL.md section 1).
+  CLOCKWISE seen from above (README, Conventions).
 
 the scene:
   A uniform disk (radius --disk-radius) with one contrasting radial stripe or off-centre dot, on a

@@ -12,7 +12,7 @@ import shlex
 import sys
 from typing import Any
 
-from pitchbot.cli.common import Command, add_robot_options
+from pitchbot.cli.common import Command, add_robot_options, format_arc
 from pitchbot.params import ParameterError
 
 __all__ = ["COMMANDS", "format_stage"]
@@ -115,8 +115,8 @@ def format_stage(name: str, result: dict[str, Any]) -> str:
         rg = info["ranges"]
         return (
             f"{result['plane']} plane: {info['n_throws']:,} throws, {info['n_released']:,} released; "
-            f"v {rg['v'][0]:.3f}..{rg['v'][1]:.3f} m/s, d_b {rg['direction_deg'][0]:.1f}.."
-            f"{rg['direction_deg'][1]:.1f} deg, omega {rg['omega_deg_s'][0]:.0f}..{rg['omega_deg_s'][1]:.0f} "
+            f"v {rg['v'][0]:.3f}..{rg['v'][1]:.3f} m/s, d_b {format_arc(*rg['direction_deg'])}, "
+            f"omega {rg['omega_deg_s'][0]:.0f}..{rg['omega_deg_s'][1]:.0f} "
             f"deg/s; r(v,d_b) {_f(c['v-d'], 3)}, r(omega,d_b) {_f(c['w-d'], 3)}, r(v,omega) {_f(c['v-w'], 3)}"
         )
     if name == "two-variable":
@@ -140,7 +140,8 @@ def format_stage(name: str, result: dict[str, Any]) -> str:
         for r in result["numbers"]:
             ours = r["ours"]
             ours = f"{ours:.5g}" if isinstance(ours, float) else str(ours)
-            lines.append(f"  {r['quantity']}: paper {r['paper']}, ours {ours} {r['unit']}: {r['verdict']}")
+            paper = "not given" if r["paper"] is None else r["paper"]
+            lines.append(f"  {r['quantity']}: paper {paper}, ours {ours} {r['unit']}: {r['verdict']}")
         return "\n".join(lines)
     return ""
 

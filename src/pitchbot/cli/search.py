@@ -11,7 +11,14 @@ import math
 import sys
 import time
 
-from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
+from pitchbot.cli.common import (
+    Command,
+    add_robot_options,
+    check_output_path,
+    format_arc,
+    print_json,
+    robot_from_args,
+)
 from pitchbot.params import PLANES, ParameterError
 
 __all__ = ["COMMANDS", "register"]
@@ -239,7 +246,7 @@ def _info_run(args: argparse.Namespace) -> int:
         f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
         "ranges over released throws that move:",
         f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
-        f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",
+        f"  d_b        {format_arc(rng['direction_deg'][0], rng['direction_deg'][1], 2)}",
         f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",

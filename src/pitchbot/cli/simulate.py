@@ -35,7 +35,7 @@ def format_throw(result: ThrowResult) -> str:
         f"status      {result.status.label}: {result.message}",
         f"plane       {result.plane}",
         "weights     " + " ".join(f"{w:g}" for w in result.weights),
-        "modes       " + " -> ".join(f"{m.label} ({t:.4f} s)" for m, t in result.modes),
+        "modes       " + " -> ".join(f"{m.label} at {t:.4f} s" for m, t in result.modes),
     ]
     rel = result.release
     if rel is None:

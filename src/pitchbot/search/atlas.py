@@ -17,7 +17,21 @@ One row per throw, in search order.  Columns (units):
 ``slip``                     bool     peak_friction_ratio > mu
 ``recontact``                bool     the link touches the disk again after release
 ``stage``                    int8     0 first stage, 1 refinement
+``status_name``              category ``status`` as its name ("released-fingertip", ...)
+``final_mode_name``          category ``final_mode`` as its name ("fingertip", ...)
 ============================ ======== ==============================================
+
+The two ``*_name`` columns are dictionary-encoded strings (pandas reads them as
+``category``), so an atlas reads on its own without pitchbot::
+
+    import pandas as pd
+    df = pd.read_parquet("paper.parquet")
+    df.groupby("status_name", observed=True).size()
+    df[df.status_name == "released-fingertip"][["v", "direction_deg", "omega_deg_s"]]
+
+Their dictionaries hold every name of :class:`pitchbot.Status` and
+:class:`pitchbot.Mode` in code order, so the category's codes equal the integer
+columns.  Atlases written before these columns existed load as before.
 
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
@@ -56,6 +70,7 @@ __all__ = [
     "J_WEIGHTS",
     "META_KEY",
     "COLUMNS",
+    "NAME_COLUMNS",
     "atlas_info",
     "criterion",
     "load_atlas",
@@ -91,6 +106,34 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
 }
 
 
+#: Name columns (dictionary-encoded strings) added after :data:`COLUMNS`: name -> (code column, enum).
+NAME_COLUMNS: dict[str, tuple[str, type]] = {
+    "status_name": ("status", Status),
+    "final_mode_name": ("final_mode", Mode),
+}
+
+
+def _dictionary(enum: type) -> pa.Array:
+    """The labels of an IntEnum indexed by code 0..max (an unused code reads "code-K")."""
+    by_code = {int(m): m.label for m in enum}  # type: ignore[attr-defined]
+    return pa.array([by_code.get(k, f"code-{k}") for k in range(max(by_code) + 1)], pa.string())
+
+
+def name_column(codes: np.ndarray, enum: type) -> pa.DictionaryArray:
+    """Integer codes as a dictionary-encoded column of their labels (codes index the dictionary)."""
+    return pa.DictionaryArray.from_arrays(pa.array(np.asarray(codes, dtype=np.int8)), _dictionary(enum))
+
+
+def with_names(table: pa.Table) -> pa.Table:
+    """``table`` with the :data:`NAME_COLUMNS` appended (or rebuilt) from the code columns."""
+    for name, (code, enum) in NAME_COLUMNS.items():
+        if name in table.column_names:
+            table = table.drop_columns([name])
+        col = name_column(table.column(code).to_numpy(zero_copy_only=False), enum)
+        table = table.append_column(pa.field(name, col.type), col)
+    return table
+
+
 def weight_names(n_weights: int) -> list[str]:
     return [f"w{i + 1}" for i in range(n_weights)]
 
@@ -99,6 +142,7 @@ def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schem
     """The Arrow schema of an atlas with ``n_weights`` weights (and its metadata)."""
     fields = [pa.field(n, pa.float64()) for n in weight_names(n_weights)]
     fields += [pa.field(n, t) for n, (t, _) in COLUMNS.items()]
+    fields += [pa.field(n, pa.dictionary(pa.int8(), pa.string())) for n in NAME_COLUMNS]
     schema = pa.schema(fields)
     if meta is not None:
         schema = schema.with_metadata({META_KEY: json.dumps(meta).encode()})
@@ -114,7 +158,10 @@ def batch_table(batch: Any, stage: int = 0) -> pa.Table:
             cols[name] = np.full(len(batch), stage, dtype=np.int8)
         else:
             cols[name] = np.asarray(getattr(batch, name))
-    return pa.Table.from_pydict({n: pa.array(cols[n]) for n in cols}, schema=atlas_schema(n_w))
+    arrays: dict[str, Any] = {n: pa.array(cols[n]) for n in cols}
+    for name, (code, enum) in NAME_COLUMNS.items():
+        arrays[name] = name_column(cols[code], enum)
+    return pa.Table.from_pydict(arrays, schema=atlas_schema(n_w))
 
 
 def criterion(

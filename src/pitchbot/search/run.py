@@ -45,7 +45,16 @@ import pyarrow.parquet as pq
 
 from pitchbot.engine import engine_fingerprint
 from pitchbot.params import ParameterError, RobotParams, check_plane
-from pitchbot.search.atlas import COLUMNS, FORMAT, FORMAT_VERSION, atlas_schema, batch_table, criterion
+from pitchbot.search.atlas import (
+    COLUMNS,
+    FORMAT,
+    FORMAT_VERSION,
+    NAME_COLUMNS,
+    atlas_schema,
+    batch_table,
+    criterion,
+    with_names,
+)
 from pitchbot.search.grids import GridSpec, SearchSpec
 from pitchbot.simulate import EngineOptions, simulate_batch
 
@@ -288,7 +297,8 @@ def _merge(out: Path, parts: Path, n_w: int, meta: dict[str, Any], stages: int) 
         with pq.ParquetWriter(tmp, schema, compression="zstd") as writer:
             for stage in range(stages):
                 for _, _, p in _done_parts(parts, stage):
-                    writer.write_table(pq.read_table(p).replace_schema_metadata(schema.metadata))
+                    part = with_names(pq.read_table(p))  # parts from before the name columns too
+                    writer.write_table(part.replace_schema_metadata(schema.metadata))
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -461,7 +471,10 @@ def _run(
         "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "n_throws": n_rows,
         "wall_time_s_last_run": round(time.perf_counter() - t0, 3),
-        "columns": {name: unit for name, (_, unit) in COLUMNS.items()},
+        "columns": {
+            **{name: unit for name, (_, unit) in COLUMNS.items()},
+            **{name: f"name of {code}" for name, (code, _) in NAME_COLUMNS.items()},
+        },
     }
     _merge(out, parts, n_w, meta, stages)
     shutil.rmtree(parts, ignore_errors=True)
