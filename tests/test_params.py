@@ -11,6 +11,7 @@ from pitchbot.params import (
     PARAM_DOCS,
     ParameterError,
     RobotParams,
+    inertia_warnings,
     load_params,
     params_to_toml,
 )
@@ -185,3 +186,40 @@ def test_vertical_plane_defaults_follow_the_plane():
     assert set(VERTICAL_DEFAULTS) == {"theta0", "torque_gain", "hold_torque"}
     with pytest.raises(ParameterError, match="plane 'sideways'"):
         default_params("sideways")
+
+
+def test_printed_params_edited_give_a_consistent_robot(tmp_path):
+    # `pitchbot params > robot.toml`, then change L and m1: the inertias follow the new link
+    import re
+
+
+    text = params_to_toml(load_params())
+    assert re.search(r"^# I1 = ", text, re.M) and not re.search(r"^I1 = ", text, re.M)
+    text = re.sub(r"^L = .*$", "L = 0.2", text, flags=re.M)
+    text = re.sub(r"^m1 = .*$", "m1 = 0.12", text, flags=re.M)
+    path = tmp_path / "robot.toml"
+    path.write_text(text)
+    p = load_params(path)
+    assert p.L == 0.2 and p.m1 == 0.12
+    assert p.I1 is None and p.I1_value == pytest.approx(0.12 * (0.2**2 + 0.015**2) / 12, rel=1e-12)
+    assert p.I2_value == pytest.approx(0.5 * 0.0075 * 0.0365**2, rel=1e-12)
+    assert p == load_params(assignments=["L=0.2", "m1=0.12"])
+    # an older file with I1 written out: loading it after editing L keeps I1, and `params` warns
+    stale = tmp_path / "stale.toml"
+    stale.write_text("L = 0.2\nI1 = 0.0002196\n")
+    assert inertia_warnings(load_params(stale))[0].startswith("I1 = 0.0002196 kg m^2 is set")
+    assert inertia_warnings(load_params(assignments=["I1=0.0002196"])) == []  # matches the body
+
+
+def test_params_command_warns_about_a_stale_inertia(tmp_path, capsys):
+    from pitchbot.cli import main
+
+    stale = tmp_path / "stale.toml"
+    stale.write_text("L = 0.2\nI1 = 0.0002196\n")
+    assert main(["params", "--config", str(stale)]) == 0
+    cap = capsys.readouterr()
+    assert "warning: I1 = 0.0002196" in cap.err and "remove I1" in cap.err
+    assert "# warning: I1 = 0.0002196" in cap.out
+    import tomllib
+
+    assert tomllib.loads(cap.out)["I1"] == 0.0002196  # still a valid config file

@@ -32,6 +32,8 @@ __all__ = [
     "load_params",
     "parse_assignment",
     "params_to_toml",
+    "inertia_warnings",
+    "uniform_inertia",
 ]
 
 PLANES = ("horizontal", "vertical")
@@ -460,14 +462,53 @@ def _toml_value(value: Any) -> str:
     return repr(value)
 
 
+_UNIFORM = {"I1": "uniform bar, m1 (L^2 + d^2) / 12", "I2": "uniform disk, m2 r^2 / 2"}
+
+
+def uniform_inertia(params: RobotParams, name: str) -> float:
+    """The uniform-body value of ``"I1"`` (bar about its centre of gravity) or ``"I2"`` (disk), kg m^2."""
+    if name == "I1":
+        return params.m1 * (params.L**2 + params.d**2) / 12.0
+    if name == "I2":
+        return 0.5 * params.m2 * params.r**2
+    raise ValueError(name)
+
+
+def inertia_warnings(params: RobotParams, rtol: float = 1e-6) -> list[str]:
+    """A sentence for each set inertia (I1, I2) that differs from the uniform-body value of the masses
+    and lengths in force (e.g. a value copied from an older parameter file before L was changed)."""
+    out = []
+    for name in ("I1", "I2"):
+        value = getattr(params, name)
+        if value is None:
+            continue
+        uniform = uniform_inertia(params, name)
+        if abs(value - uniform) > rtol * uniform:
+            out.append(
+                f"{name} = {value:.6g} kg m^2 is set, but the {_UNIFORM[name]} of these parameters is "
+                f"{uniform:.6g} kg m^2 ({100 * (value / uniform - 1):+.1f} %); remove {name} to derive it"
+            )
+    return out
+
+
 def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
-    """The parameters in force as TOML, each with its unit and source as a comment."""
+    """The parameters in force as TOML, each with its unit and source as a comment.
+
+    Derived values are written as comments, so that a user who edits the file
+    (say, changes ``L``) gets a consistent robot: an inertia left unset (I1, I2)
+    appears as ``# I1 = ...`` with how it is derived, and is recomputed from the
+    edited values when the file is loaded.  A set inertia that no longer matches
+    the uniform body gets a ``# warning:`` line (:func:`inertia_warnings`).
+    """
     lines = [
         "# pitchbot robot parameters (SI units); load with --config FILE",
         f"# plane: {plane}; gravity in force {params.gravity(plane)} m/s^2; "
-        f"hold torque in force {params.hold_torque_value(plane):.6g} N m",
+        f"hold torque in force {params.hold_torque_value(plane):.6g} N m (derived, not a parameter)",
+        "# Lines starting with '# NAME =' are derived from the others when the file is loaded;",
+        "# uncomment one to fix its value.",
     ]
     values = params.to_dict()
+    warnings = {w.split(" ", 1)[0]: w for w in inertia_warnings(params)}
     for name in CANONICAL_NAMES:
         doc = PARAM_DOCS[name]
         source = "set by you" if name in params.user_set else doc.source
@@ -479,7 +520,11 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
         ):
             source = VERTICAL_SOURCES[name]
         if name in ("I1", "I2") and getattr(params, name) is None:
-            source = doc.source
+            lines.append(f"# [{doc.unit}] derived: {_UNIFORM[name]} (not in the paper); recomputed on load")
+            lines.append(f"# {name} = {_toml_value(values[name])}")
+            continue
         lines.append(f"# [{doc.unit}] {source}")
+        if name in warnings:
+            lines.append(f"# warning: {warnings[name]}")
         lines.append(f"{name} = {_toml_value(values[name])}")
     return "\n".join(lines) + "\n"

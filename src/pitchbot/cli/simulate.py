@@ -104,9 +104,12 @@ def _params_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _params_run(args: argparse.Namespace) -> int:
-    from pitchbot.params import params_to_toml
+    from pitchbot.params import inertia_warnings, params_to_toml
 
-    print(params_to_toml(robot_from_args(args), args.plane), end="")
+    params = robot_from_args(args)
+    for w in inertia_warnings(params):
+        print(f"pitchbot params: warning: {w}", file=sys.stderr)
+    print(params_to_toml(params, args.plane), end="")
     return 0
 
 
