@@ -168,6 +168,9 @@ def _choices(cfg: Any, prev: dict[str, dict[str, Any]]) -> list[dict[str, str]]:
     return rows
 
 
+_SIDES = {"both": "on both sides", "-": "on the - side", "+": "on the + side", "cap": "at the search cap"}
+
+
 def compare_with_paper(cfg: Any, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """The comparison rows from the stage results (:mod:`pitchbot.report.stages`).
 
@@ -218,8 +221,8 @@ def compare_with_paper(cfg: Any, prev: dict[str, dict[str, Any]]) -> dict[str, A
         ratio = width / paper if paper else math.nan
         verdict = (
             f"{'narrower' if width < paper else 'wider'} than the paper's: {100 * ratio:.0f}% of it "
-            f"(+-{r['half_width']:.4g} {unit}; +-{r['failed_at_half_width']:.4g} fails on the "
-            f"{r['failed_side']} side)"
+            f"(+-{r['half_width']:.4g} {unit}; +-{r['failed_at_half_width']:.4g} fails "
+            f"{_SIDES.get(r['failed_side'], r['failed_side'])})"
         )
         rows.append(
             {
@@ -243,17 +246,19 @@ def compare_with_paper(cfg: Any, prev: dict[str, dict[str, Any]]) -> dict[str, A
         )
     # the paper's throws 1-4 with its widths: reached?
     for t in three["throws"]:
-        if t["name"] in ("1", "2", "3", "4"):
+        if t["name"] in ("1", "2", "3", "4", "5", "6"):
             o = t.get("other") or {}
             statuses = {t["method"]: t["status"], o.get("method", "-"): o.get("status", "-")}
             reached = "ok" in statuses.values()
+            by = [m for m, s in statuses.items() if s == "ok"]
+            change = "paper's change" if t["name"] in ("1", "2", "3", "4") else "our spin change"
             rows.append(
                 {
-                    "quantity": f"throw {t['name']} (paper's change, other two held)",
+                    "quantity": f"throw {t['name']} ({change}, other two held)",
                     "paper": "planned (Table 3)",
                     "ours": ", ".join(f"{m}: {s}" for m, s in statuses.items()),
                     "unit": "",
-                    "verdict": "reached"
+                    "verdict": f"reached (by {' and '.join(by)})"
                     if reached
                     else "out of reach for our robot with the paper's weight "
                     "bounds (neither planner): nearest throw reported",

@@ -30,9 +30,11 @@ h1{font-size:1.7em;margin:.4em 0 .2em}h2{border-bottom:2px solid #d0d7de;padding
 h3{margin-top:1.6em}
 nav{background:#fff;border:1px solid #d0d7de;border-radius:6px;padding:.5em 1em;margin:1em 0}
 nav{display:flex;flex-wrap:wrap;gap:.2em 1.1em}nav a{white-space:nowrap}
-.scroll{overflow-x:auto;max-width:100%}table.wide td{white-space:nowrap}
-table{border-collapse:collapse;margin:.6em 0 1em;font-size:.88em;background:#fff}
-th,td{border:1px solid #d0d7de;padding:.25em .55em;text-align:left;vertical-align:top}
+.scroll{max-width:100%}
+table{border-collapse:collapse;margin:.6em 0 1em;font-size:.88em;background:#fff;max-width:100%}
+table.wide{font-size:.8em;width:100%}
+th,td{border:1px solid #d0d7de;padding:.25em .5em;text-align:left;vertical-align:top;overflow-wrap:break-word}
+td code{overflow-wrap:anywhere}td.stack{white-space:nowrap;text-align:right;font-variant-numeric:tabular-nums}
 th{background:#eef1f4}td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
 tr.bad td{background:#fff4f4}tr.good td{background:#f3fbf3}
 figure{margin:1em 0;background:#fff;border:1px solid #d0d7de;border-radius:6px;padding:.6em}
@@ -43,6 +45,17 @@ details{margin:.5em 0}summary{cursor:pointer;color:#0b5cad}
 .note{background:#fff8e1;border-left:4px solid #f0b400;padding:.5em 1em;margin:1em 0}
 .meta{color:#555;font-size:.9em}.ok{color:#1a7f37;font-weight:600}.no{color:#b42318;font-weight:600}
 .grid{display:grid;grid-template-columns:repeat(auto-fill,minmax(520px,1fr));gap:.8em}
+.summary{background:#fff;border:1px solid #d0d7de;border-radius:6px;padding:.2em 1.2em}
+.summary li{margin:.3em 0}
+@media print{
+body{background:#fff;font-size:9.5pt}main{max-width:none;padding:0}nav{display:none}
+table,table.wide{font-size:7.5pt;width:100%;max-width:100%}th,td{padding:.15em .3em}
+td.num,td.stack{white-space:normal}
+figure,tr,.summary{break-inside:avoid}h2,h3{break-after:avoid}
+figure img{max-height:23cm;width:auto}a{color:inherit;text-decoration:none}
+details>summary{display:none}details{display:block}
+}
+@page{size:A4;margin:1.4cm}
 """
 
 
@@ -80,6 +93,14 @@ def _pv(x: Any) -> str:
 def _data_url(path: Path) -> str:
     mime = {"png": "image/png", "gif": "image/gif", "svg": "image/svg+xml"}[path.suffix.lstrip(".").lower()]
     return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+class _Stack(str):
+    """A cell of several values, one a line (right-aligned numbers)."""
+
+
+def _stack(values: Sequence[str]) -> _Stack:
+    return _Stack("<br>".join(values))
 
 
 class _Page:
@@ -132,6 +153,9 @@ class _Page:
             cells = []
             for x in row:
                 num = isinstance(x, (int, float)) and not isinstance(x, bool)
+                if isinstance(x, _Stack):
+                    cells.append(f'<td class="stack">{x}</td>')
+                    continue
                 cells.append(
                     f'<td class="num">{_n(x)}</td>'
                     if num
@@ -157,25 +181,36 @@ def _other_cell(o: dict[str, Any] | None) -> str:
     if not o:
         return "-"
     a = o["achieved"]
-    vals = ", ".join("-" if x is None else f"{x:.6g}" for x in a)
-    return f'<span class="{"ok" if o["status"] == "ok" else "no"}">{_e(o["status"])}</span> ({vals})'
+    vals = "<br>".join("-" if x is None else f"{x:.6g}" for x in a)
+    return (
+        f'{_e(o["method"])}: <span class="{"ok" if o["status"] == "ok" else "no"}">{_e(o["status"])}</span>'
+        f"<br>{vals}"
+    )
+
+
+def _ms(x: float | None) -> str:
+    return "-" if x is None else f"{1000 * x:.1f}"
 
 
 def _study_rows(throws: list[dict[str, Any]]) -> tuple[list[list[Any]], list[str]]:
     rows, classes = [], []
+    digits = (6, 6, 5)
     for t in throws:
         tv = t["target"]
         a, e = t["achieved"], t["errors"]
+        md = t.get("mode_durations_s") or {}
         rows.append(
             [
                 _e(t["name"]),
-                *["free" if x is None else x for x in tv],
-                *a,
-                *["-" if x is None else f"{x:+.2e}" for x in e],
-                f'<span class="{"ok" if t["status"] == "ok" else "no"}">{_e(t["status"])}</span>',
+                _stack(["free" if x is None else f"{x:g}" for x in tv]),
+                _stack(["-" if x is None else f"{x:.{d}g}" for x, d in zip(a, digits, strict=True)]),
+                _stack(["-" if x is None else f"{x:+.1e}" for x in e]),
+                f'<span class="{"ok" if t["status"] == "ok" else "no"}">{_e(t["status"])}</span>'
+                f"<br>by {_e(t['method'])}",
                 _e((t["release_mode"] or "-").replace("released-", "")),
+                _stack([_ms(md.get(m)) for m in ("stopper", "finger-link", "fingertip")]),
                 t["verified"],
-                " ".join(f"{w:.4f}" for w in t["weights"]),
+                _stack([f"{w:+.4f}" for w in t["weights"]]),
                 t["peak_torque_Nm"],
                 f'<a href="{_e(t["export"]["csv"])}">csv</a> <a href="{_e(t["export"]["json"])}">json</a>',
                 _other_cell(t.get("other")),
@@ -187,22 +222,17 @@ def _study_rows(throws: list[dict[str, Any]]) -> tuple[list[list[Any]], list[str
 
 _STUDY_HEAD = [
     "throw",
-    "target v [m/s]",
-    "target d_b [deg]",
-    "target omega [deg/s]",
-    "v [m/s]",
-    "d_b [deg]",
-    "omega [deg/s]",
-    "err v",
-    "err d_b",
-    "err omega",
-    "status",
+    "target v [m/s], d_b [deg], omega [deg/s]",
+    "achieved v, d_b, omega",
+    "error (achieved - target)",
+    "status, planner",
     "released from",
+    "time in stopper, finger-link, fingertip [ms]",
     "verified",
     "weights W",
     "peak torque [N m]",
     "command (1 kHz)",
-    "other planner: status (v, d_b, omega)",
+    "other planner: status, v, d_b, omega",
 ]
 
 
@@ -213,9 +243,148 @@ def _method_text(study: dict[str, Any]) -> str:
         "exact": "the exact solver (bounded Gauss-Newton on the release equations, beyond the paper)",
     }
     return (
-        f"{names[study['method']]}; the last column gives the same throw by {names[study['other_method']]}, "
-        "which tells whether a target the first planner missed can be reached at all"
+        f"{names[study['method']]}, and each throw also by {names[study['other_method']]}; a throw is "
+        "reported by the best of the two planners (the first one's unless it missed and the other reached "
+        "the target; the column 'status, planner' says which), and the last column gives the other "
+        "planner's result"
     )
+
+
+def _names(items: Sequence[str]) -> str:
+    items = list(items)
+    if len(items) <= 1:
+        return "".join(items)
+    return ", ".join(items[:-1]) + " and " + items[-1]
+
+
+def _ok_names(
+    throws: list[dict[str, Any]], names: Sequence[str] | None = None
+) -> tuple[list[str], list[str]]:
+    sel = [t for t in throws if names is None or t["name"] in names]
+    return [t["name"] for t in sel if t["status"] == "ok"], [t["name"] for t in sel if t["status"] != "ok"]
+
+
+def opening_summary(R: dict[str, dict[str, Any]]) -> str:
+    """The report's opening in words: what was reproduced, what was not, and why (HTML)."""
+    three, two, vt = R["three-variable"], R["two-variable"], R["vertical-throws"]
+    cmp = R["comparison"]
+    base = next(t for t in three["throws"] if t["name"] == "base")
+    done, missed = [], []
+    if base["status"] == "ok":
+        a = base["achieved"]
+        done.append(
+            f"the paper's <b>base point</b> (1.23 m/s, 195.0 deg, 868.4 deg/s) is planned to within the "
+            f"tolerances ({a[0]:.4f} m/s, {a[1]:.3f} deg, {a[2]:.2f} deg/s, by {_e(base['method'])})"
+        )
+    else:
+        missed.append("the base point (nearest throw reported)")
+    ok2, miss2 = _ok_names(two["throws"])
+    if ok2:
+        done.append(f"throws <b>{_names(ok2)}</b> of the two-variable study (velocity and direction set)")
+    if miss2:
+        missed.append(f"throws {_names(miss2)} of the two-variable study")
+    ok56, miss56 = _ok_names(three["throws"], ("5", "6"))
+    if ok56:
+        by = sorted({t["method"] for t in three["throws"] if t["name"] in ok56})
+        done.append(f"the spin changes <b>{_names(ok56)}</b> (by {_names(by)}) with v and d_b held")
+    okv, missv = _ok_names(vt["throws"])
+    if okv:
+        done.append(f"the vertical throws <b>{_names(okv)}</b> land in their boxes")
+    if missv:
+        missed.append(f"the vertical throws {_names(missv)}")
+    rg = three.get("ranges") or {}
+    pw = three.get("paper_changes") or {}
+    parts = []
+    for var, unit, label in (("v", "m/s", "v"), ("direction_deg", "deg", "d_b")):
+        r, paper = rg.get(var), pw.get(var)
+        if r and paper:
+            share = 100 * r["width"] / paper
+            parts.append(f"{label} {r['width']:.3g} {unit} against {paper:g} ({share:.0f} %)")
+    ok14, miss14 = _ok_names(three["throws"], ("1", "2", "3", "4"))
+    why = []
+    if parts:
+        missed.append(
+            "the <b>independent-control ranges</b> are narrower than the paper's (" + "; ".join(parts) + ")"
+        )
+    if miss14:
+        missed.append(
+            f"so throws <b>{_names(miss14)}</b>, which ask for the paper's full changes, are out of reach "
+            "(neither planner; the nearest throws are shown)"
+        )
+    if miss56:
+        missed.append(f"the spin changes {_names(miss56)} (neither planner)")
+    modes = [r for r in cmp["numbers"] if "release mode" in r["quantity"] and r["verdict"] == "differs"]
+    for r in modes:
+        name = r["quantity"].split(":")[0]
+        missed.append(
+            f"{_e(name)} is released from the <b>{_e(r['ours'])}</b> where the paper's was released from "
+            f"the {_e(r['paper'])}"
+        )
+    if parts or miss14:
+        why.append(
+            "The paper's link length was lost and its motor, belt and losses are not listed, so we chose "
+            "L = 0.165 m and a torque scale of 0.025 N m per unit weight to put the base point inside the "
+            "paper's weight grid. That robot reaches the base point but its region of independent control "
+            "around it is smaller than the real arm's: how wide it is depends on these unknown values "
+            "(<code>configs/paper-ranges.toml</code>, L = 0.16 m and 0.10 N m, gives about 0.22 m/s and "
+            "8.9 deg; <code>benchmarks/calibration.py</code> measures the trade-off)."
+        )
+    if modes:
+        why.append(
+            "Which contact releases a throw also depends on these choices: in our model the disk leaves "
+            "the fingertip the moment it gets there in almost every throw (see "
+            "<a href='#fingertip'>time in each contact mode</a>)."
+        )
+    out = ["<div class='summary'><p><b>In short.</b></p><ul>"]
+    if done:
+        out.append("<li><b>Reproduced:</b> " + "; ".join(done) + ".</li>")
+    if missed:
+        out.append("<li><b>Not reproduced:</b> " + "; ".join(missed) + ".</li>")
+    if why:
+        out.append("<li><b>Why:</b> " + " ".join(why) + "</li>")
+    out.append(
+        "<li>Every number below is set against the paper's in the <a href='#summary'>summary table</a>; "
+        "the values the paper left out and our choices are <a href='#choices'>listed</a>.</li></ul></div>"
+    )
+    return "".join(out)
+
+
+def fingertip_text(three: dict[str, Any]) -> str:
+    """What the time spent in each contact mode means for the paper's fingertip claim (HTML)."""
+    tip = three.get("fingertip_phase") or {}
+    rows = three["throws"]
+    per = [
+        f"{_e(t['name'])} {_ms((t.get('mode_durations_s') or {}).get('fingertip'))} ms"
+        for t in rows
+        if (t.get("release_mode") or "").endswith("fingertip")
+    ]
+    text = (
+        "The paper expects the fingertip contact to add range: &ldquo;the combination of throws with and "
+        "without the transition is expected to realize a wider range of kinematic variables than assuming "
+        "a single contact model&rdquo;. In our model the disk rolls along the link for most of a throw and, "
+        "when it reaches the tip, it almost always leaves at once: the tip's normal force jumps on entry "
+        "(the disk's path turns from a straight line onto a circle round the corner) and is already "
+        "negative in most throws, so the throw counts as released from the fingertip after a fingertip "
+        "phase of zero length."
+    )
+    if tip.get("n"):
+        text += (
+            f" Over {tip['n']} throws of the atlas released from the fingertip (drawn at random, seed "
+            f"{tip['seed']}), the fingertip contact lasts {_ms(tip['median_s'])} ms at the median "
+            f"({tip['n_zero']} of them under 1 &micro;s, {tip['n_over_1ms']} over 1 ms, the longest "
+            f"{_ms(tip['max_s'])} ms), against a finger-link phase of "
+            f"{1000 * tip['finger_link_median_s']:.0f} ms at the median."
+        )
+    if per:
+        text += " In the planned throws of Table 3: " + ", ".join(per) + " at the fingertip."
+    text += (
+        " So the release state of these throws is, to within that short phase, the state at the end of "
+        "the link: the fingertip phase adds almost nothing to the range of release states in our robot, "
+        "and the paper's claim cannot be confirmed here (it may hold for the real arm, whose dimensions "
+        "and motor differ from our choices). The animation's orange (fingertip) colour therefore shows "
+        "for a single frame at most."
+    )
+    return text
 
 
 def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str, Any]) -> Path:
@@ -250,6 +419,7 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
 
     # ----------------------------------------------------------------- summary
     cmp = R["comparison"]
+    pg.add(opening_summary(R))
     pg.h2("summary", "Summary: the paper's numbers and ours")
     pg.p(
         "Every number the paper's text gives, set against this reproduction on the default robot. "
@@ -443,6 +613,8 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
     for name, f in three["throw_figures"].items():
         pg.figure(f, f"throw {_e(name)}")
     pg.add("</div></details>")
+    pg.add("<h3 id='fingertip'>Time in each contact mode, and the fingertip claim</h3>")
+    pg.p(fingertip_text(three))
 
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]
@@ -464,15 +636,11 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
                 _e(t["name"]),
                 f"({t['goal']['x']:g}, {t['goal']['y']:g})",
                 f'<span class="{"ok" if t["status"] == "ok" else "no"}">{_e(t["status"])}</span>',
-                r.get("v"),
-                r.get("direction_deg"),
-                r.get("omega_deg_s"),
-                r.get("t"),
-                land.get("t_flight"),
-                m.get("left"),
-                m.get("right"),
+                _stack([_n(r.get("v")), _n(r.get("direction_deg")), _n(r.get("omega_deg_s"))]),
+                _stack([_n(r.get("t"), 4), _n(land.get("t_flight"), 4)]),
+                _stack([_ms(m.get("left")), _ms(m.get("right"))]),
                 t["n_solutions"],
-                " ".join(f"{w:.4f}" for w in (t["weights"] or [])),
+                _stack([f"{w:+.4f}" for w in (t["weights"] or [])]),
                 " ".join(f'<a href="{_e(v)}">{_e(k)}</a>' for k, v in t["export"].items()) or "-",
             ]
         )
@@ -482,13 +650,9 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             "throw",
             "box opening (x, y) [m]",
             "status",
-            "v [m/s]",
-            "d_b [deg]",
-            "omega [deg/s]",
-            "release [s]",
-            "flight [s]",
-            "rim margin left [m]",
-            "right [m]",
+            "release v [m/s], d_b [deg], omega [deg/s]",
+            "release time, flight time [s]",
+            "rim margin left, right [mm]",
             "solutions",
             "weights W",
             "command (1 kHz)",

@@ -271,6 +271,95 @@ def _other(method: str) -> str:
     return "exact" if method == "anneal" else "anneal"
 
 
+def _good(t: Any) -> bool:
+    return t.result.ok and bool(t.verified)
+
+
+def best_of(study: Any, check: Any) -> tuple[Any, list[Any]]:
+    """The study with each throw taken from the better planner, and the throws not chosen.
+
+    A throw is reported by the best of the two planners: the first planner's
+    (``cfg.method``) when it reached the target and re-simulation agreed, else
+    the other planner's when that one did, else the first planner's nearest
+    throw.  Returns (the study with the chosen throws, the other planner's throw
+    for each row).
+    """
+    import dataclasses
+
+    chosen, others = [], []
+    for t, o in zip(study.throws, check.throws, strict=True):
+        if not _good(t) and _good(o):
+            t, o = o, t
+        chosen.append(t)
+        others.append(o)
+    return dataclasses.replace(study, throws=chosen), others
+
+
+def mode_durations(throw: Any) -> dict[str, float]:
+    """Time spent in each contact mode before release (or the end), s, by mode label."""
+    out = {"stopper": 0.0, "finger-link": 0.0, "fingertip": 0.0}
+    if throw is None:
+        return out
+    modes = list(throw.modes)
+    end = throw.release.t if throw.release is not None else throw.end_time
+    for k, (m, t0) in enumerate(modes):
+        t1 = modes[k + 1][1] if k + 1 < len(modes) else end
+        if m.label in out:
+            out[m.label] += max(0.0, float(t1) - float(t0))
+    return out
+
+
+def fingertip_phase(atlas: Any, params: Any, n: int = 300, seed: int = 0) -> dict[str, Any]:
+    """How long the fingertip contact lasts in ``n`` atlas throws released from the fingertip.
+
+    The throws are drawn at random (``seed``) from the atlas's fingertip releases and
+    simulated again for their mode entry times.
+
+    Returns
+    -------
+    dict
+        ``n`` (throws), ``durations_s`` summary: ``median``, ``p90``, ``max``, ``mean`` (s),
+        ``n_zero`` (released on entering the fingertip, < 1 us), ``n_over_1ms``, and the
+        finger-link durations' ``finger_link_median_s`` for scale.
+    """
+    import numpy as np
+
+    from pitchbot.hybrid import Mode, Status
+    from pitchbot.simulate import simulate_batch
+
+    rows = np.flatnonzero(np.asarray(atlas.status) == int(Status.RELEASED_FINGERTIP))
+    if rows.size == 0:
+        return {"n": 0}
+    rng = np.random.default_rng(seed)
+    pick = np.sort(rng.choice(rows, size=min(n, rows.size), replace=False))
+    b = simulate_batch(atlas.weights[pick], params=params, plane="horizontal")
+    tip, link = [], []
+    for i in range(len(pick)):
+        k = int(b.n_modes[i])
+        modes, times = list(b.modes[i, :k]), list(b.mode_times[i, :k])
+        ends = times[1:] + [float(b.t_release[i])]
+        d = dict.fromkeys(("tip", "link"), 0.0)
+        for m, t0, t1 in zip(modes, times, ends, strict=True):
+            if int(m) == int(Mode.FINGERTIP):
+                d["tip"] += t1 - t0
+            elif int(m) == int(Mode.FINGER_LINK):
+                d["link"] += t1 - t0
+        tip.append(d["tip"])
+        link.append(d["link"])
+    tip_a = np.array(tip)
+    return {
+        "n": int(len(pick)),
+        "seed": seed,
+        "median_s": float(np.median(tip_a)),
+        "p90_s": float(np.percentile(tip_a, 90)),
+        "max_s": float(tip_a.max()),
+        "mean_s": float(tip_a.mean()),
+        "n_zero": int((tip_a < 1e-6).sum()),
+        "n_over_1ms": int((tip_a > 1e-3).sum()),
+        "finger_link_median_s": float(np.median(link)),
+    }
+
+
 def _throw_row(t: Any, work: Path, export_dir: Path, other: Any = None) -> dict[str, Any]:
     """One planned throw as JSON, its command exported; ``other``: the same throw by the other planner."""
     from pitchbot.plan import export_command
@@ -291,6 +380,7 @@ def _throw_row(t: Any, work: Path, export_dir: Path, other: Any = None) -> dict[
         "verified": bool(t.verified),
         "release_mode": None if throw is None else throw.status.label,
         "t_release": None if rel is None else rel.t,
+        "mode_durations_s": mode_durations(throw),
         "weights": [float(x) for x in r.weights],
         "J": _num(r.J),
         "method": r.method,
@@ -365,6 +455,9 @@ def _study_csv(path: Path, rows: list[dict[str, Any]]) -> str:
             "other_v_m_s",
             "other_direction_deg",
             "other_omega_deg_s",
+            "time_stopper_s",
+            "time_finger_link_s",
+            "time_fingertip_s",
         ]
     )
     body = []
@@ -388,6 +481,7 @@ def _study_csv(path: Path, rows: list[dict[str, Any]]) -> str:
                 o["method"],
                 o["status"],
                 *o["achieved"],
+                *(r["mode_durations_s"][m] for m in ("stopper", "finger-link", "fingertip")),
             ]
         )
     return write_csv(path, header, body)
@@ -408,9 +502,9 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
         check = study_two_variable(
             seeds, cfg.params, "horizontal", _other(cfg.method), progress=bar.update, **_planner_kwargs(cfg)
         )
+    study, others = best_of(study, check)
     rows = [
-        _throw_row(t, work, throws / f"throw-{t.name}", o)
-        for t, o in zip(study.throws, check.throws, strict=True)
+        _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig = _both(work, "fig08-two-variable")
     for p in paths:
@@ -437,6 +531,13 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
 
     _, tables, throws = _dirs(work)
     seeds = _seeds(cfg, work)
+    from pitchbot.search import load_atlas
+
+    tip = fingertip_phase(
+        load_atlas(work / "atlases" / "horizontal.parquet", params=cfg.params, plane="horizontal"),
+        cfg.params,
+        seed=cfg.seed,
+    )
     with StepBar(f"ranges, 1-6, {cfg.method}") as bar:
         study = study_independent(
             seeds,
@@ -453,9 +554,9 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
             seeds, cfg.params, "horizontal", _other(cfg.method), ranges=False, progress=bar.update,
             **_planner_kwargs(cfg),
         )  # fmt: skip
+    study, others = best_of(study, check)
     rows = [
-        _throw_row(t, work, throws / f"throw-{t.name}", o)
-        for t, o in zip(study.throws, check.throws, strict=True)
+        _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig9 = _both(work, "fig09-independent")
     for p in paths:
@@ -502,6 +603,7 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
         "range_resolution": cfg.range_resolution,
         "throws": rows,
         "ranges": ranges,
+        "fingertip_phase": tip,
         "figures": {"fig9": fig9, "fig17_19": fig17},
         "throw_figures": per,
         "tables": {"table3": table, "ranges": rtable},
