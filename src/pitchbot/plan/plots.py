@@ -147,10 +147,33 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
     return path
 
 
+_Label = tuple[str, float, float]
+
+
+def _label_groups(points: list[_Label], span: tuple[float, float]) -> list[_Label]:
+    """Merge the labels of points closer than 3 % of the axis spans into one ("base, 5, 6")."""
+    groups: list[list[tuple[str, float, float]]] = []
+    for name, x, y in points:
+        for g in groups:
+            if abs(g[0][1] - x) <= 0.03 * span[0] and abs(g[0][2] - y) <= 0.03 * span[1]:
+                g.append((name, x, y))
+                break
+        else:
+            groups.append([(name, x, y)])
+    return [(", ".join(n for n, _, _ in g), g[0][1], g[0][2]) for g in groups]
+
+
 def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
-    """Fig. 9: base point and throws 1-6 in the (v, d_b, omega) space, with the three 2-D projections."""
+    """Fig. 9: base point and throws 1-6 in the (v, d_b, omega) space, with the three 2-D projections.
+
+    Squares are the targets, filled dots the planned throws that reach them, crosses the
+    nearest throws of unreachable targets; the colour says which variable a throw changes
+    (legend).  Labels of throws that fall on one point of a projection are merged.
+    """
+    from matplotlib.lines import Line2D
+
     path = Path(path)
-    fig = _figure(12, 8)
+    fig = _figure(12, 8.6)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     proj = [fig.add_subplot(2, 2, k) for k in (2, 3, 4)]
     colors = {"base": "k", "v": "tab:blue", "direction_deg": "tab:green", "omega_deg_s": "tab:red"}
@@ -158,32 +181,47 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
     b = base.result.achieved
     pairs = [(0, 1), (0, 2), (1, 2)]
     names = ["velocity [m/s]", "direction [deg]", "angular velocity [deg/s]"]
+    every = np.array([np.r_[t.target.as_array(), t.result.achieved] for t in study.throws])
+    allpts = np.vstack([every[:, :3], every[:, 3:]])
+    span = np.ptp(allpts, axis=0) + 1e-12
+    labels: list[list[tuple[str, float, float]]] = [[], [], []]
     for t in study.throws:
         c = colors["base" if t.varied is None else t.varied]
         tg = t.target.as_array()
         a = t.result.achieved
-        mark = "o" if t.result.ok else "x"
+        reached = t.result.ok
+        mark = "o" if reached else "x"
         ax3.scatter(*tg, marker="s", facecolors="none", edgecolors=c, s=40)
-        ax3.scatter(*a, marker=mark, color=c, s=30)
+        ax3.scatter(*a, marker=mark, color=c, s=30, depthshade=False)
         ax3.plot(*np.column_stack([b, a]), color=c, lw=0.8)
         ax3.text(*a, f" {t.name}", fontsize=8)
-        for ax, (i, j) in zip(proj, pairs, strict=True):
-            ax.scatter(tg[i], tg[j], marker="s", facecolors="none", edgecolors=c, s=40)
-            ax.scatter(a[i], a[j], marker=mark, color=c, s=30)
-            ax.plot([b[i], a[i]], [b[j], a[j]], color=c, lw=0.8)
-            ax.annotate(t.name, (a[i], a[j]), fontsize=8, xytext=(3, 3), textcoords="offset points")
-    ax3.set_xlabel(names[0])
-    ax3.set_ylabel(names[1])
-    ax3.set_zlabel(names[2])
-    for ax, (i, j) in zip(proj, pairs, strict=True):
+        for k, (ax, (i, j)) in enumerate(zip(proj, pairs, strict=True)):
+            ax.scatter(tg[i], tg[j], marker="s", facecolors="none", edgecolors=c, s=44, zorder=2)
+            ax.scatter(a[i], a[j], marker=mark, color=c, s=30, zorder=3)
+            ax.plot([b[i], a[i]], [b[j], a[j]], color=c, lw=0.8, zorder=1)
+            labels[k].append((t.name, a[i], a[j]))
+    for k, (ax, (i, j)) in enumerate(zip(proj, pairs, strict=True)):
+        for text, x, y in _label_groups(labels[k], (span[i], span[j])):
+            box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8}
+            ax.annotate(text, (x, y), fontsize=8, xytext=(5, 4), textcoords="offset points", bbox=box)
         ax.set_xlabel(names[i])
         ax.set_ylabel(names[j])
         ax.grid(alpha=0.3)
-    fig.suptitle(
-        "Independent control of three kinematic variables (Fig. 9): squares = targets, dots = planned "
-        "(x = unreachable, nearest throw)",
-        fontsize=10,
-    )
+        ax.margins(0.08)
+    ax3.set_xlabel(names[0])
+    ax3.set_ylabel(names[1])
+    ax3.set_zlabel(names[2])
+    handles = [
+        Line2D([], [], color="k", marker="o", ls="", label="base point"),
+        Line2D([], [], color="tab:blue", lw=2, label="throws 1, 2: change v"),
+        Line2D([], [], color="tab:green", lw=2, label="throws 3, 4: change d_b"),
+        Line2D([], [], color="tab:red", lw=2, label="throws 5, 6: change omega"),
+        Line2D([], [], color="0.3", marker="s", mfc="none", ls="", label="target"),
+        Line2D([], [], color="0.3", marker="o", ls="", label="planned throw (reached)"),
+        Line2D([], [], color="0.3", marker="x", ls="", label="nearest throw (target unreachable)"),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=9, frameon=False)
+    fig.suptitle("Fig. 9: independent control of three kinematic variables (base point and throws 1-6)")
     fig.savefig(path, dpi=dpi)
     return path
 

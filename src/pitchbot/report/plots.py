@@ -238,9 +238,11 @@ def animate_throw(
 def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120) -> list[Path]:
     """Figs. 17-19 (simulated): per variable, the base throw and its two changed throws.
 
-    Top row: disk paths up to release (solid) and 0.15 s of flight (dashed), the
-    link at release; bottom row: the torque commands.  Columns: velocity (throws
-    1, 2), direction (3, 4), angular velocity (5, 6).
+    Top row: disk paths up to release (solid) and 0.15 s of flight (dashed) with a
+    dot every 25 ms after release (their spacing shows the speed), the link at
+    release, axes fitted to the paths at equal scale; the release values of each
+    throw are in the legend below.  Bottom row: the torque commands, release times
+    dotted.  Columns: velocity (throws 1, 2), direction (3, 4), angular velocity (5, 6).
 
     Parameters
     ----------
@@ -261,11 +263,13 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
         ("Fig. 18: direction", ("base", "3", "4")),
         ("Fig. 19: angular velocity", ("base", "5", "6")),
     ]
-    fig = _figure(15, 8.2)
-    axs = fig.subplots(2, 3, height_ratios=[1.6, 1])
+    fig = _figure(15, 7.4)
+    axs = fig.subplots(2, 3, height_ratios=[1.0, 1])
     colors = {"base": "k"}
     for col, (label, names) in enumerate(groups):
         ax, axt = axs[0, col], axs[1, col]
+        xs: list[np.ndarray] = [np.zeros(1)]
+        ys: list[np.ndarray] = [np.zeros(1)]
         for k, name in enumerate(names):
             if name not in by_name:
                 continue
@@ -277,19 +281,19 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
             t_stop = rel.t if rel is not None else throw.end_time
             m = tr.t <= t_stop
             ax.plot(tr.ball_x[m], tr.ball_y[m], color=c, lw=1.0)
+            xs.append(tr.ball_x[m])
+            ys.append(tr.ball_y[m])
             a = res.achieved
             legend = f"{name}: {a[0]:.4f} m/s, {a[1]:.2f} deg, {a[2]:.1f} deg/s ({res.status})"
             if rel is not None:
-                s = np.linspace(0, 0.15, 20)
+                s = np.linspace(0, 0.15, 31)
                 g = res.params.gravity(res.plane)
-                ax.plot(
-                    rel.position[0] + rel.velocity[0] * s,
-                    rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s,
-                    "--",
-                    color=c,
-                    lw=1.0,
-                    label=legend,
-                )
+                fx = rel.position[0] + rel.velocity[0] * s
+                fy = rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s
+                ax.plot(fx, fy, "--", color=c, lw=1.0, label=legend)
+                ax.plot(fx[::5], fy[::5], "o", color=c, ms=3)
+                xs.append(fx)
+                ys.append(fy)
                 th = rel.link_angle
                 L = res.params.L
                 ax.plot([0, L * math.cos(th)], [0, L * math.sin(th)], color=c, lw=3, alpha=0.45)
@@ -298,17 +302,25 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
             if rel is not None:
                 axt.axvline(rel.t, color=c, ls=":", lw=0.8)
         ax.plot([0], [0], "ko", ms=3)
-        ax.set_aspect("equal", adjustable="datalim")
+        x_all, y_all = np.concatenate(xs), np.concatenate(ys)
+        pad = 0.06 * max(np.ptp(x_all), np.ptp(y_all))
+        ax.set_xlim(x_all.min() - pad, x_all.max() + pad)
+        ax.set_ylim(y_all.min() - pad, y_all.max() + pad)
+        ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"{label} (throws {names[1]}, {names[2]} and the base)", fontsize=10)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.set_title(f"{label} (throws {names[1]}, {names[2]} and the base)", fontsize=11)
+        ax.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.24), frameon=False)
         ax.grid(alpha=0.25)
         axt.set_xlabel("time [s]")
         axt.set_ylabel("joint torque [N m]")
-        axt.legend(fontsize=7)
+        axt.legend(fontsize=9)
         axt.grid(alpha=0.25)
-    fig.suptitle("Independent control of one variable at a time (simulation); dotted: release", fontsize=11)
+    fig.suptitle(
+        "Figs. 17-19 (simulation): one variable changed at a time; dots every 25 ms of flight, "
+        "dotted lines: release",
+        fontsize=12,
+    )
     out = []
     for p in paths:
         p = Path(p)
