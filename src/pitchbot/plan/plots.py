@@ -227,30 +227,40 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
 
 
 def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
-    """Fig. 8 (A-E in the v-d_b plane, over the atlas if ``seeds`` is given) with Figs. 15, 16 (paths)."""
+    """Fig. 8 (A-E in the v-d_b plane, over the atlas if ``seeds`` is given) with Figs. 15, 16 (paths).
+
+    The paths panels show the disk up to release (solid), 0.15 s of flight (dashed) with a dot
+    every 25 ms (their spacing shows the speed) and the link at release, at equal scale with the
+    axes fitted to the paths; the release values are in the legends below.
+    """
     path = Path(path)
-    fig = _figure(15, 4.8)
-    axs = fig.subplots(1, 3)
+    fig = _figure(15, 4.6)
+    axs = fig.subplots(1, 3, width_ratios=[1, 1.3, 1.3])
     ax = axs[0]
     if seeds is not None and len(seeds):
         ax.scatter(seeds.values[:, 1], seeds.values[:, 0], s=0.3, color="0.8", rasterized=True, label="atlas")
-    for t in study.throws:
+    for k, t in enumerate(study.throws):
         a = t.result.achieved
         tv, td, _ = t.target.values()
-        ax.scatter([td], [tv], marker="s", facecolors="none", edgecolors="k", s=50)
-        ax.scatter([a[1]], [a[0]], color="tab:red" if t.result.ok else "tab:gray", s=25)
+        ax.scatter([td], [tv], marker="s", facecolors="none", edgecolors="k", s=50,
+                   label="target" if k == 0 else None)  # fmt: skip
+        ax.scatter([a[1]], [a[0]], color="tab:red" if t.result.ok else "tab:gray", s=25,
+                   label="planned throw" if k == 0 else None)  # fmt: skip
         ax.annotate(t.name, (a[1], a[0]), xytext=(4, 4), textcoords="offset points")
+    ax.legend(fontsize=8.5, loc="lower right", markerscale=1.5)
     ax.set_xlabel("direction [deg]")
     ax.set_ylabel("velocity [m/s]")
-    ax.set_title("(Fig. 8) independent control of velocity and direction")
+    ax.set_title("Fig. 8: independent control of velocity and direction", fontsize=11)
     if seeds is not None and len(seeds):
         ds = [t.target.direction_deg for t in study.throws]
         vs = [t.target.v for t in study.throws]
         ax.set_xlim(min(ds) - 8, max(ds) + 8)
         ax.set_ylim(min(vs) - 0.3, max(vs) + 0.3)
-    groups = [("(Fig. 15) same velocity: ", ("A", "B", "C")), ("(Fig. 16) same direction: ", ("C", "D", "E"))]
+    groups = [("Fig. 15: same velocity, ", ("A", "B", "C")), ("Fig. 16: same direction, ", ("C", "D", "E"))]
     by_name = {t.name: t for t in study.throws}
     for ax, (label, names) in zip(axs[1:], groups, strict=True):
+        xs: list[np.ndarray] = [np.zeros(1)]
+        ys: list[np.ndarray] = [np.zeros(1)]
         for k, name in enumerate(names):
             if name not in by_name:
                 continue
@@ -262,22 +272,37 @@ def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, 
             t_stop = rel.t if rel is not None else throw.end_time
             m = tr.t <= t_stop
             ax.plot(tr.ball_x[m], tr.ball_y[m], color=c, lw=1.0)
+            xs.append(tr.ball_x[m])
+            ys.append(tr.ball_y[m])
             if rel is not None:
-                s = np.linspace(0, 0.15, 20)
-                legend = f"{name}: {rel.v:.3f} m/s, {rel.direction_deg:.1f} deg"
+                s = np.linspace(0, 0.15, 31)
+                legend = (
+                    f"{name}: {rel.v:.3f} m/s, {rel.direction_deg:.1f} deg, {rel.omega_deg_s:.0f} deg/s "
+                    f"(released from the {rel.mode.label})"
+                )
                 x = rel.position[0] + rel.velocity[0] * s
                 y = rel.position[1] + rel.velocity[1] * s
                 ax.plot(x, y, "--", color=c, lw=1.0, label=legend)
+                ax.plot(x[::5], y[::5], "o", color=c, ms=3)
+                xs.append(x)
+                ys.append(y)
                 th = rel.link_angle
                 ax.plot(
                     [0, r.params.L * math.cos(th)], [0, r.params.L * math.sin(th)], color=c, lw=3, alpha=0.5
                 )
+                xs.append(np.array([r.params.L * math.cos(th)]))
+                ys.append(np.array([r.params.L * math.sin(th)]))
         ax.plot([0], [0], "ko", ms=3)
-        ax.set_aspect("equal", adjustable="datalim")
+        x_all, y_all = np.concatenate(xs), np.concatenate(ys)
+        pad = 0.06 * max(np.ptp(x_all), np.ptp(y_all))
+        ax.set_xlim(x_all.min() - pad, x_all.max() + pad)
+        ax.set_ylim(y_all.min() - pad, y_all.max() + pad)
+        ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=10)
-        ax.legend(fontsize=7)
+        ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=11)
+        ax.grid(alpha=0.25)
+        ax.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     fig.savefig(path, dpi=dpi)
     return path
 

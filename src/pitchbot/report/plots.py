@@ -297,6 +297,8 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
                 th = rel.link_angle
                 L = res.params.L
                 ax.plot([0, L * math.cos(th)], [0, L * math.sin(th)], color=c, lw=3, alpha=0.45)
+                xs.append(np.array([L * math.cos(th)]))
+                ys.append(np.array([L * math.sin(th)]))
             t = np.linspace(0, res.params.t_end, 600)
             axt.plot(t, torque_profile(res.weights, res.params, t, res.plane), color=c, lw=1.0, label=name)
             if rel is not None:
