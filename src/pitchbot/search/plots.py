@@ -78,6 +78,7 @@ def plot_atlas(
         rel = np.sort(np.random.default_rng(seed).choice(rel, size=max_points, replace=False))
     v = atlas.v[rel]
     d = atlas.direction_deg[rel]
+    d_label = _LABELS["d"]
     w = atlas.omega_deg_s[rel]
     modes = atlas.final_mode[rel]
     from pitchbot.hybrid import Mode
@@ -85,15 +86,20 @@ def plot_atlas(
     colors = np.empty(rel.size, dtype=object)
     for m in Mode:
         colors[modes == int(m)] = MODE_COLORS.get(m.label, "#444444")
-    size = 2.0 if rel.size > 20_000 else 6.0
-    alpha = 0.35 if rel.size > 20_000 else 0.7
+    plane = atlas.meta.get("plane", "horizontal")
+    # the vertical atlas spreads its throws thinly over the whole circle: bigger, darker dots
+    size = (3.5 if plane == "vertical" else 2.0) if rel.size > 20_000 else 6.0
+    alpha = (0.6 if plane == "vertical" else 0.35) if rel.size > 20_000 else 0.7
 
     fig = Figure(figsize=(12, 10), constrained_layout=True)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     ax3.scatter(d, v, w, c=list(colors), s=size, alpha=alpha, depthshade=False, rasterized=True, linewidths=0)
-    ax3.set_xlabel(_LABELS["d"])
-    ax3.set_ylabel(_LABELS["v"])
-    ax3.set_zlabel("$\\omega$ [deg/s]")
+    ax3.set_xlabel(d_label, labelpad=8)
+    ax3.set_ylabel(_LABELS["v"], labelpad=8)
+    ax3.set_zlabel("$\\omega$ [deg/s]", labelpad=10)
+    ax3.view_init(elev=22, azim=-58)
+    if d.size and np.ptp(d) > 180:
+        ax3.set_xticks(np.arange(0, 361, 90))
     ax3.set_title("(a) search result")
     panels = [
         (fig.add_subplot(2, 2, 2), d, v, "d", "v", "(b) velocity-direction"),
@@ -102,13 +108,15 @@ def plot_atlas(
     ]
     for ax, x, y, xl, yl, name in panels:
         ax.scatter(x, y, c=list(colors), s=size, alpha=alpha, rasterized=True, linewidths=0)
-        ax.set_xlabel(_LABELS[xl])
+        ax.set_xlabel(d_label if xl == "d" else _LABELS[xl])
         ax.set_ylabel(_LABELS[yl])
+        if xl == "d" and d.size and np.ptp(d) > 180:
+            ax.set_xticks(np.arange(0, 361, 45))
         ax.set_title(name)
         ax.grid(True, alpha=0.3)
         if mark is not None:
             order = {"v": 0, "d": 1, "w": 2}
-            ax.plot(mark[order[xl]], mark[order[yl]], marker="x", color="k", ms=9, mew=2)
+            ax.plot(mark[order[xl]], mark[order[yl]], marker="x", color="k", ms=9, mew=2, zorder=5)
     if mark is not None:
         ax3.scatter([mark[1]], [mark[0]], [mark[2]], marker="x", color="k", s=60)
     handles = [
@@ -119,7 +127,6 @@ def plot_atlas(
     if mark is not None:
         handles.append(Line2D([], [], ls="", marker="x", color="k", mew=2, label="paper's base point"))
     fig.legend(handles=handles, loc="lower center", ncol=len(handles), bbox_to_anchor=(0.5, -0.035))
-    plane = atlas.meta.get("plane", "horizontal")
     figname = "Fig. 20" if plane == "vertical" else "Fig. 7"
     if title is None:
         shown = f", {rel.size:,} drawn" if rel.size < n_rel else ""
