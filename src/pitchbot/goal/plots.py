@@ -64,16 +64,20 @@ def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 
     R = swing_radius(p)
     ax.add_patch(Circle((0, 0), R, facecolor="none", edgecolor="#bbbbbb", ls=":", lw=0.8, label="swing"))
     ax.plot([0], [0], "ko", ms=4)
-    # other solutions
-    for c in plan.candidates:
-        if c is plan.chosen or c.throw.release is None or not c.entered:
-            continue
+    # other solutions that enter the box: their flights, in grey, inside the axes
+    xs, ys = [box.x, 0.0], [box.y, 0.0]
+    others = [
+        c for c in plan.candidates if c is not plan.chosen and c.throw.release is not None and c.entered
+    ]
+    for k, c in enumerate(others):
         rel = c.throw.release
         s = np.linspace(0, c.landing.t_flight, 100)
         bx, by = ballistic(rel.position, rel.velocity, s, g)
-        ax.plot(bx, by, color="#9e9e9e", lw=0.7, alpha=0.7)
+        label = f"other solutions that enter ({len(others)})" if k == 0 else None
+        ax.plot(bx, by, color="#9e9e9e", lw=0.7, alpha=0.7, label=label)
+        xs += [float(np.min(bx)), float(np.max(bx))]
+        ys += [float(np.min(by)), float(np.max(by))]
     ch = plan.chosen
-    xs, ys = [box.x, 0.0], [box.y, 0.0]
     if ch is not None:
         res = simulate(ch.weights, p, plane, trajectory=True)
         tr = res.trajectory
@@ -168,6 +172,9 @@ def plot_goal_plan(plan, out: str | Path, title: str | None = None, dt: float = 
     ax.set_xlim(min(xs) - pad, max(xs) + pad)
     ax.set_ylim(min(ys) - pad, max(ys) + pad)
     ax.set_aspect("equal")
+    # the figure's height follows the scene's shape, so that equal axes fill it
+    xr, yr = max(xs) - min(xs) + 2 * pad, max(ys) - min(ys) + 2 * pad
+    fig.set_size_inches(12, min(9.0, max(4.5, 8.0 * yr / xr + 1.3)))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m] (gravity along -y)" if g > 0 else "y [m]")
     ax.legend(loc="lower right", fontsize=8)
