@@ -86,6 +86,19 @@ def _draw_snapshots(ax: Any, throw: Any, n_snap: int = 10, flight_time: float = 
     ax.set_ylabel("y [m]")
 
 
+def _log_axis(ax: Any, lo: float, hi: float) -> None:
+    """A log y axis with plain tick labels: decades as 10^k, and, when the data span less than
+    about a decade and a half, the in-between ticks as plain numbers (0.4, 2, 6) instead of
+    matplotlib's "4x10^0"."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_yscale("log")
+    if hi / lo < 30:
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _pos: f"{y:.3g}"))
+    ax.yaxis.set_minor_formatter(NullFormatter())
+
+
 def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dpi: int = 150) -> Path:
     """Draw the per-throw figure of a plan (paper Figs. 10-14 (a), (c), (d)) into ``path``.
 
@@ -118,8 +131,9 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
             ax.plot(it, result.best_history, lw=1.2, color="k", label="best J")
         k = int(np.nanargmin(hist))
         ax.plot([k], [hist[k]], "o", mfc="none", mec="r", ms=9, mew=1.5, label=f"min J = {hist[k]:.3g}")
-        if np.all(np.asarray(hist)[np.isfinite(hist)] > 0):
-            ax.set_yscale("log")
+        finite = np.asarray(hist)[np.isfinite(hist)]
+        if finite.size and np.all(finite > 0):
+            _log_axis(ax, float(finite.min()), float(finite.max()))
         ax.legend(fontsize=8)
     ax.set_xlabel(
         "number of iteration" if result.method == "anneal" else "Gauss-Newton iteration (chosen seed)"
@@ -140,7 +154,7 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
     head = title or "planned throw"
     fig.suptitle(
         f"{head}: v = {a[0]:.4f} m/s, d_b = {a[1]:.3f} deg, omega = {a[2]:.1f} deg/s "
-        f"({result.method}, {result.status})",
+        f"({result.method}, {result.status}); no panel (b): the paper's (b) is the experiment's video",
         fontsize=10,
     )
     fig.savefig(path, dpi=dpi)
