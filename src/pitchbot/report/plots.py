@@ -66,8 +66,14 @@ def render_equations(
     ValueError
         A line mathtext cannot parse.
     """
+    import re
+
     from matplotlib.mathtext import MathTextParser
 
+    # mathtext puts the exponent of an accented symbol above the accent ("theta-dot squared" reads
+    # as a dot under a 2); an empty group before the exponent puts it at the usual height
+    accent = re.compile(r"(\\d?dot\{\\?\w+\})\^")
+    lines = [(accent.sub(r"\1{}^", tex), label) for tex, label in lines]
     parser = MathTextParser("agg")
     for tex, _ in lines:
         parser.parse(f"${tex}$", dpi=72)  # raises ValueError on what mathtext cannot draw
@@ -87,7 +93,7 @@ def render_equations(
     out = []
     for p in paths:
         p = Path(p)
-        fig.savefig(p, dpi=dpi, bbox_inches="tight", pad_inches=0.08, facecolor="white")
+        fig.savefig(p, dpi=dpi, bbox_inches="tight", pad_inches=0.3, facecolor="white")
         out.append(p)
     return out
 
