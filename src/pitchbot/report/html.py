@@ -453,9 +453,13 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
         "its edge colour is the contact mode (grey stopper, blue finger-link, orange fingertip, green "
         f"flight); the star marks the release ({_e(rel.get('mode', '-'))}, t = {_n(rel.get('t'), 4)} s, "
         f"v = {_n(rel.get('v'), 4)} m/s, d_b = {_n(rel.get('direction_deg'), 5)} deg, omega = "
-        f"{_n(rel.get('omega_deg_s'), 5)} deg/s clockwise). {an['frames']} frames at {an['fps']} fps, "
-        f"{an['slow_motion']:.0f}x slow motion. <span class='meta'>(<a href=\"{_e(an['gif'])}\">GIF</a>)"
-        "</span></figcaption></figure>"
+        f"{_n(rel.get('omega_deg_s'), 5)} deg/s clockwise). {an['frames']} frames at {an['fps']} fps "
+        f"(the last one held {an.get('hold_s', 0):.1f} s), {an['slow_motion']:.0f}x slow motion. "
+        "The orange fingertip colour hardly shows: the disk leaves the tip almost the moment it gets there "
+        "(<a href='#fingertip'>time in each contact mode</a>). "
+        f"<span class='meta'>(<a href=\"{_e(an['gif'])}\">GIF</a>"
+        + (f", <a href=\"{_e(an['mp4'])}\">MP4</a>, H.264" if an.get("mp4") else "")
+        + ")</span></figcaption></figure>"
     )
     pg.figure(
         an["figure"],

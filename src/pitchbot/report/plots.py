@@ -15,6 +15,7 @@ canvas (no pyplot, no GUI) and writes the format given by the file extension.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -107,8 +108,9 @@ def animate_throw(
     dpi: int = 100,
     hold_frames: int = 12,
     title: str | None = None,
+    mp4: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Animate one throw into a GIF (matplotlib.animation + PillowWriter).
+    """Animate one throw into a GIF (matplotlib.animation + PillowWriter), and optionally an MP4.
 
     The link is a bar of width ``d``; the disk a circle with a radial line (the
     spin marker) that turns with the disk, edged in the colour of the contact
@@ -131,14 +133,19 @@ def animate_throw(
         Frames per second of the GIF.
     dpi : int
     hold_frames : int
-        Extra copies of the last frame (a pause before the loop restarts).
+        The last frame is held this many frame times (a pause before the loop restarts;
+        the GIF stores it as one frame of longer duration).
     title : str, optional
+    mp4 : path, optional
+        Also write this H.264 MP4 (yuv420p, plays in browsers) with the ffmpeg that the
+        ``imageio-ffmpeg`` package ships.
 
     Returns
     -------
     dict
-        ``frames``, ``fps``, ``frame_dt_s``, ``slow_motion`` (real time per animation time),
-        ``t_start_s``, ``t_stop_s``, ``modes_shown`` (labels in order).
+        ``frames`` (distinct frames), ``hold_s`` (the last frame's pause, s), ``fps``,
+        ``frame_dt_s``, ``slow_motion`` (real time per animation time), ``t_start_s``,
+        ``t_stop_s``, ``modes_shown`` (labels in order), ``size_px`` (width, height).
     """
     from matplotlib.animation import PillowWriter
     from matplotlib.lines import Line2D
@@ -150,18 +157,30 @@ def animate_throw(
 
     fr = throw_frames(result, frame_dt=frame_dt, flight_time=flight_time)
     p = result.params
-    fig = _figure(6.4, 5.4, layout=None)
-    fig.set_dpi(dpi)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)
-    ax = fig.add_subplot(1, 1, 1)
     tips_x = p.L * np.cos(fr.theta)
     tips_y = p.L * np.sin(fr.theta)
     xs = np.concatenate([fr.ball_x, tips_x, [0.0]])
     ys = np.concatenate([fr.ball_y, tips_y, [0.0]])
     pad = p.r + 0.02
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
-    ax.set_aspect("equal", adjustable="box")
+    x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
+    # the frame follows the scene's shape (equal axes without empty bands); even pixel sizes for H.264
+    width_in = 7.2
+    left, right, bottom, top = 0.75, 0.15, 0.55, 0.45  # inches around the axes
+    height_in = (width_in - left - right) * (y1 - y0) / (x1 - x0) + bottom + top
+    height_in = min(max(height_in, 3.6), 7.2)
+    w_px, h_px = 2 * round(width_in * dpi / 2), 2 * round(height_in * dpi / 2)
+    fig = _figure(w_px / dpi, h_px / dpi, layout=None)
+    fig.set_dpi(dpi)
+    fig.subplots_adjust(
+        left=left / fig.get_figwidth(),
+        right=1 - right / fig.get_figwidth(),
+        bottom=bottom / fig.get_figheight(),
+        top=1 - top / fig.get_figheight(),
+    )
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.25)
@@ -220,18 +239,31 @@ def animate_throw(
         return link, disk, marker, trail, star, caption
 
     path = Path(path)
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi):  # one draw per frame (no FuncAnimation redraws)
+    writers: list[tuple[Any, Path]] = [(PillowWriter(fps=fps), path)]
+    if mp4 is not None:
+        import matplotlib
+        from imageio_ffmpeg import get_ffmpeg_exe
+        from matplotlib.animation import FFMpegWriter
+
+        matplotlib.rcParams["animation.ffmpeg_path"] = get_ffmpeg_exe()
+        h264 = ["-vcodec", "libx264", "-pix_fmt", "yuv420p", "-preset", "medium", "-crf", "23"]
+        writers.append((FFMpegWriter(fps=fps, extra_args=h264), Path(mp4)))
+    with contextlib.ExitStack() as stack:  # one draw per frame (no FuncAnimation redraws)
+        for w, out in writers:
+            stack.enter_context(w.saving(fig, str(out), dpi))
         for i in range(n + hold_frames):
             draw(i)
-            writer.grab_frame()
+            for w, _ in writers:
+                w.grab_frame()
     modes = []
     for m in fr.mode:
         label = Mode(int(m)).label
         if not modes or modes[-1] != label:
             modes.append(label)
     return {
-        "frames": n + hold_frames,
+        "frames": n,
+        "hold_s": hold_frames / fps,
+        "size_px": [w_px, h_px],
         "fps": fps,
         "frame_dt_s": frame_dt,
         "slow_motion": 1.0 / (frame_dt * fps),

@@ -721,13 +721,15 @@ def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> di
     d = work / "animation"
     d.mkdir(exist_ok=True)
     path = d / "base-throw.gif"
+    mp4 = d / "base-throw.mp4"
     frame_dt = 0.01 if cfg.quick else 0.005
     info = plots.animate_throw(
         throw,
         path,
         frame_dt=frame_dt,
         fps=20,
-        title="Base throw (planned): " + " ".join(f"{w:.4f}" for w in base["weights"]),
+        title="Base throw (planned), W = (" + ", ".join(f"{w:.4f}" for w in base["weights"]) + ")",
+        mp4=mp4,
     )
     paths, rel = _both(work, "base-throw")
     for p in paths:
@@ -735,7 +737,9 @@ def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> di
     r = throw.release
     return {
         "gif": _rel(work, path),
+        "mp4": _rel(work, mp4),
         "bytes": path.stat().st_size,
+        "mp4_bytes": mp4.stat().st_size,
         "figure": rel,
         "weights": base["weights"],
         "release": None
