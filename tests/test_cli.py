@@ -347,3 +347,42 @@ def test_python_m_pitchbot_bad_input_and_lazy_imports():
     )
     assert proc.returncode == 0, proc.stderr
     assert "HEAVY [] 0" in proc.stdout
+
+
+# ----------------------------------------------------------------------------- issue 14's small ones
+def test_help_texts_name_only_what_exists(capsys):
+    assert main(["measure", "--help"]) == 0
+    assert "MODEL.md" not in capsys.readouterr().out
+    assert main(["study", "vertical", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--width" not in out and "--wall-height" not in out and "0.15 m wide" in out
+    assert main(["plan-goal", "--help"]) == 0
+    assert "--width" in capsys.readouterr().out
+
+
+def test_plan_goal_refuses_the_horizontal_plane_at_once(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("PITCHBOT_CACHE", str(tmp_path))  # nothing may be built
+    for cmd in (["plan-goal", "--goal", "-0.7", "-0.1"], ["study", "vertical"]):
+        assert main([*cmd, "--plane", "horizontal"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "needs gravity" in err and "--plane vertical" in err
+    assert main(["plan-goal", "--goal", "-0.7", "-0.1", "--set", "g=0"]) == 2
+    assert "g > 0" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_direction_ranges_print_on_the_circle():
+    from pitchbot.text import format_arc
+
+    assert format_arc(137.7, 201.4) == "137.7 .. 201.4 deg"
+    text = format_arc(358.9, 358.6)
+    assert text.startswith("358.9 .. 360/0 .. 358.6 deg") and "359.7 deg wide" in text
+
+
+def test_range_table_says_which_sides_failed():
+    from pitchbot.studies import RangeResult, _range_table
+
+    r = RangeResult("v", 0.01, 0.02, 0.26, 0.012, "both", 3, None, None)
+    assert "fails (both sides)" in _range_table({"v": r})
+    r = RangeResult("v", 0.01, 0.02, 0.26, 0.012, "+", 3, None, None)
+    assert "fails (the + side)" in _range_table({"v": r})

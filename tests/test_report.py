@@ -195,6 +195,45 @@ def test_animation_is_a_moving_gif(quick_report: Path) -> None:
 
 
 @pytest.mark.slow
+def test_animation_mp4_is_h264_with_the_gifs_frames(quick_report: Path) -> None:
+    import subprocess as sp
+
+    from imageio_ffmpeg import get_ffmpeg_exe
+    from PIL import Image
+
+    st = json.loads((quick_report / "numbers.json").read_text())["stages"]["animation"]
+    mp4 = quick_report / st["mp4"]
+    assert mp4.stat().st_size > 5_000
+    probe = sp.run([get_ffmpeg_exe(), "-i", str(mp4)], capture_output=True, text=True).stderr
+    assert "Video: h264" in probe and "yuv420p" in probe
+    with Image.open(quick_report / st["gif"]) as im:
+        assert im.n_frames == st["frames"]  # the caption's count is the GIF's
+    text = (quick_report / "report.html").read_text(encoding="utf-8")
+    assert f"{st['frames']} frames at" in text and st["mp4"] in text
+
+
+@pytest.mark.slow
+def test_throws_are_reported_by_the_best_planner_and_the_summary_covers_1_to_6(quick_report: Path) -> None:
+    st = json.loads((quick_report / "numbers.json").read_text())["stages"]
+    for stage in ("two-variable", "three-variable"):
+        for t in st[stage]["throws"]:
+            o = t["other"]
+            # never shown as a failure when the other planner reached the target
+            assert not (t["status"] != "ok" and o["status"] == "ok" and o["verified"]), t["name"]
+            assert set(t["mode_durations_s"]) == {"stopper", "finger-link", "fingertip"}
+            if t["t_release"] is not None:
+                assert sum(t["mode_durations_s"].values()) == pytest.approx(t["t_release"], abs=1e-9)
+    quantities = " ".join(r["quantity"] for r in st["comparison"]["numbers"])
+    for k in "123456":
+        assert f"throw {k} (" in quantities
+    tip = st["three-variable"]["fingertip_phase"]
+    assert tip["n"] > 0 and 0 <= tip["median_s"] <= tip["max_s"]
+    text = (quick_report / "report.html").read_text(encoding="utf-8")
+    assert "<b>Reproduced:</b>" in text and "<b>Not reproduced:</b>" in text
+    assert "Time in each contact mode" in text and "@media print" in text
+
+
+@pytest.mark.slow
 def test_html_is_self_contained(quick_report: Path) -> None:
     text = (quick_report / "report.html").read_text(encoding="utf-8")
     srcs = re.findall(r'<img[^>]*\ssrc="([^"]*)"', text)
@@ -231,8 +270,8 @@ def _chromium() -> tuple[str, str] | None:
     return (browser, driver) if browser and driver else None
 
 
-@pytest.mark.slow
-def test_report_in_headless_chromium(quick_report: Path, tmp_path: Path) -> None:
+def _chrome(tmp_path: Path, width: int = 1280):
+    """A headless Chromium driven by selenium (skips, or fails in CI, when not installed)."""
     found = _chromium()
     if found is None:
         if os.environ.get("CI"):
@@ -259,11 +298,16 @@ def test_report_in_headless_chromium(quick_report: Path, tmp_path: Path) -> None
         "--disable-component-update",
         "--disable-sync",
         f"--user-data-dir={tmp_path / 'profile'}",
-        "--window-size=1280,1400",
+        f"--window-size={width},1400",
     ):
         opts.add_argument(a)
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
-    drv = webdriver.Chrome(service=Service(driver_path), options=opts)
+    return webdriver.Chrome(service=Service(driver_path), options=opts)
+
+
+@pytest.mark.slow
+def test_report_in_headless_chromium(quick_report: Path, tmp_path: Path) -> None:
+    drv = _chrome(tmp_path)
     try:
         drv.set_page_load_timeout(120)
         drv.get((quick_report / "report.html").resolve().as_uri())
@@ -294,6 +338,62 @@ def test_report_in_headless_chromium(quick_report: Path, tmp_path: Path) -> None
         keep = os.environ.get("PITCHBOT_SCREENSHOT")
         if keep:
             shutil.copy(shot, keep)
+    finally:
+        drv.quit()
+
+
+_TABLES_JS = """
+return Array.from(document.querySelectorAll('table')).map(t => {
+  const box = t.parentElement;
+  const cols = t.rows.length ? t.rows[0].cells.length : 0;
+  const last = t.rows.length ? t.rows[0].cells[cols - 1].getBoundingClientRect() : null;
+  return {caption: (t.caption ? t.caption.textContent : t.rows[0].textContent).slice(0, 60),
+          width: t.getBoundingClientRect().width, box: box.clientWidth,
+          scroll: box.scrollWidth, right: last ? last.right : 0,
+          main: document.querySelector('main').getBoundingClientRect().right};
+});
+"""
+
+
+def _cut_tables(drv) -> list[dict]:
+    """Tables wider than their container, scrolling inside it, or with a column past the page."""
+    rows = drv.execute_script(_TABLES_JS)
+    assert len(rows) >= 10
+    return [r for r in rows if max(r["width"], r["scroll"]) > r["box"] + 1 or r["right"] > r["main"] + 1]
+
+
+@pytest.mark.slow
+def test_report_tables_fit_at_1280_px_and_in_print(quick_report: Path, tmp_path: Path) -> None:
+    import base64
+
+    drv = _chrome(tmp_path, width=1280)
+    try:
+        drv.set_page_load_timeout(120)
+        drv.get((quick_report / "report.html").resolve().as_uri())
+        assert drv.execute_script("return window.innerWidth") <= 1280
+        cut = _cut_tables(drv)
+        assert not cut, cut
+        # the opening summary in words comes before the first table
+        order = drv.execute_script(
+            "const s = document.querySelector('.summary'), t = document.querySelector('table');"
+            "return s && (s.compareDocumentPosition(t) & Node.DOCUMENT_POSITION_FOLLOWING) > 0"
+        )
+        assert order
+        # print: the page's @media print rule at the width of an A4 page inside 1.4 cm margins
+        drv.execute_cdp_cmd("Emulation.setEmulatedMedia", {"media": "print"})
+        drv.execute_cdp_cmd(
+            "Emulation.setDeviceMetricsOverride",
+            {"width": 688, "height": 1000, "deviceScaleFactor": 1, "mobile": False},
+        )
+        cut = _cut_tables(drv)
+        assert not cut, cut
+        drv.execute_cdp_cmd("Emulation.clearDeviceMetricsOverride", {})
+        pdf = base64.b64decode(drv.print_page())
+        assert pdf[:5] == b"%PDF-" and pdf.count(b"/Type /Page") + pdf.count(b"/Type/Page") > 3
+        (tmp_path / "report.pdf").write_bytes(pdf)
+        keep = os.environ.get("PITCHBOT_REPORT_PDF")
+        if keep:
+            shutil.copy(tmp_path / "report.pdf", keep)
     finally:
         drv.quit()
 

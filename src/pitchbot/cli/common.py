@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+from pitchbot.text import format_arc
 
 if TYPE_CHECKING:
     import numpy as np
@@ -162,25 +163,6 @@ def to_json(obj: Any, compact: bool = False) -> str:
 def print_json(obj: Any, compact: bool = False) -> None:
     """Print ``obj`` as strict JSON on stdout (see :func:`to_json`)."""
     print(to_json(obj, compact=compact))
-
-
-def format_arc(lo: float, hi: float, digits: int = 1) -> str:
-    """A range of directions on the circle, deg: ``"190.0 .. 200.0 deg"``, or, when it wraps past 360,
-    ``"358.9 .. 360/0 .. 358.6 deg (359.7 deg wide, through 0)"``.
-
-    Parameters
-    ----------
-    lo, hi : float, deg
-        The arc's ends in [0, 360), counter-clockwise from ``lo`` to ``hi``.
-    digits : int
-        Decimals shown.
-    """
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return "- (none)"
-    if lo <= hi:
-        return f"{lo:.{digits}f} .. {hi:.{digits}f} deg"
-    width = (hi - lo) % 360.0
-    return f"{lo:.{digits}f} .. 360/0 .. {hi:.{digits}f} deg ({width:.{digits}f} deg wide, through 0)"
 
 
 def check_output_path(path: str, formats: Iterable[str], what: str = "output") -> Path:

@@ -20,6 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from pitchbot.text import format_arc
+
 __all__ = ["write_html"]
 
 _CSS = """
@@ -49,7 +51,7 @@ details{margin:.5em 0}summary{cursor:pointer;color:#0b5cad}
 .summary li{margin:.3em 0}
 @media print{
 body{background:#fff;font-size:9.5pt}main{max-width:none;padding:0}nav{display:none}
-table,table.wide{font-size:7.5pt;width:100%;max-width:100%}th,td{padding:.15em .3em}
+table,table.wide{font-size:7pt;width:100%;max-width:100%}th,td{padding:.12em .22em}th{overflow-wrap:anywhere}
 td.num,td.stack{white-space:normal}
 figure,tr,.summary{break-inside:avoid}h2,h3{break-after:avoid}
 figure img{max-height:23cm;width:auto}a{color:inherit;text-decoration:none}
@@ -529,8 +531,7 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
         pg.p(
             f"Grid <code>{_e(s['grid'])}</code>: {info['n_throws']:,} throws, "
             f"{info['n_released']:,} released "
-            f"(v {rg['v'][0]:.3f} to {rg['v'][1]:.3f} m/s, d_b {rg['direction_deg'][0]:.1f} to "
-            f"{rg['direction_deg'][1]:.1f} deg, omega "
+            f"(v {rg['v'][0]:.3f} to {rg['v'][1]:.3f} m/s, d_b {_e(format_arc(*rg['direction_deg']))}, omega "
             f"{rg['omega_deg_s'][0]:.0f} to {rg['omega_deg_s'][1]:.0f} "
             f"deg/s). Pearson r: v-d_b {_n(c['v-d'], 3)}, omega-d_b {_n(c['w-d'], 3)}, v-omega "
             f"{_n(c['v-w'], 3)}. Atlas: <a href='{_e(s['atlas'])}'>{_e(s['atlas'])}</a> (Parquet; "
@@ -540,7 +541,8 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
         pg.figure(
             s["figure"],
             f"{fig}: release states of the global search ({robot}), coloured by the contact "
-            "the disk left from; (b)-(d) the projections.",
+            "the disk left from; (b)-(d) the projections. The streaks are the grid's lines: neighbouring "
+            "weight vectors 0.1 apart give neighbouring release states.",
         )
         pg.add(
             f"<p class='meta'>summary table: <a href='{_e(s['tables']['summary'])}'>"
@@ -594,7 +596,10 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
                 r["width"],
                 r["paper_width"] if r["paper_width"] is not None else "lost",
                 _e(r["unit"]),
-                f"+-{r['failed_at_half_width']:.4g} fails ({_e(r['failed_side'])} side)",
+                f"+-{r['failed_at_half_width']:.4g} fails "
+                + {"both": "on both sides", "-": "on the - side", "+": "on the + side"}.get(
+                    r["failed_side"], _e(r["failed_side"])
+                ),
                 r["n_plans"],
             ]
             for k, r in rg.items()
@@ -605,8 +610,9 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
     )
     pg.figure(
         three["figures"]["fig9"],
-        "Fig. 9: the base point and throws 1-6 in the (v, d_b, omega) space; "
-        "squares are targets, dots planned throws (x: unreachable, nearest throw).",
+        "Fig. 9: the base point and throws 1-6 in the (v, d_b, omega) space, each throw by the better "
+        "planner; squares are targets, dots planned throws that reach them, crosses the nearest throws of "
+        "unreachable targets; colours say which variable a throw changes.",
     )
     pg.figure(
         three["figures"]["fig17_19"],
