@@ -39,7 +39,8 @@ _GRID_HELP = (
 _SEARCH_EPILOG = """\
 The result is a Parquet atlas (pandas.read_parquet(FILE) opens it): one row per throw with the
 weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise],
-release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
+release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags, and
+status_name, final_mode_name: the status and final mode as names (categoricals in pandas); its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
 Finished chunks are kept in FILE.parts/ while the search runs: after Ctrl-C, a crash or a kill,
