@@ -356,7 +356,7 @@ def fingertip_text(three: dict[str, Any]) -> str:
     tip = three.get("fingertip_phase") or {}
     rows = three["throws"]
     per = [
-        f"{_e(t['name'])} {_ms((t.get('mode_durations_s') or {}).get('fingertip'))} ms"
+        f"{_e(t['name'])}: {_ms((t.get('mode_durations_s') or {}).get('fingertip'))} ms"
         for t in rows
         if (t.get("release_mode") or "").endswith("fingertip")
     ]
@@ -378,13 +378,13 @@ def fingertip_text(three: dict[str, Any]) -> str:
             f"{1000 * tip['finger_link_median_s']:.0f} ms at the median."
         )
     if per:
-        text += " In the planned throws of Table 3: " + ", ".join(per) + " at the fingertip."
+        text += " Fingertip contact in the planned throws of Table 3: " + "; ".join(per) + "."
     text += (
-        " So the release state of these throws is, to within that short phase, the state at the end of "
-        "the link: the fingertip phase adds almost nothing to the range of release states in our robot, "
-        "and the paper's claim cannot be confirmed here (it may hold for the real arm, whose dimensions "
-        "and motor differ from our choices). The animation's orange (fingertip) colour therefore shows "
-        "for a single frame at most."
+        " So the release state of these throws is, to within that short phase, the state in which the "
+        "disk reaches the end of the link: in our robot the fingertip phase adds almost nothing beyond "
+        "leaving the link at its end, and the paper's claim cannot be confirmed here (it may hold for "
+        "the real arm, whose length and motor differ from our choices). For the same reason the "
+        "animation's orange (fingertip) colour does not show in the base throw."
     )
     return text
 
