@@ -86,7 +86,7 @@ def reachable_region(
         xc = _crossing_x(table, float(Y), g)
         xc = xc[np.isfinite(xc)]
         xc = xc[_outside_swing_many(xc, float(Y), params, width)]
-        row: dict[str, Any] = {"y": float(Y), "n": int(xc.size)}
+        row: dict[str, Any] = {"y": float(Y) + 0.0, "n": int(xc.size)}  # + 0.0: no -0 rim level
         for k, f in (("x_min", np.min), ("x_max", np.max)):
             row[k] = float(f(xc)) if xc.size else math.nan
         row["x_p5"] = float(np.percentile(xc, 5)) if xc.size else math.nan

@@ -75,7 +75,7 @@ def _n(x: Any, digits: int = 6) -> str:
     if isinstance(x, float):
         if not math.isfinite(x):
             return "-"
-        return f"{x:.{digits}g}"
+        return f"{x + 0.0:.{digits}g}"  # + 0.0: no "-0"
     return _e(x)
 
 
