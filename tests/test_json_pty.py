@@ -3,8 +3,9 @@
 Each command runs in a subprocess with stderr on a pseudo-terminal 80 columns
 wide (so rich believes a person is watching and draws its bars) and stdout on a
 pipe, with an empty atlas cache (``PITCHBOT_CACHE`` pointing at a new folder),
-so that the commands that plan build their atlas, with its progress bar, in the
-same run.  stdout must parse as exactly one JSON document; where a bar is
+so that the first command that plans in each plane builds its atlas, with its
+progress bar, in the same run (the studies after it reuse that atlas and show
+their own bars).  stdout must parse as exactly one JSON document; where a bar is
 expected, the terminal must have received it (so the test really exercised the
 progress path).
 """
@@ -15,6 +16,7 @@ import fcntl
 import json
 import os
 import pty
+import re
 import struct
 import subprocess
 import sys
@@ -103,41 +105,25 @@ def test_simulate_batch_json_lines(tmp_path: Path, empty_cache: Path) -> None:
 
 
 @pytest.mark.slow
-def test_plan_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
+def test_plan_and_the_studies_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
+    # plan runs first, with the empty cache: it builds the atlas with its bar on the terminal;
+    # the studies then run on that cache, each with its own progress bar
     args = ["plan", "--v", "1.23", "--direction", "195.0", "--omega", "868.4", "--json"]
     code, out, tty = run_pty(args, empty_cache, tmp_path)
     assert code == 0, tty[-2000:]
     assert one_document(out)["status"] == "ok"
     assert "search" in tty and "building the atlas cache" in tty  # the bar went to the terminal
-    # fitted to 80 columns: no drawn line is wider
-    import re
-
+    # fitted to 80 columns: no drawn line of the bar is wider
     plain = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", tty)
     widths = [len(seg) for line in plain.split("\n") for seg in line.split("\r") if "search" in seg]
     assert widths and max(widths) <= 80
 
-
-@pytest.mark.slow
-def test_plan_goal_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
-    args = ["plan-goal", "--goal", "-0.70", "-0.10", "--seeds", "2", "--iterations", "5", "--json"]
-    code, out, tty = run_pty(args, empty_cache, tmp_path)
-    doc = one_document(out)
-    assert code in (0, 1), tty[-2000:]
-    assert doc["status"] in ("ok", "unreachable") and "goal" in doc
-    assert "search" in tty
-
-
-@pytest.mark.slow
-def test_study_two_variable_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
     code, out, tty = run_pty(["study", "two-variable", "--seeds", "2", "--json"], empty_cache, tmp_path)
     doc = one_document(out)
     assert code in (0, 1), tty[-2000:]
     assert doc["study"] == "two-variable" and len(doc["throws"]) == 5
     assert "study two-variable" in tty  # its own progress bar
 
-
-@pytest.mark.slow
-def test_study_independent_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
     args = ["study", "independent", "--no-ranges", "--seeds", "2", "--json"]
     code, out, tty = run_pty(args, empty_cache, tmp_path)
     doc = one_document(out)
@@ -147,7 +133,14 @@ def test_study_independent_json_with_empty_cache(tmp_path: Path, empty_cache: Pa
 
 
 @pytest.mark.slow
-def test_study_vertical_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
+def test_plan_goal_and_study_vertical_json_with_empty_cache(tmp_path: Path, empty_cache: Path) -> None:
+    args = ["plan-goal", "--goal", "-0.70", "-0.10", "--seeds", "2", "--iterations", "5", "--json"]
+    code, out, tty = run_pty(args, empty_cache, tmp_path)
+    doc = one_document(out)
+    assert code in (0, 1), tty[-2000:]
+    assert doc["status"] in ("ok", "unreachable") and "goal" in doc
+    assert "search" in tty  # the atlas was built, its bar on the terminal
+
     args = ["study", "vertical", "--seeds", "2", "--iterations", "5", "--verify", "none", "--json"]
     code, out, tty = run_pty(args, empty_cache, tmp_path)
     doc = one_document(out)
