@@ -97,7 +97,7 @@ def _study_lines(throws: list[dict[str, Any]]) -> list[str]:
         a = t["achieved"]
         ach = f"{_f(a[0], 5)}, {_f(a[1], 3)}, {_f(a[2], 2)}"
         mode = (t["release_mode"] or "-").replace("released-", "")
-        lines.append(f"  {t['name']:<6}{tgt:>28}   {ach:>30}   {t['status']} ({mode})")
+        lines.append(f"  {t['name']:<6}{tgt:>28}   {ach:>30}   {t['status']} by {t['method']} ({mode})")
     return lines
 
 
