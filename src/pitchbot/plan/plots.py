@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pitchbot.outputs import save_figure
+
 if TYPE_CHECKING:
     from pitchbot.plan.criterion import PlanResult, Seeds
 
@@ -157,7 +159,7 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
         f"({result.method}, {result.status}); no panel (b): the paper's (b) is the experiment's video",
         fontsize=10,
     )
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
@@ -236,7 +238,7 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=9, frameon=False)
     fig.suptitle("Fig. 9: independent control of three kinematic variables (base point and throws 1-6)")
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
@@ -317,7 +319,7 @@ def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, 
         ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=11)
         ax.grid(alpha=0.25)
         ax.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
     return path
 
 
