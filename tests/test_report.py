@@ -512,7 +512,7 @@ def test_existing_report_is_replaced_whole(tmp_path: Path, no_html) -> None:
     assert calls == ["one", "two", "three"]
     assert (out / "two.txt").read_text() == "two"
     assert json.loads((out / "report.json").read_text())["settings"]["seed"] == 3
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".rep.lock", "rep"]  # no .old-*, no .partial
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rep"]  # no .old-*, no .partial, no lock file
     # a file of the old report changed by hand is the user's now: refused, named, kept
     (out / "one.txt").write_text("edited by hand")
     with pytest.raises(ParameterError, match=r"changed: 'one.txt'; allowed"):
