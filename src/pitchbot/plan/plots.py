@@ -24,7 +24,15 @@ from pitchbot.outputs import save_figure
 if TYPE_CHECKING:
     from pitchbot.plan.criterion import PlanResult, Seeds
 
-__all__ = ["plot_plan", "plot_independent", "plot_two_variable", "plot_study_throws"]
+__all__ = [
+    "independent_figure",
+    "plan_figure",
+    "plot_independent",
+    "plot_plan",
+    "plot_study_throws",
+    "plot_two_variable",
+    "two_variable_figure",
+]
 
 _LINK = "#555555"
 _DISK = "#1f5fbf"
@@ -101,24 +109,23 @@ def _log_axis(ax: Any, lo: float, hi: float) -> None:
     ax.yaxis.set_minor_formatter(NullFormatter())
 
 
-def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dpi: int = 150) -> Path:
-    """Draw the per-throw figure of a plan (paper Figs. 10-14 (a), (c), (d)) into ``path``.
+def plan_figure(result: PlanResult, title: str | None = None) -> Any:
+    """The per-throw figure of a plan (paper Figs. 10-14 (a), (c), (d)) on a bare Figure.
+
+    (a) link and disk snapshots in the x-y plane, m; (c) J against iteration;
+    (d) the torque command, N m, against time, s.
 
     Parameters
     ----------
     result : PlanResult
-    path : str or Path
-        Output file; format from the extension (png, svg, pdf, ...).
     title : str, optional
-    dpi : int
 
     Returns
     -------
-    Path
+    matplotlib.figure.Figure
     """
     from pitchbot.torque import torque_profile
 
-    path = Path(path)
     throw = _trajectory(result)
     fig = _figure(13, 4.2)
     axs = fig.subplots(1, 3, width_ratios=[1.2, 1, 1])
@@ -159,7 +166,26 @@ def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dp
         f"({result.method}, {result.status}); no panel (b): the paper's (b) is the experiment's video",
         fontsize=10,
     )
-    save_figure(fig, path, dpi=dpi)
+    return fig
+
+
+def plot_plan(result: PlanResult, path: str | Path, title: str | None = None, dpi: int = 150) -> Path:
+    """Draw :func:`plan_figure` into ``path`` (format from the extension: png, svg, pdf, ...).
+
+    Parameters
+    ----------
+    result : PlanResult
+    path : str or Path
+    title : str, optional
+    dpi : int
+        Dots per inch of raster formats.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    save_figure(plan_figure(result, title), path, dpi=dpi)
     return path
 
 
@@ -179,8 +205,9 @@ def _label_groups(points: list[_Label], span: tuple[float, float]) -> list[_Labe
     return [(", ".join(n for n, _, _ in g), g[0][1], g[0][2]) for g in groups]
 
 
-def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
-    """Fig. 9: base point and throws 1-6 in the (v, d_b, omega) space, with the three 2-D projections.
+def independent_figure(study: Any) -> Any:
+    """Fig. 9 on a bare Figure: base point and throws 1-6 in the (v m/s, d_b deg, omega deg/s)
+    space, with the three 2-D projections.
 
     Squares are the targets, filled dots the planned throws that reach them, crosses the
     nearest throws of unreachable targets; the colour says which variable a throw changes
@@ -188,7 +215,6 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
     """
     from matplotlib.lines import Line2D
 
-    path = Path(path)
     fig = _figure(12, 8.6)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     proj = [fig.add_subplot(2, 2, k) for k in (2, 3, 4)]
@@ -238,18 +264,24 @@ def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
     ]
     fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=9, frameon=False)
     fig.suptitle("Fig. 9: independent control of three kinematic variables (base point and throws 1-6)")
-    save_figure(fig, path, dpi=dpi)
+    return fig
+
+
+def plot_independent(study: Any, path: str | Path, dpi: int = 150) -> Path:
+    """Draw :func:`independent_figure` (Fig. 9) into ``path``; returns the Path."""
+    path = Path(path)
+    save_figure(independent_figure(study), path, dpi=dpi)
     return path
 
 
-def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
-    """Fig. 8 (A-E in the v-d_b plane, over the atlas if ``seeds`` is given) with Figs. 15, 16 (paths).
+def two_variable_figure(study: Any, seeds: Seeds | None = None) -> Any:
+    """Fig. 8 on a bare Figure (A-E in the v-d_b plane, m/s and deg, over the atlas if ``seeds``
+    is given) with Figs. 15, 16 (the disk paths, m).
 
     The paths panels show the disk up to release (solid), 0.15 s of flight (dashed) with a dot
     every 25 ms (their spacing shows the speed) and the link at release, at equal scale with the
     axes fitted to the paths; the release values are in the legends below.
     """
-    path = Path(path)
     fig = _figure(15, 4.6)
     axs = fig.subplots(1, 3, width_ratios=[1, 1.3, 1.3])
     ax = axs[0]
@@ -319,7 +351,13 @@ def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, 
         ax.set_title(label + "throws " + "-".join(names[::2]), fontsize=11)
         ax.grid(alpha=0.25)
         ax.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
-    save_figure(fig, path, dpi=dpi)
+    return fig
+
+
+def plot_two_variable(study: Any, path: str | Path, seeds: Seeds | None = None, dpi: int = 150) -> Path:
+    """Draw :func:`two_variable_figure` (Figs. 8, 15, 16) into ``path``; returns the Path."""
+    path = Path(path)
+    save_figure(two_variable_figure(study, seeds), path, dpi=dpi)
     return path
 
 
