@@ -128,8 +128,8 @@ def test_to_arrow_and_parquet_round_trip(batch, tmp_path):
 def test_new_fields_flow_through_the_conversions(batch):
     """A field another issue adds to BatchResult (e.g. an energy account) appears in every output."""
     extended = dataclasses.make_dataclass(
-        "Extended",
-        [("energy_J", np.ndarray), ("extra_2d", np.ndarray)],
+        "Extended",  # fields with defaults: BatchResult's last fields have defaults
+        [("energy_J", np.ndarray, None), ("extra_2d", np.ndarray, None)],
         bases=(type(batch),),
     )
     values = {f.name: getattr(batch, f.name) for f in dataclasses.fields(batch)}
