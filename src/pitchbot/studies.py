@@ -65,6 +65,7 @@ from pitchbot.plan import (
     plan,
 )
 from pitchbot.plan.criterion import VARIABLES, release_errors
+from pitchbot.progress import ProgressCallback
 from pitchbot.simulate import simulate
 
 __all__ = [
@@ -223,6 +224,7 @@ def independent_ranges(
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> dict[str, RangeResult]:
     """For each variable, the widest symmetric change around ``base`` that the exact planner achieves.
 
@@ -234,6 +236,8 @@ def independent_ranges(
     variables : names among "v", "direction_deg", "omega_deg_s"
     resolution : dict, optional
         Bisection resolution per variable (default 0.001 m/s, 0.02 deg, 0.2 deg/s).
+    progress : callable(done, total, what), optional
+        Called as each variable's search starts and with each plan tried (one step a variable).
 
     Returns
     -------
@@ -242,8 +246,10 @@ def independent_ranges(
     res = dict(_RANGE_RESOLUTION, **(resolution or {}))
     params = params or RobotParams()
     out: dict[str, RangeResult] = {}
-    for var in variables:
+    tell = progress or (lambda _d, _n, _w: None)
+    for i_var, var in enumerate(variables):
         k = VARIABLES.index(var)
+        tell(i_var, len(variables), f"range of {var}")
         extra: list[PlanResult] = []
         n_plans = 0
 
@@ -259,6 +265,7 @@ def independent_ranges(
                     allow_recontact=allow_recontact, allow_slip=allow_slip,
                 )  # fmt: skip
                 n_plans += 1
+                tell(i_var, len(variables), f"range of {var}: {n_plans} plans, +-{delta:.4g}")  # noqa: B023
                 results.append(r)
             ok = [r.ok and recheck(r) for r in results]
             side = "both" if not any(ok) else ("-" if not ok[0] else ("+" if not ok[1] else ""))
@@ -297,6 +304,7 @@ def independent_ranges(
             low=good_plans[0],
             high=good_plans[1],
         )
+    tell(len(variables), len(variables), "ranges done")
     return out
 
 
@@ -368,11 +376,16 @@ def _plan_all(
     plane: str,
     seed: int,
     kwargs: dict[str, Any],
+    progress: ProgressCallback | None = None,
 ) -> list[StudyThrow]:
     out = []
     for i, (name, target, varied) in enumerate(items):
+        if progress is not None:
+            progress(i, len(items), f"planning {name}")
         r = plan(target, seeds, method, params, plane, seed=seed + i, **kwargs)
         out.append(StudyThrow(name, target, r, varied, recheck(r)))
+    if progress is not None:
+        progress(len(items), len(items), "planned")
     return out
 
 
@@ -395,6 +408,7 @@ def study_independent(
     allow_recontact: bool = False,
     allow_slip: bool = False,
     at_range: float | None = None,
+    progress: ProgressCallback | None = None,
 ) -> IndependentStudy:
     """Plan the base point and throws 1-6 (Table 3, Fig. 9) and, optionally, the ranges.
 
@@ -417,6 +431,8 @@ def study_independent(
     at_range : float, optional
         Measure the ranges first and plan throws 1-6 at this fraction of them
         (e.g. 0.9: each change 90 % of the widest one found) instead of dv, dd, domega.
+    progress : callable(done, total, what), optional
+        Told of each step: one per variable of the ranges, then one per throw.
     """
     params = params or RobotParams()
     kw = dict(
@@ -424,17 +440,29 @@ def study_independent(
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
     rng = None
+    n_range = len(VARIABLES) if (ranges or at_range is not None) else 0
+    n_steps = n_range + 7
+
+    def tell_ranges(done: int, _total: int, what: str) -> None:
+        if progress is not None:
+            progress(done, n_steps, what)
+
+    def tell_throws(done: int, _total: int, what: str) -> None:
+        if progress is not None:
+            progress(n_range + done, n_steps, what)
+
     if ranges or at_range is not None:
         rng = independent_ranges(
             seeds, params, plane, base, resolution=range_resolution, bounds=bounds, tolerance=tolerance,
-            exact=exact, allow_recontact=allow_recontact, allow_slip=allow_slip,
+            exact=exact, allow_recontact=allow_recontact, allow_slip=allow_slip, progress=tell_ranges,
         )  # fmt: skip
     if at_range is not None:
         assert rng is not None
         if not 0 < at_range <= 1:
             raise ParameterError(f"at_range = {at_range!r}; allowed: a fraction in (0, 1]")
         dv, dd, domega = (at_range * rng[k].width for k in VARIABLES)
-    throws = _plan_all(independent_targets(base, dv, dd, domega), seeds, method, params, plane, seed, kw)
+    targets = independent_targets(base, dv, dd, domega)
+    throws = _plan_all(targets, seeds, method, params, plane, seed, kw, tell_throws)
     return IndependentStudy(
         base=tuple(float(x) for x in base),  # type: ignore[arg-type]
         changes={"v": dv, "direction_deg": dd, "omega_deg_s": domega},
@@ -510,6 +538,7 @@ def study_two_variable(
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    progress: ProgressCallback | None = None,
 ) -> TwoVariableStudy:
     """Plan throws A-E (v, d_b set; spin free): Figs. 8, 15, 16 and Table 2's simulation column.
 
@@ -518,7 +547,7 @@ def study_two_variable(
     seeds : Seeds
     throws : dict name -> (v m/s, d_b deg), optional
         Default :data:`TWO_VARIABLE_THROWS`.
-    other parameters : as in :func:`study_independent`
+    other parameters : as in :func:`study_independent` (``progress``: one step per throw)
     """
     params = params or RobotParams()
     chosen = dict(throws or TWO_VARIABLE_THROWS)
@@ -527,7 +556,8 @@ def study_two_variable(
         bounds=bounds, tolerance=tolerance, schedule=schedule, exact=exact,
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
-    return TwoVariableStudy(_plan_all(items, seeds, method, params, plane, seed, kw), method, chosen)
+    planned = _plan_all(items, seeds, method, params, plane, seed, kw, progress)
+    return TwoVariableStudy(planned, method, chosen)
 
 
 # ----------------------------------------------------------------------------- text tables
@@ -565,6 +595,9 @@ def _table(throws: Sequence[StudyThrow]) -> str:
     return "\n".join(lines)
 
 
+_SIDE = {"both": "both sides", "-": "the - side", "+": "the + side", "cap": "the search cap", "": "-"}
+
+
 def _range_table(ranges: dict[str, RangeResult]) -> str:
     lines = [
         "widest symmetric change that can be planned (other two variables within tolerance):",
@@ -574,6 +607,6 @@ def _range_table(ranges: dict[str, RangeResult]) -> str:
         paper = "-" if r.paper_width is None else f"{r.paper_width:g}"
         lines.append(
             f"{_LABEL[var]:<18}{r.half_width:>10.4g}{r.width:>10.4g}{paper:>8}  {_UNIT[var]:<6} "
-            f"+-{r.failed_at:.4g} fails ({r.failed_side} side)"
+            f"+-{r.failed_at:.4g} fails ({_SIDE.get(r.failed_side, r.failed_side)})"
         )
     return "\n".join(lines)

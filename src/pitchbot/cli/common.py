@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+from pitchbot.text import format_arc
 
 if TYPE_CHECKING:
     import numpy as np
@@ -32,6 +33,7 @@ __all__ = [
     "check_output_path",
     "cluster_from_args",
     "fit_line",
+    "format_arc",
     "print_json",
     "read_weights_csv",
     "robot_from_args",

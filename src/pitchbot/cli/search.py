@@ -17,6 +17,7 @@ from pitchbot.cli.common import (
     add_recontact_option,
     add_robot_options,
     check_output_path,
+    format_arc,
     print_json,
     robot_from_args,
 )
@@ -40,7 +41,8 @@ _GRID_HELP = (
 _SEARCH_EPILOG = """\
 The result is a Parquet atlas (pandas.read_parquet(FILE) opens it): one row per throw with the
 weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise],
-release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
+release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags, and
+status_name, final_mode_name: the status and final mode as names (categoricals in pandas); its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
 Finished chunks are kept in FILE.parts/ (or --parts) while the search runs: after Ctrl-C, a crash
@@ -120,7 +122,9 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         "(the part files and _common_metadata, no merge: for searches too big for one file; atlas info, "
         "plot atlas, --atlas and pandas.read_parquet read it too) (default: %(default)s)",
     )
-    o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
+    o.add_argument(
+        "--quiet", action="store_true", help="no progress bar (drawn on stderr only when it is a terminal)"
+    )
     o.add_argument(
         "--fresh",
         action="store_true",
@@ -155,7 +159,7 @@ def _search_run(args: argparse.Namespace) -> int:
         refine_near=refine_near,
         refine_k=args.refine_k,
     )
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not args.quiet  # drawn on stderr only when it is a terminal
     t0 = time.perf_counter()
     try:
         out = run_search(
@@ -271,7 +275,7 @@ def _info_run(args: argparse.Namespace) -> int:
         "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
         f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
-        f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",
+        f"  d_b        {format_arc(rng['direction_deg'][0], rng['direction_deg'][1], 2)}",
         f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",

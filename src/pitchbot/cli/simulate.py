@@ -35,7 +35,7 @@ def format_throw(result: ThrowResult) -> str:
         f"status      {result.status.label}: {result.message}",
         f"plane       {result.plane}",
         "weights     " + " ".join(f"{w:g}" for w in result.weights),
-        "modes       " + " -> ".join(f"{m.label} ({t:.4f} s)" for m, t in result.modes),
+        "modes       " + " -> ".join(f"{m.label} at {t:.4f} s" for m, t in result.modes),
     ]
     rel = result.release
     if rel is None:
@@ -136,9 +136,12 @@ def _params_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _params_run(args: argparse.Namespace) -> int:
-    from pitchbot.params import params_to_toml
+    from pitchbot.params import inertia_warnings, params_to_toml
 
-    print(params_to_toml(robot_from_args(args), args.plane), end="")
+    params = robot_from_args(args)
+    for w in inertia_warnings(params):
+        print(f"pitchbot params: warning: {w}", file=sys.stderr)
+    print(params_to_toml(params, args.plane), end="")
     return 0
 
 

@@ -53,7 +53,16 @@ import pyarrow.parquet as pq
 
 from pitchbot.engine import engine_fingerprint
 from pitchbot.params import ParameterError, RobotParams, check_plane
-from pitchbot.search.atlas import COLUMNS, FORMAT, FORMAT_VERSION, atlas_schema, batch_table, criterion
+from pitchbot.search.atlas import (
+    COLUMNS,
+    FORMAT,
+    FORMAT_VERSION,
+    NAME_COLUMNS,
+    atlas_schema,
+    batch_table,
+    criterion,
+    with_names,
+)
 from pitchbot.search.grids import GridSpec, SearchSpec
 from pitchbot.search.store import PartStore
 from pitchbot.simulate import EngineOptions, simulate_batch
@@ -242,42 +251,18 @@ def _write_part(store: PartStore, stage: int, start: int, stop: int, table: pa.T
 
 
 class _Progress:
-    """A rich progress bar (throws done, throws/s, time left), or nothing."""
+    """A rich progress bar (throws done, throws/s, time left) on stderr, or nothing.
+
+    Drawn only when ``enabled`` and stderr is a terminal (:mod:`pitchbot.progress`).
+    """
 
     def __init__(self, enabled: bool, total: int, done: int, label: str) -> None:
+        from pitchbot.progress import stderr_is_terminal, throw_bar
+
         self.bar = None
-        if not enabled:
+        if not (enabled and stderr_is_terminal()):
             return
-        from rich.progress import (
-            BarColumn,
-            MofNCompleteColumn,
-            Progress,
-            ProgressColumn,
-            TextColumn,
-            TimeElapsedColumn,
-            TimeRemainingColumn,
-        )
-        from rich.text import Text
-
-        class Speed(ProgressColumn):
-            def render(self, task):  # noqa: ANN001, ANN202
-                s = task.finished_speed or task.speed
-                return Text("-- throws/s" if s is None else f"{s:,.0f} throws/s")
-
-        self.bar = Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TextColumn("throws"),
-            Speed(),
-            TextColumn("elapsed"),
-            TimeElapsedColumn(),
-            TextColumn("left"),
-            TimeRemainingColumn(),
-            transient=False,
-        )
-        self.bar.start()
-        self.task = self.bar.add_task(label, total=total, completed=done)
+        self.bar, self.task = throw_bar(label, total, done)
 
     def advance(self, n: int) -> None:
         if self.bar is not None:
@@ -403,7 +388,8 @@ def _merge(out: Path, parts: PartStore, n_w: int, meta: dict[str, Any], stages: 
             rows = 0
             for stage in range(stages):
                 for _, _, p in _done_parts(parts, stage):
-                    t = parts.read_table(p).replace_schema_metadata(schema.metadata)
+                    # parts from before the name columns too
+                    t = with_names(parts.read_table(p)).replace_schema_metadata(schema.metadata)
                     buffered.append(t)
                     rows += t.num_rows
                     if rows >= ROW_GROUP:
@@ -448,7 +434,7 @@ def run_search(
         The atlas file to write.  Finished chunks live in ``OUT.parts/`` until
         the atlas is complete.
     progress : bool
-        Show a progress bar (throws done, throws/s, time left) on stderr.
+        Show a progress bar (throws done, throws/s, time left) on stderr, when stderr is a terminal.
     chunk_size : int, optional
         Rows per chunk (does not change the result, nor the file's row
         groups).  Default: :data:`DEFAULT_CHUNK` in this process; on a Dask
@@ -550,29 +536,18 @@ def _search_lock(out: Path) -> Iterator[bool]:
 
     Two processes building the same atlas (e.g. parallel tests filling a
     cache) then take turns instead of sharing one sidecar directory.  The
-    empty lock file is left in place (removing it would race).
+    lock file is removed on release (:mod:`pitchbot.locking`).
     """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
-        yield False
-        return
+    from pitchbot.locking import exclusive_lock
+
     lock = out.with_name(f".{out.name}.lock")
     try:
-        fh = open(lock, "a")
-    except OSError as exc:
-        raise ParameterError(f"cannot write {str(out)!r}: {exc.strerror}") from None
-    with fh:
-        waited = False
-        try:
-            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            waited = True
-            fcntl.flock(fh, fcntl.LOCK_EX)
-        try:
+        with exclusive_lock(lock) as waited:
             yield waited
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+    except OSError as exc:
+        if exc.filename is not None and Path(exc.filename) == lock:
+            raise ParameterError(f"cannot write {str(out)!r}: {exc.strerror}") from None
+        raise
 
 
 def _up_to_date(out: Path, digest: str) -> bool:
@@ -664,7 +639,10 @@ def _run(
         "n_throws": n_rows,
         "backend": {"kind": "in-process"} if dask is None else dask.describe(),
         "wall_time_s_last_run": round(time.perf_counter() - t0, 3),
-        "columns": {name: unit for name, (_, unit) in COLUMNS.items()},
+        "columns": {
+            **{name: unit for name, (_, unit) in COLUMNS.items()},
+            **{name: f"name of {code}" for name, (code, _) in NAME_COLUMNS.items()},
+        },
     }
     if layout == "dataset":
         _finish_dataset(out, parts, n_w, meta, stages)
