@@ -13,9 +13,11 @@ import time
 
 from pitchbot.cli.common import (
     Command,
+    add_cluster_options,
     add_recontact_option,
     add_robot_options,
     check_output_path,
+    format_arc,
     print_json,
     robot_from_args,
 )
@@ -39,11 +41,14 @@ _GRID_HELP = (
 _SEARCH_EPILOG = """\
 The result is a Parquet atlas (pandas.read_parquet(FILE) opens it): one row per throw with the
 weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise],
-release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
+release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags, and
+status_name, final_mode_name: the status and final mode as names (categoricals in pandas); its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
-Finished chunks are kept in FILE.parts/ while the search runs: after Ctrl-C, a crash or a kill,
-run the same command again to resume; the atlas is identical to an uninterrupted run.
+Finished chunks are kept in FILE.parts/ (or --parts) while the search runs: after Ctrl-C, a crash
+or a kill, run the same command again to resume; the atlas is identical to an uninterrupted run,
+on any back end (in-process, a local Dask cluster or a remote one; only the recorded back end and
+timings differ).
 
 examples:
   pitchbot search --out paper.parquet
@@ -51,6 +56,9 @@ examples:
   pitchbot search --grid paper-fine --refine-near 1.0,190,700 --out fine2.parquet
   pitchbot search --grid 0:1,-1:1*3 --samples 1000000 --sampler sobol --seed 1 --out sobol.parquet
   pitchbot search --plane vertical --out vertical.parquet
+  pitchbot search --grid paper --scheduler local --workers 2 --out paper.parquet
+  pitchbot search --grid 0:1:0.01,-1:1:0.01*3 --scheduler tcp://10.0.0.1:8786 \\
+      --parts /shared/fine.parts --layout dataset --out /shared/fine.atlas
   pitchbot atlas info paper.parquet
   pitchbot plot atlas paper.parquet --out fig7.png
 """
@@ -106,7 +114,17 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     o.add_argument(
         "--out", default="atlas.parquet", metavar="FILE", help="atlas file to write (default: %(default)s)"
     )
-    o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
+    o.add_argument(
+        "--layout",
+        choices=("file", "dataset"),
+        default="file",
+        help="file: one Parquet file at --out; dataset: --out is a folder, a partitioned Parquet dataset "
+        "(the part files and _common_metadata, no merge: for searches too big for one file; atlas info, "
+        "plot atlas, --atlas and pandas.read_parquet read it too) (default: %(default)s)",
+    )
+    o.add_argument(
+        "--quiet", action="store_true", help="no progress bar (drawn on stderr only when it is a terminal)"
+    )
     o.add_argument(
         "--fresh",
         action="store_true",
@@ -117,15 +135,17 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         type=int,
         default=None,
         metavar="N",
-        help="throws per chunk (does not change the result; default: 20000)",
+        help="throws per chunk (does not change the result; default: 20000, on a cluster enough chunks "
+        "for 8 per worker thread, 2000-20000 throws each); with --scheduler, one chunk is one Dask task",
     )
     add_robot_options(parser, friction=True)
+    add_cluster_options(parser, parts=True)
     add_recontact_option(parser.add_argument_group("contact"))
 
 
 def _search_run(args: argparse.Namespace) -> int:
     from pitchbot.search.grids import make_search_spec
-    from pitchbot.search.run import DEFAULT_CHUNK, SearchInterrupted, run_search
+    from pitchbot.search.run import SearchInterrupted, run_search
     from pitchbot.simulate import EngineOptions
 
     params = robot_from_args(args)
@@ -139,7 +159,7 @@ def _search_run(args: argparse.Namespace) -> int:
         refine_near=refine_near,
         refine_k=args.refine_k,
     )
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not args.quiet  # drawn on stderr only when it is a terminal
     t0 = time.perf_counter()
     try:
         out = run_search(
@@ -148,9 +168,11 @@ def _search_run(args: argparse.Namespace) -> int:
             plane=args.plane,
             out=args.out,
             progress=progress,
-            chunk_size=args.chunk_size or DEFAULT_CHUNK,
+            chunk_size=args.chunk_size,
             fresh=args.fresh,
             options=EngineOptions(on_recontact=args.on_recontact),
+            parts=args.parts,
+            layout=args.layout,
         )
     except SearchInterrupted as exc:
         print(
@@ -166,6 +188,9 @@ def _search_run(args: argparse.Namespace) -> int:
     n = int(meta["n_throws"])
     print(f"atlas      {out}")
     print(f"throws     {n:,} in {dt:.1f} s ({n / dt:,.0f} throws/s, this run incl. resume and merge)")
+    backend = meta.get("backend") or {"kind": "in-process"}
+    if backend.get("kind") == "dask":
+        print(f"backend    dask, scheduler {backend.get('scheduler')}, {backend.get('workers')} workers")
     refine = meta["spec"].get("refine")
     if refine:
         print(f"refinement {refine['result']['n_points']:,} throws: {refine['rule']}")
@@ -191,7 +216,9 @@ def _asked_params(args: argparse.Namespace):
 
 
 def _info_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument(
+        "file", metavar="FILE", help="an atlas made by pitchbot search (a file, or a --layout dataset folder)"
+    )
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument(
         "--near",
@@ -248,7 +275,7 @@ def _info_run(args: argparse.Namespace) -> int:
         "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
         f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
-        f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",
+        f"  d_b        {format_arc(rng['direction_deg'][0], rng['direction_deg'][1], 2)}",
         f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",
@@ -289,7 +316,9 @@ def _info_run(args: argparse.Namespace) -> int:
 
 
 def _plot_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("file", metavar="FILE", help="an atlas made by pitchbot search")
+    parser.add_argument(
+        "file", metavar="FILE", help="an atlas made by pitchbot search (a file, or a --layout dataset folder)"
+    )
     parser.add_argument(
         "--out",
         required=True,

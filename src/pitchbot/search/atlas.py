@@ -24,6 +24,8 @@ One row per throw, in search order.  Columns (units):
                                       after-recontact, recontact, no-clean-release,
                                       left-at-rest, failed); the labels are in the
                                       metadata under ``endings``
+``status_name``              category ``status`` as its name ("released-fingertip", ...)
+``final_mode_name``          category ``final_mode`` as its name ("fingertip", ...)
 ``work_J``                   J        the motor's work up to release
 ``kinetic_release_J``        J        kinetic energy of link and disk at release
 ``potential_change_J``       J        potential energy change (vertical plane)
@@ -31,12 +33,31 @@ One row per throw, in search order.  Columns (units):
 ``slide_time_s``             s        time spent sliding
 ============================ ======== ==============================================
 
+An atlas is one Parquet file or, for searches too big to merge into one file
+(``pitchbot search --layout dataset``), a partitioned Parquet dataset: a
+folder of part files (``s0-<start>-<stop>.parquet``, in row order by name)
+with the metadata in ``_common_metadata``; :func:`load_atlas`,
+:func:`read_meta` and ``pitchbot atlas info`` read both, and so do pandas
+and pyarrow (``pandas.read_parquet(folder)``).
+
 Only ``clean`` throws (released, the disk separated, the link never met it
 again) are offered by :meth:`Atlas.nearest` with ``exclude_recontact`` and by
 the planners' seeds.  An atlas written before the ``ending`` column existed
 is read with it derived from ``status`` and ``recontact``; one written before
 the energy columns (:class:`pitchbot.simulate.EnergyAccount`) loads with None
 for them.
+
+The two ``*_name`` columns are dictionary-encoded strings (pandas reads them as
+``category``), so an atlas reads on its own without pitchbot::
+
+    import pandas as pd
+    df = pd.read_parquet("paper.parquet")
+    df.groupby("status_name", observed=True).size()
+    df[df.status_name == "released-fingertip"][["v", "direction_deg", "omega_deg_s"]]
+
+Their dictionaries hold every name of :class:`pitchbot.Status` and
+:class:`pitchbot.Mode` in code order, so the category's codes equal the integer
+columns.  Atlases written before these columns existed load as before.
 
 The file's schema metadata (key ``pitchbot.atlas``, JSON) holds the robot
 parameters, plane, torque family, search spec, engine options, pitchbot
@@ -75,8 +96,10 @@ __all__ = [
     "J_WEIGHTS",
     "META_KEY",
     "COLUMNS",
+    "NAME_COLUMNS",
     "atlas_info",
     "criterion",
+    "dataset_files",
     "load_atlas",
     "read_meta",
     "batch_table",
@@ -126,6 +149,34 @@ _BATCH_ATTRIBUTE = {
 OPTIONAL_COLUMNS = ("ending", *_BATCH_ATTRIBUTE)
 
 
+#: Name columns (dictionary-encoded strings) added after :data:`COLUMNS`: name -> (code column, enum).
+NAME_COLUMNS: dict[str, tuple[str, type]] = {
+    "status_name": ("status", Status),
+    "final_mode_name": ("final_mode", Mode),
+}
+
+
+def _dictionary(enum: type) -> pa.Array:
+    """The labels of an IntEnum indexed by code 0..max (an unused code reads "code-K")."""
+    by_code = {int(m): m.label for m in enum}  # type: ignore[attr-defined]
+    return pa.array([by_code.get(k, f"code-{k}") for k in range(max(by_code) + 1)], pa.string())
+
+
+def name_column(codes: np.ndarray, enum: type) -> pa.DictionaryArray:
+    """Integer codes as a dictionary-encoded column of their labels (codes index the dictionary)."""
+    return pa.DictionaryArray.from_arrays(pa.array(np.asarray(codes, dtype=np.int8)), _dictionary(enum))
+
+
+def with_names(table: pa.Table) -> pa.Table:
+    """``table`` with the :data:`NAME_COLUMNS` appended (or rebuilt) from the code columns."""
+    for name, (code, enum) in NAME_COLUMNS.items():
+        if name in table.column_names:
+            table = table.drop_columns([name])
+        col = name_column(table.column(code).to_numpy(zero_copy_only=False), enum)
+        table = table.append_column(pa.field(name, col.type), col)
+    return table
+
+
 def weight_names(n_weights: int) -> list[str]:
     return [f"w{i + 1}" for i in range(n_weights)]
 
@@ -134,6 +185,7 @@ def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schem
     """The Arrow schema of an atlas with ``n_weights`` weights (and its metadata)."""
     fields = [pa.field(n, pa.float64()) for n in weight_names(n_weights)]
     fields += [pa.field(n, t) for n, (t, _) in COLUMNS.items()]
+    fields += [pa.field(n, pa.dictionary(pa.int8(), pa.string())) for n in NAME_COLUMNS]
     schema = pa.schema(fields)
     if meta is not None:
         from pitchbot.simulate import ENDINGS
@@ -153,7 +205,10 @@ def batch_table(batch: Any, stage: int = 0) -> pa.Table:
         else:
             value = getattr(batch, _BATCH_ATTRIBUTE.get(name, name))
             cols[name] = np.full(len(batch), np.nan) if value is None else np.asarray(value)
-    return pa.Table.from_pydict({n: pa.array(cols[n]) for n in cols}, schema=atlas_schema(n_w))
+    arrays: dict[str, Any] = {n: pa.array(cols[n]) for n in cols}
+    for name, (code, enum) in NAME_COLUMNS.items():
+        arrays[name] = name_column(cols[code], enum)
+    return pa.Table.from_pydict(arrays, schema=atlas_schema(n_w))
 
 
 def criterion(
@@ -384,8 +439,22 @@ class Atlas:
         return df
 
 
+#: The file of a partitioned atlas that holds its schema and metadata.
+DATASET_META = "_common_metadata"
+
+
+def dataset_files(path: str | Path) -> list[Path]:
+    """The part files of a partitioned atlas, in row order (sorted names; ``_*`` and ``.*`` left out)."""
+    path = Path(path)
+    return sorted(
+        p
+        for p in path.iterdir()
+        if p.suffix == ".parquet" and not p.name.startswith(("_", ".")) and p.is_file()
+    )
+
+
 def read_meta(path: str | Path) -> dict[str, Any]:
-    """The metadata of an atlas file, without reading its rows.
+    """The metadata of an atlas (a file, or a partitioned dataset folder), without reading its rows.
 
     Raises
     ------
@@ -393,10 +462,18 @@ def read_meta(path: str | Path) -> dict[str, Any]:
         The file is missing, not Parquet, or not a pitchbot atlas.
     """
     path = Path(path)
-    if not path.is_file():
+    where = path
+    if path.is_dir():
+        where = path / DATASET_META
+        if not where.is_file():
+            raise ParameterError(
+                f"{str(path)!r} is a folder without {DATASET_META}; allowed: an atlas file or an atlas "
+                "dataset folder from pitchbot search --layout dataset"
+            )
+    elif not path.is_file():
         raise ParameterError(f"atlas file {str(path)!r} does not exist; allowed: a file from pitchbot search")
     try:
-        schema = pq.read_schema(path)
+        schema = pq.read_schema(where)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(
             f"{str(path)!r} is not an atlas: not a Parquet file ({str(exc).splitlines()[0][:80]})"
@@ -470,7 +547,12 @@ def load_atlas(
     meta = read_meta(path)
     check_meta(meta, path, params, plane)
     try:
-        table = pq.read_table(path)
+        if path.is_dir():
+            n_w = int(meta["torque_family"]["n_weights"])
+            pieces = [pq.read_table(f).replace_schema_metadata(None) for f in dataset_files(path)]
+            table = pa.concat_tables(pieces) if pieces else atlas_schema(n_w).empty_table()
+        else:
+            table = pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     n_w = int(meta["torque_family"]["n_weights"])
