@@ -21,7 +21,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pitchbot.validate import ParameterError, Range, evaluate, show
+
 __all__ = [
+    "PARAM_RANGES",
+    "RBF_COUNT",
     "PLANES",
     "VERTICAL_DEFAULTS",
     "default_params",
@@ -35,10 +39,6 @@ __all__ = [
 ]
 
 PLANES = ("horizontal", "vertical")
-
-
-class ParameterError(ValueError):
-    """Bad robot parameters or torque-family settings given by a user."""
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,45 @@ PARAM_DOCS: dict[str, ParamDoc] = {
     "rbf_centers": ParamDoc("s", "paper, section 4.2 (c_i = 2/7, 3/7, 4/7, 5/7 s)"),
     "rbf_widths": ParamDoc("s", "paper, section 4.2 (sigma_i = 0.08 s)"),
 }
+
+# Documented physical ranges (shown by `pitchbot params` and in --help of --set).  Wide enough for any
+# real one-joint arm, narrow enough that the engine's work fits (t_end / min(rbf_widths) sets the size
+# of its torque tables) and that angles mean what they say (theta0 within one turn either way).
+PARAM_RANGES: dict[str, Range] = {
+    "m1": Range(1e-4, 100.0, "kg"),
+    "m2": Range(1e-5, 10.0, "kg"),
+    "L": Range(1e-3, 10.0, "m"),
+    "d": Range(1e-4, 1.0, "m"),
+    "r_g1": Range(0.0, 10.0, "m"),
+    "r": Range(1e-4, 1.0, "m"),
+    "I1": Range(1e-12, 100.0, "kg m^2"),
+    "I2": Range(1e-12, 100.0, "kg m^2"),
+    "theta0": Range(-2 * math.pi, 2 * math.pi, "rad"),
+    "l0": Range(1e-4, 10.0, "m", hi_open=True),
+    "torque_gain": Range(-1000.0, 1000.0, "N m per unit weight"),
+    "g": Range(0.0, 100.0, "m/s^2"),
+    "t_end": Range(1e-3, 10.0, "s"),
+    "mu": Range(0.0, 100.0, "", allow_inf=True),
+    "rbf_centers": Range(-10.0, 20.0, "s"),
+    "rbf_widths": Range(1e-3, 10.0, "s"),
+}
+#: Number of basis functions allowed (length of rbf_centers and rbf_widths).
+RBF_COUNT = Range(1, 32, integer=True)
+
+
+def range_text(name: str) -> str:
+    """The documented range of a parameter, in words (e.g. ``"a number from 0.001 to 10 m"``)."""
+    if name == "hold_torque":
+        return "true or false"
+    text = PARAM_RANGES[name].text
+    if name == "l0":
+        text += ", and below L"
+    if name in ("I1", "I2"):
+        text += ", or unset (uniform body)"
+    if name in _TUPLE_NAMES:
+        text = f"a list of 1 to {RBF_COUNT.hi:g} values, each " + text.removeprefix("a number ")
+    return text
+
 
 _FLOAT_NAMES = (
     "m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "theta0", "l0",
@@ -169,7 +208,7 @@ class RobotParams:
             value = getattr(self, name)
             try:
                 object.__setattr__(self, name, tuple(float(x) for x in value))
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise ParameterError(
                     f"{name} = {value!r} is not a list of numbers; allowed: a list of "
                     "finite numbers, e.g. [0.2, 0.4]"
@@ -189,37 +228,26 @@ class RobotParams:
                 raise bad(name, value, "a number")
             if math.isnan(value) or (math.isinf(value) and name != "mu"):
                 raise bad(name, value, "a finite number")
-        for name in ("m1", "m2", "L", "d", "r", "t_end"):
-            if getattr(self, name) <= 0:
-                raise bad(name, getattr(self, name), "a number > 0")
-        for name in ("I1", "I2"):
-            value = getattr(self, name)
-            if value is not None and value <= 0:
-                raise bad(name, value, "a number > 0 (or leave unset for the uniform body)")
-        if self.r_g1 < 0:
-            raise bad("r_g1", self.r_g1, "a number >= 0")
-        if self.g < 0:
-            raise bad("g", self.g, "a number >= 0 (gravity acts along -y)")
-        if self.mu < 0:
-            raise bad("mu", self.mu, "a number >= 0, or inf for no slip check")
+            if not _in_range(PARAM_RANGES[name], value):
+                raise ParameterError(f"{name} = {show(value)} is out of range; allowed: {range_text(name)}")
         if not 0 < self.l0 < self.L:
             raise bad("l0", self.l0, f"0 < l0 < L = {self.L!r} m (the disk starts on the face)")
         if not isinstance(self.hold_torque, bool):
             raise bad("hold_torque", self.hold_torque, "true or false")
         n = len(self.rbf_centers)
-        if n == 0:
-            raise bad("rbf_centers", list(self.rbf_centers), "at least one centre")
+        if not RBF_COUNT.lo <= n <= RBF_COUNT.hi:
+            raise bad("rbf_centers", list(self.rbf_centers), range_text("rbf_centers"))
         if len(self.rbf_widths) != n:
             raise ParameterError(
                 f"rbf_widths has {len(self.rbf_widths)} values but rbf_centers has {n}; "
                 "allowed: one width per centre"
             )
-        for c in self.rbf_centers:
-            if not math.isfinite(c):
-                raise bad("rbf_centers", list(self.rbf_centers), "finite numbers (s)")
-        for s in self.rbf_widths:
-            if not (math.isfinite(s) and s > 0):
-                raise bad("rbf_widths", list(self.rbf_widths), "finite numbers > 0 (s)")
+        for name in _TUPLE_NAMES:
+            for x in getattr(self, name):
+                if not (math.isfinite(x) and _in_range(PARAM_RANGES[name], x)):
+                    raise ParameterError(
+                        f"{name} = {show(list(getattr(self, name)))} has {x!r}; allowed: {range_text(name)}"
+                    )
 
     # --------------------------------------------------------------- derived
     @property
@@ -338,6 +366,14 @@ def finite_number(name: str, value: Any, unit: str = "") -> float:
     return x
 
 
+def _in_range(rng: Range, x: float) -> bool:
+    if math.isinf(x) and x > 0 and rng.allow_inf:
+        return True
+    if rng.lo is not None and not (x > rng.lo if rng.lo_open else x >= rng.lo):
+        return False
+    return rng.hi is None or (x < rng.hi if rng.hi_open else x <= rng.hi)
+
+
 def check_plane(plane: str) -> str:
     """Return ``plane`` if it is one of :data:`PLANES`, else raise ParameterError."""
     if plane not in PLANES:
@@ -346,60 +382,36 @@ def check_plane(plane: str) -> str:
 
 
 def _coerce(name: str, value: Any) -> Any:
+    """A value from TOML or ``--set`` as the type of parameter ``name`` (ParameterError if not)."""
     if name in _BOOL_NAMES:
         if isinstance(value, bool):
             return value
         if isinstance(value, str) and value.strip().lower() in ("true", "false"):
             return value.strip().lower() == "true"
-        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: true or false")
+        raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: true or false")
+    allow_inf = name == "mu"
     if name in _TUPLE_NAMES:
         if isinstance(value, str):
-            text = value.strip().strip("[]")
-            items: Iterable[Any] = [x for x in text.replace(",", " ").split() if x]
+            text = value.strip()
+            if text.startswith("[") and text.endswith("]"):
+                text = text[1:-1]
+            items: list[Any] = [x for x in text.replace(",", " ").split() if x]
         elif isinstance(value, (list, tuple)):
-            items = value
+            items = list(value)
         else:
-            raise ParameterError(
-                f"{name} = {value!r} is not allowed; allowed: a list of numbers, e.g. 0.2,0.4"
-            )
-        try:
-            return tuple(float(x) for x in items)
-        except (TypeError, ValueError):
-            raise ParameterError(
-                f"{name} = {value!r} is not allowed; allowed: a list of numbers, e.g. 0.2,0.4"
-            ) from None
-    if name in _OPTIONAL_NAMES and (value is None or (isinstance(value, str) and value == "")):
+            items = []
+        if not items or len(items) > RBF_COUNT.hi:
+            raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: {range_text(name)}")
+        allowed = range_text(name) + " (expressions such as 2/7 work)"
+        return tuple(evaluate(x, f"{name} item", allowed=allowed) for x in items)
+    if name in _OPTIONAL_NAMES and (value is None or (isinstance(value, str) and value.strip() == "")):
         return None
-    if isinstance(value, bool):
-        raise ParameterError(f"{name} = {value!r} is not allowed; allowed: a number")
-    if isinstance(value, (int, float)):
-        return float(value)
-    if isinstance(value, str):
-        text = value.strip()
-        try:
-            return float(_eval_number(text))
-        except ValueError:
-            raise ParameterError(
-                f"{name} = {value!r} is not a number; allowed: a number such as 0.17, 1e-3, pi/4"
-            ) from None
-    raise ParameterError(f"{name} = {value!r} is not allowed; allowed: a number")
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: {range_text(name)}")
+    return evaluate(value, name, allow_inf=allow_inf, allowed=range_text(name) + _EXPR_NOTE)
 
 
-def _eval_number(text: str) -> float:
-    """Parse a number, also ``pi``, ``pi/4``, ``2*pi/3``, ``inf`` (no eval)."""
-    t = text.lower().replace(" ", "")
-    try:
-        return float(t)
-    except ValueError:
-        pass
-    num, _, den = t.partition("/")
-    factors = num.split("*")
-    value = 1.0
-    for f in factors:
-        value *= math.pi if f == "pi" else float(f)
-    if den:
-        value /= float(den)
-    return value
+_EXPR_NOTE = " (expressions such as -pi/2 or (1+2)/4 work)"
 
 
 def parse_assignment(text: str) -> tuple[str, str]:
@@ -438,7 +450,10 @@ def load_params(
             raise ParameterError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
         if "robot" in data and isinstance(data["robot"], dict):
             data = data["robot"]
-        params = RobotParams.from_mapping(data, base=params)
+        try:
+            params = RobotParams.from_mapping(data, base=params)
+        except ParameterError as exc:
+            raise ParameterError(f"config file {str(path)!r}: {exc}") from None
     changes: dict[str, Any] = {}
     for item in assignments:
         name, value = parse_assignment(item)
@@ -481,5 +496,6 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
         if name in ("I1", "I2") and getattr(params, name) is None:
             source = doc.source
         lines.append(f"# [{doc.unit}] {source}")
+        lines.append(f"#   allowed: {range_text(name)}")
         lines.append(f"{name} = {_toml_value(values[name])}")
     return "\n".join(lines) + "\n"

@@ -56,7 +56,7 @@ import os
 import sys
 import tomllib
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from pitchbot.cli.common import (
     Command,
@@ -85,6 +85,9 @@ __all__ = [
     "to_json",
 ]
 
+#: Exit code of an internal error (a bug in pitchbot, not the user's input; see :func:`main`).
+INTERNAL_ERROR = 3
+
 # Modules that define the commands (each has a module-level ``COMMANDS`` list), in --help order.
 COMMAND_MODULES: tuple[str, ...] = (
     "pitchbot.cli.simulate",
@@ -112,11 +115,19 @@ def all_commands() -> list[Command]:
     return commands
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with usage errors on one line: ``pitchbot CMD: error: MESSAGE (see pitchbot CMD --help)``."""
+
+    def error(self, message: str) -> NoReturn:  # noqa: D102
+        text = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {text} (see {self.prog} --help)\n")
+
+
 def build_parser(commands: Sequence[Command] | None = None) -> argparse.ArgumentParser:
     """The argparse parser of all commands (nested names become sub-parsers)."""
     from pitchbot import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="pitchbot",
         formatter_class=_Formatter,
         description="Simulate, search and plan throws of the one-joint pitching robot of Mori, Ueda and "
@@ -161,7 +172,11 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input or usage).
+    """Run the CLI; returns the exit code.
+
+    0 ok; 1 planned nothing (an unreachable target); 2 bad input or usage (one line on
+    stderr naming the bad value and what is allowed); 3 an internal error or out of
+    memory (one line; ``PITCHBOT_TRACEBACK=1`` shows the traceback); 130 interrupted.
 
     Parameters
     ----------
@@ -184,6 +199,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("pitchbot: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(
+            f"pitchbot {args._name}: error: out of memory; nothing was written beyond the files named "
+            "above; allowed: smaller work (see the --max-* options of the command)",
+            file=sys.stderr,
+        )
+        return 3
+    except Exception as exc:  # a bug, not the user's input: one line, and the traceback on request
+        if os.environ.get("PITCHBOT_TRACEBACK"):
+            raise
+        print(
+            f"pitchbot {args._name}: internal error (a bug in pitchbot, please report it): "
+            f"{type(exc).__name__}: {_one_line(exc)[:200]}; set PITCHBOT_TRACEBACK=1 for the traceback",
+            file=sys.stderr,
+        )
+        return INTERNAL_ERROR
 
 
 def _broken_pipe() -> int:

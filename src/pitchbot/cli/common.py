@@ -74,7 +74,12 @@ def _terminal_width() -> int:
 
 # ----------------------------------------------------------------------------- shared helpers
 def _param_list() -> str:
-    return ", ".join(f"{name} [{doc.unit}]" for name, doc in PARAM_DOCS.items())
+    from pitchbot.params import PARAM_RANGES
+
+    return ", ".join(
+        f"{name} [{doc.unit}] {PARAM_RANGES[name].bounds if name in PARAM_RANGES else 'true/false'}"
+        for name, doc in PARAM_DOCS.items()
+    )
 
 
 def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> None:
@@ -110,8 +115,9 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True) -> No
         metavar="NAME=VALUE",
         action="append",
         default=[],
-        help="set one parameter, after --config; repeatable. Numbers may be written as pi/4 or inf, "
-        "lists as 0.2,0.4, booleans as true/false. Names [units]: " + _param_list(),
+        help="set one parameter, after --config; repeatable. Numbers may be written as expressions "
+        "(-pi/2, (1+2)/4, 2*pi/3, 1e-3; mu also inf), lists as 0.2,0.4 (1 to 32 values), booleans as "
+        "true/false. Names [allowed range and unit] (`pitchbot params` lists them too): " + _param_list(),
     )
 
 
@@ -135,11 +141,11 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
 
 
 def _json_safe(value: Any) -> Any:
-    """Replace non-finite floats by the strings "inf", "-inf", "nan" (strict JSON)."""
+    """Strict JSON values: NaN becomes null (JSON has no NaN), +-inf the strings "inf", "-inf"."""
     if isinstance(value, float):
         if math.isfinite(value):
             return value
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
     if isinstance(value, dict):
         return {str(k): _json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -152,7 +158,7 @@ def _json_safe(value: Any) -> Any:
 
 
 def to_json(obj: Any, compact: bool = False) -> str:
-    """Strict JSON text of ``obj``; non-finite floats become "inf", "-inf", "nan"."""
+    """Strict JSON text of ``obj``; NaN becomes null, +-inf the strings "inf", "-inf"."""
     if compact:
         return json.dumps(_json_safe(obj), allow_nan=False, separators=(",", ":"))
     return json.dumps(_json_safe(obj), allow_nan=False, indent=2)

@@ -136,7 +136,7 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         help="print JSON instead of text: one object (keys status, message, modes, mode_times [s], "
         "release {t [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], position [m], "
         "velocity [m/s]} or null, flags, weights, plane, params); with --weights-file one compact "
-        'object per line without params. Non-finite numbers are written as "inf"/"nan" strings',
+        'object per line without params. Infinite numbers are written as "inf" strings, undefined ones (NaN) as null',
     )
     out.add_argument(
         "--plot",
