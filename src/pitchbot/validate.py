@@ -23,6 +23,7 @@ import argparse
 import ast
 import math
 import operator
+import unicodedata
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -35,7 +36,9 @@ __all__ = [
     "WEIGHT_RANGE",
     "check_budget",
     "check_seed",
+    "check_target",
     "evaluate",
+    "normalize_number_text",
     "seed_arg",
     "show",
 ]
@@ -88,7 +91,7 @@ def _eval_node(node: ast.AST, depth: int = 0) -> float:
     if isinstance(node, ast.Name):
         key = node.id.lower()
         if key not in _NAMES:
-            raise _Refused(f"unknown name {node.id!r} (allowed: pi, tau, e, inf)")
+            raise _Refused(f"unknown name {node.id!r}")
         return _NAMES[key]
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         x = _eval_node(node.operand, depth + 1)
@@ -106,6 +109,13 @@ def _eval_node(node: ast.AST, depth: int = 0) -> float:
             raise _Refused("the result is not a real number")
         return float(out)
     raise _Refused("only numbers, pi, tau, e, inf, + - * / ** and parentheses are allowed")
+
+
+def normalize_number_text(text: str) -> str:
+    """``text`` with Unicode digits, full-width forms and the minus sign U+2212 made ASCII."""
+    if text.isascii():
+        return text
+    return unicodedata.normalize("NFKC", text).replace("\u2212", "-").replace("\u066b", ".")
 
 
 def evaluate(text: Any, name: str = "value", allow_inf: bool = False, allowed: str | None = None) -> float:
@@ -155,6 +165,7 @@ def evaluate(text: Any, name: str = "value", allow_inf: bool = False, allowed: s
             )
         if not s:
             raise ParameterError(f"{name} is empty; allowed: {allowed}")
+        s = normalize_number_text(s)
         try:
             value = float(s)
         except ValueError:
@@ -162,7 +173,9 @@ def evaluate(text: Any, name: str = "value", allow_inf: bool = False, allowed: s
                 tree = ast.parse(s, mode="eval")
                 value = _eval_node(tree.body)
             except _Refused as exc:
-                raise ParameterError(f"{name} = {show(text)} is not a number ({exc}); allowed: {allowed}") from None
+                raise ParameterError(
+                    f"{name} = {show(text)} is not a number ({exc}); allowed: {allowed}"
+                ) from None
             except (SyntaxError, ValueError, TypeError, RecursionError, MemoryError, OverflowError):
                 raise ParameterError(f"{name} = {show(text)} is not a number; allowed: {allowed}") from None
     else:
@@ -208,9 +221,13 @@ class Range:
     integer: bool = False
     allow_inf: bool = False
 
+    def _fmt(self, x: float) -> str:
+        return f"{int(x):,}" if self.integer and math.isfinite(x) else _g(x)
+
     @property
     def text(self) -> str:
         """The range in words, e.g. ``"0 < x <= 10 s"`` -> ``"> 0 and <= 10 s"``."""
+        _g = self._fmt  # noqa: N806
         kind = "an integer" if self.integer else "a number"
         unit = f" {self.unit}" if self.unit else ""
         if self.lo is not None and self.hi is not None:
@@ -231,6 +248,7 @@ class Range:
     @property
     def bounds(self) -> str:
         """Compact bounds without the unit, e.g. ``"0..10"``, ``">0..<10"``, ``"0..100 or inf"``."""
+        _g = self._fmt  # noqa: N806
         lo = "" if self.lo is None else (">" if self.lo_open else "") + _g(self.lo)
         hi = "" if self.hi is None else ("<" if self.hi_open else "") + _g(self.hi)
         return f"{lo}..{hi}" + (" or inf" if self.allow_inf else "")
@@ -296,8 +314,33 @@ def _to_int(name: str, value: Any, allowed: str) -> int:
 
 #: Torque weights (dimensionless): wide enough for any real use, small enough that the engine copes.
 WEIGHT_RANGE = Range(-1000.0, 1000.0, "(dimensionless)")
+#: Release speed of a target or atlas query, m/s.
+SPEED_RANGE = Range(0.0, 100.0, "m/s")
+#: Release direction of a target, deg (wrapped into [0, 360) where used).
+DIRECTION_RANGE = Range(-360.0, 720.0, "deg")
+#: Release spin of a target, deg/s (clockwise positive).
+SPIN_RANGE = Range(-1e6, 1e6, "deg/s")
 #: Seeds of random generators.
 SEED_RANGE = Range(0, MAX_SEED, integer=True)
+
+
+def check_target(text: str, option: str) -> tuple[float, float, float]:
+    """``V,D,OMEGA`` (m/s, deg, deg/s clockwise) from text, each in its documented range."""
+    parts = [p for p in str(text).replace(" ", "").split(",") if p]
+    allowed = (
+        f"V,D,OMEGA with v {SPEED_RANGE.short}, d_b {DIRECTION_RANGE.short}, omega {SPIN_RANGE.short} "
+        "(clockwise), e.g. 1.23,195.0,868.4"
+    )
+    if len(parts) != 3:
+        raise ParameterError(f"{option} {show(text)} has {len(parts)} values; allowed: {allowed}")
+    out = []
+    for part, rng, what in zip(parts, (SPEED_RANGE, DIRECTION_RANGE, SPIN_RANGE), "VDW", strict=True):
+        try:
+            out.append(float(rng.check(option, part)))
+        except ParameterError:
+            label = {"V": "v", "D": "d_b", "W": "omega"}[what]
+            raise ParameterError(f"{option} {show(text)}: {label} = {part!r}; allowed: {allowed}") from None
+    return out[0], out[1], out[2]
 
 
 def check_seed(value: Any, name: str = "--seed") -> int:

@@ -206,7 +206,7 @@ def check_output_path(path: str, formats: Iterable[str], what: str = "output") -
     return p
 
 
-def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
+def read_weights_csv(path: str, n_weights: int, max_rows: int | None = None) -> np.ndarray:
     """Weight vectors from a CSV file, one throw per row.
 
     Blank lines and lines starting with ``#`` are ignored; the first other
@@ -217,6 +217,8 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
     path : str
     n_weights : int
         Weights per row (``RobotParams.n_weights``).
+    max_rows : int, optional
+        Refuse files with more weight rows (the message names ``--max-throws``).
 
     Returns
     -------
@@ -230,6 +232,16 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
     """
     import numpy as np
 
+    from pitchbot.validate import WEIGHT_RANGE, check_budget, normalize_number_text
+
+    if max_rows is not None:
+        try:
+            size = os.path.getsize(path)
+        except OSError:
+            size = 0
+        # a cheap bound before reading: a sane row has at most 40 bytes a weight
+        check_budget(f"weights file {path!r}", size, 40 * n_weights * max_rows, "--max-throws",
+                     f"bytes (at most {40 * n_weights} bytes a row)")  # fmt: skip
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             text = fh.read()
@@ -253,7 +265,7 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
             bad = None
             for k, cell in enumerate(cells):
                 try:
-                    values.append(float(cell))
+                    values.append(float(normalize_number_text(cell)))
                 except ValueError:
                     bad = (k, cell) if bad is None else bad
             if bad is not None:
@@ -277,7 +289,10 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
             for k, x in enumerate(values):
                 if not math.isfinite(x):
                     raise ParameterError(f"{where}: w{k + 1} = {cells[k]!r}; allowed: finite numbers")
+                WEIGHT_RANGE.check(f"{where}: w{k + 1}", x)
             rows.append(values)
+            if max_rows is not None and len(rows) > max_rows:
+                check_budget(f"weights file {path!r}", len(rows), max_rows, "--max-throws", "throws")
     except csv.Error as exc:
         raise ParameterError(f"weights file {path!r} row {reader.line_num}: bad CSV ({exc})") from None
     if not rows:

@@ -19,8 +19,17 @@ from __future__ import annotations
 import argparse
 import math
 
-from pitchbot.cli.common import Command, check_output_path, print_json
-from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+from pitchbot.cli.common import Command, _param_list, check_output_path, print_json
+from pitchbot.params import PLANES, ParameterError
+from pitchbot.validate import Range, seed_arg
+
+#: Limits of the goal options (documented in --help).
+GOAL_XY = Range(-100.0, 100.0, "m")
+WIDTH = Range(0.0, 10.0, "m", lo_open=True)
+WALL_HEIGHT = Range(0.0, 10.0, "m", lo_open=True)
+WALL_THICKNESS = Range(0.0, 1.0, "m", lo_open=True)
+SEEDS = Range(1, 1000, "seeds", integer=True)
+ITERATIONS = Range(0, 100_000, "iterations", integer=True)
 
 __all__ = ["COMMANDS", "register"]
 
@@ -73,8 +82,8 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="NAME=VALUE",
         action="append",
         default=[],
-        help="set one parameter after --config; repeatable. Names [units]: "
-        + ", ".join(f"{n} [{d.unit}]" for n, d in PARAM_DOCS.items()),
+        help="set one parameter after --config; repeatable. Numbers may be written as expressions "
+        "(-pi/2, (1+2)/4). Names [unit] allowed range: " + _param_list(),
     )
 
 
@@ -86,31 +95,31 @@ def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
         g.add_argument(
             "--goal",
             nargs=2,
-            type=float,
+            type=GOAL_XY.arg(),
             metavar=("X", "Y"),
             required=True,
-            help="centre of the box opening [m]; Y is the rim level (joint at the origin)",
+            help="centre of the box opening [m], each -100 to 100; Y is the rim level (joint at the origin)",
         )
     g.add_argument(
         "--width",
-        type=float,
+        type=WIDTH.arg(),
         default=DEFAULT_BOX["width"],
         metavar="W",
-        help="inner width of the opening [m] (default: %(default)s)",
+        help="inner width of the opening [m], > 0 and <= 10 (default: %(default)s)",
     )
     g.add_argument(
         "--wall-height",
-        type=float,
+        type=WALL_HEIGHT.arg(),
         default=DEFAULT_BOX["wall_height"],
         metavar="H",
-        help="wall height below the rim [m] (default: %(default)s)",
+        help="wall height below the rim [m], > 0 and <= 10 (default: %(default)s)",
     )
     g.add_argument(
         "--wall-thickness",
-        type=float,
+        type=WALL_THICKNESS.arg(),
         default=DEFAULT_BOX["wall_thickness"],
         metavar="T",
-        help="wall and floor thickness [m] (default: %(default)s)",
+        help="wall and floor thickness [m], > 0 and <= 1 (default: %(default)s)",
     )
 
 
@@ -125,16 +134,18 @@ def _planner_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: the cached atlas of the paper's grid)",
     )
     g.add_argument(
-        "--seeds", type=int, default=10, metavar="K", help="atlas throws refined (default: %(default)s)"
-    )
+        "--seeds", type=SEEDS.arg(), default=10, metavar="K",
+        help="atlas throws refined, 1 to 1000 (default: %(default)s)",
+    )  # fmt: skip
     g.add_argument(
         "--iterations",
-        type=int,
+        type=ITERATIONS.arg(),
         default=60,
         metavar="N",
-        help="annealing iterations, all seeds in parallel (0: skip) (default: %(default)s)",
+        help="annealing iterations, all seeds in parallel (0: skip), 0 to 1e5 (default: %(default)s)",
     )
-    g.add_argument("--seed", type=int, default=0, help="random seed of the annealing (default: %(default)s)")
+    g.add_argument("--seed", type=seed_arg(), default=0,
+                   help="random seed of the annealing, 0 to 2**63-1 (default: %(default)s)")  # fmt: skip
     g.add_argument(
         "--verify",
         choices=("pick", "all", "none"),

@@ -15,6 +15,29 @@ import sys
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import ParameterError, RobotParams
+from pitchbot.validate import Range, check_budget, seed_arg
+
+#: Limits of the camera and detection options (documented in --help).
+FPS = Range(1.0, 100_000.0, "frames/s")
+SCALE = Range(10.0, 100_000.0, "px/m")
+PIXEL = Range(-100_000.0, 100_000.0, "px")
+WORLD = Range(-100.0, 100.0, "m")
+DISK_RADIUS = Range(1e-4, 1.0, "m")
+ROI = Range(0, 100_000, "px", integer=True)
+WINDOW = Range(0.0, 100_000.0, "s")
+MIN_FRAMES = Range(3, 1_000_000, "frames", integer=True)
+K_SIGMA = Range(0.0, 1000.0, lo_open=True)
+SPEED = Range(0.0, 1000.0, "m/s", lo_open=True)
+SPIN = Range(0.0, 1e7, "deg/s", lo_open=True)
+MAX_FRAMES = Range(1, 10**8, "frames", integer=True)
+DEFAULT_MAX_FRAMES = 100_000
+NOISE = Range(0.0, 255.0, "grey levels")
+BLUR = Range(0.0, 1.0)
+RENDER_PRE = Range(0.0, 10.0, "s")
+RENDER_FLIGHT = Range(0.0, 10.0, "s", lo_open=True)
+MAX_BYTES = Range(1, 10**12, "bytes", integer=True)
+DEFAULT_RENDER_FRAMES = 10_000
+DEFAULT_RENDER_BYTES = 4_000_000_000
 
 __all__ = ["COMMANDS"]
 
@@ -60,45 +83,47 @@ def _measure_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--fps",
-        type=float,
+        type=FPS.arg(),
         required=True,
         metavar="F",
-        help="frame rate of the camera, frames/s (frame k is at t = k / F)",
+        help="frame rate of the camera, frames/s, 1 to 1e5 (frame k is at t = k / F)",
     )
     cal = parser.add_argument_group("calibration (one of --scale, --points)")
     which = cal.add_mutually_exclusive_group(required=True)
-    which.add_argument("--scale", type=float, metavar="PX_PER_M", help="image scale, pixels per metre")
+    which.add_argument("--scale", type=SCALE.arg(), metavar="PX_PER_M",
+                       help="image scale, pixels per metre, 10 to 1e5")  # fmt: skip
     which.add_argument(
         "--points",
-        type=float,
+        type=PIXEL.arg(),
         nargs=8,
         metavar=("U1", "V1", "X1", "Y1", "U2", "V2", "X2", "Y2"),
-        help="two marks: pixel position (px) and world position (m) of each",
+        help="two marks: pixel position (px, -1e5 to 1e5) and world position (m, -100 to 100) of each",
     )
     cal.add_argument(
         "--origin",
-        type=float,
+        type=PIXEL.arg(),
         nargs=2,
         metavar=("U", "V"),
         default=None,
-        help="pixel position of the joint (world origin), px; with --scale only (default: 0 0, "
+        help="pixel position of the joint (world origin), px, -1e5 to 1e5; with --scale only (default: 0 0, "
         "the top-left pixel; v, d_b and omega do not depend on it)",
     )
     det = parser.add_argument_group("detection")
     det.add_argument(
         "--disk-radius",
-        type=float,
+        type=DISK_RADIUS.arg(),
         default=RobotParams().r,
         metavar="M",
-        help="disk radius, m (default: %(default)s, the built-in robot's r)",
+        help="disk radius, m, 1e-4 to 1 (default: %(default)s, the built-in robot's r)",
     )
     det.add_argument(
         "--roi",
-        type=int,
+        type=ROI.arg(),
         nargs=4,
         metavar=("U", "V", "W", "H"),
         default=None,
-        help="search the disk only in this rectangle, px (default: the whole frame)",
+        help="search the disk only in this rectangle, px, integers 0 to 1e5, W and H >= 1 "
+        "(default: the whole frame)",
     )
     det.add_argument(
         "--polarity",
@@ -108,27 +133,27 @@ def _measure_arguments(parser: argparse.ArgumentParser) -> None:
     )
     det.add_argument(
         "--window",
-        type=float,
+        type=WINDOW.arg(),
         nargs=2,
         metavar=("T0", "T1"),
         default=None,
-        help="use the frames with T0 <= t <= T1 (s from frame 0) as free flight instead of "
-        "detecting the release",
+        help="use the frames with T0 <= t <= T1 (s from frame 0, 0 to 1e5, T0 < T1) as free flight "
+        "instead of detecting the release",
     )
     det.add_argument(
         "--min-frames",
-        type=int,
+        type=MIN_FRAMES.arg(),
         default=10,
         metavar="N",
-        help="free-flight frames needed at least (default: %(default)s)",
+        help="free-flight frames needed at least, 3 to 1e6 (default: %(default)s)",
     )
     det.add_argument(
         "--k-sigma",
-        type=float,
+        type=K_SIGMA.arg(),
         default=4.0,
         metavar="K",
         help="release detection: deviation from the flight line, in noise levels, that ends the "
-        "free flight going back in time (default: %(default)s)",
+        "free flight going back in time, > 0 and <= 1000 (default: %(default)s)",
     )
     chk = parser.add_argument_group("frame-rate checks")
     chk.add_argument(
@@ -138,24 +163,32 @@ def _measure_arguments(parser: argparse.ArgumentParser) -> None:
     )
     chk.add_argument(
         "--min-speed",
-        type=float,
+        type=SPEED.arg(),
         default=0.02,
         metavar="V",
-        help="lowest plausible speed, m/s (default: %(default)s)",
+        help="lowest plausible speed, m/s, > 0 and <= 1000 (default: %(default)s)",
     )
     chk.add_argument(
         "--max-speed",
-        type=float,
+        type=SPEED.arg(),
         default=20.0,
         metavar="V",
-        help="highest plausible speed, m/s (default: %(default)s)",
+        help="highest plausible speed, m/s, > 0 and <= 1000 (default: %(default)s)",
     )
     chk.add_argument(
         "--max-spin",
-        type=float,
+        type=SPIN.arg(),
         default=36000.0,
         metavar="W",
-        help="highest plausible |omega|, deg/s (default: %(default)s)",
+        help="highest plausible |omega|, deg/s, > 0 and <= 1e7 (default: %(default)s)",
+    )
+    chk.add_argument(
+        "--max-frames",
+        type=MAX_FRAMES.arg(),
+        default=DEFAULT_MAX_FRAMES,
+        metavar="N",
+        help="refuse a video of more than N frames (from its header, before decoding), 1 to 1e8 "
+        "(default: %(default)s, several minutes of decoding)",
     )
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -183,6 +216,8 @@ def _calibration(args: argparse.Namespace):
                 "allowed: --scale with --origin, or --points alone"
             )
         p = args.points
+        for k in (2, 3, 6, 7):
+            WORLD.check(f"--points {'XY'[k % 2]}{1 + k // 4}", p[k])
         return Calibration.from_two_points([(p[0], p[1]), (p[4], p[5])], [(p[2], p[3]), (p[6], p[7])])
     u0, v0 = args.origin if args.origin is not None else (0.0, 0.0)
     return Calibration(args.scale, u0, v0)
@@ -195,10 +230,18 @@ def _measure_run(args: argparse.Namespace) -> int:
         from pitchbot.measure.plots import PLOT_FORMATS
 
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
-    for name in ("min_speed", "max_speed", "max_spin", "k_sigma"):
-        value = getattr(args, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ParameterError(f"--{name.replace('_', '-')} = {value!r}; allowed: a number > 0")
+    if args.min_speed >= args.max_speed:
+        raise ParameterError(
+            f"--min-speed {args.min_speed:g} >= --max-speed {args.max_speed:g}; allowed: min below max"
+        )
+    if args.window is not None and not args.window[0] < args.window[1]:
+        raise ParameterError(f"--window {args.window[0]:g} {args.window[1]:g}; allowed: T0 < T1 (s)")
+    if args.roi is not None and (args.roi[2] < 1 or args.roi[3] < 1):
+        raise ParameterError(f"--roi {' '.join(map(str, args.roi))}; allowed: width and height >= 1 px")
+    from pitchbot.measure.video import open_video
+
+    src = open_video(args.video)
+    check_budget(f"measure {args.video!r}", src.n_frames, args.max_frames, "--max-frames", "frames")
     opt = MeasureOptions(
         fps=args.fps,
         calibration=_calibration(args),
@@ -286,21 +329,23 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
     )
     cam = parser.add_argument_group("camera")
     cam.add_argument(
-        "--fps", type=float, default=240.0, metavar="F", help="frame rate, frames/s (default: %(default)s)"
-    )
+        "--fps", type=FPS.arg(), default=240.0, metavar="F",
+        help="frame rate, frames/s, 1 to 1e5 (default: %(default)s)",
+    )  # fmt: skip
     cam.add_argument(
-        "--scale", type=float, default=2000.0, metavar="S", help="pixels per metre (default: %(default)s)"
-    )
+        "--scale", type=SCALE.arg(), default=2000.0, metavar="S",
+        help="pixels per metre, 10 to 1e5 (default: %(default)s)",
+    )  # fmt: skip
     cam.add_argument(
         "--noise",
-        type=float,
+        type=NOISE.arg(),
         default=2.0,
         metavar="N",
-        help="sensor noise, standard deviation in grey levels of 255 (default: %(default)s)",
+        help="sensor noise, standard deviation in grey levels of 255, 0 to 255 (default: %(default)s)",
     )
     cam.add_argument(
         "--blur",
-        type=float,
+        type=BLUR.arg(),
         default=0.5,
         metavar="B",
         help="exposure as a fraction of the frame interval, 0..1 (motion blur) (default: %(default)s)",
@@ -314,24 +359,37 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
     )
     cam.add_argument(
         "--origin",
-        type=float,
+        type=PIXEL.arg(),
         nargs=2,
         metavar=("U", "V"),
         default=None,
-        help="pixel of the joint (default: placed so that the throw fits)",
+        help="pixel of the joint, px, -1e5 to 1e5 (default: placed so that the throw fits)",
     )
     cam.add_argument(
-        "--pre", type=float, default=0.05, metavar="T", help="video before release, s (default: %(default)s)"
-    )
+        "--pre", type=RENDER_PRE.arg(), default=0.05, metavar="T",
+        help="video before release, s, 0 to 10 (default: %(default)s)",
+    )  # fmt: skip
     cam.add_argument(
-        "--flight", type=float, default=0.3, metavar="T", help="video after release, s (default: %(default)s)"
-    )
+        "--flight", type=RENDER_FLIGHT.arg(), default=0.3, metavar="T",
+        help="video after release, s, > 0 and <= 10 (default: %(default)s)",
+    )  # fmt: skip
     cam.add_argument(
         "--marker", choices=("stripe", "dot"), default="stripe", help="disk marker (default: %(default)s)"
     )
     cam.add_argument(
-        "--seed", type=int, default=0, help="seed of the noise and of the frame clock (default: %(default)s)"
-    )
+        "--seed", type=seed_arg(), default=0,
+        help="seed of the noise and of the frame clock, 0 to 2**63-1 (default: %(default)s)",
+    )  # fmt: skip
+    cam.add_argument(
+        "--max-frames", type=MAX_FRAMES.arg(), default=DEFAULT_RENDER_FRAMES, metavar="N",
+        help="refuse, before rendering, a video estimated at more than N frames ((--pre + --flight) x "
+        "--fps), 1 to 1e8 (default: %(default)s)",
+    )  # fmt: skip
+    cam.add_argument(
+        "--max-bytes", type=MAX_BYTES.arg(), default=DEFAULT_RENDER_BYTES, metavar="N",
+        help="refuse, before rendering, a video estimated at more than N bytes of raw frames (frames x "
+        "width x height; --size auto counts 4096x4096), 1 to 1e12 (default: %(default)s)",
+    )  # fmt: skip
     add_robot_options(parser, plane=False)
     parser.add_argument("--json", action="store_true", help="print the render description (OUT.json) as JSON")
 
@@ -352,6 +410,13 @@ def _render_run(args: argparse.Namespace) -> int:
         marker=args.marker,
         seed=args.seed,
     )
+    from pitchbot.measure.render import MAX_SIDE
+
+    frames = math.floor((args.pre + args.flight) * args.fps) + 2
+    w, h = args.size if args.size is not None else (MAX_SIDE, MAX_SIDE)
+    what = f"render at --fps {args.fps:g} for --pre {args.pre:g} + --flight {args.flight:g} s"
+    check_budget(what, frames, args.max_frames, "--max-frames", "frames")
+    check_budget(f"{what} at {w}x{h} px", frames * w * h, args.max_bytes, "--max-bytes", "bytes")
     base = robot_from_args(args)
     weights, params, plane = load_throw_source(args.source, base)
     result = simulate_for_render(weights, params, plane)
@@ -387,7 +452,11 @@ def _compare_arguments(parser: argparse.ArgumentParser) -> None:
         "output, then `pitchbot measure --json` output",
     )
     parser.add_argument(
-        "--labels", default=None, metavar="L1,L2,...", help="names of the throws (default: 1, 2, ...)"
+        "--labels",
+        default=None,
+        metavar="L1,L2,...",
+        help="names of the throws, one per pair of files (a trailing comma is ignored; an empty name "
+        "means the number) (default: 1, 2, ...)",
     )
     parser.add_argument(
         "--csv",
@@ -403,7 +472,11 @@ def _compare_run(args: argparse.Namespace) -> int:
 
     if args.csv is not None:
         check_output_path(args.csv, ("csv",), "--csv")
-    labels = [s.strip() for s in args.labels.split(",")] if args.labels else None
+    labels = None
+    if args.labels is not None:
+        labels = [s.strip() for s in args.labels.split(",")]
+        if len(labels) > 1 and labels[-1] == "":  # a trailing comma ends the list
+            labels.pop()
     rows = compare_throws(args.files, labels)
     if args.json:
         print_json(
@@ -414,6 +487,11 @@ def _compare_run(args: argparse.Namespace) -> int:
                     "experiment": {k: r.experiment.get(k) for k, _, _ in QUANTITIES},
                     "difference": r.difference,
                     "error_pct": r.error_pct,
+                    **(
+                        {"error_pct_note": "null where the simulated value is 0 (no percent of 0)"}
+                        if any(not math.isfinite(x) for x in r.error_pct.values())
+                        else {}
+                    ),
                     "predicted_file": r.simulation.source,
                     "measured_file": r.experiment.source,
                 }

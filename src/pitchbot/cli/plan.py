@@ -15,6 +15,20 @@ import sys
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import ParameterError
+from pitchbot.validate import DIRECTION_RANGE, SPEED_RANGE, SPIN_RANGE, Range, check_budget, seed_arg
+
+#: Limits of the planner options (documented in --help).
+ITERATIONS = Range(1, 1_000_000, "iterations", integer=True)
+SEEDS = Range(1, 1000, "seeds", integer=True)
+TOL_V = Range(0.0, 10.0, "m/s", lo_open=True)
+TOL_D = Range(0.0, 180.0, "deg", lo_open=True)
+TOL_W = Range(0.0, 1e5, "deg/s", lo_open=True)
+RATE = Range(1.0, 1e6, "Hz")
+MAX_SAMPLES = 10_000_000
+DV = Range(0.0, 10.0, "m/s", lo_open=True)
+DD = Range(0.0, 180.0, "deg", lo_open=True)
+DW = Range(0.0, 1e5, "deg/s", lo_open=True)
+AT_RANGE = Range(0.0, 1.0, lo_open=True)
 
 __all__ = ["COMMANDS", "register"]
 
@@ -41,20 +55,21 @@ _ANNEAL_NOTE = (
 
 def _target_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("target (the release state wanted)")
-    g.add_argument("--v", type=float, default=None, metavar="V", help="speed [m/s] (omit to leave it free)")
+    g.add_argument("--v", type=SPEED_RANGE.arg(), default=None, metavar="V",
+                   help="speed [m/s], 0 to 100 (omit to leave it free)")  # fmt: skip
     g.add_argument(
         "--direction",
-        type=float,
+        type=DIRECTION_RANGE.arg(),
         default=None,
         metavar="D",
-        help="direction d_b [deg], atan2(vy, vx) in [0, 360) (omit to leave it free)",
+        help="direction d_b [deg], atan2(vy, vx), -360 to 720 (taken modulo 360) (omit to leave it free)",
     )
     g.add_argument(
         "--omega",
-        type=float,
+        type=SPIN_RANGE.arg(),
         default=None,
         metavar="W",
-        help="angular velocity [deg/s], positive clockwise (omit to leave it free)",
+        help="angular velocity [deg/s], positive clockwise, -1e6 to 1e6 (omit to leave it free)",
     )
 
 
@@ -68,17 +83,19 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
     )
     g.add_argument("--atlas", metavar="FILE", default=None, help="atlas from `pitchbot search` to seed from "
                    "(must match the parameters and plane; default: the cached atlas, see below)")  # fmt: skip
-    g.add_argument("--seed", type=int, default=0, help="random seed of the annealing (default: %(default)s)")
+    g.add_argument("--seed", type=seed_arg(), default=0,
+                   help="random seed of the annealing, 0 to 2**63-1 (default: %(default)s)")  # fmt: skip
     g.add_argument(
         "--iterations",
-        type=int,
+        type=ITERATIONS.arg(),
         default=3000,
         metavar="N",
-        help="annealing iterations (default: %(default)s)",
+        help="annealing iterations (one throw each), 1 to 1e6 (default: %(default)s)",
     )
     g.add_argument(
-        "--seeds", type=int, default=8, metavar="K", help="exact: atlas seeds tried (default: %(default)s)"
-    )
+        "--seeds", type=SEEDS.arg(), default=8, metavar="K",
+        help="exact: atlas seeds tried, 1 to 1000 (default: %(default)s)",
+    )  # fmt: skip
     g.add_argument(
         "--bounds",
         default=None,
@@ -86,12 +103,12 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
         help="bounds on the weights, one LO:HI for all or one per weight "
         "(default: the paper's 0:1,-1:1,-1:1,-1:1)",
     )
-    g.add_argument("--tol-v", type=float, default=1e-4, metavar="DV",
-                   help="tolerance on v [m/s] (default: %(default)s)")  # fmt: skip
-    g.add_argument("--tol-direction", type=float, default=0.01, metavar="DD",
-                   help="tolerance on d_b [deg] (default: %(default)s)")  # fmt: skip
-    g.add_argument("--tol-omega", type=float, default=0.1, metavar="DW",
-                   help="tolerance on omega [deg/s] (default: %(default)s)")  # fmt: skip
+    g.add_argument("--tol-v", type=TOL_V.arg(), default=1e-4, metavar="DV",
+                   help="tolerance on v [m/s], > 0 and <= 10 (default: %(default)s)")  # fmt: skip
+    g.add_argument("--tol-direction", type=TOL_D.arg(), default=0.01, metavar="DD",
+                   help="tolerance on d_b [deg], > 0 and <= 180 (default: %(default)s)")  # fmt: skip
+    g.add_argument("--tol-omega", type=TOL_W.arg(), default=0.1, metavar="DW",
+                   help="tolerance on omega [deg/s], > 0 and <= 1e5 (default: %(default)s)")  # fmt: skip
     g.add_argument(
         "--allow-recontact",
         action="store_true",
@@ -163,8 +180,9 @@ def _plan_arguments(parser: argparse.ArgumentParser) -> None:
         help="write DIR/torque.csv (time_s, torque_Nm at --rate) and DIR/plan.json (weights, "
         "parameters, predicted release state) for a motor controller",
     )
-    out.add_argument("--rate", type=float, default=1000.0, metavar="HZ",
-                     help="control rate of --export [Hz] (default: %(default)s)")  # fmt: skip
+    out.add_argument("--rate", type=RATE.arg(), default=1000.0, metavar="HZ",
+                     help="control rate of --export [Hz], 1 to 1e6, at most 1e7 samples over t_end "
+                     "(default: %(default)s)")  # fmt: skip
 
 
 def _fmt_err(x: float, digits: int = 2) -> str:
@@ -182,8 +200,10 @@ def _plan_run(args: argparse.Namespace) -> int:
         from pitchbot.plots import PLOT_FORMATS
 
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
-    if not args.rate > 0:
-        raise ParameterError(f"--rate {args.rate!r}; allowed: a number > 0 (Hz)")
+    if args.export:
+        check_budget(f"--export at --rate {args.rate:g} Hz over t_end = {params.t_end:g} s",
+                     params.t_end * args.rate + 1, MAX_SAMPLES, "a lower --rate or t_end (no option)",
+                     "samples")  # fmt: skip
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     result = plan(
         target, seeds, args.method, params, args.plane, bounds, tol, seed=args.seed, schedule=schedule,
@@ -237,15 +257,18 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
     add_robot_options(parser)
     g = parser.add_argument_group("study")
     if independent:
-        g.add_argument("--dv", type=float, default=0.26, help="full width of the velocity change of throws "
-                       "1-2 [m/s] (default: the paper's %(default)s)")  # fmt: skip
-        g.add_argument("--dd", type=float, default=9.8, help="full width of the direction change of throws "
-                       "3-4 [deg] (default: the paper's %(default)s)")  # fmt: skip
-        g.add_argument("--domega", type=float, default=40.0, help="full width of the spin change of throws "
-                       "5-6 [deg/s] (default: %(default)s, inside the default robot's range)")  # fmt: skip
-        g.add_argument("--at-range", type=float, default=None, metavar="F",
+        g.add_argument("--dv", type=DV.arg(), default=0.26,
+                       help="full width of the velocity change of throws 1-2 [m/s], > 0 and <= 10 "
+                       "(default: the paper's %(default)s)")  # fmt: skip
+        g.add_argument("--dd", type=DD.arg(), default=9.8,
+                       help="full width of the direction change of throws 3-4 [deg], > 0 and <= 180 "
+                       "(default: the paper's %(default)s)")  # fmt: skip
+        g.add_argument("--domega", type=DW.arg(), default=40.0,
+                       help="full width of the spin change of throws 5-6 [deg/s], > 0 and <= 1e5 "
+                       "(default: %(default)s, inside the default robot's range)")  # fmt: skip
+        g.add_argument("--at-range", type=AT_RANGE.arg(), default=None, metavar="F",
                        help="measure the ranges first and plan throws 1-6 at the fraction F of them "
-                       "(e.g. 0.9) instead of --dv/--dd/--domega")  # fmt: skip
+                       "(e.g. 0.9; > 0 and <= 1) instead of --dv/--dd/--domega")  # fmt: skip
         g.add_argument("--no-ranges", action="store_true",
                        help="skip the search for the widest symmetric change of each variable")  # fmt: skip
     out = parser.add_argument_group("output")

@@ -14,6 +14,9 @@ from typing import Any
 
 from pitchbot.cli.common import Command, add_robot_options
 from pitchbot.params import ParameterError
+from pitchbot.validate import Range, seed_arg
+
+ITERATIONS = Range(1, 1_000_000, "iterations", integer=True)
 
 __all__ = ["COMMANDS", "format_stage"]
 
@@ -58,9 +61,9 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--seed",
-        type=int,
+        type=seed_arg(),
         default=0,
-        help="seed of every random choice (annealing, vertical planner, figure subsets) "
+        help="seed of every random choice (annealing, vertical planner, figure subsets), 0 to 2**63-1 "
         "(default: %(default)s)",
     )
     g.add_argument(
@@ -72,10 +75,10 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--iterations",
-        type=int,
+        type=ITERATIONS.arg(),
         default=None,
         metavar="N",
-        help="annealing iterations per throw (default: 3000, --quick 1000)",
+        help="annealing iterations per throw, 1 to 1e6 (default: 3000, --quick 1000)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_robot_options(parser, plane=False)

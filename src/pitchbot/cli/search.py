@@ -13,6 +13,7 @@ import time
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
 from pitchbot.params import PLANES, ParameterError
+from pitchbot.validate import Range, check_budget, check_target, seed_arg
 
 __all__ = ["COMMANDS", "register"]
 
@@ -50,16 +51,27 @@ examples:
 
 
 def _triple(text: str, option: str = "--refine-near") -> tuple[float, float, float]:
-    parts = [p for p in text.replace(" ", "").split(",") if p]
-    try:
-        vals = tuple(float(p) for p in parts)
-    except ValueError:
-        vals = ()
-    if len(vals) != 3 or not all(math.isfinite(x) for x in vals):
-        raise ParameterError(
-            f"{option} {text!r}; allowed: V,D,OMEGA (m/s, deg, deg/s clockwise), e.g. 1.23,195.0,868.4"
-        )
-    return vals  # type: ignore[return-value]
+    return check_target(text, option)
+
+
+#: Limits of the search options.
+MAX_THROWS = Range(1, 10**10, "throws", integer=True)
+DEFAULT_MAX_THROWS = 10_000_000
+SAMPLES = Range(1, 10**10, "samples", integer=True)
+CHUNK = Range(1, 10_000_000, "throws", integer=True)
+REFINE_K = Range(1, 1000, integer=True)
+MAX_POINTS_DRAWN = Range(1, 10_000_000, "points", integer=True)
+
+
+def search_estimate(spec) -> int:  # noqa: ANN001
+    """Throws a search spec will simulate (first stage plus the most its refinement can add)."""
+    n = int(spec.first.n_points)
+    if spec.refine is not None:
+        per_box = 1
+        for _ in range(spec.n_weights):
+            per_box *= int(round(2 * spec.refine.half_width / spec.refine.step)) + 1
+        n += spec.refine.k * per_box
+    return n
 
 
 def _search_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,11 +79,11 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--grid", default="paper", metavar="paper|paper-fine|SPEC", help=_GRID_HELP)
     g.add_argument(
         "--samples",
-        type=int,
+        type=SAMPLES.arg(),
         metavar="N",
         default=None,
-        help="sample N weight vectors in the box of --grid instead of gridding it (steps ignored) "
-        "(default: grid)",
+        help="sample N weight vectors in the box of --grid instead of gridding it (steps ignored), "
+        "N from 1 to 1e10 (and at most --max-throws) (default: grid)",
     )
     g.add_argument(
         "--sampler",
@@ -80,20 +92,32 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         help="sampler for --samples: scrambled Sobol (scipy.stats.qmc) or uniform random "
         "(default: %(default)s)",
     )
-    g.add_argument("--seed", type=int, default=0, help="seed of the sampler (default: %(default)s)")
+    g.add_argument(
+        "--seed", type=seed_arg(), default=0, help="seed of the sampler, 0 to 2**63-1 (default: %(default)s)"
+    )
     g.add_argument(
         "--refine-near",
         metavar="V,D,OMEGA",
         default=None,
         help="add a 0.01 grid over the 0.1-wide box around the coarse throws nearest (under J) to this "
-        "target: v [m/s], d_b [deg], omega [deg/s, clockwise] (default with paper-fine: 1.23,195.0,868.4)",
+        "target: v [m/s, 0..100], d_b [deg, -360..720], omega [deg/s clockwise, -1e6..1e6] "
+        "(default with paper-fine: 1.23,195.0,868.4)",
     )
     g.add_argument(
         "--refine-k",
-        type=int,
+        type=REFINE_K.arg(),
         default=1,
         metavar="K",
-        help="refine around the K nearest coarse throws (default: %(default)s)",
+        help="refine around the K nearest coarse throws, 1 to 1000 (default: %(default)s)",
+    )
+    g.add_argument(
+        "--max-throws",
+        type=MAX_THROWS.arg(),
+        default=DEFAULT_MAX_THROWS,
+        metavar="N",
+        help="refuse, before it starts, a search estimated at more than N throws (grid points or "
+        "samples plus the refinement), from 1 to 1e10 (default: %(default)s, a few minutes on two "
+        "cores at about 50,000 throws/s)",
     )
     o = parser.add_argument_group("output")
     o.add_argument(
@@ -107,10 +131,10 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     )
     o.add_argument(
         "--chunk-size",
-        type=int,
+        type=CHUNK.arg(),
         default=None,
         metavar="N",
-        help="throws per chunk (does not change the result; default: 20000)",
+        help="throws per chunk, 1 to 1e7 (does not change the result; default: 20000)",
     )
     add_robot_options(parser)
 
@@ -130,6 +154,8 @@ def _search_run(args: argparse.Namespace) -> int:
         refine_near=refine_near,
         refine_k=args.refine_k,
     )
+    n_est = search_estimate(spec)
+    check_budget(f"search --grid {args.grid!r}", n_est, args.max_throws, "--max-throws", "throws")
     progress = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
@@ -139,7 +165,7 @@ def _search_run(args: argparse.Namespace) -> int:
             plane=args.plane,
             out=args.out,
             progress=progress,
-            chunk_size=args.chunk_size or DEFAULT_CHUNK,
+            chunk_size=DEFAULT_CHUNK if args.chunk_size is None else args.chunk_size,
             fresh=args.fresh,
         )
     except SearchInterrupted as exc:
@@ -196,6 +222,13 @@ def _r(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{x:+.3f}"
 
 
+def _span(pair: list[float], digits: int) -> str:
+    lo, hi = pair
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return "n/a (no released throw that moves)"
+    return f"{lo:.{digits}f} .. {hi:.{digits}f}"
+
+
 def _info_run(args: argparse.Namespace) -> int:
     from pitchbot.search.atlas import atlas_info, load_atlas
 
@@ -217,6 +250,11 @@ def _info_run(args: argparse.Namespace) -> int:
             for i, j in zip(idx, J, strict=True)
         ]
         info["nearest"] = {"target": list(target), "throws": near}
+    if not math.isfinite(info["ranges"]["v"][0]):
+        info["notes"] = {
+            "ranges": "null: the atlas has no released throw that moves (v >= 1 mm/s)",
+            "correlations": "null where fewer than 2 such throws or no spread",
+        }
     if args.json:
         print_json(info)
         return 0
@@ -236,9 +274,9 @@ def _info_run(args: argparse.Namespace) -> int:
         "final mode   " + ", ".join(f"{k} {v:,}" for k, v in info["final_mode_counts"].items()),
         f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
         "ranges over released throws that move:",
-        f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
-        f"  d_b        {rng['direction_deg'][0]:.2f} .. {rng['direction_deg'][1]:.2f} deg",
-        f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
+        f"  v          {_span(rng['v'], 4)} m/s",
+        f"  d_b        {_span(rng['direction_deg'], 2)} deg",
+        f"  omega      {_span(rng['omega_deg_s'], 1)} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",
         f"  all         v-d_b {_r(c['v-d'])}   omega-d_b {_r(c['w-d'])}   v-omega {_r(c['v-w'])}",
@@ -287,10 +325,10 @@ def _plot_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--max-points",
-        type=int,
+        type=MAX_POINTS_DRAWN.arg(),
         default=200_000,
         metavar="N",
-        help="draw at most N released throws (a seeded random subset beyond; default: %(default)s)",
+        help="draw at most N released throws, 1 to 1e7 (a seeded random subset beyond; default: %(default)s)",
     )
     parser.add_argument("--no-mark", action="store_true", help="do not mark the paper's base point")
     _check_arguments(parser)

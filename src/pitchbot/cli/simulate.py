@@ -17,6 +17,11 @@ from pitchbot.cli.common import (
     to_json,
 )
 from pitchbot.params import ParameterError
+from pitchbot.validate import WEIGHT_RANGE, Range
+
+#: --max-throws of simulate --weights-file: allowed values and default.
+MAX_THROWS = Range(1, 10**9, "throws", integer=True)
+DEFAULT_MAX_BATCH = 1_000_000
 
 if TYPE_CHECKING:
     from pitchbot.simulate import BatchResult, ThrowResult
@@ -117,16 +122,24 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     which.add_argument(
         "--weights",
         nargs="+",
-        type=float,
+        type=WEIGHT_RANGE.arg(),
         metavar="W",
-        help="RBF weights w1 .. wN (dimensionless; torque = torque_gain [N m] * sum w_i psi_i(t)); "
-        "N = number of rbf_centers, 4 by default (paper eqs. 7-8)",
+        help="RBF weights w1 .. wN (dimensionless, each from -1000 to 1000; torque = torque_gain [N m] * "
+        "sum w_i psi_i(t)); N = number of rbf_centers, 4 by default (paper eqs. 7-8)",
     )
     which.add_argument(
         "--weights-file",
         metavar="FILE",
         help="CSV file, one weight vector per row (optional header w1,w2,...; blank lines and "
         "#-lines ignored): simulates the batch in parallel and prints one line per throw",
+    )
+    src.add_argument(
+        "--max-throws",
+        type=MAX_THROWS.arg(),
+        default=DEFAULT_MAX_BATCH,
+        metavar="N",
+        help="refuse a --weights-file of more than N rows before simulating, from 1 to 1e9 "
+        "(default: %(default)s, about 20 s on two cores)",
     )
     add_robot_options(parser)
     out = parser.add_argument_group("output")
@@ -136,7 +149,8 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         help="print JSON instead of text: one object (keys status, message, modes, mode_times [s], "
         "release {t [s], v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise], position [m], "
         "velocity [m/s]} or null, flags, weights, plane, params); with --weights-file one compact "
-        'object per line without params. Infinite numbers are written as "inf" strings, undefined ones (NaN) as null',
+        'object per line without params. Infinite numbers are written as "inf" strings, undefined ones '
+        "(NaN) as null",
     )
     out.add_argument(
         "--plot",
@@ -174,7 +188,7 @@ def _simulate_run(args: argparse.Namespace) -> int:
     if args.weights_file is not None:
         from pitchbot import simulate_batch
 
-        W = read_weights_csv(args.weights_file, n)
+        W = read_weights_csv(args.weights_file, n, max_rows=args.max_throws)
         batch = simulate_batch(W, params=params, plane=args.plane)
         if args.json:
             for i in range(len(batch)):

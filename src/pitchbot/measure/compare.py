@@ -144,7 +144,7 @@ def compare_throws(files: Sequence[str], labels: Sequence[str] | None = None) ->
     ----------
     files : sequence of str, even length
     labels : sequence of str, optional
-        One per throw (default: "1", "2", ...).
+        One per throw (default, and for an empty label: "1", "2", ...).
     """
     if len(files) == 0 or len(files) % 2:
         raise ParameterError(
@@ -157,7 +157,8 @@ def compare_throws(files: Sequence[str], labels: Sequence[str] | None = None) ->
     for i in range(n):
         sim = read_release(files[2 * i])
         exp = read_release(files[2 * i + 1])
-        rows.append(_row(labels[i] if labels is not None else str(i + 1), sim, exp))
+        label = labels[i] if labels is not None and labels[i] else str(i + 1)
+        rows.append(_row(label, sim, exp))
     return rows
 
 
@@ -193,7 +194,13 @@ def write_csv(rows: Sequence[ComparisonRow], path: str | Path) -> None:
         w = csv.writer(fh)
         w.writerow(CSV_HEADER)
         for row in rows:
-            w.writerow([f"{c:.6g}" if isinstance(c, float) else c for c in _csv_cells(row)])
+            # an error in percent of a zero simulated value is undefined: an empty cell, not "nan"
+            w.writerow(
+                [
+                    (f"{c:.6g}" if math.isfinite(c) else "") if isinstance(c, float) else c
+                    for c in _csv_cells(row)
+                ]
+            )
 
 
 def comparison_table(rows: Sequence[ComparisonRow]):
@@ -217,7 +224,7 @@ def comparison_table(rows: Sequence[ComparisonRow]):
             cells += [
                 fmt[key].format(row.simulation.get(key)),
                 fmt[key].format(row.experiment.get(key)),
-                f"{row.error_pct[key]:+.2f}",
+                f"{row.error_pct[key]:+.2f}" if math.isfinite(row.error_pct[key]) else "n/a (sim 0)",
             ]
         table.add_row(*cells)
     if len(rows) > 1:

@@ -291,6 +291,11 @@ def measure_video(path: str, options: MeasureOptions) -> Measurement:
         raise ParameterError(
             f"cannot read video {path!r}: no frames decoded; allowed: a readable video or frames"
         )
+    if src.kind == "video" and src.n_frames - n > max(1, 0.01 * src.n_frames):
+        raise ParameterError(
+            f"video {path!r} ends after {n} of the {src.n_frames} frames its header announces (truncated "
+            "or damaged); allowed: a complete video file"
+        )
     t = np.arange(n) / opt.fps
     found = np.array([d.found for d in dets])
     u = np.array([d.u if d.found else math.nan for d in dets])

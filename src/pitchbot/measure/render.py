@@ -585,13 +585,17 @@ def load_throw_source(source: str, params: RobotParams | None = None, plane: str
             raise ParameterError(
                 f'{source!r} has no "weights"; allowed: the output of `pitchbot simulate --json`'
             )
-        weights = np.asarray(data["weights"], dtype=float)
+        weights = _weights_from_json(data["weights"], source)
+        if "plane" in data and not isinstance(data["plane"], str):
+            raise ParameterError(f'{source!r}: "plane" is {data["plane"]!r}; allowed: "horizontal"')
         if "params" in data and isinstance(data["params"], dict):
             params = RobotParams.from_mapping(_json_params(data["params"]), base=RobotParams())
         return weights, params or RobotParams(), str(data.get("plane", plane))
+    from pitchbot.validate import WEIGHT_RANGE
+
     try:
-        weights = np.array([float(x) for x in source.replace(" ", "").split(",") if x != ""])
-    except ValueError:
+        weights = np.array([WEIGHT_RANGE.check("weight", x) for x in source.replace(" ", "").split(",") if x])
+    except ParameterError:
         raise ParameterError(
             f"{source!r} is neither a JSON file nor weights; allowed: a `pitchbot simulate "
             "--json` file or comma-separated numbers such as 0.451,0.364,0.628,0.170"
@@ -601,6 +605,16 @@ def load_throw_source(source: str, params: RobotParams | None = None, plane: str
             "no weights given; allowed: comma-separated numbers such as 0.451,0.364,0.628,0.170"
         )
     return weights, params or RobotParams(), plane
+
+
+def _weights_from_json(value, source: str) -> np.ndarray:  # noqa: ANN001
+    from pitchbot.validate import WEIGHT_RANGE
+
+    if not isinstance(value, list) or not value or len(value) > 32:
+        raise ParameterError(
+            f'{source!r}: "weights" is {str(value)[:40]}; allowed: a list of 1 to 32 numbers'
+        )
+    return np.array([WEIGHT_RANGE.check(f"{source!r}: weight w{i + 1}", x) for i, x in enumerate(value)])
 
 
 def _json_params(values: dict) -> dict:

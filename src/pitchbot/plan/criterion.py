@@ -189,12 +189,20 @@ class Bounds:
             raise ParameterError(
                 f"bounds {text!r} give {len(parts)} pairs; allowed: one lo:hi pair, or {n_weights} pairs"
             )
+        from pitchbot.validate import WEIGHT_RANGE
+
         lo, hi = [], []
         for p in parts:
+            pair = p.split(":")
+            if len(pair) != 2:
+                raise ParameterError(f"bounds pair {p[:40]!r} is not allowed; allowed: lo:hi, e.g. -1:1")
             try:
-                a, b = (float(x) for x in p.split(":"))
-            except ValueError:
-                raise ParameterError(f"bounds pair {p!r} is not allowed; allowed: lo:hi, e.g. -1:1") from None
+                a, b = (WEIGHT_RANGE.check("bound", x) for x in pair)
+            except ParameterError:
+                raise ParameterError(
+                    f"bounds pair {p[:40]!r} is not allowed; allowed: lo:hi with numbers from -1000 to 1000, "
+                    "e.g. -1:1"
+                ) from None
             lo.append(a)
             hi.append(b)
         return cls(tuple(lo), tuple(hi))

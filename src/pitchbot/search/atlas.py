@@ -396,7 +396,19 @@ def load_atlas(
         table = pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
-    n_w = int(meta["torque_family"]["n_weights"])
+    try:
+        n_w = meta["torque_family"]["n_weights"]
+    except (KeyError, TypeError):
+        n_w = None
+    if isinstance(n_w, bool) or not isinstance(n_w, int) or not 1 <= n_w <= 32:
+        raise ParameterError(
+            f"{str(path)!r} is not an atlas: its metadata torque_family.n_weights is {n_w!r}; "
+            "allowed: an integer from 1 to 32"
+        )
+    if len(table) == 0:
+        raise ParameterError(
+            f"atlas {str(path)!r} has no throws; allowed: an atlas of at least one throw (pitchbot search)"
+        )
     names = weight_names(n_w)
     missing = [n for n in names + list(COLUMNS) if n not in table.column_names]
     if missing:

@@ -65,6 +65,9 @@ BASE_POINT: tuple[float, float, float] = (1.23, 195.0, 868.4)
 #: Largest search the runner accepts (rows).
 MAX_POINTS = 10**10
 
+#: Largest K of AXIS*K (the torque family has at most 32 weights).
+MAX_REPEAT = 32
+
 _DECIMALS = 12  # grid values are rounded to this many decimals (0.30000000000000004 -> 0.3)
 _MIN_STEP = 1e-9
 
@@ -419,8 +422,10 @@ def paper_grid() -> GridSpec:
 
 
 def _number(text: str, spec: str) -> float:
+    from pitchbot.validate import WEIGHT_RANGE, normalize_number_text
+
     try:
-        value = float(text)
+        value = float(normalize_number_text(text))
     except ValueError:
         raise ParameterError(
             f"malformed SPEC {spec!r}: {text!r} is not a number; allowed: LO:HI:STEP axes "
@@ -428,6 +433,8 @@ def _number(text: str, spec: str) -> float:
         ) from None
     if not math.isfinite(value):
         raise ParameterError(f"malformed SPEC {spec!r}: {text!r}; allowed: finite numbers")
+    if not WEIGHT_RANGE.lo <= value <= WEIGHT_RANGE.hi:
+        raise ParameterError(f"SPEC {spec!r}: {text!r} is out of range; allowed: weights {WEIGHT_RANGE.text}")
     return value
 
 
@@ -456,13 +463,16 @@ def parse_spec(spec: str, sampling: bool = False) -> tuple[Axis, ...]:
         repeat = 1
         if star:
             try:
-                repeat = int(count)
+                repeat = int(count) if len(count.strip()) <= 6 else -1
             except ValueError:
                 raise ParameterError(
                     f"malformed SPEC {spec!r}: repeat {count!r} in {item!r}; allowed: AXIS*K, K >= 1"
                 ) from None
-            if repeat < 1:
-                raise ParameterError(f"malformed SPEC {spec!r}: repeat {repeat} in {item!r}; allowed: K >= 1")
+            if not 1 <= repeat <= MAX_REPEAT:
+                raise ParameterError(
+                    f"SPEC {spec!r}: repeat {count.strip()[:20]!r} in {item[:40]!r}; allowed: AXIS*K with "
+                    f"K from 1 to {MAX_REPEAT}"
+                )
         parts = [p.strip() for p in body.split(":")]
         if not body.strip() or len(parts) > 3 or any(p == "" for p in parts):
             raise ParameterError(
