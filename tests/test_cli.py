@@ -204,8 +204,8 @@ def _bad_inputs(tmp: Path) -> list[tuple[list[str], str]]:
     (tmp / "ok.csv").write_text("1,2,3,4\n")
     sim = ["simulate", "--weights", *BASE]
     return [
-        (["simulate", "--weights", "nan", "0.3", "0.6", "0.1"], "w1 = nan"),
-        (["simulate", "--weights", "0.4", "0.3", "0.6", "inf"], "w4 = inf"),
+        (["simulate", "--weights", "nan", "0.3", "0.6", "0.1"], "--weights: 'nan'"),
+        (["simulate", "--weights", "0.4", "0.3", "0.6", "inf"], "--weights: 'inf'"),
         (["simulate", "--weights", "0.4", "0.3", "0.6"], "got 3 values"),
         (["simulate", "--weights", "1", "2", "3", "4", "5"], "exactly 4"),
         ([*sim, "--set", "m1=-1"], "m1 = -1.0"),

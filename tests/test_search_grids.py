@@ -66,7 +66,7 @@ def test_parse_spec_forms():
         ("0:1:0.1,,0:1:0.1", "malformed"),
         ("", "empty SPEC"),
         ("0:1:0.1*x", "repeat"),
-        ("0:1:0.1*0", "K >= 1"),
+        ("0:1:0.1*0", "K from 1"),
         ("0:inf:0.1", "finite"),
     ],
 )

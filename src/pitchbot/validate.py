@@ -24,6 +24,7 @@ import ast
 import math
 import operator
 import unicodedata
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -170,7 +171,9 @@ def evaluate(text: Any, name: str = "value", allow_inf: bool = False, allowed: s
             value = float(s)
         except ValueError:
             try:
-                tree = ast.parse(s, mode="eval")
+                with warnings.catch_warnings():  # e.g. SyntaxWarning "invalid decimal literal"
+                    warnings.simplefilter("ignore")
+                    tree = ast.parse(s, mode="eval")
                 value = _eval_node(tree.body)
             except _Refused as exc:
                 raise ParameterError(
@@ -181,7 +184,7 @@ def evaluate(text: Any, name: str = "value", allow_inf: bool = False, allowed: s
     else:
         raise ParameterError(f"{name} = {show(text)} is not a number; allowed: {allowed}")
     if math.isnan(value) or (math.isinf(value) and not allow_inf):
-        what = "NaN (not a number)" if math.isnan(value) else "not finite"
+        what = "NaN (not a finite number)" if math.isnan(value) else "not finite"
         raise ParameterError(f"{name} = {show(text)} is {what}; allowed: {allowed}")
     return value
 
