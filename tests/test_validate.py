@@ -94,7 +94,8 @@ def test_evaluate_agrees_with_python_float_arithmetic(expr):
 @pytest.mark.parametrize(
     "text, value",
     [("-pi/2", -math.pi / 2), ("(1+2)/4", 0.75), ("2*pi/3", 2 * math.pi / 3), ("-(1e-3)", -1e-3),
-     ("+5", 5.0), ("2**-1", 0.5), (" 0.17 ", 0.17), ("\u22120.5", -0.5), ("１.５", 1.5), ("tau/4", math.pi / 2), ("(" * 90 + "1" + ")" * 90, 1.0)],
+     ("+5", 5.0), ("2**-1", 0.5), (" 0.17 ", 0.17), ("\u22120.5", -0.5), ("１.５", 1.5),
+     ("tau/4", math.pi / 2), ("(" * 90 + "1" + ")" * 90, 1.0)],
 )  # fmt: skip
 def test_evaluate_accepts_leading_minus_parentheses_and_unicode(text, value):
     assert evaluate(text) == pytest.approx(value, rel=1e-15)
@@ -260,7 +261,9 @@ def test_grid_spec_any_text(text, sampling):
 @FAST
 @given(
     st.lists(
-        st.tuples(st.integers(-5, 5), st.integers(1, 4), st.sampled_from(["0.5", "1", "0.25"]), st.integers(1, 3)),
+        st.tuples(
+            st.integers(-5, 5), st.integers(1, 4), st.sampled_from(["0.5", "1", "0.25"]), st.integers(1, 3)
+        ),
         min_size=1,
         max_size=4,
     )
