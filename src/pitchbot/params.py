@@ -419,9 +419,9 @@ def parse_assignment(text: str) -> tuple[str, str]:
     name, sep, value = text.partition("=")
     name = name.strip()
     if not sep or not name:
-        raise ParameterError(f"--set {text!r} is not NAME=VALUE; allowed names: {_fmt_allowed()}")
+        raise ParameterError(f"--set {show(text)} is not NAME=VALUE; allowed names: {_fmt_allowed()}")
     if name not in CANONICAL_NAMES:
-        raise ParameterError(f"unknown parameter {name!r}; allowed: {_fmt_allowed()}")
+        raise ParameterError(f"unknown parameter {show(name)}; allowed: {_fmt_allowed()}")
     return name, value.strip()
 
 
