@@ -214,7 +214,8 @@ class Bounds:
         if np.any(lo >= hi):
             i = int(np.argmax(lo >= hi))
             raise ParameterError(
-                f"weight bound w{i + 1}: lower {float(lo[i])!r} >= upper {float(hi[i])!r}; allowed: lower < upper"
+                f"weight bound w{i + 1}: lower {float(lo[i])!r} >= upper {float(hi[i])!r}; "
+                "allowed: lower < upper"
             )
 
     @property
