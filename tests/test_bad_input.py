@@ -186,6 +186,7 @@ OPTION_CASES = [
     C("plot atlas {d}/zero.parquet --out {d}/never.png", "no throws"),
     C("plot atlas {d}/missing.parquet --out {d}/never.png", "missing.parquet"),
     C("plot atlas {d}/atlas.parquet", "--out"),
+    C("plot atlas {d}/still.parquet --out {d}/never.png", "no released throw that moves"),
     # ------------------------------------------------------------------ plan and the studies
     C("plan --v -1", "'-1'"),
     C("plan --v 1e9", "'1e9'"),
@@ -441,6 +442,8 @@ def _atlases(d: Path) -> None:
         table.replace_schema_metadata({b"pitchbot.atlas": json.dumps(meta).encode()}), d / "badmeta.parquet"
     )
     assert isinstance(table, pa.Table)
+    # one throw that never releases (no torque): an atlas without a moving throw
+    assert main(["search", "--grid", "0,0,0,0", "--out", str(d / "still.parquet"), "--quiet"]) == 0
 
 
 def _videos(d: Path) -> None:
@@ -495,3 +498,87 @@ def test_bad_input_is_one_line_naming_the_value(files, capsys, argv, needle, cod
     for p in Path(d).glob("never*"):
         shutil.rmtree(p) if p.is_dir() else p.unlink()
     assert never == [], f"wrote {never}"
+
+
+# ----------------------------------------------------------------------------- no silent nonsense
+def _strict_json(text: str):
+    def refuse(name):
+        raise AssertionError(f"non-standard JSON constant {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_atlas_without_moving_throws_gives_null_ranges_and_says_why(files, capsys):
+    assert main(["atlas", "info", str(files / "still.parquet"), "--json"]) == 0
+    info = _strict_json(capsys.readouterr().out)
+    assert info["ranges"]["v"] == [None, None]
+    assert "no released throw that moves" in info["notes"]["ranges"]
+    assert main(["atlas", "info", str(files / "still.parquet")]) == 0
+    out = capsys.readouterr().out
+    assert "nan" not in out.lower() and "n/a (no released throw that moves)" in out
+
+
+def test_compare_with_a_zero_simulated_speed_gives_null_percent(files, capsys, tmp_path):
+    sim = json.loads((files / "sim.json").read_text())
+    sim["release"]["v"] = 0.0
+    (tmp_path / "v0.json").write_text(json.dumps(sim))
+    args = ["compare", str(tmp_path / "v0.json"), str(files / "meas.json")]
+    assert main([*args, "--json", "--csv", str(tmp_path / "t.csv")]) == 0
+    rows = _strict_json(capsys.readouterr().out)
+    assert rows[0]["error_pct"]["v"] is None and "simulated value is 0" in rows[0]["error_pct_note"]
+    assert rows[0]["error_pct"]["direction_deg"] is not None
+    assert "nan" not in (tmp_path / "t.csv").read_text().lower()
+    assert main(args) == 0
+    assert "nan" not in capsys.readouterr().out.lower()
+
+
+# ----------------------------------------------------------------------------- valid input accepted
+@pytest.mark.parametrize(
+    "value, want",
+    [("theta0=-pi/2", -1.5707963267948966), ("l0=(1+2)/50", 0.06), ("theta0=\u2212pi/4", -0.7853981633974483),
+     ("L=0.17*1", 0.17), ("mu=inf", "inf")],
+)  # fmt: skip
+def test_expressions_in_set_are_accepted(capsys, value, want):
+    assert main(["params", "--set", value]) == 0
+    import tomllib
+
+    name = value.split("=")[0]
+    got = tomllib.loads(capsys.readouterr().out)[name]
+    assert (str(got) == want) if isinstance(want, str) else got == pytest.approx(want, rel=1e-15)
+
+
+def test_unicode_digits_in_a_weights_file_and_a_trailing_comma_in_labels(files, capsys, tmp_path):
+    (tmp_path / "u.csv").write_text("w1,w2,w3,w4\n٠.٤٥١,０.３６４,0.628,\u22120.170\n", encoding="utf-8")
+    assert main(["simulate", "--weights-file", str(tmp_path / "u.csv"), "--json"]) == 0
+    row = _strict_json(capsys.readouterr().out)
+    assert row["weights"] == [0.451, 0.364, 0.628, -0.17]
+    assert (
+        main(["compare", str(files / "sim.json"), str(files / "meas.json"), "--labels", ",", "--json"]) == 0
+    )
+    assert _strict_json(capsys.readouterr().out)[0]["throw"] == "1"
+
+
+def test_theta0_beyond_one_turn_is_refused_not_wrapped(capsys):
+    # issue 19: in the horizontal plane theta0 = 1e15 changed v; angles beyond +-2 pi are refused
+    assert main(["simulate", "--weights", *BASE, "--set", "theta0=1e15"]) == 2
+    assert "theta0" in capsys.readouterr().err
+    assert main(["simulate", "--weights", *BASE, "--set", "theta0=2*pi", "--json"]) == 0
+    v_turn = _strict_json(capsys.readouterr().out)["release"]["v"]
+    assert main(["simulate", "--weights", *BASE, "--set", "theta0=0", "--json"]) == 0
+    assert _strict_json(capsys.readouterr().out)["release"]["v"] == pytest.approx(v_turn, rel=1e-9)
+
+
+def test_internal_error_is_one_line_with_exit_3(monkeypatch, capsys):
+    import pitchbot.cli.simulate as sim
+    from pitchbot.cli import INTERNAL_ERROR, Command
+
+    def boom(args):
+        raise ZeroDivisionError("float division by zero")
+
+    monkeypatch.setattr(sim, "COMMANDS", [Command("params", "x", sim._params_arguments, boom)])
+    assert main(["params"]) == INTERNAL_ERROR
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "internal error" in err[0] and "ZeroDivisionError" in err[0]
+    monkeypatch.setenv("PITCHBOT_TRACEBACK", "1")
+    with pytest.raises(ZeroDivisionError):
+        main(["params"])

@@ -343,6 +343,13 @@ def _plot_run(args: argparse.Namespace) -> int:
     from pitchbot.search.atlas import load_atlas
 
     atlas = load_atlas(args.file, params=_asked_params(args), plane=args.plane)
+    from pitchbot.search.atlas import V_MOVING
+
+    if not (atlas.released & (atlas.v >= V_MOVING)).any():
+        raise ParameterError(
+            f"atlas {args.file!r} has no released throw that moves (v >= 1 mm/s) to draw; allowed: an "
+            "atlas with at least one"
+        )
     from pitchbot.search.plots import plot_atlas
 
     try:

@@ -633,12 +633,12 @@ def plan_goal(
 
 # ----------------------------------------------------------------------------- export
 def json_safe(value: Any) -> Any:
-    """Plain JSON types; non-finite floats become the strings "inf", "-inf", "nan"."""
+    """Plain JSON types; NaN becomes null (JSON has no NaN), +-inf the strings "inf", "-inf"."""
     if isinstance(value, (bool, str)) or value is None:
         return value
     if isinstance(value, (float, np.floating)):
         x = float(value)
-        return x if math.isfinite(x) else ("nan" if math.isnan(x) else ("inf" if x > 0 else "-inf"))
+        return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
     if isinstance(value, (int, np.integer)):
         return int(value)
     if isinstance(value, dict):
