@@ -318,7 +318,7 @@ def _to_int(name: str, value: Any, allowed: str) -> int:
 #: Torque weights (dimensionless): wide enough for any real use, small enough that the engine copes.
 WEIGHT_RANGE = Range(-1000.0, 1000.0, "(dimensionless)")
 #: Release speed of a target or atlas query, m/s.
-SPEED_RANGE = Range(0.0, 100.0, "m/s")
+SPEED_RANGE = Range(0.0, 100.0, "m/s", lo_open=True)
 #: Release direction of a target, deg (wrapped into [0, 360) where used).
 DIRECTION_RANGE = Range(-360.0, 720.0, "deg")
 #: Release spin of a target, deg/s (clockwise positive).

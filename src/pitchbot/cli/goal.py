@@ -223,9 +223,14 @@ def format_plan(plan) -> str:
                 f"direction {rel.direction_deg:.2f} deg, omega {rel.omega_deg_s:.1f} deg/s, at "
                 f"({rel.position[0]:.4f}, {rel.position[1]:.4f}) m"
             )
+        crossing = (
+            f"rim level crossed at x = {lm.x:.4f} m after {lm.t_flight:.4f} s (enters {lm.t_enter:.4f} s "
+            "after the start)"
+            if math.isfinite(lm.x)
+            else "the disk never comes down through the rim level"
+        )
         lines.append(
-            f"landing    {lm.reason}: rim level crossed at x = {lm.x:.4f} m after {lm.t_flight:.4f} s "
-            f"(enters {lm.t_enter:.4f} s after the start), margins left {_mm(lm.margins['left'])}, "
+            f"landing    {lm.reason}: {crossing}, margins left {_mm(lm.margins['left'])}, "
             f"right {_mm(lm.margins['right'])}"
         )
         if ch.check is not None:

@@ -11,6 +11,7 @@ nearest throw found is printed with its errors) or a re-simulation disagreed,
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from pitchbot.cli.common import Command, add_robot_options, check_output_path, print_json, robot_from_args
@@ -56,7 +57,7 @@ _ANNEAL_NOTE = (
 def _target_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("target (the release state wanted)")
     g.add_argument("--v", type=SPEED_RANGE.arg(), default=None, metavar="V",
-                   help="speed [m/s], 0 to 100 (omit to leave it free)")  # fmt: skip
+                   help="speed [m/s], > 0 and <= 100 (omit to leave it free)")  # fmt: skip
     g.add_argument(
         "--direction",
         type=DIRECTION_RANGE.arg(),
@@ -235,7 +236,8 @@ def _plan_run(args: argparse.Namespace) -> int:
                 ("omega [deg/s]", tw, a[2], e[2], tol.omega_deg_s, 3)]  # fmt: skip
         for name, t, x, err, tl, dg in rows:
             ts = "free" if t is None else f"{t:.{dg}f}"
-            print(f"{name:<13}{ts:>10}{x:>14.{dg}f}{(_fmt_err(err) if t is not None else '-'):>12}{tl:>11g}")
+            xs = f"{x:.{dg}f}" if math.isfinite(x) else "none"
+            print(f"{name:<13}{ts:>10}{xs:>14}{(_fmt_err(err) if t is not None else '-'):>12}{tl:>11g}")
         print(f"J          {result.J:.4g}")
         if result.throw is not None:
             th = result.throw

@@ -100,7 +100,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="V,D,OMEGA",
         default=None,
         help="add a 0.01 grid over the 0.1-wide box around the coarse throws nearest (under J) to this "
-        "target: v [m/s, 0..100], d_b [deg, -360..720], omega [deg/s clockwise, -1e6..1e6] "
+        "target: v [m/s, >0..100], d_b [deg, -360..720], omega [deg/s clockwise, -1e6..1e6] "
         "(default with paper-fine: 1.23,195.0,868.4)",
     )
     g.add_argument(

@@ -615,9 +615,12 @@ def plan_goal(
         msg = f"{len(entered)} throw(s) enter by the closed form but none passed the independent check"
     elif chosen is not None:
         lm = chosen.landing
+        where = "never comes down through the rim level"
+        if math.isfinite(lm.x):
+            where = f"comes down at x = {lm.x:.3f} m"
         msg = (
-            f"unreachable: no refined throw enters the box; nearest miss ({lm.reason}) comes down at "
-            f"x = {lm.x:.3f} m, margins {lm.margins['left'] * 1000:.1f} / {lm.margins['right'] * 1000:.1f} mm"
+            f"unreachable: no refined throw enters the box; nearest miss ({lm.reason}) {where}, "
+            f"margins {lm.margins['left'] * 1000:.1f} / {lm.margins['right'] * 1000:.1f} mm"
         )
     else:
         msg = "unreachable: the atlas has no valid throw to start from"
