@@ -14,6 +14,8 @@ import shutil
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from pitchbot.cli import main
 
@@ -58,10 +60,16 @@ SET_COMMANDS = {
 }
 
 
+# bad config files: every command that takes --config must name the file and the value
+CONFIG_BAD = ["bigint.toml", "nan.toml", "theta.toml", "widths.toml", "bad.toml", "missing.toml"]
+
+
 def _set_cases():
     for base in SET_COMMANDS.values():
         for value, needle in SET_BAD:
             yield C(base.split() + ["--set", value], needle)
+        for name in CONFIG_BAD:
+            yield C(base.split() + ["--config", "{d}/" + name], name)
 
 
 SIM = "simulate --weights " + " ".join(BASE)
@@ -568,6 +576,21 @@ def test_theta0_beyond_one_turn_is_refused_not_wrapped(capsys):
     assert _strict_json(capsys.readouterr().out)["release"]["v"] == pytest.approx(v_turn, rel=1e-9)
 
 
+def test_full_disk_is_one_line_with_exit_3(monkeypatch, capsys):
+    import errno
+
+    import pitchbot.cli.simulate as sim
+    from pitchbot.cli import INTERNAL_ERROR, Command
+
+    def full(args):
+        raise OSError(errno.ENOSPC, "No space left on device", "atlas.parquet")
+
+    monkeypatch.setattr(sim, "COMMANDS", [Command("params", "x", sim._params_arguments, full)])
+    assert main(["params"]) == INTERNAL_ERROR
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "disk is full" in err[0] and "atlas.parquet" in err[0] and "kept" in err[0]
+
+
 def test_internal_error_is_one_line_with_exit_3(monkeypatch, capsys):
     import pitchbot.cli.simulate as sim
     from pitchbot.cli import INTERNAL_ERROR, Command
@@ -582,3 +605,45 @@ def test_internal_error_is_one_line_with_exit_3(monkeypatch, capsys):
     monkeypatch.setenv("PITCHBOT_TRACEBACK", "1")
     with pytest.raises(ZeroDivisionError):
         main(["params"])
+
+
+# ----------------------------------------------------------------------------- random hostile values
+_HOSTILE = [
+    "0", "-1", "1e308", "-1e308", "1e-300", "nan", "inf", "x", "", "1/0", "9**9**9", "1e9", "0.5",
+    "1e400", "2**63", "-pi/2", "(1", "1,2", "0:1", "99999999999999999999999", "0x10", "1_0", "true",
+]  # fmt: skip
+_FAST_COMMANDS = {
+    "params": (["params"], {"--plane": 1, "--set": 1}),
+    "simulate": (["simulate", "--weights", *BASE], {"--plane": 1, "--set": 1}),
+    "info": (["atlas", "info", "{d}/atlas.parquet"], {"--near": 1, "--set": 1}),
+    "compare": (["compare", "{d}/sim.json", "{d}/meas.json"], {"--labels": 1}),
+    "measure": (["measure", "{d}/t.avi"], {"--fps": 1, "--scale": 1, "--origin": 2, "--disk-radius": 1,
+                                           "--roi": 4, "--window": 2, "--min-frames": 1, "--max-frames": 1}),
+}  # fmt: skip
+_SET_NAMES = ["m1", "L", "t_end", "theta0", "rbf_widths", "mu", "l0", "hold_torque", "zz"]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.data())
+def test_random_hostile_values_never_crash(files, capsys, data):
+    name = data.draw(st.sampled_from(sorted(_FAST_COMMANDS)))
+    base, opts = _FAST_COMMANDS[name]
+    argv = [a.replace("{d}", str(files)) for a in base]
+    for _ in range(data.draw(st.integers(1, 3))):
+        opt = data.draw(st.sampled_from(sorted(opts)))
+        argv.append(opt)
+        for _ in range(opts[opt]):
+            value = data.draw(st.sampled_from(_HOSTILE))
+            argv.append(f"{data.draw(st.sampled_from(_SET_NAMES))}={value}" if opt == "--set" else value)
+    if name == "measure" and "--fps" not in argv:
+        argv += ["--fps", "240"]
+    if name == "measure" and "--scale" not in argv:
+        argv += ["--scale", "500"]
+    code = main(argv)
+    out, err = capsys.readouterr()
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert "Traceback" not in err and "internal error" not in err, (argv, err)
+    assert code in (0, 2), (argv, code, err)
+    if code == 2:
+        assert len(lines) == 1 and out == "", (argv, err)
+    assert "nan" not in out.lower(), (argv, out)

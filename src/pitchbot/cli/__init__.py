@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import errno
 import importlib
 import os
 import sys
@@ -175,8 +176,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit code.
 
     0 ok; 1 planned nothing (an unreachable target); 2 bad input or usage (one line on
-    stderr naming the bad value and what is allowed); 3 an internal error or out of
-    memory (one line; ``PITCHBOT_TRACEBACK=1`` shows the traceback); 130 interrupted.
+    stderr naming the bad value and what is allowed); 3 a fault that is not the input: out
+    of memory, a full disk, or an internal error (one line; ``PITCHBOT_TRACEBACK=1`` shows
+    the traceback of an internal error); 130 interrupted.
 
     Parameters
     ----------
@@ -194,6 +196,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ParameterError, OSError, tomllib.TOMLDecodeError, csv.Error, UnicodeDecodeError) as exc:
         if isinstance(exc, BrokenPipeError):
             return _broken_pipe()
+        if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            print(
+                f"pitchbot {args._name}: error: the disk is full ({_one_line(exc)}); finished work is kept "
+                "where the command keeps it (search: OUT.parts/, reproduce: DIR.partial/); free some space "
+                "and run the same command again",
+                file=sys.stderr,
+            )
+            return INTERNAL_ERROR
         print(f"pitchbot {args._name}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -322,7 +322,7 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
         "source",
         metavar="SIM_JSON_OR_WEIGHTS",
         help="a JSON file of `pitchbot simulate --json` (weights, params, plane), or the weights "
-        "as comma-separated numbers, e.g. 0.451,0.364,0.628,0.170",
+        "as comma-separated numbers, e.g. 0.451,0.364,0.628,0.170 (each from -1000 to 1000)",
     )
     parser.add_argument(
         "--out", required=True, metavar="VIDEO", help="output video (.avi, .mp4, .mkv) or folder"

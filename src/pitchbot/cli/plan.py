@@ -101,8 +101,8 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
         "--bounds",
         default=None,
         metavar="LO:HI,...",
-        help="bounds on the weights, one LO:HI for all or one per weight "
-        "(default: the paper's 0:1,-1:1,-1:1,-1:1)",
+        help="bounds on the weights, one LO:HI for all or one per weight, numbers from -1000 to 1000, "
+        "LO < HI (default: the paper's 0:1,-1:1,-1:1,-1:1)",
     )
     g.add_argument("--tol-v", type=TOL_V.arg(), default=1e-4, metavar="DV",
                    help="tolerance on v [m/s], > 0 and <= 10 (default: %(default)s)")  # fmt: skip

@@ -26,7 +26,8 @@ _GRID_HELP = (
     "around the coarse throw nearest under J (eq. 9) "
     "to the base point 1.23 m/s, 195.0 deg, 868.4 deg/s (--refine-near moves it). "
     "SPEC: one axis per weight, comma-separated: LO:HI:STEP (grid), LO:HI (with --samples), VALUE "
-    "(fixed), each optionally *K to repeat it K times; e.g. 0:1:0.1,-1:1:0.1*3 is the paper's grid, "
+    "(fixed), each optionally *K to repeat it K times (K from 1 to 32); numbers from -1000 to 1000, steps "
+    ">= 1e-9; e.g. 0:1:0.1,-1:1:0.1*3 is the paper's grid, "
     "and 0:1:0.1,-1:1:0.2*5 a 6-weight family (set rbf_centers/rbf_widths to match)"
 )
 

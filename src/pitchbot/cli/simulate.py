@@ -130,7 +130,8 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     which.add_argument(
         "--weights-file",
         metavar="FILE",
-        help="CSV file, one weight vector per row (optional header w1,w2,...; blank lines and "
+        help="CSV file, one weight vector per row, each weight from -1000 to 1000 (optional header "
+        "w1,w2,...; blank lines and "
         "#-lines ignored): simulates the batch in parallel and prints one line per throw",
     )
     src.add_argument(
