@@ -182,6 +182,13 @@ OPTION_CASES = [
     C("atlas info {d}/zero.parquet", "no throws"),
     C("atlas info {d}/nometa.parquet", "without pitchbot metadata"),
     C("atlas info {d}/badmeta.parquet", "n_weights"),
+    C("atlas info {d}/meta-plane.parquet", "plane is '5'"),
+    C("atlas info {d}/meta-params.parquet", "params is not a table"),
+    C("atlas info {d}/meta-theta.parquet", "theta0"),
+    C("atlas info {d}/meta-spec.parquet", "spec is not"),
+    C("atlas info {d}/meta-nw0.parquet", "n_weights"),
+    C("plot atlas {d}/meta-theta.parquet --out {d}/never.png", "theta0"),
+    C("plan --v 1.2 --atlas {d}/meta-params.parquet", "params is not a table"),
     C("atlas info {d}/atlas.parquet --near 1e308,1e308,1e308", "1e308"),
     C("atlas info {d}/atlas.parquet --near 1,2", "'1,2'"),
     C("atlas info {d}/atlas.parquet --near a,b,c", "'a,b,c'"),
@@ -445,10 +452,23 @@ def _atlases(d: Path) -> None:
     pq.write_table(table.slice(0, 0), d / "zero.parquet")
     pq.write_table(table.replace_schema_metadata(None), d / "nometa.parquet")
     meta = json.loads(table.schema.metadata[b"pitchbot.atlas"])
-    meta["torque_family"]["n_weights"] = "four"
-    pq.write_table(
-        table.replace_schema_metadata({b"pitchbot.atlas": json.dumps(meta).encode()}), d / "badmeta.parquet"
-    )
+
+    def with_meta(name: str, **changes) -> None:
+        m = json.loads(json.dumps(meta))
+        for key, value in changes.items():
+            if "." in key:
+                outer, inner = key.split(".")
+                m[outer][inner] = value
+            else:
+                m[key] = value
+        pq.write_table(table.replace_schema_metadata({b"pitchbot.atlas": json.dumps(m).encode()}), d / name)
+
+    with_meta("badmeta.parquet", **{"torque_family.n_weights": "four"})
+    with_meta("meta-plane.parquet", plane=5)
+    with_meta("meta-params.parquet", params="heavy")
+    with_meta("meta-theta.parquet", **{"params.theta0": 1e15})
+    with_meta("meta-spec.parquet", spec=[1, 2])
+    with_meta("meta-nw0.parquet", **{"torque_family.n_weights": 0})
     assert isinstance(table, pa.Table)
     # one throw that never releases (no torque): an atlas without a moving throw
     assert main(["search", "--grid", "0,0,0,0", "--out", str(d / "still.parquet"), "--quiet"]) == 0

@@ -165,7 +165,7 @@ def test_target_triple(text):
 
 
 # ----------------------------------------------------------------------------- robot parameters
-_NAMES = st.sampled_from(list(PARAM_RANGES) + ["hold_torque", "I1", "nope", ""])
+_NAMES = st.sampled_from([n for n in PARAM_RANGES if hasattr(RobotParams(), n)] + ["hold_torque", "nope", ""])
 _VALUES = st.one_of(
     st.floats(), st.integers(min_value=-(10**400), max_value=10**400), NUMBERISH, st.booleans(), st.none(),
     st.lists(st.one_of(st.floats(), NUMBERISH), max_size=40),
@@ -181,6 +181,8 @@ def test_parameters_from_any_mapping_are_in_range_or_refused(values):
         assert "allowed" in str(exc) or "unknown" in str(exc)
         return
     for name, rng in PARAM_RANGES.items():
+        if not hasattr(p, name):
+            continue
         value = getattr(p, name)
         for x in value if isinstance(value, tuple) else [value]:
             if x is None:
@@ -286,3 +288,12 @@ def test_weight_bounds_any_text(text):
     except ParameterError:
         return
     assert np.all(b.lo < b.hi) and np.all(np.abs(b.lo) <= 1000) and np.all(np.abs(b.hi) <= 1000)
+
+
+def test_every_number_parameter_has_a_documented_range():
+    from pitchbot.params import _FLOAT_NAMES, _TUPLE_NAMES, params_to_toml, range_text
+
+    assert set(_FLOAT_NAMES) | set(_TUPLE_NAMES) <= set(PARAM_RANGES)
+    toml = params_to_toml(RobotParams())
+    for name in set(_FLOAT_NAMES) | set(_TUPLE_NAMES):
+        assert f"#   allowed: {range_text(name)}" in toml

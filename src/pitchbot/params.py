@@ -107,6 +107,7 @@ PARAM_RANGES: dict[str, Range] = {
     "g": Range(0.0, 100.0, "m/s^2"),
     "t_end": Range(1e-3, 10.0, "s"),
     "mu": Range(0.0, 100.0, "", allow_inf=True),
+    "mu_static": Range(0.0, 100.0, "", allow_inf=True),  # for the sliding model (issue 17), if present
     "rbf_centers": Range(-10.0, 20.0, "s"),
     "rbf_widths": Range(1e-3, 10.0, "s"),
 }
@@ -118,6 +119,8 @@ def range_text(name: str) -> str:
     """The documented range of a parameter, in words (e.g. ``"a number from 0.001 to 10 m"``)."""
     if name == "hold_torque":
         return "true or false"
+    if name not in PARAM_RANGES:
+        return "a finite number"
     text = PARAM_RANGES[name].text
     if name == "l0":
         text += ", and below L"
@@ -228,7 +231,8 @@ class RobotParams:
                 raise bad(name, value, "a number")
             if math.isnan(value) or (math.isinf(value) and name != "mu"):
                 raise bad(name, value, "a finite number")
-            if not _in_range(PARAM_RANGES[name], value):
+            rng = PARAM_RANGES.get(name)
+            if rng is not None and not _in_range(rng, value):
                 raise ParameterError(f"{name} = {show(value)} is out of range; allowed: {range_text(name)}")
         if not 0 < self.l0 < self.L:
             raise bad("l0", self.l0, f"0 < l0 < L = {self.L!r} m (the disk starts on the face)")

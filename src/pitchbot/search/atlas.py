@@ -369,6 +369,22 @@ def check_meta(meta: dict[str, Any], path: str | Path, params: RobotParams | Non
                 )
 
 
+def _check_meta_values(meta: dict[str, Any], path: Path) -> None:
+    """The numbers and names of an atlas's metadata, as :func:`load_atlas` and its users need them."""
+    where = f"atlas {str(path)!r}: metadata"
+    if meta.get("plane") not in ("horizontal", "vertical"):
+        plane = str(meta.get("plane"))[:40]
+        raise ParameterError(f"{where} plane is {plane!r}; allowed: horizontal, vertical")
+    if not isinstance(meta.get("params"), dict):
+        raise ParameterError(f"{where} params is not a table; allowed: an atlas written by pitchbot search")
+    try:
+        RobotParams.from_mapping(meta["params"])
+    except ParameterError as exc:
+        raise ParameterError(f"{where} params: {exc}") from None
+    if not isinstance(meta.get("spec", {}), dict):
+        raise ParameterError(f"{where} spec is not a table; allowed: an atlas written by pitchbot search")
+
+
 def load_atlas(
     path: str | Path,
     params: RobotParams | None = None,
@@ -391,6 +407,7 @@ def load_atlas(
     """
     path = Path(path)
     meta = read_meta(path)
+    _check_meta_values(meta, path)
     check_meta(meta, path, params, plane)
     try:
         table = pq.read_table(path)
