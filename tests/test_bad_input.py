@@ -667,3 +667,31 @@ def test_random_hostile_values_never_crash(files, capsys, data):
     if code == 2:
         assert len(lines) == 1 and out == "", (argv, err)
     assert "nan" not in out.lower(), (argv, out)
+
+
+# ----------------------------------------------------------------------------- --help states every range
+def _sub_parsers(parser):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                yield sub
+                yield from _sub_parsers(sub)
+
+
+def test_every_number_option_goes_through_a_range_stated_in_its_help():
+    import re
+
+    from pitchbot.cli import build_parser
+
+    checked = 0
+    for sub in _sub_parsers(build_parser()):
+        for action in sub._actions:
+            assert action.type not in (float, int), (sub.prog, action.option_strings)
+            if getattr(action.type, "__name__", "") in ("number", "integer"):
+                text = action.help or ""
+                where = (sub.prog, action.option_strings, text)
+                assert re.search(r"\d to -?\d|[<>]=? ?-?\d|\d\.\.", text), where
+                checked += 1
+    assert checked >= 60
