@@ -695,3 +695,50 @@ def test_every_number_option_goes_through_a_range_stated_in_its_help():
                 assert re.search(r"\d to -?\d|[<>]=? ?-?\d|\d\.\.", text), where
                 checked += 1
     assert checked >= 60
+
+
+# ----------------------------------------------------------------------------- the issue's reproducers
+ISSUE_15 = [
+    ("params --set m1=1/0", "m1 = '1/0'"),
+    ("simulate --weights 0.451 0.364 0.628 0.170 --set m1=1/0", "m1 = '1/0'"),
+    ("plan --v 1.23 --set m1=1/0", "m1 = '1/0'"),
+    ("search --out {d}/never.parquet --set m1=1/0", "m1 = '1/0'"),
+    ("study independent --set m1=1/0", "m1 = '1/0'"),
+    ("params --set L=1e308", "L = 1e+308"),
+    ("simulate --weights 0.451 0.364 0.628 0.170 --set L=1e308", "L = 1e+308"),
+    ("params --config {d}/bigint.toml", "bigint.toml"),
+    ("simulate --weights 0.451 0.364 0.628 0.170 --set rbf_widths=1e-9,1e-9,1e-9,1e-9", "rbf_widths"),
+    ("simulate --weights 0.451 0.364 0.628 0.170 --set t_end=1e7", "t_end"),
+    ("simulate --weights 0.451 0.364 0.628 0.170 --set t_end=1e308", "t_end"),
+    ("render {d}/sim.json --out {d}/never.avi --flight 1e9", "--flight: '1e9'"),
+    ("render {d}/sim.json --out {d}/never.avi --fps 1e9", "--fps: '1e9'"),
+    ("render {d}/sim.json --out {d}/never.avi --fps 1e-300", "--fps: '1e-300'"),
+    ("render {d}/sim.json --out {d}/never.avi --scale 1e-300", "--scale: '1e-300'"),
+    ("render {d}/sim.json --out {d}/never.avi --scale 1e9", "--scale: '1e9'"),
+    ("render {d}/sim.json --out {d}/never.avi --seed -1", "--seed: '-1'"),
+    ("render {d}/strw.json --out {d}/never.avi", "w2 = 'x'"),
+    ("measure {d}/t.avi --fps 1e-300 --scale 500 --ignore-file-fps", "--fps: '1e-300'"),
+    ("measure {d}/t.avi --fps 1e308 --scale 500 --ignore-file-fps", "--fps: '1e308'"),
+    ("measure {d}/t.avi --fps 240 --scale 500 --disk-radius 1e308", "--disk-radius: '1e308'"),
+    ("plan --v 1.23 --direction 195 --omega 868.4 --seed -1 --method anneal", "--seed: '-1'"),
+    ("atlas info {d}/atlas.parquet --near 1e308,1e308,1e308", "v = '1e308'"),
+    ("search --grid 0:1:0.5*999999999999999999999999999999 --out {d}/never.parquet", "repeat"),
+    ("search --grid 0:1:0.0034*4 --out {d}/never.parquet", "7,573,350,625 throws"),
+    ("search --chunk-size 0 --out {d}/never.parquet", "--chunk-size: '0'"),
+    ("atlas info {d}/zero.parquet", "no throws"),
+    ("atlas info {d}/zero.parquet --json", "no throws"),
+    ("plot atlas {d}/zero.parquet --out {d}/never.png", "no throws"),
+    ("measure {d}/trunc.avi --fps 240 --scale 500", "ends after"),
+    ("plan --v 1.23 --direction 195 --omega 868.4 --export {d}/never --rate 1e-300", "--rate: '1e-300'"),
+    ("study independent --dv -1", "--dv: '-1'"),
+]
+
+
+@pytest.mark.parametrize("argv, needle", ISSUE_15, ids=[a[:80] for a, _ in ISSUE_15])
+def test_issue_15_reproducers_answer_with_one_line(files, capsys, argv, needle):
+    d = str(files)
+    assert main([a.replace("{d}", d) for a in argv.split()]) == 2
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and out == "", err
+    assert needle in lines[0] and "allowed" in lines[0], lines[0]
