@@ -326,8 +326,14 @@ OPTION_CASES = [
     C(RENDER + " --seed 1e30", "--seed"),
     C(RENDER + " --marker bogus", "bogus"),
     C(RENDER + " --max-frames 10", "--max-frames"),
-    C(RENDER + " --max-bytes 1000", "--max-bytes"),
-    C(RENDER + " --fps 100000 --flight 10", "--max-frames"),
+    C(RENDER + " --max-pixels 1000", "--max-pixels"),
+    C(RENDER + " --max-pixels 0", "--max-pixels"),
+    C("render {d}/sim.json --out {d}/never.mkv --fps 100000 --flight 10", "--max-frames"),
+    C(RENDER + " --fps 2000", "at most 1000 frames/s"),
+    C(
+        "render {d}/sim.json --out {d}/never.mkv --size auto --scale 1e5 --flight 0.1 --pre 0",
+        "--max-pixels",
+    ),
     C(RENDER + " --origin 1e9 0", "'1e9'"),
     C(RENDER + " --set L=-1", "L = -1"),
     C("render " + ",".join(["0.1"] * 40) + " --out {d}/never.avi", "40"),
@@ -513,6 +519,9 @@ def test_bad_input_is_one_line_naming_the_value(files, capsys, argv, needle, cod
     args = [a.replace("{d}", d) for a in argv]
     got = main(args)
     out, err = capsys.readouterr()
+    never = sorted(p.name for p in Path(d).glob("never*"))
+    for p in Path(d).glob("never*"):  # before any assertion, so that a failure leaves nothing behind
+        shutil.rmtree(p) if p.is_dir() else p.unlink()
     lines = [line for line in err.splitlines() if line.strip()]
     assert "Traceback" not in err and "internal error" not in err, err
     assert got == code, (got, err)
@@ -522,9 +531,6 @@ def test_bad_input_is_one_line_naming_the_value(files, capsys, argv, needle, cod
     assert needle.replace("{d}", d) in line, line
     assert len(line) <= 400, f"{len(line)} characters"
     assert out == "", out
-    never = sorted(p.name for p in Path(d).glob("never*"))
-    for p in Path(d).glob("never*"):
-        shutil.rmtree(p) if p.is_dir() else p.unlink()
     assert never == [], f"wrote {never}"
 
 
@@ -666,7 +672,7 @@ def test_random_hostile_values_never_crash(files, capsys, data):
     assert code in (0, 2), (argv, code, err)
     if code == 2:
         assert len(lines) == 1 and out == "", (argv, err)
-    assert "nan" not in out.lower(), (argv, out)
+    assert "nan" not in out.lower() or "--labels" in argv, (argv, out)  # a label may be "nan"
 
 
 # ----------------------------------------------------------------------------- --help states every range

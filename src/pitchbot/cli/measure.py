@@ -35,9 +35,11 @@ NOISE = Range(0.0, 255.0, "grey levels")
 BLUR = Range(0.0, 1.0)
 RENDER_PRE = Range(0.0, 10.0, "s")
 RENDER_FLIGHT = Range(0.0, 10.0, "s", lo_open=True)
-MAX_BYTES = Range(1, 10**12, "bytes", integer=True)
+MAX_PIXELS = Range(1, 10**13, "pixel draws", integer=True)
 DEFAULT_RENDER_FRAMES = 10_000
-DEFAULT_RENDER_BYTES = 4_000_000_000
+DEFAULT_RENDER_PIXELS = 10_000_000_000
+#: Highest frame rate an .avi file keeps (OpenCV's AVI writer drops frames above it).
+AVI_MAX_FPS = 1000.0
 
 __all__ = ["COMMANDS"]
 
@@ -386,9 +388,11 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
         "--fps), 1 to 1e8 (default: %(default)s)",
     )  # fmt: skip
     cam.add_argument(
-        "--max-bytes", type=MAX_BYTES.arg(), default=DEFAULT_RENDER_BYTES, metavar="N",
-        help="refuse, before rendering, a video estimated at more than N bytes of raw frames (frames x "
-        "width x height; --size auto counts 4096x4096), 1 to 1e12 (default: %(default)s)",
+        "--max-pixels", type=MAX_PIXELS.arg(), default=DEFAULT_RENDER_PIXELS, metavar="N",
+        help="refuse, before rendering, a video estimated at more than N pixel draws (frames x width x "
+        "height x motion-blur sub-frames; --size auto counts 4096x4096), 1 to 1e13; it bounds the "
+        "rendering time, 1e8 to 3e8 draws a second (default: %(default)s, the default video needs "
+        "about 1.3e9)",
     )  # fmt: skip
     add_robot_options(parser, plane=False)
     parser.add_argument("--json", action="store_true", help="print the render description (OUT.json) as JSON")
@@ -410,16 +414,31 @@ def _render_run(args: argparse.Namespace) -> int:
         marker=args.marker,
         seed=args.seed,
     )
-    from pitchbot.measure.render import MAX_SIDE
+    from pitchbot.measure.render import MAX_SIDE, Scene
 
+    if args.out.lower().endswith(".avi") and args.fps > AVI_MAX_FPS:
+        raise ParameterError(
+            f"--fps {args.fps:g} with --out {args.out!r}: an .avi file keeps at most {AVI_MAX_FPS:g} "
+            "frames/s (frames above are dropped); allowed: a lower --fps, or .mp4, .mkv or a folder of "
+            "PNG frames"
+        )
     frames = math.floor((args.pre + args.flight) * args.fps) + 2
-    w, h = args.size if args.size is not None else (MAX_SIDE, MAX_SIDE)
     what = f"render at --fps {args.fps:g} for --pre {args.pre:g} + --flight {args.flight:g} s"
     check_budget(what, frames, args.max_frames, "--max-frames", "frames")
-    check_budget(f"{what} at {w}x{h} px", frames * w * h, args.max_bytes, "--max-bytes", "bytes")
     base = robot_from_args(args)
     weights, params, plane = load_throw_source(args.source, base)
     result = simulate_for_render(weights, params, plane)
+    # the drawing work, before any frame is drawn: frames x pixels x motion-blur sub-frames
+    scene = Scene(result)
+    p = scene.params
+    speed = max(scene.release.v, abs(scene.release.link_rate) * (p.L + p.r))  # m/s, as render_scene
+    n_sub = (
+        1 if args.blur == 0 else min(64, max(2, math.ceil(speed * args.scale * args.blur / args.fps / 0.5)))
+    )
+    w, h = args.size if args.size is not None else (MAX_SIDE, MAX_SIDE)
+    draws = frames * w * h * n_sub
+    check_budget(f"{what} at {w}x{h} px with {n_sub} blur sub-frames", draws, args.max_pixels, "--max-pixels",
+                 "pixel draws")  # fmt: skip
     info = render_throw(result, args.out, opt)
     if args.json:
         print_json(info.to_dict())
