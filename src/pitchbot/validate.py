@@ -356,7 +356,19 @@ def seed_arg() -> Callable[[str], int]:
     return SEED_RANGE.arg("--seed")
 
 
-def check_budget(what: str, estimate: float, limit: float, option: str, unit: str = "") -> None:
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.0f} h"
+    return f"{seconds / 86400:,.0f} days"
+
+
+def check_budget(
+    what: str, estimate: float, limit: float, option: str, unit: str = "", rate: float | None = None
+) -> None:
     """Refuse work above ``limit`` before it starts.
 
     Parameters
@@ -369,6 +381,8 @@ def check_budget(what: str, estimate: float, limit: float, option: str, unit: st
         The option that lifts the limit, e.g. ``"--max-throws"``.
     unit : str
         What is counted, e.g. ``"throws"``, ``"frames"``, ``"bytes"``.
+    rate : float, optional
+        ``unit`` per second; the message then also gives the time it would take.
 
     Raises
     ------
@@ -377,7 +391,10 @@ def check_budget(what: str, estimate: float, limit: float, option: str, unit: st
     """
     if not estimate <= limit:  # also refuses a NaN estimate
         est = f"{estimate:,.0f}" if math.isfinite(estimate) and estimate < 1e18 else f"{estimate:.3g}"
+        when = ""
+        if rate and math.isfinite(estimate):
+            when = f" (about {_duration(estimate / rate)} at {rate:,.0f} {unit}/s)"
         raise ParameterError(
-            f"{what} would need {est} {unit}; allowed: at most {limit:,.0f} {unit} "
+            f"{what} would need {est} {unit}{when}; allowed: at most {limit:,.0f} {unit} "
             f"(raise the limit with {option} N)".replace("  ", " ")
         )

@@ -19,7 +19,7 @@ from pitchbot.params import ParameterError
 from pitchbot.validate import DIRECTION_RANGE, SPEED_RANGE, SPIN_RANGE, Range, check_budget, seed_arg
 
 #: Limits of the planner options (documented in --help).
-ITERATIONS = Range(1, 1_000_000, "iterations", integer=True)
+ITERATIONS = Range(1, 100_000, "iterations", integer=True)
 SEEDS = Range(1, 1000, "seeds", integer=True)
 TOL_V = Range(0.0, 10.0, "m/s", lo_open=True)
 TOL_D = Range(0.0, 180.0, "deg", lo_open=True)
@@ -91,7 +91,7 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
         type=ITERATIONS.arg(),
         default=3000,
         metavar="N",
-        help="annealing iterations (one throw each), 1 to 1e6 (default: %(default)s)",
+        help="annealing iterations (one throw each), 1 to 1e5 (default: %(default)s)",
     )
     g.add_argument(
         "--seeds", type=SEEDS.arg(), default=8, metavar="K",

@@ -16,7 +16,7 @@ from pitchbot.cli.common import Command, add_robot_options
 from pitchbot.params import ParameterError
 from pitchbot.validate import Range, seed_arg
 
-ITERATIONS = Range(1, 1_000_000, "iterations", integer=True)
+ITERATIONS = Range(1, 100_000, "iterations", integer=True)
 
 __all__ = ["COMMANDS", "format_stage"]
 
@@ -78,7 +78,7 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         type=ITERATIONS.arg(),
         default=None,
         metavar="N",
-        help="annealing iterations per throw, 1 to 1e6 (default: 3000, --quick 1000)",
+        help="annealing iterations per throw, 1 to 1e5 (default: 3000, --quick 1000)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     add_robot_options(parser, plane=False)

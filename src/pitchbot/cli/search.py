@@ -58,6 +58,8 @@ def _triple(text: str, option: str = "--refine-near") -> tuple[float, float, flo
 #: Limits of the search options.
 MAX_THROWS = Range(1, 10**10, "throws", integer=True)
 DEFAULT_MAX_THROWS = 10_000_000
+#: Rough speed of a search on two cores (air table), for the time in the budget's message.
+THROWS_PER_S = 50_000
 SAMPLES = Range(1, 10**10, "samples", integer=True)
 CHUNK = Range(1, 10_000_000, "throws", integer=True)
 REFINE_K = Range(1, 1000, integer=True)
@@ -156,7 +158,9 @@ def _search_run(args: argparse.Namespace) -> int:
         refine_k=args.refine_k,
     )
     n_est = search_estimate(spec)
-    check_budget(f"search --grid {args.grid!r}", n_est, args.max_throws, "--max-throws", "throws")
+    check_budget(
+        f"search --grid {args.grid!r}", n_est, args.max_throws, "--max-throws", "throws", rate=THROWS_PER_S
+    )
     progress = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
     try:
