@@ -3,8 +3,7 @@
 Each case runs ``pitchbot.cli.main`` in-process and must end with the documented exit code
 (2: bad input) and exactly one line on stderr that names the bad value (the case's needle),
 with nothing on stdout, no traceback, no internal error, and no output file written.
-Cases that issue 19 fixes (argparse and negative numbers in exponent form, cutting long values)
-are marked xfail (strict=False) until that work lands.
+Negative numbers in exponent form (``-1e9``) reach the range checks as values (issue 19's parser).
 """
 
 from __future__ import annotations
@@ -20,9 +19,6 @@ from hypothesis import strategies as st
 from pitchbot.cli import main
 
 BASE = ["0.451", "0.364", "0.628", "0.170"]
-ISSUE_19_NEG = "issue 19: argparse takes a negative number in exponent form for an option"
-ISSUE_19_LONG = "issue 19: long values are to be cut to 200 characters in error lines"
-ISSUE_19_ENC = "issue 19: a config file's encoding error is to name the file"
 
 
 # ----------------------------------------------------------------------------- the table
@@ -95,7 +91,7 @@ OPTION_CASES = [
     C("params --config {d}/widths.toml", "rbf_widths"),
     C("params --config {d}/toomany.toml", "rbf_centers"),
     C("params --config {d}", "cannot"),
-    C("params --config {d}/utf16.toml", "utf16.toml", xfail=ISSUE_19_ENC),
+    C("params --config {d}/utf16.toml", "utf16.toml"),
     C(["params", "--set", "x" * 5000 + "=1"], "unknown parameter"),
     C("params --set m1", "'m1'"),
     C("params --set =1", "NAME=VALUE"),
@@ -107,7 +103,7 @@ OPTION_CASES = [
     C("simulate --weights 0.4 0.3 0.6 1/0", "'1/0'"),
     C("simulate --weights 0.4 0.3 0.6", "got 3 values"),
     C("simulate --weights 1 2 3 4 5", "exactly 4"),
-    C("simulate --weights 0.4 0.3 0.6 -1e9", "'-1e9'", xfail=ISSUE_19_NEG),
+    C("simulate --weights 0.4 0.3 0.6 -1e9", "'-1e9'"),
     C("simulate", "--weights"),
     C("simulate --weights 0.4 0.3 0.6 0.1 --weights-file {d}/ok.csv", "not allowed with"),
     C(SIM + " --plane sideways", "sideways"),
@@ -175,7 +171,7 @@ OPTION_CASES = [
     C("search --max-throws 0 --out {d}/never.parquet", "--max-throws"),
     C("search --grid paper-fine --max-throws 1000 --out {d}/never.parquet", "116,512"),
     C("search --plane sideways --out {d}/never.parquet", "sideways"),
-    C("search --grid -50:50:50*4 --out {d}/never.parquet", "'-50:50:50*4'", xfail=ISSUE_19_NEG),
+    C("search --grid -5e3:1:1*4 --out {d}/never.parquet", "'-5e3'"),
     # ------------------------------------------------------------------ atlas info, plot atlas
     C("atlas info {d}/missing.parquet", "missing.parquet"),
     C("atlas info {d}/sim.json", "sim.json"),
@@ -235,7 +231,7 @@ OPTION_CASES = [
     C("plan --v 1.2 --atlas {d}/zero.parquet", "no throws"),
     C("plan --v 1.2 --atlas {d}/atlas.parquet --plane vertical", "vertical"),
     C("plan --v 1.2 --export {d}/never --rate 1e6 --set t_end=10", "samples"),
-    C("plan --v 1.2 --bounds -1e1:1", "'-1e1:1'", xfail=ISSUE_19_NEG),
+    C("plan --v 1.2 --bounds -1e4:1", "'-1e4:1'"),
     C("study independent --dv -1", "'-1'"),
     C("study independent --dv 0", "--dv"),
     C("study independent --dv 1e9", "--dv"),
@@ -282,7 +278,7 @@ OPTION_CASES = [
     C("plan-goal --goal 0.05 0.1", "swing"),
     C(GOAL + " --atlas {d}/missing.parquet", "missing.parquet"),
     C(GOAL + " --config {d}/bad.toml", "bad.toml"),
-    C("plan-goal --goal -7e-1 -1e-1", "'-7e-1'", xfail=ISSUE_19_NEG),
+    C("plan-goal --goal -1e9 -1e-1", "'-1e9'"),
     C("study vertical --seeds 0", "--seeds"),
     C("study vertical --iterations -1", "--iterations"),
     C("study vertical --seed -1", "'-1'"),
@@ -379,7 +375,7 @@ OPTION_CASES = [
     C("measure {d}/missing.avi --fps 240 --scale 500", "missing.avi"),
     C("measure {d}/sim.json --fps 240 --scale 500", "sim.json"),
     C("measure {d}/emptydir --fps 240 --scale 500", "emptydir"),
-    C("measure {d}/t.avi --fps 240 --scale 500 --origin -1e3 5", "'-1e3'", xfail=ISSUE_19_NEG),
+    C("measure {d}/t.avi --fps 240 --scale 500 --origin -1e9 5", "'-1e9'"),
     # ------------------------------------------------------------------ compare
     C("compare {d}/sim.json", "got 1 files"),
     C("compare {d}/sim.json {d}/missing.json", "missing.json"),
@@ -529,7 +525,7 @@ def test_bad_input_is_one_line_naming_the_value(files, capsys, argv, needle, cod
     line = lines[0]
     assert line.startswith("pitchbot") and "error" in line, line
     assert needle.replace("{d}", d) in line, line
-    assert len(line) <= 400, f"{len(line)} characters"
+    assert len(line) <= 200, f"{len(line)} characters"
     assert out == "", out
     assert never == [], f"wrote {never}"
 

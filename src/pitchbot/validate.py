@@ -55,11 +55,18 @@ class ParameterError(ValueError):
 
 
 def show(value: Any, limit: int = 60) -> str:
-    """``repr(value)``, cut to ``limit`` characters (for error messages)."""
+    """``repr(value)``, a long one cut to about ``limit`` characters around ``...`` with its length.
+
+    The form is that of :func:`pitchbot.cli.common.fit_line`: ``'777xx...xxx' (5003 characters)``
+    (a string's length counts its characters, without the quotes).
+    """
     text = repr(value)
-    if len(text) > limit:
-        text = text[: limit - 14] + f"...({len(text)} chars)"
-    return text
+    if len(text) <= limit:
+        return text
+    n = len(value) if isinstance(value, str) else len(text)
+    head = max(4, (limit - 3) // 3)
+    tail = max(4, limit - 3 - head)
+    return f"{text[:head]}...{text[-tail:]} ({n} characters)"
 
 
 # ----------------------------------------------------------------------------- expressions

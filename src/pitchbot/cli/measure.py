@@ -260,6 +260,13 @@ def _measure_run(args: argparse.Namespace) -> int:
         keep_frame="first" if args.plot else None,
     )
     m = measure_video(args.video, opt)
+    if args.plot is not None:  # before printing, so that a failed plot prints only the error
+        from pitchbot.measure.plots import plot_measurement
+
+        try:
+            plot_measurement(m, args.plot)
+        except OSError as exc:
+            raise ParameterError(f"cannot write --plot {args.plot!r}: {exc.strerror or exc}") from None
     if args.json:
         print_json(m.to_dict())
     else:
@@ -274,15 +281,8 @@ def _measure_run(args: argparse.Namespace) -> int:
         )
         print(f"residual   {f.rms_pos * m.options.calibration.scale:.3f} px, {f.rms_angle_deg:.3f} deg (rms)")
         print(f"position   ({f.x0:.4f}, {f.y0:.4f}) m at the first frame used")
-    if args.plot is not None:
-        from pitchbot.measure.plots import plot_measurement
-
-        try:
-            plot_measurement(m, args.plot)
-        except OSError as exc:
-            raise ParameterError(f"cannot write --plot {args.plot!r}: {exc.strerror or exc}") from None
-        if not args.json:
-            print(f"plot       {args.plot}")
+    if args.plot is not None and not args.json:
+        print(f"plot       {args.plot}")
     return 0
 
 
@@ -296,7 +296,8 @@ the video:
   Default framing: 1280x960 px, from 0.05 s before release (--pre) to 0.3 s after it (--flight); the
   joint's pixel is placed so that the disk's path fits (centred), or, if the path is too long, so that
   the release end stays in view. --size auto sizes the image to the path.
-  Writes OUT (.avi/.mkv: MJPG, .mp4: mp4v, any other path: a folder of PNG frames) and OUT.json: the
+  Writes OUT (.avi/.mkv: MJPG, .mp4: mp4v, any other path: a new, empty or pitchbot-made folder of PNG
+  frames; not '', '.' or '..') and OUT.json beside it (never over a file that is not a render's): the
   simulated throw (a PREDICTED file for `pitchbot compare`) with the camera settings, frame times and
   calibration (scale, origin) to pass to `pitchbot measure`.
 
@@ -327,7 +328,12 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
         "as comma-separated numbers, e.g. 0.451,0.364,0.628,0.170 (each from -1000 to 1000)",
     )
     parser.add_argument(
-        "--out", required=True, metavar="VIDEO", help="output video (.avi, .mp4, .mkv) or folder"
+        "--out",
+        required=True,
+        metavar="VIDEO",
+        help="output video (.avi, .mp4, .mkv: a new file, or an earlier render, replaced) or, for PNG "
+        "frames, a new folder, an empty one or one pitchbot wrote (replaced whole); the description goes "
+        "to VIDEO.json beside it. Written under temporary names and moved into place complete",
     )
     cam = parser.add_argument_group("camera")
     cam.add_argument(
@@ -400,8 +406,9 @@ def _render_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _render_run(args: argparse.Namespace) -> int:
     from pitchbot.measure import RenderOptions, render_throw, simulate_for_render
-    from pitchbot.measure.render import load_throw_source
+    from pitchbot.measure.render import check_render_output, load_throw_source
 
+    check_render_output(args.out)  # before any work
     opt = RenderOptions(
         fps=args.fps,
         scale=args.scale,
@@ -418,9 +425,8 @@ def _render_run(args: argparse.Namespace) -> int:
 
     if args.out.lower().endswith(".avi") and args.fps > AVI_MAX_FPS:
         raise ParameterError(
-            f"--fps {args.fps:g} with --out {args.out!r}: an .avi file keeps at most {AVI_MAX_FPS:g} "
-            "frames/s (frames above are dropped); allowed: a lower --fps, or .mp4, .mkv or a folder of "
-            "PNG frames"
+            f"--fps {args.fps:g} for an .avi --out: an .avi file keeps at most {AVI_MAX_FPS:g} frames/s "
+            "(it drops the others); allowed: a lower --fps, or .mp4, .mkv or a folder of PNG frames"
         )
     frames = math.floor((args.pre + args.flight) * args.fps) + 2
     what = f"render at --fps {args.fps:g} for --pre {args.pre:g} + --flight {args.flight:g} s"
@@ -497,6 +503,11 @@ def _compare_run(args: argparse.Namespace) -> int:
         if len(labels) > 1 and labels[-1] == "":  # a trailing comma ends the list
             labels.pop()
     rows = compare_throws(args.files, labels)
+    if args.csv is not None:  # before printing, so that a failed write prints only the error
+        try:
+            write_csv(rows, args.csv)
+        except OSError as exc:
+            raise ParameterError(f"cannot write --csv {args.csv!r}: {exc.strerror or exc}") from None
     if args.json:
         print_json(
             [
@@ -521,13 +532,8 @@ def _compare_run(args: argparse.Namespace) -> int:
         from rich.console import Console
 
         Console(soft_wrap=False, width=None if sys.stdout.isatty() else 200).print(comparison_table(rows))
-    if args.csv is not None:
-        try:
-            write_csv(rows, args.csv)
-        except OSError as exc:
-            raise ParameterError(f"cannot write --csv {args.csv!r}: {exc.strerror or exc}") from None
-        if not args.json:
-            print(f"csv        {args.csv}")
+    if args.csv is not None and not args.json:
+        print(f"csv        {args.csv}")
     return 0
 
 
