@@ -48,6 +48,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -301,7 +302,22 @@ def independent_ranges(
 
 @dataclass
 class IndependentStudy:
-    """Result of :func:`study_independent`."""
+    """Result of :func:`study_independent`: the base point and throws 1-6 (Table 3, Fig. 9).
+
+    Attributes
+    ----------
+    base : (v m/s, d_b deg, omega deg/s)
+        The base point (clockwise spin).
+    changes : dict
+        Full widths of the changes of ``v`` (m/s), ``direction_deg`` (deg) and ``omega_deg_s``
+        (deg/s) planned around the base point.
+    throws : list of StudyThrow
+        The base point and throws 1-6, each with its :class:`~pitchbot.plan.PlanResult`.
+    method : str
+        ``"exact"`` or ``"anneal"``.
+    ranges : dict of RangeResult or None
+        The widest independent change of each variable, when measured.
+    """
 
     base: tuple[float, float, float]
     changes: dict[str, float]
@@ -313,7 +329,27 @@ class IndependentStudy:
         """Target, achieved and error of each throw as a text table (Table 3)."""
         return _table(self.throws) + ("" if self.ranges is None else "\n\n" + _range_table(self.ranges))
 
+    def plot(self, path: str | Path | None = None) -> Any:
+        """Fig. 9: targets and planned throws in the (v m/s, d_b deg, omega deg/s) space and its
+        three projections (``pitchbot study independent --plot-dir``).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.plan.plots import independent_figure
+        from pitchbot.plots import shown
+
+        return shown(independent_figure(self), path)
+
     def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``pitchbot study independent --json``: every throw's plan and the ranges."""
         return {
             "study": "independent",
             "method": self.method,
@@ -410,16 +446,49 @@ def study_independent(
 
 @dataclass
 class TwoVariableStudy:
-    """Result of :func:`study_two_variable` (throws A-E, spin free)."""
+    """Result of :func:`study_two_variable` (throws A-E, spin free).
+
+    Attributes
+    ----------
+    throws : list of StudyThrow
+        Throws A-E, each with its :class:`~pitchbot.plan.PlanResult`.
+    method : str
+        ``"exact"`` or ``"anneal"``.
+    chosen : dict
+        Name -> (v m/s, d_b deg) of each target.
+    """
 
     throws: list[StudyThrow]
     method: str
     chosen: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def table(self) -> str:
+        """Target, achieved and error of each throw as a text table (Table 2's simulation column)."""
         return _table(self.throws)
 
+    def plot(self, path: str | Path | None = None, seeds: Seeds | None = None) -> Any:
+        """Figs. 8, 15, 16: throws A-E in the v-d_b plane (m/s, deg; over the atlas when
+        ``seeds`` is given) and the disk paths (m).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the figure here (format from the extension: png, svg, pdf, ...).
+        seeds : Seeds, optional
+            Draw these atlas throws behind (e.g. ``pitchbot.seeds()``).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            A bare figure (not managed by pyplot); Jupyter shows it inline.
+        """
+        from pitchbot.plan.plots import two_variable_figure
+        from pitchbot.plots import shown
+
+        return shown(two_variable_figure(self, seeds), path)
+
     def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``pitchbot study two-variable --json``: every throw's plan."""
         return {
             "study": "two-variable",
             "method": self.method,

@@ -323,9 +323,8 @@ def read_weights_csv(path: str, n_weights: int, max_rows: int | None = None) -> 
         Unreadable file, no rows, or a bad row; the message gives the file's
         line number, the bad value and what is allowed.
     """
-    import numpy as np
 
-    from pitchbot.validate import WEIGHT_RANGE, check_budget, normalize_number_text
+    from pitchbot.validate import check_budget
 
     if max_rows is not None:
         try:
@@ -346,6 +345,72 @@ def read_weights_csv(path: str, n_weights: int, max_rows: int | None = None) -> 
         raise ParameterError(
             f"--weights-file {path!r} is not UTF-8 text; allowed: a CSV text file in UTF-8"
         ) from None
+    fast = _read_weights_fast(text, n_weights)
+    if fast is None:
+        return _read_weights_checked(text, path, n_weights, max_rows)
+    if max_rows is not None:
+        check_budget(f"weights file {path!r}", len(fast), max_rows, "--max-throws", "throws")
+    return fast
+
+
+def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
+    """The weights of a plain file (no quotes, every row right) in a few numpy calls, or None.
+
+    None means "not sure": the row-by-row reader then reads the file again and
+    names the bad line.  A finite number numpy's text parser reads is the double
+    Python's ``float`` reads (both round correctly); what numpy does not read
+    (underscores, non-ASCII digits) or reads as non-finite goes row by row.
+    """
+    import numpy as np
+
+    if '"' in text:
+        return None
+    kept = [s for s in map(str.strip, text.splitlines()) if s and s[0] != "#" and s.strip(", \t")]
+    if not kept:
+        return None
+    first = [c.strip() for c in kept[0].split(",")]
+    numeric = []
+    for cell in first:
+        try:
+            float(cell)
+            numeric.append(True)
+        except ValueError:
+            numeric.append(False)
+    if not any(numeric):  # a header row
+        if len(first) != n_weights:
+            return None
+        kept = kept[1:]
+        if not kept:
+            return None
+    elif not all(numeric):
+        return None
+    commas = n_weights - 1
+    if any(line.count(",") != commas for line in kept):
+        return None
+    import warnings
+
+    with warnings.catch_warnings():  # numpy < 2 warns (and stops) at a cell it cannot read
+        warnings.simplefilter("error")
+        try:
+            W = np.fromstring(",".join(kept), dtype=np.float64, sep=",")
+        except (ValueError, DeprecationWarning):
+            return None
+    if W.size != len(kept) * n_weights:
+        return None
+    W = W.reshape(len(kept), n_weights)
+    from pitchbot.validate import WEIGHT_RANGE
+
+    if not np.isfinite(W).all() or np.abs(W).max() > WEIGHT_RANGE.hi:  # the checked reader names the cell
+        return None
+    return W
+
+
+def _read_weights_checked(text: str, path: str, n_weights: int, max_rows: int | None = None) -> np.ndarray:
+    """Row by row with the csv module: the same result, and a message naming any bad line."""
+    import numpy as np
+
+    from pitchbot.validate import WEIGHT_RANGE, check_budget, normalize_number_text
+
     rows: list[list[float]] = []
     header_allowed = True
     reader = csv.reader(text.splitlines())
