@@ -285,7 +285,7 @@ def write_batch(batch: BatchResult, path: str | Path) -> Path:
 
 # ----------------------------------------------------------------------------- JSON lines
 def _json_floats(a: np.ndarray) -> list[str]:
-    """JSON text of each float as ``json.dumps`` writes it, non-finite as "inf"/"-inf"/"nan"."""
+    """JSON text of each float as ``json.dumps`` writes it; NaN as null, +-inf as "inf"/"-inf"."""
     a = np.asarray(a, dtype=np.float64)
     # columns with few distinct values (grid weights, mode entry times 0.0): format each value
     # once; not with a -0.0, which np.unique takes for 0.0 but JSON writes as "-0.0"
@@ -298,7 +298,7 @@ def _json_floats(a: np.ndarray) -> list[str]:
     bad = np.flatnonzero(~np.isfinite(a))
     for i in bad.tolist():
         x = float(a[i])
-        out[i] = '"nan"' if math.isnan(x) else ('"inf"' if x > 0 else '"-inf"')
+        out[i] = "null" if math.isnan(x) else ('"inf"' if x > 0 else '"-inf"')
     return out
 
 
