@@ -135,6 +135,10 @@ def batch_columns(batch: BatchResult) -> dict[str, Any]:
             cols[f.name] = ("categorical", _codes(value, members), [m.label for m in members])
         elif isinstance(value, np.ndarray) and value.ndim >= 1 and value.shape[0] == n:
             cols[f.name] = value if value.ndim == 1 else ("fixed", value.reshape(n, -1))
+    from pitchbot.simulate import ENDINGS
+
+    # how each throw ended (a property of the result, not a field): clean, after-recontact, ...
+    cols["ending"] = ("categorical", np.asarray(batch.ending, dtype=np.int32), list(ENDINGS))
     return cols
 
 
@@ -349,15 +353,24 @@ def _lines_fast(batch: BatchResult, lo: int, hi: int, seq: tuple[np.ndarray, lis
             rel[i] = text
     slip = ["true" if b else "false" for b in np.asarray(batch.slip[lo:hi]).tolist()]
     rec = ["true" if b else "false" for b in np.asarray(batch.recontact[lo:hi]).tolist()]
+    impacts = list(map(str, np.asarray(batch.impacts[lo:hi]).tolist()))
+    nonsep = list(map(str, np.asarray(batch.not_separated[lo:hi]).tolist()))
     peak = _json_floats(np.asarray(batch.peak_friction_ratio[lo:hi]))
+    from pitchbot.simulate import ENDINGS
+
+    ending_json = [json.dumps(e) for e in ENDINGS]
+    ending = [ending_json[e] for e in np.asarray(batch.ending[lo:hi]).tolist()]
+    tail = f'"on_recontact":{json.dumps(batch.on_recontact)},'
     W = np.asarray(batch.weights[lo:hi])
     weights = _json_lists([_json_floats(W[:, k]) for k in range(W.shape[1])])
     plane = json.dumps(batch.plane)
     return [
         f'{{"status":{s[0]},"message":{s[1]},"modes":{m},"mode_times":{t},"release":{r},'
-        f'"flags":{{"slip":{sl},"recontact":{rc},"peak_friction_ratio":{p}}},"weights":{w},'
-        f'"plane":{plane}}}\n'
-        for s, m, t, r, sl, rc, p, w in zip(st, modes, times, rel, slip, rec, peak, weights, strict=True)
+        f'"flags":{{"slip":{sl},"recontact":{rc},"impacts":{im},"not_separated":{ns},'
+        f'"peak_friction_ratio":{p}}},"ending":{e},{tail}"weights":{w},"plane":{plane}}}\n'
+        for s, m, t, r, sl, rc, im, ns, p, e, w in zip(
+            st, modes, times, rel, slip, rec, impacts, nonsep, peak, ending, weights, strict=True
+        )
     ]
 
 
