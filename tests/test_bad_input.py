@@ -284,7 +284,7 @@ OPTION_CASES = [
     C("study vertical --seed -1", "'-1'"),
     C("study vertical --pick bogus", "bogus"),
     C("study vertical --atlas {d}/zero.parquet", "horizontal plane"),
-    C("study vertical --plane horizontal --base horizontal --atlas {d}/zero.parquet", "no throws"),
+    C("study vertical --plane horizontal --base horizontal --atlas {d}/zero.parquet", "needs gravity"),
     # ------------------------------------------------------------------ render
     C("render x,y --out {d}/never.avi", "'x,y'"),
     C(["render", "", "--out", "{d}/never.avi"], "no weights"),

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
+from pitchbot.text import format_arc
 
 if TYPE_CHECKING:
     import numpy as np
@@ -29,6 +30,7 @@ __all__ = [
     "add_recontact_option",
     "check_output_path",
     "fit_line",
+    "format_arc",
     "print_json",
     "read_weights_csv",
     "robot_from_args",

@@ -2,7 +2,7 @@
 
 Registered in :mod:`pitchbot.cli` through :data:`COMMANDS`.  The command only
 parses, calls :func:`pitchbot.report.reproduce` and prints: progress lines on
-stderr, each stage's results on stdout.
+stderr (when it is a terminal), each stage's results on stdout.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import shlex
 import sys
 from typing import Any
 
-from pitchbot.cli.common import Command, add_robot_options
+from pitchbot.cli.common import Command, add_robot_options, format_arc
 from pitchbot.params import ParameterError
 from pitchbot.validate import Range, seed_arg
 
@@ -84,7 +84,8 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="annealing iterations per throw, 1 to 1e5 (default: 3000, --quick 1000)",
     )
-    g.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    g.add_argument("--quiet", action="store_true", help="no progress lines or bars on stderr (they are "
+                   "shown only when stderr is a terminal anyway)")  # fmt: skip
     add_robot_options(parser, plane=False)
 
 
@@ -103,7 +104,7 @@ def _study_lines(throws: list[dict[str, Any]]) -> list[str]:
         a = t["achieved"]
         ach = f"{_f(a[0], 5)}, {_f(a[1], 3)}, {_f(a[2], 2)}"
         mode = (t["release_mode"] or "-").replace("released-", "")
-        lines.append(f"  {t['name']:<6}{tgt:>28}   {ach:>30}   {t['status']} ({mode})")
+        lines.append(f"  {t['name']:<6}{tgt:>28}   {ach:>30}   {t['status']} by {t['method']} ({mode})")
     return lines
 
 
@@ -121,8 +122,8 @@ def format_stage(name: str, result: dict[str, Any]) -> str:
         rg = info["ranges"]
         return (
             f"{result['plane']} plane: {info['n_throws']:,} throws, {info['n_released']:,} released; "
-            f"v {rg['v'][0]:.3f}..{rg['v'][1]:.3f} m/s, d_b {rg['direction_deg'][0]:.1f}.."
-            f"{rg['direction_deg'][1]:.1f} deg, omega {rg['omega_deg_s'][0]:.0f}..{rg['omega_deg_s'][1]:.0f} "
+            f"v {rg['v'][0]:.3f}..{rg['v'][1]:.3f} m/s, d_b {format_arc(*rg['direction_deg'])}, "
+            f"omega {rg['omega_deg_s'][0]:.0f}..{rg['omega_deg_s'][1]:.0f} "
             f"deg/s; r(v,d_b) {_f(c['v-d'], 3)}, r(omega,d_b) {_f(c['w-d'], 3)}, r(v,omega) {_f(c['v-w'], 3)}"
         )
     if name == "two-variable":
@@ -146,7 +147,8 @@ def format_stage(name: str, result: dict[str, Any]) -> str:
         for r in result["numbers"]:
             ours = r["ours"]
             ours = f"{ours:.5g}" if isinstance(ours, float) else str(ours)
-            lines.append(f"  {r['quantity']}: paper {r['paper']}, ours {ours} {r['unit']}: {r['verdict']}")
+            paper = "not given" if r["paper"] is None else r["paper"]
+            lines.append(f"  {r['quantity']}: paper {paper}, ours {ours} {r['unit']}: {r['verdict']}")
         return "\n".join(lines)
     return ""
 
@@ -189,7 +191,10 @@ def _run(args: argparse.Namespace) -> int:
             print(f"== {rec.title}" + (" (reused)" if rec.reused else ""))
             print(text, flush=True)
 
+    from pitchbot.progress import quiet
+
     try:
+        quiet(args.quiet)
         reproduce(args.out, cfg, progress=None if args.quiet else _err, on_stage=on_stage)
     except KeyboardInterrupt:
         print(
@@ -198,12 +203,16 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    finally:
+        quiet(False)
     print(f"report     {args.out}/report.html")
     return 0
 
 
 def _err(msg: str) -> None:
-    print(msg, file=sys.stderr, flush=True)
+    from pitchbot.progress import status
+
+    status(msg)  # progress lines go to stderr only when it is a terminal
 
 
 COMMANDS = [

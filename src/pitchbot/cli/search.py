@@ -16,6 +16,7 @@ from pitchbot.cli.common import (
     add_recontact_option,
     add_robot_options,
     check_output_path,
+    format_arc,
     print_json,
     robot_from_args,
 )
@@ -41,7 +42,8 @@ _GRID_HELP = (
 _SEARCH_EPILOG = """\
 The result is a Parquet atlas (pandas.read_parquet(FILE) opens it): one row per throw with the
 weights, status, release time, v [m/s], direction_deg [deg], omega_deg_s [deg/s, clockwise],
-release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags; its
+release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recontact flags, and
+status_name, final_mode_name: the status and final mode as names (categoricals in pandas); its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
 Finished chunks are kept in FILE.parts/ while the search runs: after Ctrl-C, a crash or a kill,
@@ -133,7 +135,9 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     o.add_argument(
         "--out", default="atlas.parquet", metavar="FILE", help="atlas file to write (default: %(default)s)"
     )
-    o.add_argument("--quiet", action="store_true", help="no progress bar (it is off anyway when not a TTY)")
+    o.add_argument(
+        "--quiet", action="store_true", help="no progress bar (drawn on stderr only when it is a terminal)"
+    )
     o.add_argument(
         "--fresh",
         action="store_true",
@@ -170,7 +174,7 @@ def _search_run(args: argparse.Namespace) -> int:
     check_budget(
         f"search --grid {args.grid!r}", n_est, args.max_throws, "--max-throws", "throws", rate=THROWS_PER_S
     )
-    progress = not args.quiet and sys.stderr.isatty()
+    progress = not args.quiet  # drawn on stderr only when it is a terminal
     t0 = time.perf_counter()
     try:
         out = run_search(
@@ -291,7 +295,7 @@ def _info_run(args: argparse.Namespace) -> int:
         "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
         f"  v          {_span(rng['v'], 4)} m/s",
-        f"  d_b        {_span(rng['direction_deg'], 2)} deg",
+        f"  d_b        {format_arc(rng['direction_deg'][0], rng['direction_deg'][1], 2)}",
         f"  omega      {_span(rng['omega_deg_s'], 1)} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",

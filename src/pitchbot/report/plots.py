@@ -15,6 +15,7 @@ canvas (no pyplot, no GUI) and writes the format given by the file extension.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -66,8 +67,14 @@ def render_equations(
     ValueError
         A line mathtext cannot parse.
     """
+    import re
+
     from matplotlib.mathtext import MathTextParser
 
+    # mathtext puts the exponent of an accented symbol above the accent ("theta-dot squared" reads
+    # as a dot under a 2); an empty group before the exponent puts it at the usual height
+    accent = re.compile(r"(\\d?dot\{\\?\w+\})\^")
+    lines = [(accent.sub(r"\1{}^", tex), label) for tex, label in lines]
     parser = MathTextParser("agg")
     for tex, _ in lines:
         parser.parse(f"${tex}$", dpi=72)  # raises ValueError on what mathtext cannot draw
@@ -87,7 +94,7 @@ def render_equations(
     out = []
     for p in paths:
         p = Path(p)
-        fig.savefig(p, dpi=dpi, bbox_inches="tight", pad_inches=0.08, facecolor="white")
+        fig.savefig(p, dpi=dpi, bbox_inches="tight", pad_inches=0.3, facecolor="white")
         out.append(p)
     return out
 
@@ -101,8 +108,9 @@ def animate_throw(
     dpi: int = 100,
     hold_frames: int = 12,
     title: str | None = None,
+    mp4: str | Path | None = None,
 ) -> dict[str, Any]:
-    """Animate one throw into a GIF (matplotlib.animation + PillowWriter).
+    """Animate one throw into a GIF (matplotlib.animation + PillowWriter), and optionally an MP4.
 
     The link is a bar of width ``d``; the disk a circle with a radial line (the
     spin marker) that turns with the disk, edged in the colour of the contact
@@ -125,14 +133,19 @@ def animate_throw(
         Frames per second of the GIF.
     dpi : int
     hold_frames : int
-        Extra copies of the last frame (a pause before the loop restarts).
+        The last frame is held this many frame times (a pause before the loop restarts;
+        the GIF stores it as one frame of longer duration).
     title : str, optional
+    mp4 : path, optional
+        Also write this H.264 MP4 (yuv420p, plays in browsers) with the ffmpeg that the
+        ``imageio-ffmpeg`` package ships.
 
     Returns
     -------
     dict
-        ``frames``, ``fps``, ``frame_dt_s``, ``slow_motion`` (real time per animation time),
-        ``t_start_s``, ``t_stop_s``, ``modes_shown`` (labels in order).
+        ``frames`` (distinct frames), ``hold_s`` (the last frame's pause, s), ``fps``,
+        ``frame_dt_s``, ``slow_motion`` (real time per animation time), ``t_start_s``,
+        ``t_stop_s``, ``modes_shown`` (labels in order), ``size_px`` (width, height).
     """
     from matplotlib.animation import PillowWriter
     from matplotlib.lines import Line2D
@@ -144,18 +157,30 @@ def animate_throw(
 
     fr = throw_frames(result, frame_dt=frame_dt, flight_time=flight_time)
     p = result.params
-    fig = _figure(6.4, 5.4, layout=None)
-    fig.set_dpi(dpi)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.1, top=0.93)
-    ax = fig.add_subplot(1, 1, 1)
     tips_x = p.L * np.cos(fr.theta)
     tips_y = p.L * np.sin(fr.theta)
     xs = np.concatenate([fr.ball_x, tips_x, [0.0]])
     ys = np.concatenate([fr.ball_y, tips_y, [0.0]])
     pad = p.r + 0.02
-    ax.set_xlim(xs.min() - pad, xs.max() + pad)
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
-    ax.set_aspect("equal", adjustable="box")
+    x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
+    # the frame follows the scene's shape (equal axes without empty bands); even pixel sizes for H.264
+    width_in = 7.2
+    left, right, bottom, top = 0.75, 0.15, 0.55, 0.45  # inches around the axes
+    height_in = (width_in - left - right) * (y1 - y0) / (x1 - x0) + bottom + top
+    height_in = min(max(height_in, 3.6), 7.2)
+    w_px, h_px = 2 * round(width_in * dpi / 2), 2 * round(height_in * dpi / 2)
+    fig = _figure(w_px / dpi, h_px / dpi, layout=None)
+    fig.set_dpi(dpi)
+    fig.subplots_adjust(
+        left=left / fig.get_figwidth(),
+        right=1 - right / fig.get_figwidth(),
+        bottom=bottom / fig.get_figheight(),
+        top=1 - top / fig.get_figheight(),
+    )
+    ax = fig.add_subplot(1, 1, 1)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(alpha=0.25)
@@ -214,18 +239,31 @@ def animate_throw(
         return link, disk, marker, trail, star, caption
 
     path = Path(path)
-    writer = PillowWriter(fps=fps)
-    with writer.saving(fig, str(path), dpi):  # one draw per frame (no FuncAnimation redraws)
+    writers: list[tuple[Any, Path]] = [(PillowWriter(fps=fps), path)]
+    if mp4 is not None:
+        import matplotlib
+        from imageio_ffmpeg import get_ffmpeg_exe
+        from matplotlib.animation import FFMpegWriter
+
+        matplotlib.rcParams["animation.ffmpeg_path"] = get_ffmpeg_exe()
+        h264 = ["-vcodec", "libx264", "-pix_fmt", "yuv420p", "-preset", "medium", "-crf", "23"]
+        writers.append((FFMpegWriter(fps=fps, extra_args=h264), Path(mp4)))
+    with contextlib.ExitStack() as stack:  # one draw per frame (no FuncAnimation redraws)
+        for w, out in writers:
+            stack.enter_context(w.saving(fig, str(out), dpi))
         for i in range(n + hold_frames):
             draw(i)
-            writer.grab_frame()
+            for w, _ in writers:
+                w.grab_frame()
     modes = []
     for m in fr.mode:
         label = Mode(int(m)).label
         if not modes or modes[-1] != label:
             modes.append(label)
     return {
-        "frames": n + hold_frames,
+        "frames": n,
+        "hold_s": hold_frames / fps,
+        "size_px": [w_px, h_px],
         "fps": fps,
         "frame_dt_s": frame_dt,
         "slow_motion": 1.0 / (frame_dt * fps),
@@ -238,9 +276,11 @@ def animate_throw(
 def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120) -> list[Path]:
     """Figs. 17-19 (simulated): per variable, the base throw and its two changed throws.
 
-    Top row: disk paths up to release (solid) and 0.15 s of flight (dashed), the
-    link at release; bottom row: the torque commands.  Columns: velocity (throws
-    1, 2), direction (3, 4), angular velocity (5, 6).
+    Top row: disk paths up to release (solid) and 0.15 s of flight (dashed) with a
+    dot every 25 ms after release (their spacing shows the speed), the link at
+    release, axes fitted to the paths at equal scale; the release values of each
+    throw are in the legend below.  Bottom row: the torque commands, release times
+    dotted.  Columns: velocity (throws 1, 2), direction (3, 4), angular velocity (5, 6).
 
     Parameters
     ----------
@@ -261,11 +301,13 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
         ("Fig. 18: direction", ("base", "3", "4")),
         ("Fig. 19: angular velocity", ("base", "5", "6")),
     ]
-    fig = _figure(15, 8.2)
-    axs = fig.subplots(2, 3, height_ratios=[1.6, 1])
+    fig = _figure(15, 7.4)
+    axs = fig.subplots(2, 3, height_ratios=[1.0, 1])
     colors = {"base": "k"}
     for col, (label, names) in enumerate(groups):
         ax, axt = axs[0, col], axs[1, col]
+        xs: list[np.ndarray] = [np.zeros(1)]
+        ys: list[np.ndarray] = [np.zeros(1)]
         for k, name in enumerate(names):
             if name not in by_name:
                 continue
@@ -277,38 +319,48 @@ def plot_variable_pairs(study: Any, paths: Sequence[str | Path], dpi: int = 120)
             t_stop = rel.t if rel is not None else throw.end_time
             m = tr.t <= t_stop
             ax.plot(tr.ball_x[m], tr.ball_y[m], color=c, lw=1.0)
+            xs.append(tr.ball_x[m])
+            ys.append(tr.ball_y[m])
             a = res.achieved
             legend = f"{name}: {a[0]:.4f} m/s, {a[1]:.2f} deg, {a[2]:.1f} deg/s ({res.status})"
             if rel is not None:
-                s = np.linspace(0, 0.15, 20)
+                s = np.linspace(0, 0.15, 31)
                 g = res.params.gravity(res.plane)
-                ax.plot(
-                    rel.position[0] + rel.velocity[0] * s,
-                    rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s,
-                    "--",
-                    color=c,
-                    lw=1.0,
-                    label=legend,
-                )
+                fx = rel.position[0] + rel.velocity[0] * s
+                fy = rel.position[1] + rel.velocity[1] * s - 0.5 * g * s * s
+                ax.plot(fx, fy, "--", color=c, lw=1.0, label=legend)
+                ax.plot(fx[::5], fy[::5], "o", color=c, ms=3)
+                xs.append(fx)
+                ys.append(fy)
                 th = rel.link_angle
                 L = res.params.L
                 ax.plot([0, L * math.cos(th)], [0, L * math.sin(th)], color=c, lw=3, alpha=0.45)
+                xs.append(np.array([L * math.cos(th)]))
+                ys.append(np.array([L * math.sin(th)]))
             t = np.linspace(0, res.params.t_end, 600)
             axt.plot(t, torque_profile(res.weights, res.params, t, res.plane), color=c, lw=1.0, label=name)
             if rel is not None:
                 axt.axvline(rel.t, color=c, ls=":", lw=0.8)
         ax.plot([0], [0], "ko", ms=3)
-        ax.set_aspect("equal", adjustable="datalim")
+        x_all, y_all = np.concatenate(xs), np.concatenate(ys)
+        pad = 0.06 * max(np.ptp(x_all), np.ptp(y_all))
+        ax.set_xlim(x_all.min() - pad, x_all.max() + pad)
+        ax.set_ylim(y_all.min() - pad, y_all.max() + pad)
+        ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"{label} (throws {names[1]}, {names[2]} and the base)", fontsize=10)
-        ax.legend(fontsize=7, loc="upper right")
+        ax.set_title(f"{label} (throws {names[1]}, {names[2]} and the base)", fontsize=11)
+        ax.legend(fontsize=8.5, loc="upper center", bbox_to_anchor=(0.5, -0.24), frameon=False)
         ax.grid(alpha=0.25)
         axt.set_xlabel("time [s]")
         axt.set_ylabel("joint torque [N m]")
-        axt.legend(fontsize=7)
+        axt.legend(fontsize=9)
         axt.grid(alpha=0.25)
-    fig.suptitle("Independent control of one variable at a time (simulation); dotted: release", fontsize=11)
+    fig.suptitle(
+        "Figs. 17-19 (simulation): one variable changed at a time; dots every 25 ms of flight, "
+        "dotted lines: release",
+        fontsize=12,
+    )
     out = []
     for p in paths:
         p = Path(p)
