@@ -43,11 +43,12 @@ W = "--weights"
     "argv, attr, value",
     [
         (["simulate", W, "0.451", "-1e-3", "0.628", "0.17"], "weights", [0.451, -0.001, 0.628, 0.17]),
-        (["simulate", W, "-.5", "-5E-1", "-0.5e0", "-inf"], "weights", [-0.5, -0.5, -0.5, -float("inf")]),
+        (["simulate", W, "-.5", "-5E-1", "-0.5e0", "-1e0"], "weights", [-0.5, -0.5, -0.5, -1.0]),
         (["plan", "--bounds", "-1:1"], "bounds", "-1:1"),
         (["plan", "--v", "1.2", "--direction", "-1.5e1"], "direction", -15.0),
         (["plan-goal", "--goal", "-7e-1", "-1e-1"], "goal", [-0.7, -0.1]),
-        (["measure", "v.avi", "--fps", "240", "--scale", "2", "--origin", "-1e3", "5"], "origin", [-1e3, 5]),
+        (["measure", "v.avi", "--fps", "240", "--scale", "2e3", "--origin", "-1e3", "5"],
+         "origin", [-1e3, 5]),
         (["search", "--grid", "-50:50:50*4"], "grid", "-50:50:50*4"),
         (["render", "-4e-1,0.3,0,0", "--out", "x.avi", "--origin", "-2e2", "-1e1"], "origin", [-200, -10]),
     ],
@@ -82,7 +83,7 @@ def test_negative_bounds_and_grid_reach_the_library():
 
 def test_non_finite_weight_is_refused_by_value_not_as_an_option(capsys):
     line = _error_line(capsys, ["simulate", "--weights", "0.451", "-inf", "0.628", "0.17"])
-    assert "w2" in line and "finite" in line and "unrecognized" not in line
+    assert "'-inf'" in line and "finite" in line and "unrecognized" not in line
 
 
 # ----------------------------------------------------------------------------- config files

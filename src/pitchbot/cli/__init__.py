@@ -60,6 +60,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import errno
 import importlib
 import os
 import sys
@@ -96,6 +97,9 @@ __all__ = [
     "robot_from_args",
     "to_json",
 ]
+
+#: Exit code of an internal error (a bug in pitchbot, not the user's input; see :func:`main`).
+INTERNAL_ERROR = 3
 
 # Modules that define the commands (each has a module-level ``COMMANDS`` list), in --help order.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -173,7 +177,12 @@ def _one_line(exc: BaseException) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI; returns the exit code (0 ok, 2 bad input or usage).
+    """Run the CLI; returns the exit code.
+
+    0 ok; 1 planned nothing (an unreachable target); 2 bad input or usage (one line on
+    stderr naming the bad value and what is allowed); 3 a fault that is not the input: out
+    of memory, a full disk, or an internal error (one line; ``PITCHBOT_TRACEBACK=1`` shows
+    the traceback of an internal error); 130 interrupted.
 
     Parameters
     ----------
@@ -194,16 +203,34 @@ def main(argv: Sequence[str] | None = None) -> int:
             if isinstance(exc, BrokenPipeError):
                 return _broken_pipe()
             prefix = f"pitchbot {args._name}: error: "
+            if isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT):
+                text = (
+                    f"the disk is full ({_one_line(exc)}); finished work is kept; free space and run the "
+                    "same command again (search and reproduce resume)"
+                )
+                print(prefix + fit_line(text, MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
+                return INTERNAL_ERROR
             print(prefix + fit_line(_one_line(exc), MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
             return 2
-        except RuntimeError as exc:  # a chunk that failed on a Dask cluster even after its retries
-            from pitchbot.search.cluster import ClusterError
-
-            if not isinstance(exc, ClusterError):
+        except MemoryError:
+            print(
+                f"pitchbot {args._name}: error: out of memory; allowed: smaller work (see the --max-* "
+                "options of the command)",
+                file=sys.stderr,
+            )
+            return INTERNAL_ERROR
+        except Exception as exc:  # a bug, not the user's input: one line, and the traceback on request
+            if type(exc).__name__ == "ClusterError" and type(exc).__module__ == "pitchbot.search.cluster":
+                # a chunk that failed on a Dask cluster even after its retries
+                prefix = f"pitchbot {args._name}: error: "
+                print(prefix + fit_line(_one_line(exc), MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
+                return 1
+            if os.environ.get("PITCHBOT_TRACEBACK"):
                 raise
-            prefix = f"pitchbot {args._name}: error: "
-            print(prefix + fit_line(_one_line(exc), MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
-            return 1
+            prefix = f"pitchbot {args._name}: internal error (a bug, please report it): "
+            text = f"{type(exc).__name__}: {_one_line(exc)}; PITCHBOT_TRACEBACK=1 shows the traceback"
+            print(prefix + fit_line(text, MAX_ERROR_LINE - len(prefix)), file=sys.stderr)
+            return INTERNAL_ERROR
     except KeyboardInterrupt:  # at any point: parser set-up, imports, numba's cache, the work
         print("pitchbot: interrupted", file=sys.stderr)
         return 130

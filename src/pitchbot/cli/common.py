@@ -8,7 +8,6 @@ import json
 import math
 import os
 import re
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -141,10 +140,10 @@ class Parser(argparse.ArgumentParser):
         return group
 
     def error(self, message: str) -> NoReturn:
-        """Usage, then one error line of at most :data:`MAX_ERROR_LINE` characters; exit 2."""
-        self.print_usage(sys.stderr)
+        """One error line of at most :data:`MAX_ERROR_LINE` characters (no usage block); exit 2."""
         prefix = f"{self.prog}: error: "
-        self.exit(2, prefix + fit_line(message, MAX_ERROR_LINE - len(prefix)) + "\n")
+        hint = f" (see {self.prog} --help)"
+        self.exit(2, prefix + fit_line(message, MAX_ERROR_LINE - len(prefix) - len(hint)) + hint + "\n")
 
     @staticmethod
     def _set_number_matcher(container: Any) -> None:
@@ -170,7 +169,12 @@ def _terminal_width() -> int:
 
 # ----------------------------------------------------------------------------- shared helpers
 def _param_list() -> str:
-    return ", ".join(f"{name} [{doc.unit}]" for name, doc in PARAM_DOCS.items())
+    from pitchbot.params import PARAM_RANGES
+
+    return ", ".join(
+        f"{name} [{doc.unit}] {PARAM_RANGES[name].bounds if name in PARAM_RANGES else 'true/false'}"
+        for name, doc in PARAM_DOCS.items()
+    )
 
 
 def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, friction: bool = False) -> None:
@@ -208,8 +212,9 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
         metavar="NAME=VALUE",
         action="append",
         default=[],
-        help="set one parameter, after --config; repeatable. Numbers may be written as pi/4 or inf, "
-        "lists as 0.2,0.4, booleans as true/false. Names [units]: " + _param_list(),
+        help="set one parameter, after --config; repeatable. Numbers may be written as expressions "
+        "(-pi/2, (1+2)/4, 2*pi/3, 1e-3; mu also inf), lists as 0.2,0.4 (1 to 32 values), booleans as "
+        "true/false. Names [allowed range and unit] (`pitchbot params` lists them too): " + _param_list(),
     )
     if friction:
         group.add_argument(
@@ -327,11 +332,11 @@ def cluster_from_args(args: argparse.Namespace) -> Any:
 
 
 def _json_safe(value: Any) -> Any:
-    """Replace non-finite floats by the strings "inf", "-inf", "nan" (strict JSON)."""
+    """Strict JSON values: NaN becomes null (JSON has no NaN), +-inf the strings "inf", "-inf"."""
     if isinstance(value, float):
         if math.isfinite(value):
             return value
-        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        return None if math.isnan(value) else ("inf" if value > 0 else "-inf")
     if isinstance(value, dict):
         return {str(k): _json_safe(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -344,7 +349,7 @@ def _json_safe(value: Any) -> Any:
 
 
 def to_json(obj: Any, compact: bool = False) -> str:
-    """Strict JSON text of ``obj``; non-finite floats become "inf", "-inf", "nan"."""
+    """Strict JSON text of ``obj``; NaN becomes null, +-inf the strings "inf", "-inf"."""
     if compact:
         return json.dumps(_json_safe(obj), allow_nan=False, separators=(",", ":"))
     return json.dumps(_json_safe(obj), allow_nan=False, indent=2)
@@ -395,7 +400,7 @@ def check_output_path(path: str, formats: Iterable[str], what: str = "output") -
     return p
 
 
-def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
+def read_weights_csv(path: str, n_weights: int, max_rows: int | None = None) -> np.ndarray:
     """Weight vectors from a CSV file, one throw per row.
 
     Blank lines and lines starting with ``#`` are ignored; the first other
@@ -406,6 +411,8 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
     path : str
     n_weights : int
         Weights per row (``RobotParams.n_weights``).
+    max_rows : int, optional
+        Refuse files with more weight rows (the message names ``--max-throws``).
 
     Returns
     -------
@@ -417,6 +424,17 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
         Unreadable file, no rows, or a bad row; the message gives the file's
         line number, the bad value and what is allowed.
     """
+
+    from pitchbot.validate import check_budget
+
+    if max_rows is not None:
+        try:
+            size = os.path.getsize(path)
+        except OSError:
+            size = 0
+        # a cheap bound before reading: a sane row has at most 40 bytes a weight
+        check_budget(f"weights file {path!r}", size, 40 * n_weights * max_rows, "--max-throws",
+                     f"bytes (at most {40 * n_weights} bytes a row)")  # fmt: skip
     try:
         with open(path, newline="", encoding="utf-8-sig") as fh:  # Excel's "CSV UTF-8" starts with a BOM
             text = fh.read()
@@ -429,9 +447,11 @@ def read_weights_csv(path: str, n_weights: int) -> np.ndarray:
             f"--weights-file {path!r} is not UTF-8 text; allowed: a CSV text file in UTF-8"
         ) from None
     fast = _read_weights_fast(text, n_weights)
-    if fast is not None:
-        return fast
-    return _read_weights_checked(text, path, n_weights)
+    if fast is None:
+        return _read_weights_checked(text, path, n_weights, max_rows)
+    if max_rows is not None:
+        check_budget(f"weights file {path!r}", len(fast), max_rows, "--max-throws", "throws")
+    return fast
 
 
 def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
@@ -479,14 +499,18 @@ def _read_weights_fast(text: str, n_weights: int) -> np.ndarray | None:
     if W.size != len(kept) * n_weights:
         return None
     W = W.reshape(len(kept), n_weights)
-    if not np.isfinite(W).all():
+    from pitchbot.validate import WEIGHT_RANGE
+
+    if not np.isfinite(W).all() or np.abs(W).max() > WEIGHT_RANGE.hi:  # the checked reader names the cell
         return None
     return W
 
 
-def _read_weights_checked(text: str, path: str, n_weights: int) -> np.ndarray:
+def _read_weights_checked(text: str, path: str, n_weights: int, max_rows: int | None = None) -> np.ndarray:
     """Row by row with the csv module: the same result, and a message naming any bad line."""
     import numpy as np
+
+    from pitchbot.validate import WEIGHT_RANGE, check_budget, normalize_number_text
 
     rows: list[list[float]] = []
     header_allowed = True
@@ -502,7 +526,7 @@ def _read_weights_checked(text: str, path: str, n_weights: int) -> np.ndarray:
             bad = None
             for k, cell in enumerate(cells):
                 try:
-                    values.append(float(cell))
+                    values.append(float(normalize_number_text(cell)))
                 except ValueError:
                     bad = (k, cell) if bad is None else bad
             if bad is not None:
@@ -526,7 +550,10 @@ def _read_weights_checked(text: str, path: str, n_weights: int) -> np.ndarray:
             for k, x in enumerate(values):
                 if not math.isfinite(x):
                     raise ParameterError(f"{where}: w{k + 1} = {cells[k]!r}; allowed: finite numbers")
+                WEIGHT_RANGE.check(f"{where}: w{k + 1}", x)
             rows.append(values)
+            if max_rows is not None and len(rows) > max_rows:
+                check_budget(f"weights file {path!r}", len(rows), max_rows, "--max-throws", "throws")
     except csv.Error as exc:
         raise ParameterError(f"weights file {path!r} row {reader.line_num}: bad CSV ({exc})") from None
     if not rows:

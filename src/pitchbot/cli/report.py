@@ -14,6 +14,9 @@ from typing import Any
 
 from pitchbot.cli.common import Command, add_cluster_options, add_robot_options, format_arc
 from pitchbot.params import ParameterError
+from pitchbot.validate import Range, seed_arg
+
+ITERATIONS = Range(1, 100_000, "iterations", integer=True)
 
 __all__ = ["COMMANDS", "format_stage"]
 
@@ -62,9 +65,9 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--seed",
-        type=int,
+        type=seed_arg(),
         default=0,
-        help="seed of every random choice (annealing, vertical planner, figure subsets) "
+        help="seed of every random choice (annealing, vertical planner, figure subsets), 0 to 2**63-1 "
         "(default: %(default)s)",
     )
     g.add_argument(
@@ -76,10 +79,10 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--iterations",
-        type=int,
+        type=ITERATIONS.arg(),
         default=None,
         metavar="N",
-        help="annealing iterations per throw (default: 3000, --quick 1000)",
+        help="annealing iterations per throw, 1 to 1e5 (default: 3000, --quick 1000)",
     )
     g.add_argument("--quiet", action="store_true", help="no progress lines or bars on stderr (they are "
                    "shown only when stderr is a terminal anyway)")  # fmt: skip

@@ -22,6 +22,7 @@ from pitchbot.cli.common import (
     robot_from_args,
 )
 from pitchbot.params import PLANES, ParameterError
+from pitchbot.validate import Range, check_budget, check_target, seed_arg
 
 __all__ = ["COMMANDS", "register"]
 
@@ -34,7 +35,8 @@ _GRID_HELP = (
     "around the coarse throw nearest under J (eq. 9) "
     "to the base point 1.23 m/s, 195.0 deg, 868.4 deg/s (--refine-near moves it). "
     "SPEC: one axis per weight, comma-separated: LO:HI:STEP (grid), LO:HI (with --samples), VALUE "
-    "(fixed), each optionally *K to repeat it K times; e.g. 0:1:0.1,-1:1:0.1*3 is the paper's grid, "
+    "(fixed), each optionally *K to repeat it K times (K from 1 to 32); numbers from -1000 to 1000, steps "
+    ">= 1e-9; e.g. 0:1:0.1,-1:1:0.1*3 is the paper's grid, "
     "and 0:1:0.1,-1:1:0.2*5 a 6-weight family (set rbf_centers/rbf_widths to match)"
 )
 
@@ -65,16 +67,29 @@ examples:
 
 
 def _triple(text: str, option: str = "--refine-near") -> tuple[float, float, float]:
-    parts = [p for p in text.replace(" ", "").split(",") if p]
-    try:
-        vals = tuple(float(p) for p in parts)
-    except ValueError:
-        vals = ()
-    if len(vals) != 3 or not all(math.isfinite(x) for x in vals):
-        raise ParameterError(
-            f"{option} {text!r}; allowed: V,D,OMEGA (m/s, deg, deg/s clockwise), e.g. 1.23,195.0,868.4"
-        )
-    return vals  # type: ignore[return-value]
+    return check_target(text, option)
+
+
+#: Limits of the search options.
+MAX_THROWS = Range(1, 10**10, "throws", integer=True)
+DEFAULT_MAX_THROWS = 10_000_000
+#: Rough speed of a search on two cores (air table), for the time in the budget's message.
+THROWS_PER_S = 50_000
+SAMPLES = Range(1, 10**10, "samples", integer=True)
+CHUNK = Range(1, 10_000_000, "throws", integer=True)
+REFINE_K = Range(1, 1000, integer=True)
+MAX_POINTS_DRAWN = Range(1, 10_000_000, "points", integer=True)
+
+
+def search_estimate(spec) -> int:  # noqa: ANN001
+    """Throws a search spec will simulate (first stage plus the most its refinement can add)."""
+    n = int(spec.first.n_points)
+    if spec.refine is not None:
+        per_box = 1
+        for _ in range(spec.n_weights):
+            per_box *= int(round(2 * spec.refine.half_width / spec.refine.step)) + 1
+        n += spec.refine.k * per_box
+    return n
 
 
 def _search_arguments(parser: argparse.ArgumentParser) -> None:
@@ -82,11 +97,11 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--grid", default="paper", metavar="paper|paper-fine|SPEC", help=_GRID_HELP)
     g.add_argument(
         "--samples",
-        type=int,
+        type=SAMPLES.arg(),
         metavar="N",
         default=None,
-        help="sample N weight vectors in the box of --grid instead of gridding it (steps ignored) "
-        "(default: grid)",
+        help="sample N weight vectors in the box of --grid instead of gridding it (steps ignored), "
+        "N from 1 to 1e10 (and at most --max-throws) (default: grid)",
     )
     g.add_argument(
         "--sampler",
@@ -95,20 +110,32 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         help="sampler for --samples: scrambled Sobol (scipy.stats.qmc) or uniform random "
         "(default: %(default)s)",
     )
-    g.add_argument("--seed", type=int, default=0, help="seed of the sampler (default: %(default)s)")
+    g.add_argument(
+        "--seed", type=seed_arg(), default=0, help="seed of the sampler, 0 to 2**63-1 (default: %(default)s)"
+    )
     g.add_argument(
         "--refine-near",
         metavar="V,D,OMEGA",
         default=None,
         help="add a 0.01 grid over the 0.1-wide box around the coarse throws nearest (under J) to this "
-        "target: v [m/s], d_b [deg], omega [deg/s, clockwise] (default with paper-fine: 1.23,195.0,868.4)",
+        "target: v [m/s, >0..100], d_b [deg, -360..720], omega [deg/s clockwise, -1e6..1e6] "
+        "(default with paper-fine: 1.23,195.0,868.4)",
     )
     g.add_argument(
         "--refine-k",
-        type=int,
+        type=REFINE_K.arg(),
         default=1,
         metavar="K",
-        help="refine around the K nearest coarse throws (default: %(default)s)",
+        help="refine around the K nearest coarse throws, 1 to 1000 (default: %(default)s)",
+    )
+    g.add_argument(
+        "--max-throws",
+        type=MAX_THROWS.arg(),
+        default=DEFAULT_MAX_THROWS,
+        metavar="N",
+        help="refuse, before it starts, a search estimated at more than N throws (grid points or "
+        "samples plus the refinement), from 1 to 1e10 (default: %(default)s, a few minutes on two "
+        "cores at about 50,000 throws/s)",
     )
     o = parser.add_argument_group("output")
     o.add_argument(
@@ -132,11 +159,12 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     )
     o.add_argument(
         "--chunk-size",
-        type=int,
+        type=CHUNK.arg(),
         default=None,
         metavar="N",
-        help="throws per chunk (does not change the result; default: 20000, on a cluster enough chunks "
-        "for 8 per worker thread, 2000-20000 throws each); with --scheduler, one chunk is one Dask task",
+        help="throws per chunk, 1 to 1e7 (does not change the result; default: 20000, on a cluster "
+        "enough chunks for 8 per worker thread, 2000-20000 throws each); with --scheduler, one chunk is "
+        "one Dask task",
     )
     add_robot_options(parser, friction=True)
     add_cluster_options(parser, parts=True)
@@ -158,6 +186,10 @@ def _search_run(args: argparse.Namespace) -> int:
         seed=args.seed,
         refine_near=refine_near,
         refine_k=args.refine_k,
+    )
+    n_est = search_estimate(spec)
+    check_budget(
+        f"search --grid {args.grid!r}", n_est, args.max_throws, "--max-throws", "throws", rate=THROWS_PER_S
     )
     progress = not args.quiet  # drawn on stderr only when it is a terminal
     t0 = time.perf_counter()
@@ -233,6 +265,13 @@ def _r(x: float) -> str:
     return "n/a" if not math.isfinite(x) else f"{x:+.3f}"
 
 
+def _span(pair: list[float], digits: int) -> str:
+    lo, hi = pair
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return "n/a (no released throw that moves)"
+    return f"{lo:.{digits}f} .. {hi:.{digits}f}"
+
+
 def _info_run(args: argparse.Namespace) -> int:
     from pitchbot.search.atlas import atlas_info, load_atlas
 
@@ -254,6 +293,11 @@ def _info_run(args: argparse.Namespace) -> int:
             for i, j in zip(idx, J, strict=True)
         ]
         info["nearest"] = {"target": list(target), "throws": near}
+    if not math.isfinite(info["ranges"]["v"][0]):
+        info["notes"] = {
+            "ranges": "null: the atlas has no released throw that moves (v >= 1 mm/s)",
+            "correlations": "null where fewer than 2 such throws or no spread",
+        }
     if args.json:
         print_json(info)
         return 0
@@ -274,9 +318,9 @@ def _info_run(args: argparse.Namespace) -> int:
         f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
         "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
-        f"  v          {rng['v'][0]:.4f} .. {rng['v'][1]:.4f} m/s",
+        f"  v          {_span(rng['v'], 4)} m/s",
         f"  d_b        {format_arc(rng['direction_deg'][0], rng['direction_deg'][1], 2)}",
-        f"  omega      {rng['omega_deg_s'][0]:.1f} .. {rng['omega_deg_s'][1]:.1f} deg/s (clockwise)",
+        f"  omega      {_span(rng['omega_deg_s'], 1)} deg/s (clockwise)",
         f"correlations (Pearson r over the {info['n_released'] - info['n_at_rest']:,} released throws "
         f"that move; {info['n_at_rest']:,} released at rest left out):",
         f"  all         v-d_b {_r(c['v-d'])}   omega-d_b {_r(c['w-d'])}   v-omega {_r(c['v-w'])}",
@@ -327,10 +371,10 @@ def _plot_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--max-points",
-        type=int,
+        type=MAX_POINTS_DRAWN.arg(),
         default=200_000,
         metavar="N",
-        help="draw at most N released throws (a seeded random subset beyond; default: %(default)s)",
+        help="draw at most N released throws, 1 to 1e7 (a seeded random subset beyond; default: %(default)s)",
     )
     parser.add_argument("--no-mark", action="store_true", help="do not mark the paper's base point")
     _check_arguments(parser)
@@ -345,6 +389,13 @@ def _plot_run(args: argparse.Namespace) -> int:
     from pitchbot.search.atlas import load_atlas
 
     atlas = load_atlas(args.file, params=_asked_params(args), plane=args.plane)
+    from pitchbot.search.atlas import V_MOVING
+
+    if not (atlas.released & (atlas.v >= V_MOVING)).any():
+        raise ParameterError(
+            f"atlas {args.file!r} has no released throw that moves (v >= 1 mm/s) to draw; allowed: an "
+            "atlas with at least one"
+        )
     from pitchbot.search.plots import plot_atlas
 
     try:

@@ -641,9 +641,12 @@ def plan_goal(
         msg = f"{len(entered)} throw(s) enter by the closed form but none passed the independent check"
     elif chosen is not None:
         lm = chosen.landing
+        where = "never comes down through the rim level"
+        if math.isfinite(lm.x):
+            where = f"comes down at x = {lm.x:.3f} m"
         msg = (
-            f"unreachable: no refined throw enters the box; nearest miss ({lm.reason}) comes down at "
-            f"x = {lm.x:.3f} m, margins {lm.margins['left'] * 1000:.1f} / {lm.margins['right'] * 1000:.1f} mm"
+            f"unreachable: no refined throw enters the box; nearest miss ({lm.reason}) {where}, "
+            f"margins {lm.margins['left'] * 1000:.1f} / {lm.margins['right'] * 1000:.1f} mm"
         )
     else:
         msg = "unreachable: the atlas has no valid throw to start from"
@@ -659,12 +662,12 @@ def plan_goal(
 
 # ----------------------------------------------------------------------------- export
 def json_safe(value: Any) -> Any:
-    """Plain JSON types; non-finite floats become the strings "inf", "-inf", "nan"."""
+    """Plain JSON types; NaN becomes null (JSON has no NaN), +-inf the strings "inf", "-inf"."""
     if isinstance(value, (bool, str)) or value is None:
         return value
     if isinstance(value, (float, np.floating)):
         x = float(value)
-        return x if math.isfinite(x) else ("nan" if math.isnan(x) else ("inf" if x > 0 else "-inf"))
+        return x if math.isfinite(x) else (None if math.isnan(x) else ("inf" if x > 0 else "-inf"))
     if isinstance(value, (int, np.integer)):
         return int(value)
     if isinstance(value, dict):

@@ -523,6 +523,22 @@ def check_meta(meta: dict[str, Any], path: str | Path, params: RobotParams | Non
                 )
 
 
+def _check_meta_values(meta: dict[str, Any], path: Path) -> None:
+    """The numbers and names of an atlas's metadata, as :func:`load_atlas` and its users need them."""
+    where = f"atlas {str(path)!r}: metadata"
+    if meta.get("plane") not in ("horizontal", "vertical"):
+        plane = str(meta.get("plane"))[:40]
+        raise ParameterError(f"{where} plane is {plane!r}; allowed: horizontal, vertical")
+    if not isinstance(meta.get("params"), dict):
+        raise ParameterError(f"{where} params is not a table; allowed: an atlas written by pitchbot search")
+    try:
+        RobotParams.from_mapping(meta["params"])
+    except ParameterError as exc:
+        raise ParameterError(f"{where} params: {exc}") from None
+    if not isinstance(meta.get("spec", {}), dict):
+        raise ParameterError(f"{where} spec is not a table; allowed: an atlas written by pitchbot search")
+
+
 def load_atlas(
     path: str | Path,
     params: RobotParams | None = None,
@@ -545,6 +561,7 @@ def load_atlas(
     """
     path = Path(path)
     meta = read_meta(path)
+    _check_meta_values(meta, path)
     check_meta(meta, path, params, plane)
     try:
         if path.is_dir():
@@ -555,7 +572,19 @@ def load_atlas(
             table = pq.read_table(path)
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
-    n_w = int(meta["torque_family"]["n_weights"])
+    try:
+        n_w = meta["torque_family"]["n_weights"]
+    except (KeyError, TypeError):
+        n_w = None
+    if isinstance(n_w, bool) or not isinstance(n_w, int) or not 1 <= n_w <= 32:
+        raise ParameterError(
+            f"{str(path)!r} is not an atlas: its metadata torque_family.n_weights is {n_w!r}; "
+            "allowed: an integer from 1 to 32"
+        )
+    if len(table) == 0:
+        raise ParameterError(
+            f"atlas {str(path)!r} has no throws; allowed: an atlas of at least one throw (pitchbot search)"
+        )
     names = weight_names(n_w)
     missing = [n for n in names + list(COLUMNS) if n not in table.column_names and n not in OPTIONAL_COLUMNS]
     if missing:
