@@ -134,7 +134,7 @@ def test_engine_matches_reference_sliding_quick():
     from pitchbot.params import default_params
 
     params = default_params("horizontal").replace(mu=0.5)
-    compare(paper_weights(30, seed=12), "horizontal", processes=1, params=params, recontact=False, work=True)
+    compare(paper_weights(30, seed=12), "horizontal", processes=1, params=params, work=True)
 
 
 @pytest.mark.slow
@@ -142,15 +142,12 @@ def test_engine_matches_reference_sliding_quick():
 @pytest.mark.parametrize("mu", [0.3, 1.0])
 def test_engine_matches_reference_sliding_250(plane, mu):
     """250 throws at each of mu = 0.3 and 1, so 500 a plane: same statuses and mode
-    sequences, the issue's release tolerances, slide time, work and dissipation.
-    The re-contact check is left out here (it does not depend on friction)."""
+    sequences, the issue's release tolerances, slide time, work and dissipation, with
+    the separation check and re-contact continuation of issue 17 in both."""
     from pitchbot.params import default_params
 
     params = default_params(plane).replace(mu=mu)
-    errs = compare(
-        paper_weights(250, seed=300 + int(10 * mu)), plane, processes=2, params=params, recontact=False,
-        work=True,
-    )  # fmt: skip
+    errs = compare(paper_weights(250, seed=300 + int(10 * mu)), plane, processes=2, params=params, work=True)
     assert errs["slide_time"] >= 0.0
 
 
