@@ -119,8 +119,8 @@ PARAM_RANGES: dict[str, Range] = {
     "torque_gain": Range(-1000.0, 1000.0, "N m per unit weight"),
     "g": Range(0.0, 100.0, "m/s^2"),
     "t_end": Range(1e-3, 10.0, "s"),
-    "mu": Range(0.0, 100.0, "", allow_inf=True),
-    "mu_static": Range(0.0, 100.0, "", allow_inf=True),  # static friction of the sliding contact
+    "mu": Range(0.0, 1e12, "", allow_inf=True),
+    "mu_static": Range(0.0, 1e12, "", allow_inf=True),  # static friction of the sliding contact
     "rbf_centers": Range(-10.0, 20.0, "s"),
     "rbf_widths": Range(1e-3, 10.0, "s"),
 }
@@ -493,7 +493,7 @@ def _coerce(name: str, value: Any) -> Any:
         if isinstance(value, str) and value.strip().lower() in ("true", "false"):
             return value.strip().lower() == "true"
         raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: true or false")
-    allow_inf = name == "mu"
+    allow_inf = name in ("mu", "mu_static")
     if name in _TUPLE_NAMES:
         if isinstance(value, str):
             text = value.strip()
