@@ -330,9 +330,9 @@ def test_interrupted_and_killed_client_resumes_from_its_parts(mid_reference, tmp
     [
         (["--scheduler", "foo"], "--scheduler 'foo'; allowed: local, or a scheduler address"),
         (["--scheduler", "tcp://127.0.0.1:99999"], "allowed: local, or a scheduler address"),
-        (["--workers", "0"], "--workers 0; allowed: an integer >= 1"),
+        (["--workers", "0"], "--workers: '0' is out of range; allowed: an integer from 1 to 4,096"),
         (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "--workers only with a local cluster"),
-        (["--workers", "2", "--scheduler-timeout", "0"], "--scheduler-timeout 0.0; allowed"),
+        (["--workers", "2", "--scheduler-timeout", "0"], "--scheduler-timeout: '0' is out of range; allowed"),
         (["--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "1"], "no Dask scheduler answered"),
     ],
 )

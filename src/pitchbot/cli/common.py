@@ -15,6 +15,11 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from pitchbot.params import PARAM_DOCS, PLANES, ParameterError
 from pitchbot.text import format_arc
+from pitchbot.validate import Range
+
+#: Limits of the cluster options (stated in --help).
+WORKERS = Range(1, 4096, "workers", integer=True)
+SCHEDULER_TIMEOUT = Range(0.1, 3600.0, "s")
 
 if TYPE_CHECKING:
     import numpy as np
@@ -292,18 +297,19 @@ def add_cluster_options(parser: argparse.ArgumentParser, parts: bool = False) ->
     g.add_argument("--scheduler", metavar="local|tcp://HOST:PORT", default=None, help=_SCHEDULER_HELP)
     g.add_argument(
         "--workers",
-        type=int,
+        type=WORKERS.arg(),
         metavar="N",
         default=None,
-        help="worker processes of the local cluster; alone it means --scheduler local (default: one per "
-        "core; each chunk then runs on cores/N numba threads)",
+        help="worker processes of the local cluster, 1 to 4096; alone it means --scheduler local (default: "
+        "one per core; each chunk then runs on cores/N numba threads)",
     )
     g.add_argument(
         "--scheduler-timeout",
-        type=float,
+        type=SCHEDULER_TIMEOUT.arg(),
         metavar="S",
         default=10.0,
-        help="seconds to wait for the scheduler to answer before giving up (default: %(default)s)",
+        help="seconds to wait for the scheduler to answer before giving up, 0.1 to 3600 (default: "
+        "%(default)s)",
     )
     if parts:
         g.add_argument(
