@@ -42,33 +42,90 @@ def _rss_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _load() -> str:
+    import os
+
+    return " ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
+def _cli_wall(args: list[str], repeat: int) -> float:
+    """Best wall time of ``python -m pitchbot ARGS`` (a fresh process: imports, cache loading)."""
+    import subprocess
+
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pitchbot", *args], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)  # fmt: skip
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
 def paper_grid_benchmark(check_rows: int, seed: int, keep: Path | None, raw: bool, repeat: int) -> None:
-    from pitchbot import simulate, simulate_batch
+    from pitchbot import RobotParams, simulate, simulate_batch
+    from pitchbot.engine.reference import reference_batch
     from pitchbot.search.atlas import atlas_info, load_atlas
     from pitchbot.search.grids import BASE_POINT, make_search_spec
     from pitchbot.search.run import run_search
+    from pitchbot.simulate import EngineOptions
 
     t = time.perf_counter()
     simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]] * 4))
+    simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]] * 4), options=EngineOptions(recontact=False))
     print(f"warm-up (compile cache)      {time.perf_counter() - t:8.2f} s")
     spec = make_search_spec("paper")
+    n = spec.first.n_points
+    print(f"paper grid                   {n:,} throws (0<=w1<=1, -1<=w2..w4<=1, step 0.1)")
+    W_ref = spec.first.points(0, n)[np.random.default_rng(seed).choice(n, 20, replace=False)]
+    t = time.perf_counter()
+    reference_batch(W_ref, RobotParams(), "horizontal", processes=1)
+    ref = len(W_ref) / (time.perf_counter() - t)
+    print(f"scipy reference              {ref:8,.0f} throws/s (20 grid throws, 1 process; load {_load()})")
     with tempfile.TemporaryDirectory() as tmp:
         out = keep or Path(tmp) / "paper.parquet"
-        walls = []
-        for _ in range(repeat):
-            t = time.perf_counter()
-            run_search(spec, out=out, progress=False)
-            walls.append(time.perf_counter() - t)
-        wall = min(walls)
-        n = spec.first.n_points
-        print(f"paper grid                   {n:,} throws (0<=w1<=1, -1<=w2..w4<=1, step 0.1)")
+        unchecked = Path(tmp) / "paper-unchecked.parquet"
+        rates = {}
+        for label, path, opts in (
+            ("search, no re-contact check", unchecked, EngineOptions(recontact=False)),
+            ("search --recontact", out, EngineOptions()),
+        ):
+            walls = []
+            for _ in range(repeat):
+                t = time.perf_counter()
+                run_search(spec, out=path, progress=False, options=opts)
+                walls.append(time.perf_counter() - t)
+            wall = min(walls)
+            rates[label] = n / wall
+            print(
+                f"{label:<28} {wall:8.2f} s   {n / wall:8,.0f} throws/s = {n / wall / ref:,.0f}x scipy "
+                f"(run_search, best of {repeat}: " + ", ".join(f"{x:.2f}" for x in walls)
+                + f" s; target < 1.5 s; load {_load()})"
+            )
+        a, b = rates["search, no re-contact check"], rates["search --recontact"]
+        print(f"  skipping the check         {a / b:8.2f}x the throughput of the checked search")
+        t_start = _cli_wall(["search", "--grid", "0,0,0,0", "--out", str(Path(tmp) / "one.parquet"),
+                             "--quiet"], repeat)  # fmt: skip
+        t_cli = _cli_wall(["search", "--grid", "paper", "--out", str(Path(tmp) / "cli.parquet"), "--quiet"],
+                          repeat)  # fmt: skip
         print(
-            f"wall time (run_search)       {wall:8.2f} s   (best of {repeat}: "
-            + ", ".join(f"{x:.2f}" for x in walls)
-            + " s; target < 5 s with a warm cache)"
+            f"pitchbot search --grid paper {t_cli:8.2f} s wall incl. start-up (a fresh process, best of "
+            f"{repeat}; target < 3 s); start-up alone (1-throw search) {t_start:.2f} s; load {_load()}"
         )
-        print(f"throughput                   {n / wall:8,.0f} throws/s")
+        t = time.perf_counter()
+        done = load_atlas(unchecked).check_recontact()
+        t_second = time.perf_counter() - t
+        full = load_atlas(out)
+        same = all(
+            np.array_equal(getattr(done, c), getattr(full, c), equal_nan=getattr(full, c).dtype.kind == "f")
+            for c in ("status", "t_release", "v", "direction_deg", "omega_deg_s", "recontact", "ending")
+        )  # fmt: skip
+        print(
+            f"second pass (check_recontact) {t_second:7.2f} s for the whole unchecked atlas (load, the "
+            f"check from the stored release states, full re-runs where the link meets the disk again); "
+            f"equals the checked atlas: {same}; load {_load()}"
+        )
         print(f"atlas file                   {out.stat().st_size / 2**20:8.2f} MiB")
+        wall = n / b
         if raw:
             W = spec.first.points(0, n)
             raws = []

@@ -17,6 +17,7 @@ from pitchbot.cli import main
 from pitchbot.search.atlas import load_atlas
 from pitchbot.search.grids import SampleSpec, make_search_spec, parse_spec
 from pitchbot.search.run import parts_dir_for, run_search
+from pitchbot.simulate import EngineOptions
 
 SMALL = "0:1:0.25,-1:1:0.5*3"  # 625 throws
 
@@ -183,7 +184,8 @@ def test_killed_search_resumes_to_the_same_atlas(tmp_path):
     assert out.exists() and not parts.exists()
     # an uninterrupted run in-process, with another chunk size, gives the same table
     ref = tmp_path / "ref.parquet"
-    run_search(make_search_spec(spec), out=ref, progress=False, chunk_size=5000)
+    run_search(make_search_spec(spec), out=ref, progress=False, chunk_size=5000,
+               options=EngineOptions(recontact=False))  # the CLI's default: no re-contact check
     assert same_tables(out, ref)
     assert pq.read_metadata(out).num_rows == 14_641
 

@@ -52,6 +52,7 @@ __all__ = [
     "simulate_batch",
     "release_values",
     "throw_ending",
+    "check_recontact",
     "ENDINGS",
 ]
 
@@ -64,13 +65,17 @@ ENDINGS = (
     "no-clean-release",
     "left-at-rest",
     "failed",
+    "unchecked",
 )
 """How a throw ended (:func:`throw_ending`): ``clean`` a release with no re-contact
 and no candidate release where the disk stayed; ``after-recontact`` a release
 reached only through re-contact impacts (``on_recontact="continue"``);
 ``recontact`` a release followed by a flagged re-contact (``"flag"``);
 ``no-clean-release``, ``left-at-rest``: those statuses; ``failed``: every other
-status."""
+status; ``unchecked``: a release (or a disk left at rest) whose post-release
+re-contact check was not run (``EngineOptions(recontact=False)``, a search without
+``--recontact``): its values hold only if the link never meets the disk again
+(:func:`check_recontact` settles it)."""
 
 #: Kinds of :meth:`ThrowResult.plot`.
 PLOT_KINDS: tuple[str, ...] = ("all", "snapshots", "torque", "forces")
@@ -91,7 +96,12 @@ class EngineOptions:
     recontact_tol : float, m
         Penetration that counts as the link touching the disk again.
     recontact : bool
-        Run the re-contact check after release.
+        Run the re-contact check after release (default).  False skips it
+        (about a quarter of every throw) where nobody needs it, e.g. a search's
+        atlas: the disk is then taken as free at its first separating release,
+        and such rows are labelled unchecked (``recontact_checked`` False,
+        ending ``"unchecked"``) until :func:`check_recontact` runs the check
+        from their stored release state.
     on_recontact : {"continue", "flag"}
         ``"continue"`` (default): a re-contact after release, and a candidate
         release where the disk does not separate, go on through a plastic
@@ -294,6 +304,9 @@ class ThrowResult:
         Candidate releases (normal force zero) where the freed link moved into the disk.
     on_recontact : {"continue", "flag"}
         The engine option the throw ran with (:class:`EngineOptions`).
+    recontact_checked : bool
+        False when the re-contact check was skipped (``EngineOptions(recontact=False)``)
+        for a released throw or a disk left at rest: its ending is then ``unchecked``.
     end_time : float, s
         Release time, or when the throw failed.
     params : RobotParams
@@ -323,11 +336,18 @@ class ThrowResult:
     impacts: int = 0
     not_separated: int = 0
     on_recontact: str = "continue"
+    recontact_checked: bool = True
 
     @property
     def ending(self) -> str:
         """How the throw ended, one of :data:`ENDINGS`."""
-        return ENDINGS[int(throw_ending(int(self.status), self.recontact, self.impacts, self.not_separated))]
+        return ENDINGS[
+            int(
+                throw_ending(
+                    int(self.status), self.recontact, self.impacts, self.not_separated, self.recontact_checked
+                )
+            )
+        ]
 
     def __repr__(self) -> str:
         rel = self.release
@@ -452,7 +472,7 @@ def slipped(slide_start, t_release, status, params: RobotParams):
     return early if np.ndim(early) else bool(early)
 
 
-def throw_ending(status, recontact, impacts, not_separated):
+def throw_ending(status, recontact, impacts, not_separated, checked=None):
     """Index into :data:`ENDINGS` of how each throw ended (scalars or arrays).
 
     Parameters
@@ -460,6 +480,8 @@ def throw_ending(status, recontact, impacts, not_separated):
     status : int or (N,) int, :class:`~pitchbot.hybrid.Status` values
     recontact : bool or (N,) bool, a re-contact after the final release (flagged)
     impacts, not_separated : int or (N,) int, the engine's counts
+    checked : bool or (N,) bool, optional
+        False where the re-contact check was skipped (ending ``unchecked``); default all True.
     """
     status = np.asarray(status, dtype=np.int64)
     released = status <= int(Status.RELEASED_FINGERTIP)
@@ -470,6 +492,8 @@ def throw_ending(status, recontact, impacts, not_separated):
     out[released & (np.asarray(impacts) > 0)] = ENDINGS.index("after-recontact")
     out[status == int(Status.NO_CLEAN_RELEASE)] = ENDINGS.index("no-clean-release")
     out[status == int(Status.LEFT_AT_REST)] = ENDINGS.index("left-at-rest")
+    if checked is not None:
+        out[~np.asarray(checked, dtype=bool)] = ENDINGS.index("unchecked")
     return out if out.ndim else out[()]
 
 
@@ -538,6 +562,7 @@ def simulate(
     core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)))
     result = _result_from_row(w, plane, params, out, seq, seq_t)
     result.on_recontact = options.on_recontact
+    result.recontact_checked = bool(options.recontact or not _needs_check(np.array([int(result.status)]))[0])
     if trajectory:
         # a second run with short steps gives a smooth record for plots; the
         # result above stays the one the batch engine gives for these weights
@@ -697,6 +722,10 @@ class BatchResult:
     impacts, not_separated : (N,) int16, re-contacts continued through and candidate
         releases where the disk did not separate
     ending : (N,) int8, index into :data:`ENDINGS` (how each throw ended)
+    link_angle, link_rate : (N,) rad, rad/s, the link at release (NaN if not released)
+    recontact_checked : (N,) bool, the re-contact check ran after the final release
+        (False only with ``EngineOptions(recontact=False)``, for released and left-at-rest
+        throws; :func:`check_recontact` completes them)
     """
 
     weights: np.ndarray
@@ -727,6 +756,9 @@ class BatchResult:
     slide_start: np.ndarray
     impacts: np.ndarray | None = None
     not_separated: np.ndarray | None = None
+    link_angle: np.ndarray | None = None
+    link_rate: np.ndarray | None = None
+    recontact_checked: np.ndarray | None = None
     on_recontact: str = "continue"
 
     def __post_init__(self) -> None:
@@ -735,11 +767,15 @@ class BatchResult:
             self.impacts = np.zeros(n, dtype=np.int16)
         if self.not_separated is None:
             self.not_separated = np.zeros(n, dtype=np.int16)
+        if self.recontact_checked is None:
+            self.recontact_checked = np.ones(n, dtype=bool)
 
     @property
     def ending(self) -> np.ndarray:
         """(N,) int8 index into :data:`ENDINGS`."""
-        return throw_ending(self.status, self.recontact, self.impacts, self.not_separated)
+        return throw_ending(
+            self.status, self.recontact, self.impacts, self.not_separated, self.recontact_checked
+        )
 
     @property
     def clean(self) -> np.ndarray:
@@ -801,8 +837,8 @@ class BatchResult:
         return write_batch(self, path)
 
     def row(self, i: int) -> ThrowResult:
-        """Row i as a :class:`ThrowResult` (no trajectory; the link state at release
-        and the re-contact time are not kept by the batch engine: NaN / None)."""
+        """Row i as a :class:`ThrowResult` (no trajectory; the re-contact time is not
+        kept by the batch engine: None)."""
         status = Status(int(self.status[i]))
         n_modes = int(self.n_modes[i])
         modes = [(Mode(int(self.modes[i, k])), float(self.mode_times[i, k])) for k in range(n_modes)]
@@ -812,7 +848,8 @@ class BatchResult:
                 t=float(self.t_release[i]), v=float(self.v[i]), direction_deg=float(self.direction_deg[i]),
                 omega_deg_s=float(self.omega_deg_s[i]), position=(float(self.x[i]), float(self.y[i])),
                 velocity=(float(self.vx[i]), float(self.vy[i])), mode=modes[-1][0],
-                link_angle=math.nan, link_rate=math.nan,
+                link_angle=math.nan if self.link_angle is None else float(self.link_angle[i]),
+                link_rate=math.nan if self.link_rate is None else float(self.link_rate[i]),
             )  # fmt: skip
         energy = None
         if self.work is not None:
@@ -840,6 +877,7 @@ class BatchResult:
             impacts=int(self.impacts[i]),
             not_separated=int(self.not_separated[i]),
             on_recontact=self.on_recontact,
+            recontact_checked=bool(self.recontact_checked[i]),
         )
 
 
@@ -929,9 +967,11 @@ def simulate_batch(
         ``.to_arrow()`` and ``.to_parquet(path)`` convert it.
     """
     params = params or RobotParams()
+    options = options or EngineOptions()
     W, out, seq, seq_t = BatchSimulator(params, plane, options).run(weights)
     n = W.shape[0]
     status = out[:, core.O_STATUS].astype(np.int8)
+    released = status <= int(Status.RELEASED_FINGERTIP)
     v, d, om = release_values(out[:, core.O_VX], out[:, core.O_VY], out[:, core.O_SPIN])
     nseg = out[:, core.O_N_SEG].astype(np.int8)
     final_mode = seq[np.arange(n), np.maximum(nseg.astype(np.int64) - 1, 0)].astype(np.int8)
@@ -965,5 +1005,124 @@ def simulate_batch(
         slide_start=out[:, core.O_T_SLIDE].copy(),
         impacts=out[:, core.O_N_IMPACTS].astype(np.int16),
         not_separated=out[:, core.O_N_NONSEP].astype(np.int16),
-        on_recontact=(options or EngineOptions()).on_recontact,
+        link_angle=np.where(released, out[:, core.O_THETA_REL], np.nan),
+        link_rate=np.where(released, out[:, core.O_DTHETA_REL], np.nan),
+        recontact_checked=np.ones(n, dtype=bool) if options.recontact else ~_needs_check(status),
+        on_recontact=options.on_recontact,
     )
+
+
+def _needs_check(status: np.ndarray) -> np.ndarray:
+    """(N,) bool: the rows whose result the post-release re-contact check can change.
+
+    Released throws (statuses 0-2) and disks left at rest (9), the only endings a
+    skipped check reaches early; every other status came through candidate releases
+    that the separation test's look-ahead already checked.
+    """
+    status = np.asarray(status)
+    return (status <= int(Status.RELEASED_FINGERTIP)) | (status == int(Status.LEFT_AT_REST))
+
+
+def recheck_rows(
+    weights: np.ndarray,
+    status: np.ndarray,
+    t_release: np.ndarray,
+    link_angle: np.ndarray,
+    link_rate: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    vx: np.ndarray,
+    vy: np.ndarray,
+    params: RobotParams,
+    plane: str,
+    options: EngineOptions | None = None,
+) -> np.ndarray:
+    """The second pass: which of these rows must be re-run with the re-contact check on.
+
+    The check runs from each released row's stored release state
+    (:func:`pitchbot.engine.recontact.recheck_many`); a row where the link meets
+    the disk again, and every row left at rest (its release state is not stored),
+    must be re-run in full (``on_recontact="continue"`` changes its result; with
+    ``"flag"`` the flag and the re-contact time do).  Every other row's one-pass
+    result is its first-pass result with ``recontact_checked`` True.
+
+    Parameters
+    ----------
+    weights : (N, n_weights);  status : (N,) Status values;  t_release : (N,) s
+    link_angle, link_rate : (N,) rad, rad/s at release
+    x, y : (N,) m;  vx, vy : (N,) m/s, the disk at release
+    params, plane, options : as the first pass ran them
+
+    Returns
+    -------
+    (N,) bool
+        True where the row must be re-run with the check on.
+    """
+    from pitchbot.engine.recontact import recheck_many
+
+    options = dataclasses.replace(options or EngineOptions(), recontact=True)
+    status = np.asarray(status)
+    rerun = np.asarray(status) == int(Status.LEFT_AT_REST)
+    rel = np.flatnonzero(status <= int(Status.RELEASED_FINGERTIP))
+    if rel.size:
+        basis, P = _engine_inputs(params, plane)
+        cols = [np.ascontiguousarray(np.asarray(a, dtype=np.float64)[rel]) for a in (
+            t_release, link_angle, link_rate, x, y, vx, vy)]  # fmt: skip
+        if not all(np.all(np.isfinite(c)) for c in cols):
+            raise ParameterError(
+                "the re-contact check needs each released row's release state (t_release, link angle "
+                "and rate, x, y, vx, vy), and some are missing; allowed: rows from a batch or an atlas "
+                "written by this version"
+            )
+        W = np.ascontiguousarray(np.asarray(weights, dtype=np.float64)[rel])
+        t_hit = np.empty(rel.size)
+        recheck_many(W, basis.table, P, options.as_array(), *cols, t_hit)
+        rerun[rel[t_hit >= 0.0]] = True
+    return rerun
+
+
+def check_recontact(batch: BatchResult, options: EngineOptions | None = None) -> BatchResult:
+    """Complete a batch simulated without the re-contact check (the second pass).
+
+    Rows with ``recontact_checked`` False are checked from their stored release
+    state; those where the link meets the disk again (and disks left at rest) are
+    re-run in full with the check on.  The result equals
+    ``simulate_batch(batch.weights, options=EngineOptions(recontact=True, ...))`` row
+    for row; checked rows are not touched.
+
+    Parameters
+    ----------
+    batch : BatchResult
+    options : EngineOptions, optional
+        The options of the first pass (default: ``EngineOptions(on_recontact=batch.on_recontact)``);
+        the check runs with ``recontact=True``.
+
+    Returns
+    -------
+    BatchResult
+        A new batch, every row checked.
+    """
+    if options is None:
+        options = EngineOptions(on_recontact=batch.on_recontact)
+    options = dataclasses.replace(options, recontact=True)
+    todo = np.flatnonzero(~np.asarray(batch.recontact_checked, dtype=bool))
+    fields = {f.name: getattr(batch, f.name) for f in dataclasses.fields(batch)}
+    n = len(batch)
+    new = {
+        k: v.copy() if isinstance(v, np.ndarray) and v.shape[:1] == (n,) else v for k, v in fields.items()
+    }
+    if todo.size:
+        rerun = recheck_rows(
+            batch.weights[todo], batch.status[todo], batch.t_release[todo], batch.link_angle[todo],
+            batch.link_rate[todo], batch.x[todo], batch.y[todo], batch.vx[todo], batch.vy[todo],
+            batch.params, batch.plane, options,
+        )  # fmt: skip
+        rows = todo[rerun]
+        if rows.size:
+            again = simulate_batch(batch.weights[rows], batch.params, batch.plane, options)
+            for k, v in new.items():
+                if isinstance(v, np.ndarray) and v.shape[:1] == (n,):
+                    v[rows] = getattr(again, k)
+        new["recontact_checked"][todo] = True
+    new["on_recontact"] = options.on_recontact
+    return BatchResult(**new)

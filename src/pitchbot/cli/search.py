@@ -168,7 +168,18 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_robot_options(parser, friction=True)
     add_cluster_options(parser, parts=True)
-    add_recontact_option(parser.add_argument_group("contact"))
+    contact = parser.add_argument_group("contact")
+    add_recontact_option(contact)
+    contact.add_argument(
+        "--recontact",
+        action="store_true",
+        help="run the post-release re-contact check on every throw (about a quarter of each throw's "
+        "time). Without it the check is skipped: a released throw (or a disk left at rest) is then "
+        "taken as free at its first separating release and labelled unchecked (column "
+        "recontact_checked false, ending 'unchecked', never 'clean'; metadata recontact: unchecked, "
+        "shown by `pitchbot atlas info`); the planners check the rows they use from the stored "
+        "release state (default: off)",
+    )
 
 
 def _search_run(args: argparse.Namespace) -> int:
@@ -202,7 +213,7 @@ def _search_run(args: argparse.Namespace) -> int:
             progress=progress,
             chunk_size=args.chunk_size,
             fresh=args.fresh,
-            options=EngineOptions(on_recontact=args.on_recontact),
+            options=EngineOptions(on_recontact=args.on_recontact, recontact=args.recontact),
             parts=args.parts,
             layout=args.layout,
         )
@@ -226,6 +237,8 @@ def _search_run(args: argparse.Namespace) -> int:
     refine = meta["spec"].get("refine")
     if refine:
         print(f"refinement {refine['result']['n_points']:,} throws: {refine['rule']}")
+    if meta.get("recontact") == "unchecked":
+        print("recontact  not checked (released rows labelled unchecked; --recontact checks every row)")
     print(f"see        pitchbot atlas info {out}")
     return 0
 
@@ -272,6 +285,21 @@ def _span(pair: list[float], digits: int) -> str:
     return f"{lo:.{digits}f} .. {hi:.{digits}f}"
 
 
+def _check_line(info: dict, meta: dict) -> str:
+    """How the atlas's re-contact check was run, in words."""
+    said = meta.get("recontact")
+    if info["recontact_check"] == "checked":
+        how = "checked on every row"
+        if said == "unchecked":
+            how += " (searched without the check, completed afterwards)"
+        return how
+    n = info["n_unchecked"]
+    return (
+        f"{info['recontact_check']}: {n:,} rows not checked (ending 'unchecked'; `pitchbot search "
+        "--recontact` checks every row)"
+    )
+
+
 def _info_run(args: argparse.Namespace) -> int:
     from pitchbot.search.atlas import atlas_info, load_atlas
 
@@ -316,6 +344,7 @@ def _info_run(args: argparse.Namespace) -> int:
         "status       " + ", ".join(f"{k} {v:,}" for k, v in info["status_counts"].items()),
         "final mode   " + ", ".join(f"{k} {v:,}" for k, v in info["final_mode_counts"].items()),
         f"flags        slip {info['slip']:,}, recontact {info['recontact']:,}",
+        f"re-contact   {_check_line(info, atlas.meta)}",
         "ended        " + ", ".join(f"{k} {v:,}" for k, v in info["ending_counts"].items()),
         "ranges over released throws that move:",
         f"  v          {_span(rng['v'], 4)} m/s",

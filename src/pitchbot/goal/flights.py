@@ -66,8 +66,12 @@ def flight_table(source: Any, allow_slip: bool = True) -> FlightTable:
     """A :class:`FlightTable` from an Atlas, a BatchResult or any object with the same arrays.
 
     ``allow_slip`` false also drops throws flagged ``slip`` (they slide before their
-    last millisecond; only possible with a finite mu).
+    last millisecond; only possible with a finite mu).  An atlas searched without
+    the re-contact check is checked first (:func:`pitchbot.plan.planner.completed_atlas`).
     """
+    from pitchbot.plan.planner import completed_atlas
+
+    source = completed_atlas(source)
     status = np.asarray(source.status).astype(int)
     v = np.asarray(source.vx, dtype=float)
     valid = (status >= 0) & (status <= 2) & np.isfinite(v)

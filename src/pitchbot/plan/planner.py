@@ -12,9 +12,17 @@ from pitchbot.plan.criterion import Bounds, Gains, PlanResult, Seeds, Target, To
 from pitchbot.plan.exact import ExactOptions, plan_exact
 from pitchbot.simulate import EngineOptions
 
-__all__ = ["METHODS", "plan", "seeds_from_atlas"]
+__all__ = ["METHODS", "completed_atlas", "plan", "seeds_from_atlas"]
 
 METHODS = ("exact", "anneal")
+
+
+def completed_atlas(atlas: Any) -> Any:
+    """``atlas`` with its unchecked rows checked for re-contact (itself when none is unchecked)."""
+    checked = getattr(atlas, "recontact_checked", None)
+    if checked is None or bool(np.all(checked)) or not hasattr(atlas, "check_recontact"):
+        return atlas
+    return atlas.check_recontact()
 
 
 def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
@@ -27,7 +35,14 @@ def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool
         ``recontact``, ``slip`` arrays.
     allow_recontact, allow_slip : bool
         Keep throws with re-contact / slip.
+
+    An atlas searched without the re-contact check (``pitchbot search`` without
+    ``--recontact``) is checked first, from its stored release states
+    (:meth:`~pitchbot.search.atlas.Atlas.check_recontact`), so no seed is a throw
+    the link meets again; unless ``allow_recontact``, where unchecked rows are kept
+    as they are.
     """
+    atlas = completed_atlas(atlas) if not allow_recontact else atlas
     v = np.asarray(atlas.v, dtype=float)
     status = np.asarray(atlas.status).astype(int)
     ok = (status >= 0) & (status <= 2) & np.isfinite(v) & (v > 0)

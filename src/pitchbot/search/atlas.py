@@ -31,7 +31,20 @@ One row per throw, in search order.  Columns (units):
 ``potential_change_J``       J        potential energy change (vertical plane)
 ``dissipated_J``             J        lost to sliding friction and plastic impacts
 ``slide_time_s``             s        time spent sliding
+``link_angle_release``       rad      link angle at release (NaN if not released)
+``link_rate_release``        rad/s    link rate at release (NaN if not released)
+``recontact_checked``        bool     the post-release re-contact check ran for this row
+                                      (False: ``pitchbot search`` without ``--recontact``,
+                                      for released throws and disks left at rest; their
+                                      ``ending`` is ``unchecked``, never ``clean``)
 ============================ ======== ==============================================
+
+Re-contact: ``pitchbot search`` skips the post-release re-contact check unless
+``--recontact`` is given (it is about a quarter of every throw).  The metadata's
+``recontact`` field says which (``"checked"``, ``"unchecked"``), so does
+``pitchbot atlas info``; :meth:`Atlas.check_recontact` runs the check afterwards
+from the stored release states (and re-runs in full the rows the link meets
+again), which the planners do for the seeds they use.
 
 An atlas is one Parquet file or, for searches too big to merge into one file
 (``pitchbot search --layout dataset``), a partitioned Parquet dataset: a
@@ -136,6 +149,9 @@ COLUMNS: dict[str, tuple[pa.DataType, str]] = {
     "potential_change_J": (pa.float64(), "J"),
     "dissipated_J": (pa.float64(), "J"),
     "slide_time_s": (pa.float64(), "s"),
+    "link_angle_release": (pa.float64(), "rad"),
+    "link_rate_release": (pa.float64(), "rad/s"),
+    "recontact_checked": (pa.bool_(), "-"),
 }
 #: Atlas columns taken from a BatchResult attribute of another name.
 _BATCH_ATTRIBUTE = {
@@ -144,9 +160,12 @@ _BATCH_ATTRIBUTE = {
     "potential_change_J": "potential_change",
     "dissipated_J": "dissipated",
     "slide_time_s": "slide_time",
+    "link_angle_release": "link_angle",
+    "link_rate_release": "link_rate",
 }
-# derived (ending) or None (the energy account) when an older atlas lacks them
-OPTIONAL_COLUMNS = ("ending", *_BATCH_ATTRIBUTE)
+# derived (ending; recontact_checked True) or None (the energy account, the link state) when an
+# older atlas lacks them
+OPTIONAL_COLUMNS = ("ending", "recontact_checked", *_BATCH_ATTRIBUTE)
 
 
 #: Name columns (dictionary-encoded strings) added after :data:`COLUMNS`: name -> (code column, enum).
@@ -251,6 +270,8 @@ class Atlas:
     ending : (N,) int8, index into :data:`pitchbot.simulate.ENDINGS`
     work_J, kinetic_release_J, potential_change_J, dissipated_J : (N,) float, J
     slide_time_s : (N,) float, s
+    link_angle_release, link_rate_release : (N,) float, rad, rad/s (None in older atlases)
+    recontact_checked : (N,) bool, the re-contact check ran (see :meth:`check_recontact`)
     meta : dict
         params, plane, torque_family, spec, engine_options, version, date, ...
     path : Path or None
@@ -280,14 +301,93 @@ class Atlas:
     potential_change_J: np.ndarray | None = None
     dissipated_J: np.ndarray | None = None
     slide_time_s: np.ndarray | None = None
+    link_angle_release: np.ndarray | None = None
+    link_rate_release: np.ndarray | None = None
+    recontact_checked: np.ndarray | None = None
     _trees: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if self.recontact_checked is None:
+            self.recontact_checked = np.ones(len(self.status), dtype=bool)
         if self.ending is None:
             from pitchbot.simulate import throw_ending
 
             n = len(self.status)
-            self.ending = np.atleast_1d(throw_ending(self.status, self.recontact, np.zeros(n), np.zeros(n)))
+            self.ending = np.atleast_1d(
+                throw_ending(self.status, self.recontact, np.zeros(n), np.zeros(n), self.recontact_checked)
+            )
+
+    @property
+    def fully_checked(self) -> bool:
+        """True when every row had the post-release re-contact check."""
+        return bool(np.all(self.recontact_checked))
+
+    def check_recontact(self, rows: np.ndarray | None = None) -> Atlas:
+        """The atlas with the re-contact check run on its unchecked rows (the second pass).
+
+        Each unchecked released row is checked from its stored release state
+        (``t_release``, ``link_angle_release``, ``link_rate_release``, ``x``, ``y``,
+        ``vx``, ``vy``); rows the link meets again, and disks left at rest, are re-run
+        in full with the check on (with ``on_recontact="continue"`` their status,
+        release and ending change).  The rows then equal those of a search with
+        ``--recontact``.
+
+        Parameters
+        ----------
+        rows : (m,) int array, optional
+            Only these rows (default: every unchecked row).
+
+        Returns
+        -------
+        Atlas
+            A new atlas (this one is not changed); its ``meta["recontact"]`` says
+            ``"checked"`` once no row is left unchecked.
+        """
+        import dataclasses
+
+        from pitchbot.simulate import EngineOptions, recheck_rows, simulate_batch, throw_ending
+
+        todo = np.flatnonzero(~np.asarray(self.recontact_checked, dtype=bool))
+        if rows is not None:
+            todo = np.intersect1d(todo, np.asarray(rows, dtype=np.int64))
+        n = len(self)
+        new = {
+            f.name: (v.copy() if isinstance(v, np.ndarray) and v.shape[:1] == (n,) else v)
+            for f in dataclasses.fields(self)
+            if f.name != "_trees"
+            for v in [getattr(self, f.name)]
+        }
+        new["meta"] = dict(self.meta)
+        if todo.size:
+            known = {f.name for f in dataclasses.fields(EngineOptions)}
+            opts = {k: v for k, v in (self.meta.get("engine_options") or {}).items() if k in known}
+            options = EngineOptions(**{**opts, "recontact": True})
+            params, plane = self.params, self.plane
+            if self.link_angle_release is None or self.link_rate_release is None:
+                rerun = todo  # an atlas without the link state: re-run every row in full
+            else:
+                rerun = todo[
+                    recheck_rows(
+                        self.weights[todo], self.status[todo], self.t_release[todo],
+                        self.link_angle_release[todo], self.link_rate_release[todo], self.x[todo],
+                        self.y[todo], self.vx[todo], self.vy[todo], params, plane, options,
+                    )  # fmt: skip
+                ]
+            if rerun.size:
+                again = batch_table(simulate_batch(self.weights[rerun], params, plane, options))
+                for name in COLUMNS:
+                    if name == "stage" or new.get(name) is None:
+                        continue
+                    new[name][rerun] = again.column(name).to_numpy(zero_copy_only=False)
+            new["recontact_checked"][todo] = True
+            # rows checked without a re-run keep their first-pass result; a released one
+            # flagged re-contact there went through impacts before its release (continue)
+            kept = np.setdiff1d(todo, rerun)
+            flagged = np.asarray(new["recontact"][kept], dtype=np.int64)
+            new["ending"][kept] = throw_ending(new["status"][kept], False, flagged, flagged)
+        if bool(np.all(new["recontact_checked"])):
+            new["meta"]["recontact"] = "checked"
+        return Atlas(**new)
 
     @property
     def clean(self) -> np.ndarray:
@@ -651,11 +751,21 @@ def _slices(v: np.ndarray, d: np.ndarray, w: np.ndarray, at: tuple[float, float,
     return out
 
 
+def _recontact_check(atlas: Atlas) -> str:
+    """"checked", "unchecked" or "partly checked": was the re-contact check run on the rows?"""
+    checked = np.asarray(atlas.recontact_checked, dtype=bool)
+    if checked.all():
+        return "checked"
+    needs = atlas.released | (np.asarray(atlas.status) == int(Status.LEFT_AT_REST))
+    return "unchecked" if not checked[needs].any() else "partly checked"
+
+
 def _ending_counts(atlas: Atlas) -> dict[str, int]:
     from pitchbot.simulate import ENDINGS
 
     counts = np.bincount(np.asarray(atlas.ending, dtype=np.int64), minlength=len(ENDINGS))
-    return {label: int(counts[i]) for i, label in enumerate(ENDINGS)}
+    # "unchecked" only where some row is (a search without --recontact)
+    return {label: int(counts[i]) for i, label in enumerate(ENDINGS) if label != "unchecked" or counts[i]}
 
 
 def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> dict[str, Any]:
@@ -673,7 +783,9 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
     dict
         ``n_throws``, ``n_released``, ``status_counts`` (label -> count),
         ``final_mode_counts`` (all throws) and ``release_mode_counts``
-        (released throws), ``slip`` and ``recontact`` counts, ``ending_counts``
+        (released throws), ``slip`` and ``recontact`` counts, ``recontact_check``
+        ("checked", "unchecked" or "partly checked": was the post-release re-contact
+        check run) and ``n_unchecked`` (rows without it), ``ending_counts``
         (label of :data:`pitchbot.simulate.ENDINGS` -> count), ``ranges``
         (min, max of v m/s, direction_deg deg, omega_deg_s deg/s over released
         throws that move), ``correlations`` (Pearson r of ``v-d``, ``w-d``, ``v-w`` over
@@ -731,6 +843,8 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
         "release_mode_counts": rel_modes,
         "slip": int(atlas.slip.sum()),
         "recontact": int(atlas.recontact.sum()),
+        "recontact_check": _recontact_check(atlas),
+        "n_unchecked": int((~np.asarray(atlas.recontact_checked, dtype=bool)).sum()),
         "ending_counts": _ending_counts(atlas),
         "ranges": {
             "v": rng(v),
@@ -746,6 +860,7 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
             "first_stage": spec.get("first", {}).get("spec"),
             "refine": (spec.get("refine") or {}).get("rule"),
             "n_weights": meta.get("torque_family", {}).get("n_weights"),
+            "recontact": meta.get("recontact", "checked"),
             "version": meta.get("version"),
             "date": meta.get("date"),
         },

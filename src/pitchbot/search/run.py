@@ -632,6 +632,9 @@ def _run(
         },
         "spec": spec_meta,
         "engine_options": key["engine_options"],
+        # the post-release re-contact check: run on every row, or skipped (rows labelled
+        # recontact_checked False, ending "unchecked"; Atlas.check_recontact completes them)
+        "recontact": "checked" if options.recontact else "unchecked",
         "version": key["version"],
         "search_hash": manifest["hash"],
         "started": manifest.get("started"),
