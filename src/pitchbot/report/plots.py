@@ -99,6 +99,36 @@ def render_equations(
     return out
 
 
+def _grab_once(fig: Any, dpi: float, writers: list[Any]) -> None:
+    """Give every writer the current frame, rendered once.
+
+    Both matplotlib writers grab a frame as ``fig.savefig(sink, format="rgba", dpi=dpi)``;
+    the frame is rendered once into RGBA bytes and each writer's own ``grab_frame`` gets
+    those bytes (the same pixels it would have rendered itself, so the same files),
+    instead of the figure being drawn again for the GIF and for the MP4.
+    """
+    import io
+
+    if len(writers) == 1:
+        writers[0].grab_frame()
+        return
+    buf = io.BytesIO()
+    fig.savefig(buf, format="rgba", dpi=dpi)
+    data = buf.getbuffer()
+
+    def cached(sink: Any, **kwargs: Any) -> None:
+        if kwargs.get("format") != "rgba" or kwargs.get("dpi", dpi) != dpi:
+            raise ValueError(f"a writer asked for a frame as {kwargs!r}; only rgba at dpi {dpi} is cached")
+        sink.write(data)
+
+    fig.savefig = cached  # an instance attribute: the method comes back when it is deleted
+    try:
+        for w in writers:
+            w.grab_frame()
+    finally:
+        del fig.savefig
+
+
 def animate_throw(
     result: Any,
     path: str | Path,
@@ -253,8 +283,7 @@ def animate_throw(
             stack.enter_context(w.saving(fig, str(out), dpi))
         for i in range(n + hold_frames):
             draw(i)
-            for w, _ in writers:
-                w.grab_frame()
+            _grab_once(fig, dpi, [w for w, _ in writers])
     modes = []
     for m in fr.mode:
         label = Mode(int(m)).label
