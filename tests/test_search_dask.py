@@ -142,7 +142,7 @@ def test_real_scheduler_and_workers_on_loopback(mid_reference, tmp_path, capsys)
         # 1. pitchbot search --scheduler tcp://127.0.0.1:PORT
         out = tmp_path / "tcp.parquet"
         code = main(["search", "--grid", MID, "--chunk-size", "1000", "--out", str(out), "--quiet",
-                     "--scheduler", cluster.address])  # fmt: skip
+                     "--recontact", "--scheduler", cluster.address])  # fmt: skip
         captured = capsys.readouterr()
         assert code == 0, captured.err
         assert f"dask: scheduler {cluster.address} with 2 workers" in captured.err
@@ -221,7 +221,7 @@ def test_paper_grid_on_a_local_cluster_equals_in_process(tmp_path, capsys):
         cached_atlas(RobotParams(), "horizontal", progress=False)
     out = tmp_path / "paper.parquet"
     code = main(["search", "--grid", "paper", "--scheduler", "local", "--workers", "2", "--out", str(out),
-                 "--quiet"])  # fmt: skip
+                 "--quiet", "--recontact"])  # fmt: skip
     captured = capsys.readouterr()
     assert code == 0, captured.err
     assert "dask: local cluster of 2 workers at tcp://127.0.0.1:" in captured.err
@@ -302,7 +302,7 @@ def test_interrupted_and_killed_client_resumes_from_its_parts(mid_reference, tmp
     out = tmp_path / "client.parquet"
     parts = parts_dir_for(out)
     cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", MID, "--out", str(out), "--quiet",
-           "--chunk-size", "250", "--scheduler", "local", "--workers", "2"]  # fmt: skip
+           "--chunk-size", "250", "--scheduler", "local", "--workers", "2", "--recontact"]  # fmt: skip
     # 1. Ctrl-C (SIGINT to the client): exit 130, one line on stderr, parts kept, the cluster stopped
     code, err = _run_until_parts(cmd, tmp_path, parts, 3, signal.SIGINT, group=False)
     assert code == 130, err
@@ -380,7 +380,7 @@ def test_dataset_layout_is_read_like_the_file(tmp_path, capsys):
     f, d = tmp_path / "a.parquet", tmp_path / "a.atlas"
     run_search(make_search_spec(grid), out=f, progress=False)
     argv = ["search", "--grid", grid, "--layout", "dataset", "--chunk-size", "100", "--out", str(d),
-            "--quiet"]  # fmt: skip
+            "--quiet", "--recontact"]  # fmt: skip
     assert main(argv) == 0
     assert d.is_dir() and (d / "_common_metadata").is_file() and not parts_dir_for(d).exists()
     assert len(list(d.glob("s0-*.parquet"))) == 7 and not list(d.glob("manifest*"))
