@@ -550,14 +550,21 @@ def load_params(
     assignments: Iterable[str] = (),
     base: RobotParams | None = None,
     plane: str | None = None,
+    robot: str | None = None,
 ) -> RobotParams:
-    """Parameters from defaults, then a TOML file, then ``NAME=VALUE`` overrides.
+    """Parameters from defaults, then a named robot, then a TOML file, then ``NAME=VALUE`` overrides.
 
     The defaults are ``base`` if given, else :func:`default_params` of
-    ``plane`` (the horizontal robot when no plane is given).  The TOML file
-    holds canonical names at top level, or under a ``[robot]`` table.
+    ``plane`` (the horizontal robot when no plane is given).  ``robot`` names a
+    preset (:mod:`pitchbot.presets`, ``--robot NAME``) whose values are applied
+    over the defaults.  The TOML file holds canonical names at top level, or
+    under a ``[robot]`` table.  Later wins.
     """
     params = base or default_params(plane or "horizontal")
+    if robot is not None:
+        from pitchbot.presets import preset_params
+
+        params = preset_params(robot, base=params, plane=plane or "horizontal")
     if config is not None:
         path = Path(config)
         try:

@@ -32,6 +32,7 @@ __all__ = [
     "Command",
     "Parser",
     "add_cluster_options",
+    "add_robot_name_option",
     "add_robot_options",
     "add_recontact_option",
     "check_output_path",
@@ -183,7 +184,7 @@ def _param_list() -> str:
 
 
 def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, friction: bool = False) -> None:
-    """Add ``--plane``, ``--config FILE`` and ``--set NAME=VALUE`` to a command.
+    """Add ``--plane``, ``--robot NAME``, ``--config FILE`` and ``--set NAME=VALUE`` to a command.
 
     Read them back with :func:`robot_from_args`.
 
@@ -204,12 +205,14 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
             help="plane of the throw: horizontal (air table, no gravity) or vertical (gravity g "
             "along -y, plus the hold torque when hold_torque is true) (default: %(default)s)",
         )
+    add_robot_name_option(group)
     group.add_argument(
         "--config",
         metavar="FILE",
         default=None,
         help="TOML file of robot parameters by canonical name, at top level or under [robot] "
-        "(the output of `pitchbot params` is one); values in SI units (default: the built-in robot)",
+        "(the output of `pitchbot params` is one), applied after --robot; values in SI units "
+        "(default: the built-in robot)",
     )
     group.add_argument(
         "--set",
@@ -239,6 +242,21 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
         )
 
 
+def add_robot_name_option(group: Any) -> None:
+    """Add ``--robot NAME`` (a shipped preset, :mod:`pitchbot.presets`; the result is ``args.robot``)."""
+    from pitchbot.presets import preset_names
+
+    group.add_argument(
+        "--robot",
+        metavar="NAME",
+        default=None,
+        help="start from a named robot shipped with pitchbot: "
+        + ", ".join(preset_names())
+        + " (`pitchbot params --list-robots` says what each reaches and the friction it needs); "
+        "then --config, then --set, then --mu apply, later wins (default: the built-in robot)",
+    )
+
+
 def add_recontact_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--on-recontact continue|flag`` (the result is ``args.on_recontact``)."""
     parser.add_argument(
@@ -255,7 +273,7 @@ def add_recontact_option(parser: argparse.ArgumentParser) -> None:
 
 
 def robot_from_args(args: argparse.Namespace) -> RobotParams:
-    """The :class:`~pitchbot.params.RobotParams` given by ``--config`` and ``--set``.
+    """The :class:`~pitchbot.params.RobotParams` given by ``--robot``, ``--config`` and ``--set``.
 
     Raises
     ------
@@ -265,7 +283,7 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     from pitchbot.params import load_params
 
     # defaults follow the plane: the vertical plane starts from the vertical
-    # defaults (pitchbot.params.default_params), then --config, then --set,
+    # defaults (pitchbot.params.default_params), then --robot, then --config, then --set,
     # then --mu / --mu-static
     pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
     extra = [f"{name}={value}" for name, value in pairs if value is not None]
@@ -273,6 +291,7 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
         getattr(args, "config", None),
         [*getattr(args, "assignments", ()), *extra],
         plane=getattr(args, "plane", None) or "horizontal",
+        robot=getattr(args, "robot", None),
     )
 
 

@@ -20,7 +20,14 @@ import argparse
 import math
 from pathlib import Path
 
-from pitchbot.cli.common import Command, _param_list, add_cluster_options, check_output_path, print_json
+from pitchbot.cli.common import (
+    Command,
+    _param_list,
+    add_cluster_options,
+    add_robot_name_option,
+    check_output_path,
+    print_json,
+)
 from pitchbot.outputs import check_output_folder, output_folder
 from pitchbot.params import PLANES, ParameterError
 from pitchbot.validate import Range, seed_arg
@@ -65,7 +72,8 @@ whole throw again with the scipy reference simulator and the flight and the link
 numerically (solve_ivp with events).
 
 Robot: the vertical defaults (theta0 = 0, torque_gain = 0.25 N m, hold_torque = true; others as
-the horizontal robot), or --base horizontal; then --config, then --set.
+the horizontal robot), or --base horizontal; then --robot (its vertical values with --base
+vertical), then --config, then --set, then --mu.
 """
 
 
@@ -85,11 +93,12 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
         "(theta0 = 0, torque_gain = 0.25 N m, hold_torque = true) or the horizontal robot "
         "(default: %(default)s)",
     )
+    add_robot_name_option(g)
     g.add_argument(
         "--config",
         metavar="FILE",
         default=None,
-        help="TOML file of robot parameters (canonical names, SI units), applied over --base",
+        help="TOML file of robot parameters (canonical names, SI units), applied over --base and --robot",
     )
     g.add_argument(
         "--set",
@@ -189,13 +198,16 @@ def _planner_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def robot_for_goal(args: argparse.Namespace):
-    """RobotParams from --base, --config and --set."""
+    """RobotParams from --base, --robot, --config, --set and --mu."""
     from pitchbot.goal import base_params
     from pitchbot.params import load_params
 
     pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
     extra = [f"{k}={v}" for k, v in pairs if v is not None]
-    return load_params(args.config, [*args.assignments, *extra], base=base_params(args.base))
+    return load_params(
+        args.config, [*args.assignments, *extra], base=base_params(args.base), plane=args.base,
+        robot=getattr(args, "robot", None),
+    )  # fmt: skip
 
 
 def _check_gravity(params, plane: str) -> None:

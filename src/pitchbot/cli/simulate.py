@@ -133,6 +133,7 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
         ("ending", [ENDINGS[e] for e in np.asarray(batch.ending).tolist()], False),
     ]
     if batch.work is not None:
+
         def milli(values, digits: int) -> list[str]:
             return [f"{x * 1e3:.{digits}f}" for x in np.asarray(values, dtype=float).tolist()]
 
@@ -158,12 +159,70 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
 # ----------------------------------------------------------------------------- params
 def _params_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_options(parser, friction=True)
+    g = parser.add_argument_group("output")
+    g.add_argument(
+        "--list-robots",
+        action="store_true",
+        help="list the named robots of --robot instead: name, the values each sets (SI units), what "
+        "it reaches of the paper's numbers and the friction it needs, as measured by "
+        "`pitchbot calibrate --paper` (default: print the parameters in force)",
+    )
+    g.add_argument(
+        "--json",
+        action="store_true",
+        help="print JSON instead of TOML: the parameters in force by canonical name (SI units; "
+        'inf as "inf"), or with --list-robots a list of robots {name, description, values, vertical, '
+        "reaches, targets_met, friction, measured_by}",
+    )
+
+
+def format_robot_list() -> str:
+    """The text of ``pitchbot params --list-robots``: each named robot, its values and evidence."""
+    import textwrap
+
+    from pitchbot.presets import load_preset, preset_names
+
+    out = []
+    for name in preset_names():
+        p = load_preset(name)
+        values = ", ".join(
+            f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in p.values.items()
+        )
+        vert = ", ".join(f"{k} = {v:g}" for k, v in p.vertical.items())
+        out.append(f"{name}")
+        for label, text in (
+            ("robot", values or "the built-in robot (no change)"),
+            ("vertical", vert),
+            ("what", p.description),
+            ("reaches", p.reaches),
+            ("friction", p.friction),
+            ("measured", p.measured_by),
+        ):
+            if text:
+                out.append(
+                    textwrap.fill(text, 98, initial_indent=f"  {label:<9} ", subsequent_indent=" " * 12)
+                )
+    out.append("use: --robot NAME on any command with robot options (then --config, --set, --mu; later wins)")
+    return "\n".join(out)
 
 
 def _params_run(args: argparse.Namespace) -> int:
     from pitchbot.params import inertia_warnings, params_to_toml
 
+    if args.list_robots:
+        if args.json:
+            from pitchbot.presets import load_preset, preset_names
+
+            print_json([load_preset(n).to_dict() for n in preset_names()])
+        else:
+            print(format_robot_list())
+        return 0
     params = robot_from_args(args)
+    if args.json:
+        for w in inertia_warnings(params):
+            print(f"pitchbot params: warning: {w}", file=sys.stderr)
+        print_json({"plane": args.plane, "params": params.to_dict()})
+        return 0
     for w in inertia_warnings(params):
         print(f"pitchbot params: warning: {w}", file=sys.stderr)
     print(params_to_toml(params, args.plane), end="")
@@ -342,10 +401,11 @@ COMMANDS = [
         "print the robot parameters in force as TOML, with units and sources",
         _params_arguments,
         _params_run,
-        description="Print the robot parameters in force (defaults, then --config, then --set) as TOML, "
+        description="Print the robot parameters in force (defaults, then --robot, then --config, then --set) "
+        "as TOML, "
         "each with its unit and where the value comes from (the paper or our choice).\n"
         "The output can be saved, edited and passed back with --config.",
-        epilog="example:\n  pitchbot params --set L=0.17 > robot.toml\n"
+        epilog="example:\n  pitchbot params --set L=0.17 > robot.toml\n  pitchbot params --list-robots\n"
         "  pitchbot simulate --config robot.toml --weights 0.451 0.364 0.628 0.170\n",
     ),
     Command(
