@@ -32,6 +32,8 @@ Run (atlases go to ``--cache``, default /tmp/calib_cache, not the user's cache):
     python benchmarks/calibration.py --quick    # 4 robots
     python benchmarks/calibration.py --refined  # L 0.15-0.165 x gain 0.06-0.10 x I1 scale {1, 1.5}: 24
     python benchmarks/calibration.py --L 0.165,0.2 --gain 0.03 --i1-scale 1 --bounds -2:2
+    python benchmarks/calibration.py --paper    # time `pitchbot calibrate --paper` (default grid, mu 1.5)
+    python benchmarks/calibration.py --paper --store   # ... and store it for the report
 
 Each robot costs an atlas (3-10 s on two cores) plus the range search (10-60 s).
 Wall times on a shared machine are noisy.
@@ -215,8 +217,71 @@ def format_row(row: Row) -> str:
     )
 
 
+STORE = os.path.join(os.path.dirname(__file__), "..", "src", "pitchbot", "calibrate", "paper_run.json")
+
+
+def _load() -> str:
+    try:
+        return "/".join(f"{x:.1f}" for x in os.getloadavg())
+    except OSError:
+        return "-"
+
+
+def paper_main(args: argparse.Namespace) -> int:
+    """``--paper``: time ``pitchbot calibrate --paper`` (default grid unless --vary), print its table."""
+    from pitchbot.calibrate import paper
+
+    try:
+        grid = (
+            paper.parse_vary(args.vary)
+            if args.vary
+            else (paper.QUICK_GRID if args.quick else paper.DEFAULT_GRID)
+        )
+        base = RobotParams(mu=float(args.mu))
+        n = len(paper.candidate_grid(base, grid))
+    except (ParameterError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    load0 = _load()
+    print(f"calibrate --paper: {n} candidates at mu = {args.mu}; atlases in {args.cache}; "
+          f"load (1/5/15 min) {load0}", flush=True)  # fmt: skip
+    t0 = time.perf_counter()
+    cal = paper.calibrate_paper(
+        base, grid, allow_slip=not args.no_slip, resolution=paper.QUICK_RESOLUTION if args.quick else None,
+        progress=lambda d, k, w: print(f"  [{d}/{k}] {w} ({_load()})", file=sys.stderr, flush=True),
+    )  # fmt: skip
+    wall = time.perf_counter() - t0
+    load1 = _load()
+    print(cal.table())
+    print(f"total wall time {wall:.0f} s for {n} candidates ({wall / max(n, 1):.0f} s each; limit 600 s); "
+          f"load before {load0}, after {load1} (shared machine: noisy)")  # fmt: skip
+    if args.store:
+        data = cal.to_dict()
+        cmd = "python benchmarks/calibration.py --paper" + (f" --mu {args.mu}" if args.mu != "1.5" else "")
+        cmd += "".join(f" --vary {v}" for v in args.vary) + (" --quick" if args.quick else "")
+        cmd += " --no-slip" if args.no_slip else ""
+        import pitchbot
+
+        data.update(command=cmd, date=time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+                    version=getattr(pitchbot, "__version__", "?"), load=f"{load0} -> {load1}")  # fmt: skip
+        atomic_write_text(args.store, json.dumps(data, indent=1) + "\n")
+        print(f"stored in {args.store}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--paper", action="store_true",
+                    help="time `pitchbot calibrate --paper` instead (default grid)")  # fmt: skip
+    ap.add_argument(
+        "--mu", default="1.5", help="--paper: friction coefficient simulated (default: %(default)s)"
+    )
+    ap.add_argument("--no-slip", action="store_true", help="--paper: reject throws that slide early")
+    ap.add_argument("--vary", action="append", default=[], metavar="NAME=VALUES",
+                    help="--paper: the candidate grid, as calibrate --paper --vary")  # fmt: skip
+    ap.add_argument("--store", nargs="?", const=STORE, default=None, metavar="FILE",
+                    help="--paper: store the run (the report's table) in FILE (default: the package's "
+                    "paper_run.json)")  # fmt: skip
     ap.add_argument("--quick", action="store_true", help=f"only the {len(QUICK)} robots of QUICK")
     ap.add_argument(
         "--refined",
@@ -232,6 +297,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cache", default=DEFAULT_CACHE, help="atlas cache directory (default: %(default)s)")
     ap.add_argument("--json", default=None, metavar="FILE", help="also write the rows as JSON")
     args = ap.parse_args(argv)
+    if args.paper:
+        os.environ["PITCHBOT_CACHE"] = args.cache
+        return paper_main(args)
     try:
         if args.quick:
             cands = [Candidate(*c) for c in QUICK]

@@ -114,6 +114,7 @@ def test_report_folder_has_every_part(quick_report: Path) -> None:
         "two-variable",
         "three-variable",
         "friction",
+        "calibration",
         "vertical-throws",
         "animation",
         "comparison",

@@ -17,7 +17,8 @@ v width   the velocity can be changed around the base point, the other two held,
 d width   the same for the direction, at least the paper's 9.8 deg (throws 3-4)
 A-D tip   two-variable throws A-D (spin free; :data:`pitchbot.studies.TWO_VARIABLE_THROWS`:
           the paper's Table 2 values were lost) are planned and released from the fingertip
-E link    throw E (0.80 m/s, 195.0 deg) is planned and released from the finger-link
+E link    throw E: C's direction (195.0 deg), speed free, planned from the finger-link seeds,
+          released from the finger-link, slower than D (1.0 m/s)
 v-omega   v and omega strongly correlated over the paper's grid: Pearson r >= 0.9 over the clean
           releases of the robot's atlas (the paper's word "strongly"; 0.9 is our threshold)
 ========  ==================================================================================
@@ -68,6 +69,7 @@ __all__ = [
     "evaluate_candidate",
     "parse_vary",
     "run",
+    "stored_run",
 ]
 
 PLANE = "horizontal"
@@ -78,7 +80,7 @@ TARGETS: dict[str, str] = {
     "v_width": "velocity changed by >= 0.26 m/s (full width), direction and spin held",
     "d_width": "direction changed by >= 9.8 deg (full width), velocity and spin held",
     "A-D_tip": "throws A-D planned, all released from the fingertip",
-    "E_link": "throw E planned and released from the finger-link",
+    "E_link": "throw E: 195.0 deg (as C, D) released from the finger-link, slower than D (1.0 m/s)",
     "v_omega": "v and omega strongly correlated over the paper's grid: r >= 0.9",
 }
 CORRELATION_MIN = 0.9
@@ -93,12 +95,11 @@ VARIABLE_NAMES: tuple[str, ...] = (
 I1_SCALE = Range(0.01, 100.0, "x the uniform bar")
 MAX_CANDIDATES = 400
 
-#: Default grid: link lengths around the paper's drawings, gains from today's default to the
-#: strong torques that widen the ranges, I1 the uniform bar and 1.5 bars (motor and belt inertia).
+#: Default grid: link lengths around today's default, gains from today's default (0.025 N m) to the
+#: strong torques that widen the ranges (I1 the uniform bar of each L; vary I1_scale to add inertia).
 DEFAULT_GRID: dict[str, tuple[float, ...]] = {
-    "L": (0.155, 0.165),
-    "torque_gain": (0.025, 0.05, 0.08),
-    "I1_scale": (1.0,),
+    "L": (0.155, 0.16, 0.165),
+    "torque_gain": (0.025, 0.05, 0.08, 0.10),
 }
 #: ``--quick``: the default robot and the closest-to-the-paper robot only.
 QUICK_GRID: dict[str, tuple[float, ...]] = {"L": (0.155, 0.165), "torque_gain": (0.025, 0.08)}
@@ -445,14 +446,9 @@ def evaluate_candidate(
     tell("throws A-E")
     modes = {}
     oks = {}
-    for name, (v, d) in TWO_VARIABLE_THROWS.items():
-        pool = seeds
-        if name == "E":
-            pool = seeds.only_status(Status.RELEASED_FINGER_LINK)
-            if len(pool) == 0:
-                modes[name], oks[name] = "-", False
-                continue
-        r, ok = plan_one(Target(v, d, None), pool)
+    for name in ("A", "B", "C", "D"):
+        v, d = TWO_VARIABLE_THROWS[name]
+        r, ok = plan_one(Target(v, d, None), seeds)
         modes[name], oks[name] = _mode(r), ok
     ad = ["A", "B", "C", "D"]
     ad_ok = all(oks[k] and modes[k] == "fingertip" for k in ad)
@@ -460,11 +456,19 @@ def evaluate_candidate(
         ad_ok, {k: modes[k] if oks[k] else f"{modes[k]} (missed)" for k in ad},
         " ".join(f"{k}:{modes[k][:3] if oks[k] else 'miss'}" for k in ad),
     )  # fmt: skip
-    out.targets["E_link"] = TargetResult(
-        bool(oks["E"] and modes["E"] == "finger-link"),
-        modes["E"] if oks["E"] else f"{modes['E']} (missed)",
-        f"E: {modes['E'] if oks['E'] else 'missed'}",
-    )
+    # E: C's direction from the finger-link, slower than D (the speed is free: Table 2's was lost)
+    d_e = TWO_VARIABLE_THROWS["C"][1]
+    v_d = TWO_VARIABLE_THROWS["D"][0]
+    link = seeds.only_status(Status.RELEASED_FINGER_LINK)
+    if len(link) == 0:
+        out.targets["E_link"] = TargetResult(False, None, "no finger-link release in the atlas")
+    else:
+        r, ok = plan_one(Target(None, d_e, None), link)
+        v_e = float(r.achieved[0]) if r.throw is not None and r.throw.release is not None else math.nan
+        met = bool(ok and _mode(r) == "finger-link" and v_e < v_d)
+        d_got = float(r.achieved[1]) if math.isfinite(v_e) else math.nan
+        note = f"{_mode(r)} {v_e:.3f} m/s at {d_got:.2f} deg" if math.isfinite(v_e) else "no release"
+        out.targets["E_link"] = TargetResult(met, None if not math.isfinite(v_e) else v_e, note)
     ratios = [r.throw.peak_friction_ratio for r in planned if r.throw is not None and r.ok]
     ratios = [x for x in ratios if math.isfinite(x)]
     out.peak_friction_ratio = max(ratios) if ratios else math.nan
@@ -532,8 +536,8 @@ def _cell(name: str, t: dict[str, Any]) -> str:
         return f"{mark} {v:.3f}"
     if name == "A-D_tip" and not t["met"]:
         return f"{mark} {t['note']}"
-    if name == "E_link" and not t["met"]:
-        return f"{mark} {v}"
+    if name == "E_link":
+        return f"{mark} {t['note']}"
     return mark
 
 
@@ -617,6 +621,18 @@ def calibration_figure(data: dict[str, Any]) -> Any:
     how = "--no-slip" if not data["allow_slip"] else "sliding simulated"
     ax2.set_title(f"targets met (mu = {mu}; {how})", fontsize=10)
     return fig
+
+
+def stored_run() -> dict[str, Any]:
+    """The stored ``calibrate --paper`` run shipped with pitchbot (``paper_run.json`` in this package):
+    :meth:`PaperCalibration.to_dict` output plus ``command``, ``date``, ``version`` and ``load`` (the
+    machine's load average while it ran).  The report's "Calibrating the unknowns" shows it; refresh
+    it with ``python benchmarks/calibration.py --paper --store``."""
+    import json
+    from importlib import resources
+
+    text = resources.files("pitchbot.calibrate").joinpath("paper_run.json").read_text(encoding="utf-8")
+    return json.loads(text)
 
 
 # ----------------------------------------------------------------------------- CLI

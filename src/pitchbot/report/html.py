@@ -460,7 +460,7 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
         "The orange fingertip colour hardly shows: the disk leaves the tip almost the moment it gets there "
         "(<a href='#fingertip'>time in each contact mode</a>). "
         f"<span class='meta'>(<a href=\"{_e(an['gif'])}\">GIF</a>"
-        + (f", <a href=\"{_e(an['mp4'])}\">MP4</a>, H.264" if an.get("mp4") else "")
+        + (f', <a href="{_e(an["mp4"])}">MP4</a>, H.264' if an.get("mp4") else "")
         + ")</span></figcaption></figure>"
     )
     pg.figure(
@@ -671,6 +671,46 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             caption=f"Independent-control ranges at mu = {fr['ranges_mu']:g} with throws that do not slide "
             f"before their last {fr['no_slip_window_ms']:g} ms (exact planner)",
         )
+
+    # ----------------------------------------------------------------- calibration
+    cal = R.get("calibration")
+    if cal is not None:
+        pg.h2("calibration", "Calibrating the unknowns")
+        run = cal["run"]
+        mu = run["mu"]
+        best = cal["best_values"]
+        mine = cal["report_robot_row"]
+        pg.p(
+            "The paper lost the link length L and gives neither the inertias nor the torque scale "
+            "(torque_gain). <code>pitchbot calibrate --paper</code> checks candidate robots against what the "
+            "paper does publish and says which targets each meets (not one blended score), simulating "
+            f"sliding contact at mu = {_e(mu)} so that every throw counted is possible with that friction"
+            + ("" if run["allow_slip"] else ", and rejecting throws that slide early")
+            + ". The table comes from a stored run shipped with pitchbot (<code>"
+            + _e(run["command"] or "")
+            + f"</code>, {_e(run['date'] or '')}, {_e(run['seconds'] and round(run['seconds']))} s at load "
+            f"{_e(run['load'] or '-')}); this report does not re-run it. "
+            + (
+                f"The best candidate (most targets met, then widths closest to the paper's) is "
+                f"{_e(', '.join(f'{k} = {v:g}' for k, v in best.items()))}. "
+                if best
+                else ""
+            )
+            + (
+                f"This report's robot is row {mine + 1}."
+                if mine is not None
+                else "This report's robot is not among the candidates."
+            )
+        )
+        pg.add(
+            "<ul>" + "".join(f"<li><b>{_e(k)}</b>: {_e(v)}</li>" for k, v in cal["targets"].items()) + "</ul>"
+        )
+        classes = ["good" if i == cal["best"] else "" for i in range(len(cal["rows"]))]
+        pg.table(cal["header"], [[_e(x) for x in r] for r in cal["rows"]], cal["table"], classes, wide=True,
+                 caption="Candidates against the paper's targets (widths: full widths in m/s and deg; "
+                 "peak |ft|/fn: the largest friction ratio the planned throws need)")  # fmt: skip
+        pg.figure(cal["figure"], "Candidates: independent-control widths against the paper's, and the "
+                  "targets each meets")  # fmt: skip
 
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]

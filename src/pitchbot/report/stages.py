@@ -15,6 +15,8 @@ search-vertical    global search in the vertical plane: atlas, Fig. 20
 two-variable       throws A-E: Table 2 (simulation), Figs. 8, 15, 16
 three-variable     base point and throws 1-6: Table 3, Fig. 9, Figs. 17-19,
                    and the independent-control ranges
+friction           the planned throws at mu = 0.5, 1, 2, inf; ranges without slip
+calibration        calibrating the unknowns: the stored ``calibrate --paper`` table
 vertical-throws    throws V1 and V2 into a box: Figs. 22-23
 animation          GIF of the base throw
 comparison         every number the paper's text gives, against ours;
@@ -686,6 +688,42 @@ def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
     }
 
 
+# ============================================================================ calibration
+def stage_calibration(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Calibrating the unknowns: the candidates table of the stored ``calibrate --paper`` run that
+    ships with pitchbot (:func:`pitchbot.calibrate.paper.stored_run`; no new simulation, so the
+    report's time does not grow), with its figure and where the report's own robot stands."""
+    from pitchbot.calibrate.paper import calibration_figure, stored_run, table_rows
+
+    _, tables, _ = _dirs(work)
+    data = stored_run()
+    header, rows = table_rows(data)
+    table = write_csv(tables / "calibration_candidates.csv", header, rows)
+    paths, files = _both(work, "calibration-candidates")
+    fig = calibration_figure(data)
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    p = cfg.params
+    mine = [
+        i for i, c in enumerate(data["candidates"])
+        if math.isclose(c["robot"]["L"], p.L) and math.isclose(c["robot"]["torque_gain"], p.torque_gain)
+        and math.isclose(c["robot"]["I1"], p.I1_value, rel_tol=1e-9)
+    ]  # fmt: skip
+    return {
+        "run": {
+            k: data.get(k) for k in ("command", "date", "version", "load", "seconds", "mu", "allow_slip")
+        },
+        "targets": data["targets"],
+        "header": header,
+        "rows": rows,
+        "best": data["best"],
+        "best_values": None if data["best"] is None else data["candidates"][data["best"]]["values"],
+        "report_robot_row": mine[0] if mine else None,
+        "figure": files,
+        "table": table,
+    }
+
+
 # ============================================================================ vertical
 def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws V1 and V2 into a box in the vertical plane (Figs. 22-23)."""
@@ -873,6 +911,7 @@ STAGES: tuple[Stage, ...] = (
         stage_three_variable,
     ),
     Stage("friction", "what friction changes (mu = 0.5, 1, 2, inf; ranges without slip)", stage_friction),
+    Stage("calibration", "calibrating the unknowns (stored calibrate --paper run)", stage_calibration),
     Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
     Stage("animation", "animation of the base throw", stage_animation),
     Stage("comparison", "comparison with the paper's numbers", stage_comparison),
