@@ -26,7 +26,8 @@ def test_every_preset_loads_validates_and_documents_its_evidence():
         for plane in ("horizontal", "vertical"):
             robot = preset_params(name, plane=plane)  # validated by RobotParams
             assert isinstance(robot, RobotParams)
-            for key, value in p.values.items():
+            values = {**p.values, **(p.vertical if plane == "vertical" else {})}
+            for key, value in values.items():
                 assert getattr(robot, key) == pytest.approx(value), (name, key)
         # what it reaches and the friction it needs, measured by a command
         assert p.reaches and "TO BE" not in p.reaches, name
@@ -147,3 +148,10 @@ def test_unknown_robot_names_the_known_ones(capsys, argv):
 def test_unknown_preset_in_library_raises_parameter_error():
     with pytest.raises(ParameterError, match="allowed: default"):
         load_params(robot="nope")
+
+
+def test_configs_paper_ranges_is_the_preset():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "configs" / "paper-ranges.toml"
+    assert load_params(path) == preset_params("paper-ranges")

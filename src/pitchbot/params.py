@@ -61,7 +61,9 @@ PARAM_DOCS: dict[str, ParamDoc] = {
     "L": ParamDoc(
         "m",
         "our choice: the value was lost from Table 1; 0.165 m puts the paper's base "
-        "point (1.23 m/s, 195.0 deg, 868.4 deg/s) inside the paper's weight grid",
+        "point (1.23 m/s, 195.0 deg, 868.4 deg/s) inside the paper's weight grid; kept after "
+        "`calibrate --paper` at mu = 1.5 (none of 12 candidates reaches the paper's widths "
+        "without sliding; `pitchbot params --list-robots` lists the others)",
     ),
     "d": ParamDoc("m", "paper, Table 1 (width of finger, 15 mm)"),
     "r_g1": ParamDoc("m", "paper, Table 1 (joint to finger centre of gravity, 72.5 mm)"),
@@ -78,7 +80,8 @@ PARAM_DOCS: dict[str, ParamDoc] = {
         "N m per unit weight",
         "our choice: the paper's weights are dimensionless here; 0.025 N m per unit "
         "weight stands in for the motor, belt and losses the paper does not list and "
-        "puts the base point inside the paper's grid",
+        "puts the base point inside the paper's grid; kept after `calibrate --paper` at mu = 1.5 "
+        "(stronger gains widen the ranges only with sliding or a shorter link; --list-robots)",
     ),
     "g": ParamDoc("m/s^2", "standard gravity; used only in the vertical plane"),
     "t_end": ParamDoc("s", "paper, section 4.2 (torque command from 0.0 s to 1.0 s)"),

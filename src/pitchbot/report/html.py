@@ -328,8 +328,9 @@ def opening_summary(R: dict[str, dict[str, Any]]) -> str:
             "L = 0.165 m and a torque scale of 0.025 N m per unit weight to put the base point inside the "
             "paper's weight grid. That robot reaches the base point but its region of independent control "
             "around it is smaller than the real arm's: how wide it is depends on these unknown values "
-            "(<code>configs/paper-ranges.toml</code>, L = 0.16 m and 0.10 N m, gives about 0.22 m/s and "
-            "8.9 deg; <code>benchmarks/calibration.py</code> measures the trade-off)."
+            "(<a href='#calibration'>Calibrating the unknowns</a>: <code>pitchbot calibrate --paper</code> "
+            "checks candidate robots against the paper's numbers; the ones that reach the paper's widths "
+            "need more friction than rubber gives, or a disk that slides)."
         )
     if modes:
         why.append(
