@@ -160,3 +160,30 @@ def test_stored_run_is_a_complete_table_and_the_report_stage_draws_it(tmp_path):
     assert res["report_robot_row"] is not None
     row = cands[res["report_robot_row"]]["robot"]
     assert (row["L"], row["torque_gain"]) == (RobotParams().L, RobotParams().torque_gain)
+
+
+def _has_calibrate_command() -> bool:
+    from pitchbot.cli import build_parser
+
+    parser = build_parser()
+    return any("calibrate" in a.choices for a in parser._subparsers._group_actions)
+
+
+@pytest.mark.skipif(not _has_calibrate_command(), reason="the calibrate command comes from branch j11")
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--vary", "nope=1"], "allowed: L, torque_gain"),
+        (["--robot", "nope"], "allowed: default, paper-ranges"),
+        (["--vary", "L=0.05"], "candidate L = 0.05"),
+        (["--out", "x.txt"], "allowed: .toml"),
+        (["--mu", "-1"], "mu = -1"),
+    ],
+)
+def test_calibrate_paper_bad_input_through_the_command(capsys, argv, words):
+    from pitchbot.cli import main
+
+    code = main(["calibrate", "--paper", *argv])
+    out, err = capsys.readouterr()
+    assert code == 2 and out == ""
+    assert len(err.strip().splitlines()) == 1 and words in err, err

@@ -224,7 +224,7 @@ class CandidateResult:
     params : RobotParams
     targets : dict of target name -> TargetResult
     widths : dict, full widths of v (m/s) and direction (deg) (NaN: not measured)
-    peak_friction_ratio : float, largest |f_t| / f_n over the planned throws
+    peak_friction_ratio : float, largest ``|f_t| / f_n`` over the planned throws
     slides : bool, a planned throw slid earlier than 1 ms before release
     seconds : float, wall time of this candidate
     atlas_built : bool

@@ -39,7 +39,7 @@ class Preset:
     name : str
     description : str, what the robot is and why it is shipped
     reaches : str, what it reaches (the paper's targets it meets, measured)
-    friction : str, the friction it needs (the largest |f_t| / f_n its planned throws need)
+    friction : str, the friction it needs (the largest ``|f_t| / f_n`` its planned throws need)
     measured_by : str, the command that measured ``reaches`` and ``friction``
     values : dict, canonical parameter name -> value (SI units) set by the preset
     vertical : dict, values applied on top in the vertical plane (e.g. the stronger torque_gain that
