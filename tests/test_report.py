@@ -140,6 +140,20 @@ def test_report_says_what_friction_changes(quick_report: Path) -> None:
 
 
 @pytest.mark.slow
+def test_report_has_the_calibration_candidates_table(quick_report: Path) -> None:
+    """"Calibrating the unknowns": the stored calibrate --paper table, its CSV and figure."""
+    from pitchbot.calibrate.paper import stored_run
+
+    rows = _csv(quick_report / "tables" / "calibration_candidates.csv")
+    assert len(rows) == len(stored_run()["candidates"])
+    wanted = {"L", "torque_gain", "base", "v width", "d width", "A-D tip", "E link", "v-omega r"}
+    assert wanted <= set(rows[0])
+    html = (quick_report / "report.html").read_text()
+    assert "Calibrating the unknowns" in html and "calibrate --paper" in html
+    assert (quick_report / "figures" / "calibration-candidates.png").read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.slow
 def test_tables_and_exports(quick_report: Path) -> None:
     out = quick_report
     t2 = _csv(out / "tables" / "table2_simulation.csv")
