@@ -411,6 +411,7 @@ def evaluate_candidate(
     if len(seeds) == 0:
         for name in ("base", "v_width", "d_width", "A-D_tip", "E_link"):
             out.targets[name] = TargetResult(False, None, "no usable release in the atlas")
+        out.targets = {k: out.targets[k] for k in TARGETS}
         out.seconds = time.perf_counter() - t0
         return out
 
