@@ -61,7 +61,9 @@ PARAM_DOCS: dict[str, ParamDoc] = {
     "L": ParamDoc(
         "m",
         "our choice: the value was lost from Table 1; 0.165 m puts the paper's base "
-        "point (1.23 m/s, 195.0 deg, 868.4 deg/s) inside the paper's weight grid",
+        "point (1.23 m/s, 195.0 deg, 868.4 deg/s) inside the paper's weight grid; kept after "
+        "`calibrate --paper` at mu = 1.5 (none of 12 candidates reaches the paper's widths "
+        "without sliding; `pitchbot params --list-robots` lists the others)",
     ),
     "d": ParamDoc("m", "paper, Table 1 (width of finger, 15 mm)"),
     "r_g1": ParamDoc("m", "paper, Table 1 (joint to finger centre of gravity, 72.5 mm)"),
@@ -78,7 +80,8 @@ PARAM_DOCS: dict[str, ParamDoc] = {
         "N m per unit weight",
         "our choice: the paper's weights are dimensionless here; 0.025 N m per unit "
         "weight stands in for the motor, belt and losses the paper does not list and "
-        "puts the base point inside the paper's grid",
+        "puts the base point inside the paper's grid; kept after `calibrate --paper` at mu = 1.5 "
+        "(stronger gains widen the ranges only with sliding or a shorter link; --list-robots)",
     ),
     "g": ParamDoc("m/s^2", "standard gravity; used only in the vertical plane"),
     "t_end": ParamDoc("s", "paper, section 4.2 (torque command from 0.0 s to 1.0 s)"),
@@ -550,14 +553,21 @@ def load_params(
     assignments: Iterable[str] = (),
     base: RobotParams | None = None,
     plane: str | None = None,
+    robot: str | None = None,
 ) -> RobotParams:
-    """Parameters from defaults, then a TOML file, then ``NAME=VALUE`` overrides.
+    """Parameters from defaults, then a named robot, then a TOML file, then ``NAME=VALUE`` overrides.
 
     The defaults are ``base`` if given, else :func:`default_params` of
-    ``plane`` (the horizontal robot when no plane is given).  The TOML file
-    holds canonical names at top level, or under a ``[robot]`` table.
+    ``plane`` (the horizontal robot when no plane is given).  ``robot`` names a
+    preset (:mod:`pitchbot.presets`, ``--robot NAME``) whose values are applied
+    over the defaults.  The TOML file holds canonical names at top level, or
+    under a ``[robot]`` table.  Later wins.
     """
     params = base or default_params(plane or "horizontal")
+    if robot is not None:
+        from pitchbot.presets import preset_params
+
+        params = preset_params(robot, base=params, plane=plane or "horizontal")
     if config is not None:
         path = Path(config)
         try:
