@@ -27,6 +27,8 @@ from pitchbot.validate import ParameterError, Range, evaluate, show
 __all__ = [
     "PARAM_RANGES",
     "RBF_COUNT",
+    "SPLINE_COUNT",
+    "TORQUE_FAMILIES",
     "PLANES",
     "VERTICAL_DEFAULTS",
     "default_params",
@@ -100,6 +102,17 @@ PARAM_DOCS: dict[str, ParamDoc] = {
     ),
     "rbf_centers": ParamDoc("s", "paper, section 4.2 (c_i = 2/7, 3/7, 4/7, 5/7 s)"),
     "rbf_widths": ParamDoc("s", "paper, section 4.2 (sigma_i = 0.08 s)"),
+    "torque_family": ParamDoc(
+        "-",
+        "our addition (beyond the paper): the torque family, rbf (the paper's Gaussians, centres and "
+        "widths from rbf_centers, rbf_widths) or spline (a clamped cubic B-spline of spline_n "
+        "coefficients on uniform knots over [0, t_end], zero at both ends; pitchbot.families)",
+    ),
+    "spline_n": ParamDoc(
+        "-",
+        "our addition: number of coefficients (weights) of the spline family; used only when "
+        "torque_family = spline",
+    ),
 }
 
 # Documented physical ranges (shown by `pitchbot params` and in --help of --set).  Wide enough for any
@@ -126,12 +139,20 @@ PARAM_RANGES: dict[str, Range] = {
 }
 #: Number of basis functions allowed (length of rbf_centers and rbf_widths).
 RBF_COUNT = Range(1, 32, integer=True)
+#: Number of spline coefficients allowed (spline_n).
+SPLINE_COUNT = Range(2, 32, integer=True)
+#: Torque families (pitchbot.families).
+TORQUE_FAMILIES = ("rbf", "spline")
 
 
 def range_text(name: str) -> str:
     """The documented range of a parameter, in words (e.g. ``"a number from 0.001 to 10 m"``)."""
     if name == "hold_torque":
         return "true or false"
+    if name == "torque_family":
+        return "one of " + ", ".join(TORQUE_FAMILIES)
+    if name == "spline_n":
+        return SPLINE_COUNT.text
     if name not in PARAM_RANGES:
         return "a finite number"
     text = PARAM_RANGES[name].text
@@ -199,7 +220,12 @@ class RobotParams:
         Static friction coefficient, >= mu (None: equal to mu).
     rbf_centers, rbf_widths : tuple of float, s
         Centres c_i and widths sigma_i of the Gaussian basis functions; their
-        number is the number of weights.
+        number is the number of weights (torque_family "rbf").
+    torque_family : {"rbf", "spline"}
+        The torque family (:mod:`pitchbot.families`): "rbf" the paper's Gaussians,
+        "spline" a clamped cubic B-spline over [0, t_end], zero at both ends.
+    spline_n : int
+        Number of spline coefficients (weights) when ``torque_family`` is "spline".
     """
 
     m1: float = 0.096
@@ -220,6 +246,8 @@ class RobotParams:
     mu_static: float | None = None
     rbf_centers: tuple[float, ...] = (2 / 7, 3 / 7, 4 / 7, 5 / 7)
     rbf_widths: tuple[float, ...] = (0.08, 0.08, 0.08, 0.08)
+    torque_family: str = "rbf"
+    spline_n: int = 8
     # names the user set explicitly (for provenance in `pitchbot params`)
     user_set: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
 
@@ -265,6 +293,14 @@ class RobotParams:
                 f"rbf_widths has {len(self.rbf_widths)} values but rbf_centers has {n}; "
                 "allowed: one width per centre"
             )
+        if self.torque_family not in TORQUE_FAMILIES:
+            raise bad("torque_family", self.torque_family, range_text("torque_family"))
+        if (
+            isinstance(self.spline_n, bool)
+            or not isinstance(self.spline_n, int)
+            or not SPLINE_COUNT.lo <= self.spline_n <= SPLINE_COUNT.hi
+        ):
+            raise bad("spline_n", self.spline_n, range_text("spline_n"))
         for name in _TUPLE_NAMES:
             for x in getattr(self, name):
                 if not (math.isfinite(x) and _in_range(PARAM_RANGES[name], x)):
@@ -275,7 +311,9 @@ class RobotParams:
     # --------------------------------------------------------------- derived
     @property
     def n_weights(self) -> int:
-        """Number of torque weights (basis functions)."""
+        """Number of torque weights (basis functions of the torque family)."""
+        if self.torque_family == "spline":
+            return int(self.spline_n)
         return len(self.rbf_centers)
 
     @property
@@ -487,6 +525,18 @@ def check_plane(plane: str) -> str:
 
 def _coerce(name: str, value: Any) -> Any:
     """A value from TOML or ``--set`` as the type of parameter ``name`` (ParameterError if not)."""
+    if name == "torque_family":
+        text = str(value).strip().lower() if isinstance(value, str) else None
+        if text not in TORQUE_FAMILIES:
+            raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: {range_text(name)}")
+        return text
+    if name == "spline_n":
+        if isinstance(value, bool):
+            raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: {range_text(name)}")
+        x = evaluate(value, name, allowed=range_text(name)) if isinstance(value, str) else value
+        if not isinstance(x, (int, float)) or x != int(x) or not SPLINE_COUNT.lo <= x <= SPLINE_COUNT.hi:
+            raise ParameterError(f"{name} = {show(value)} is not allowed; allowed: {range_text(name)}")
+        return int(x)
     if name in _BOOL_NAMES:
         if isinstance(value, bool):
             return value

@@ -34,7 +34,7 @@ from pitchbot.models.common import (
     pack_params,
 )
 from pitchbot.params import ParameterError, RobotParams, check_plane
-from pitchbot.torque import RBFBasis, check_weights, torque_profile
+from pitchbot.torque import check_weights, make_basis, torque_profile
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -482,7 +482,7 @@ def release_values(vx: np.ndarray, vy: np.ndarray, spin: np.ndarray):
 
 def _engine_inputs(params: RobotParams, plane: str):
     check_plane(plane)
-    basis = RBFBasis(params)
+    basis = make_basis(params)
     return basis, pack_params(params, plane)
 
 
@@ -603,7 +603,7 @@ def _energy_from_row(out: np.ndarray) -> EnergyAccount:
 
 def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: ThrowResult) -> Trajectory:
     P = pack_params(params, plane)
-    basis = RBFBasis(params)
+    basis = make_basis(params)
     t = rec[:, 0].copy()
     raw_mode = rec[:, 1].astype(np.int64)
     mode = np.where(raw_mode >= core.SLIP_NEG, raw_mode - core.SLIP_NEG, raw_mode)

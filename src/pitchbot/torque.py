@@ -1,9 +1,12 @@
-"""Joint torque commands (paper eqs. 7-8).
+"""Joint torque commands (paper eqs. 7-8, and the families of :mod:`pitchbot.families`).
 
-tau(t) = torque_gain * sum_i w_i exp(-(t - c_i)^2 / (2 sigma_i^2)) for
-0 <= t <= t_end, zero after; in the vertical plane a constant holding torque
-is added (MODEL.md section 3).  The basis (centres c_i and widths sigma_i)
-comes from :class:`pitchbot.params.RobotParams`; only the weights W vary.
+tau(t) = torque_gain * sum_i w_i psi_i(t) for 0 <= t <= t_end, zero after; in the
+vertical plane a constant holding torque is added (MODEL.md section 3).  The basis
+comes from :class:`pitchbot.params.RobotParams`: ``torque_family`` "rbf" (the paper's
+Gaussians, centres c_i and widths sigma_i from ``rbf_centers``/``rbf_widths``) or
+"spline" (``spline_n`` cubic B-splines, zero at both ends); only the weights W vary.
+:func:`make_basis` builds the engine's table for either; the engine evaluates any family
+through the ``w``/``basis`` arrays.
 """
 
 from __future__ import annotations
@@ -21,6 +24,9 @@ announce_compiles()
 
 __all__ = [
     "RBFBasis",
+    "SplineBasis",
+    "make_basis",
+    "peak_torque",
     "check_weights",
     "poly_layout",
     "rbf_poly_sum",
@@ -50,11 +56,17 @@ def torque(t, w, basis, gain, t_end, hold):
     (1/s^2), 2 the recurrence factors of a uniform basis (see
     :class:`RBFBasis`); ``basis[2, 0]`` is 1 for a uniform basis, else 0.
     ``hold`` is the constant holding torque, N m.
+    ``basis[2, 0]`` = 2 marks a piecewise-polynomial family (the spline,
+    :class:`SplineBasis`): ``basis[0, 0]`` pieces, ``basis[1, 0]`` 1 / piece
+    width, ``basis[2, 1]`` polynomial rows used; the value is read from the
+    kind-0 table.
     """
     tau = 0.0
     if 0.0 <= t <= t_end:
         n = w.shape[0]
-        if basis[2, 0] == 1.0:
+        if basis[2, 0] == 2.0:
+            tau = _pp_sum(t, w, basis, int(basis[2, 1]), int(basis[0, 0]), basis[1, 0])
+        elif basis[2, 0] == 1.0:
             # equal widths, equally spaced centres: two exponentials in all,
             # E_{i+1} = E_i * R * q_i with R = exp(2 k delta u)
             k = basis[1, 0]
@@ -74,8 +86,35 @@ def torque(t, w, basis, gain, t_end, hold):
     return tau + hold
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _pp_sum(t, w, basis, rows, n_pieces, inv_h):
+    """sum_i w_i f_i(t) from the kind-0 table, the first ``rows`` coefficients (compiled)."""
+    j = int(t * inv_h)
+    if j < 0:
+        j = 0
+    elif j >= n_pieces:
+        j = n_pieces - 1
+    s = t - (j + 0.5) / inv_h
+    base = POLY_HEADER + j * POLY_ROWS
+    n = w.shape[0]
+    acc = 0.0
+    for m in range(rows - 1, -1, -1):
+        c = 0.0
+        for i in range(n):
+            c += w[i] * basis[base + m, i]
+        acc = acc * s + c
+    return acc
+
+
 def poly_layout(params: RobotParams) -> tuple[int, float]:
-    """(number of pieces, 1 / piece width in 1/s) of the engine's basis expansion."""
+    """(number of pieces, 1 / piece width in 1/s) of the engine's basis expansion.
+
+    RBF: uniform pieces no wider than a quarter of the narrowest width (at least 16);
+    spline: one piece per knot interval (N - 1), where each piece is one cubic.
+    """
+    if params.torque_family == "spline":
+        n = params.spline_n - 1
+        return n, n / params.t_end
     sig_min = min(params.rbf_widths)
     n = max(16, math.ceil(params.t_end / (0.25 * sig_min)))
     return n, n / params.t_end
@@ -169,6 +208,91 @@ class RBFBasis:
         return int(self.centers.size)
 
 
+SPLINE_ROWS = 4  # a cubic: 4 Taylor rows of the torque (5, 6 for its antiderivatives)
+
+
+def spline_tables(n: int, t_end: float) -> np.ndarray:
+    """Piecewise Taylor tables of the N interior cubic B-splines and their antiderivatives.
+
+    Returns (3, N - 1, POLY_ROWS, N): kind, piece (one per knot interval), coefficient m of
+    (t - mid_j)^m, basis function.  Kind 0 is B_i, kind 1 F1_i(t) = int_0^t B_i, kind 2
+    F2_i(t) = int_0^t F1_i; exact (to rounding): each piece of B_i is one cubic, found from
+    four values (:func:`pitchbot.families.bspline_design`), integrated term by term with the
+    constants that make F1 and F2 continuous from 0.
+    """
+    from pitchbot.families import bspline_design
+
+    m = n - 1
+    H = t_end / m
+    out = np.zeros((3, m, POLY_ROWS, n))
+    s4 = np.array([-0.5, -1.0 / 6.0, 1.0 / 6.0, 0.5]) * H
+    V = np.vander(s4, 4, increasing=True)
+    f1_left = np.zeros(n)
+    f2_left = np.zeros(n)
+    for j in range(m):
+        mid = (j + 0.5) * H
+        vals = bspline_design(n, t_end, mid + s4)  # (4, n)
+        a = np.linalg.solve(V, vals)  # (4, n): coefficients of s^0..s^3
+        out[0, j, :4] = a
+        # F1 = C1 + sum a_k s^(k+1) / (k+1), C1 so that F1(-H/2) = f1_left
+        p1 = np.zeros((5, n))
+        for k in range(4):
+            p1[k + 1] = a[k] / (k + 1)
+        left = sum(p1[k] * (-0.5 * H) ** k for k in range(5))
+        p1[0] = f1_left - left
+        out[1, j, :5] = p1
+        p2 = np.zeros((6, n))
+        for k in range(5):
+            p2[k + 1] = p1[k] / (k + 1)
+        left2 = sum(p2[k] * (-0.5 * H) ** k for k in range(6))
+        p2[0] = f2_left - left2
+        out[2, j, :6] = p2
+        f1_left = sum(p1[k] * (0.5 * H) ** k for k in range(5))
+        f2_left = sum(p2[k] * (0.5 * H) ** k for k in range(6))
+    return out
+
+
+class SplineBasis:
+    """The spline family's table for the engine (same layout as :class:`RBFBasis`).
+
+    Header: ``table[2, 0] = 2`` (the piecewise-polynomial flag of :func:`torque`),
+    ``table[0, 0]`` pieces, ``table[1, 0]`` 1 / piece width (1/s), ``table[2, 1]``
+    the Taylor rows of the torque (4); then the kind 0/1/2 tables of
+    :func:`spline_tables` in the rows :func:`rbf_poly_sum` and :func:`combine_poly` read.
+
+    Parameters
+    ----------
+    params : RobotParams
+        ``torque_family = "spline"``; supplies ``spline_n``, ``torque_gain``, ``t_end``.
+    """
+
+    def __init__(self, params: RobotParams) -> None:
+        n = int(params.spline_n)
+        self.gain = float(params.torque_gain)
+        self.t_end = float(params.t_end)
+        self.n_pieces, self.inv_h = poly_layout(params)
+        tabs = spline_tables(n, self.t_end)
+        table = np.zeros((POLY_HEADER + 3 * self.n_pieces * POLY_ROWS, n))
+        table[0, 0] = self.n_pieces
+        table[1, 0] = self.inv_h
+        table[2, 0] = 2.0
+        table[2, 1] = SPLINE_ROWS
+        table[POLY_HEADER:] = tabs.reshape(3 * self.n_pieces * POLY_ROWS, n)
+        self.table = table
+        self.n = n
+
+    @property
+    def size(self) -> int:
+        return self.n
+
+
+def make_basis(params: RobotParams) -> RBFBasis | SplineBasis:
+    """The engine's basis table for the robot's torque family (``table``, ``size``, ``n_pieces``, ``inv_h``)."""
+    if params.torque_family == "spline":
+        return SplineBasis(params)
+    return RBFBasis(params)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def rbf_poly_sum(t, w, basis, kind, n_pieces, inv_h):
     """sum_i w_i f_i(t) from the piecewise Taylor tables (compiled).
@@ -259,10 +383,24 @@ def torque_profile(
     t: np.ndarray,
     plane: str = "horizontal",
 ) -> np.ndarray:
-    """Torque command sampled at times ``t`` (s), N m, hold torque included."""
+    """Torque command sampled at times ``t`` (s), N m, hold torque included.
+
+    Plain numpy (the spline by :func:`pitchbot.families.bspline_design`), independent of the
+    engine's tables.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    if params.torque_family == "spline":
+        from pitchbot.families import bspline_design
+
+        w = check_weights(weights, params.n_weights)
+        flat = t.reshape(-1)
+        tau = (bspline_design(params.spline_n, params.t_end, flat) @ w.T).reshape(t.shape + w.shape[:-1])
+        tau = params.torque_gain * tau
+        inside = (t >= 0.0) & (t <= params.t_end)
+        tau = np.where(inside.reshape(inside.shape + (1,) * (tau.ndim - t.ndim)), tau, 0.0)
+        return tau + params.hold_torque_value(plane)
     basis = RBFBasis(params)
     w = check_weights(weights, basis.size)
-    t = np.asarray(t, dtype=np.float64)
     dt = t[..., None] - basis.centers
     tau = basis.gain * np.sum(w * np.exp(-dt * dt * basis.inv2s2), axis=-1)
     tau = np.where((t >= 0.0) & (t <= basis.t_end), tau, 0.0)
@@ -270,6 +408,10 @@ def torque_profile(
 
 
 def peak_torque(weights: Sequence[float] | np.ndarray, params: RobotParams, n: int = 2001) -> float:
-    """Largest |tau| of the command over [0, t_end], N m (sampled on n points)."""
+    """Largest |tau| of the command over [0, t_end], N m (sampled on n points; hold included).
+
+    For the constraint the planners enforce, see :func:`pitchbot.families.command_peaks`
+    (exact for the spline, a rigorous upper bound for Gaussians).
+    """
     t = np.linspace(0.0, params.t_end, n)
     return float(np.max(np.abs(torque_profile(weights, params, t))))

@@ -140,6 +140,8 @@ def reference_torque(
     params : RobotParams
     plane : {"horizontal", "vertical"}
     """
+    if params.torque_family == "spline":
+        return _reference_spline_torque(weights, params, plane)
     w = [float(x) for x in check_weights(weights, params.n_weights)]
     cs = [float(c) for c in params.rbf_centers]
     ks = [1.0 / (2.0 * float(s) ** 2) for s in params.rbf_widths]
@@ -164,6 +166,28 @@ def reference_torque(
     scale = max(1.0, float(np.max(np.abs(expect))))
     if not np.allclose(got, expect, rtol=1e-12, atol=1e-15 * scale):  # pragma: no cover
         raise AssertionError("reference torque disagrees with torque_profile")
+    return tau
+
+
+def _reference_spline_torque(
+    weights: Sequence[float] | np.ndarray, params: RobotParams, plane: str
+) -> Callable[[float], float]:
+    """The spline family's tau(t) by scipy's BSpline (independent of pitchbot's tables)."""
+    from scipy.interpolate import BSpline
+
+    n = params.spline_n
+    w = np.asarray(check_weights(weights, n), dtype=float)
+    t_end = float(params.t_end)
+    knots = np.concatenate([[0.0] * 3, np.linspace(0.0, t_end, n), [t_end] * 3])
+    spl = BSpline(knots, np.concatenate([[0.0], w, [0.0]]), 3, extrapolate=False)
+    gain = float(params.torque_gain)
+    hold = float(params.hold_torque_value(plane))
+
+    def tau(t: float) -> float:
+        if 0.0 <= t <= t_end:
+            return gain * float(spl(t)) + hold
+        return hold
+
     return tau
 
 

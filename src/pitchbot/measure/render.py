@@ -231,10 +231,10 @@ class Scene:
 
         from pitchbot.models import free_link
         from pitchbot.models.common import pack_params
-        from pitchbot.torque import RBFBasis
+        from pitchbot.torque import make_basis
 
         P = pack_params(self.params, "horizontal")
-        basis = RBFBasis(self.params)
+        basis = make_basis(self.params)
         w = self._weights
 
         def tau(t: float) -> float:
