@@ -179,27 +179,54 @@ class TorqueFamily:
         robot, w = self.split(x)
         return command_peaks(robot, w)
 
+    def peaks_many(self, X: np.ndarray) -> np.ndarray:
+        """Peaks of many parameter vectors (k, size): (k, 2) of (N m, N m/s); vectorised for a fixed basis."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if self.fixed_basis:
+            return np.column_stack(command_peaks_many(self.robot0, self.weights(X)))
+        return np.array([self.peaks(x) for x in X]).reshape(-1, 2)
+
+    def feasible(self, X: np.ndarray, limits: Limits | None) -> np.ndarray:
+        """(k,) bool: the commands of X (k, size) are within ``limits`` (all True without limits)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if limits is None or not limits.active:
+            return np.ones(len(X), dtype=bool)
+        pk = self.peaks_many(X)
+        ok = np.ones(len(X), dtype=bool)
+        if limits.tau_max is not None:
+            ok &= pk[:, 0] <= limits.tau_max
+        if limits.tau_rate_max is not None:
+            ok &= pk[:, 1] <= limits.tau_rate_max
+        return ok
+
     def describe(self, x: np.ndarray) -> dict[str, Any]:
         """The whole command as JSON: family, gain and its own keys (issue 12's ``torque`` object)."""
         robot, w = self.split(x)
         return command_dict(robot, w)
 
     def check(self, x: Any) -> np.ndarray:
-        """``x`` as a float vector of the right length, finite and inside the bounds."""
+        """``x`` as a finite float vector of the right length (the robot checks the basis values)."""
         a = np.asarray(x, dtype=float)
         if a.shape != (self.size,):
             raise ParameterError(
                 f"{self.name} parameter vector has shape {a.shape}; allowed: {self.size} numbers "
                 f"({', '.join(self.names[:6])}{', ...' if self.size > 6 else ''})"
             )
-        bad = ~np.isfinite(a) | (a < self.lower - 1e-12) | (a > self.upper + 1e-12)
+        bad = ~np.isfinite(a)
         if bad.any():
             i = int(np.argmax(bad))
-            raise ParameterError(
-                f"{self.names[i]} = {float(a[i])!r} {self.units[i]} is not allowed; allowed: a number "
-                f"from {self.lower[i]:g} to {self.upper[i]:g} {self.units[i]}".rstrip()
-            )
+            raise ParameterError(f"{self.names[i]} = {float(a[i])!r}; allowed: a finite number")
         return a
+
+    def bounds_with(self, lower: Any, upper: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Box bounds of the whole vector with the weights' part replaced by ``lower``/``upper``.
+
+        For the CLI's ``--bounds`` (one pair per weight): the basis parameters keep the family's bounds.
+        """
+        lo, hi = self.lower.copy(), self.upper.copy()
+        lo[: self.n_basis] = np.asarray(lower, dtype=float)
+        hi[: self.n_basis] = np.asarray(upper, dtype=float)
+        return tuple(lo), tuple(hi)
 
     def sample(self, rng: np.random.Generator, k: int) -> np.ndarray:
         """``k`` parameter vectors drawn uniformly from the box (seeded), shape (k, size)."""
@@ -473,59 +500,76 @@ def rbf_values(centers, widths, t: np.ndarray, deriv: int = 0) -> np.ndarray:
 def command_peaks(robot: RobotParams, weights: np.ndarray) -> tuple[float, float]:
     """(peak |tau| N m, peak |dtau/dt| N m/s) over [0, t_end], hold torque left out.
 
-    Spline: exact (per interval, the end points and the roots of the derivative of the
-    piecewise cubic, and of its second derivative for the rate).  RBF: the maximum on a
-    grid of spacing h = sigma_min / 40 plus the bound M h^2 / 8 on what a smooth function
-    can rise between grid points (M = gain sum |w_i| max|psi_i''| for the torque, with
-    max|psi'''| for the rate): an upper bound within about 1e-4 relative of the true peak.
+    Spline: exact (per knot interval, the end points and the roots of the derivative of the
+    piecewise cubic, and the vertex of its quadratic derivative for the rate).  RBF: the
+    maximum on a grid of spacing h <= sigma_min / 40 plus the bound M h^2 / 8 on how far a
+    smooth function can rise above its grid values (M = gain sum |w_i| max |d^2 psi_i / dt^2|
+    for the torque, the third derivative for the rate): an upper bound, within about 1e-4
+    relative of the true peak, so a command that passes ``peak <= tau_max`` is truly within it.
     """
-    w = np.asarray(weights, dtype=float)
+    pk, rt = command_peaks_many(robot, np.asarray(weights, dtype=float)[None, :])
+    return float(pk[0]), float(rt[0])
+
+
+def _spline_piece_matrices(n: int, t_end: float) -> np.ndarray:
+    """(N - 1, 4, N): coefficients of each interval's cubic in s = (t - t_j) / H, per weight."""
+    m = n - 1
+    H = t_end / m
+    s4 = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
+    Vinv = np.linalg.inv(np.vander(s4, 4, increasing=True))
+    out = np.zeros((m, 4, n))
+    for j in range(m):
+        out[j] = Vinv @ bspline_design(n, t_end, j * H + s4 * H)
+    return out
+
+
+def command_peaks_many(robot: RobotParams, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`command_peaks` of many weight vectors (k, n_weights) of one robot: two (k,) arrays."""
+    W = np.atleast_2d(np.asarray(W, dtype=float))
     gain = abs(float(robot.torque_gain))
     t_end = float(robot.t_end)
     if robot.torque_family == "spline":
         n = robot.spline_n
-        m = n - 1
-        edges = np.linspace(0.0, t_end, m + 1)
-        # sample 4 points per interval to get each piece's cubic exactly (in local s in [0, 1])
-        s4 = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
-        V = np.vander(s4, 4, increasing=True)
-        H = t_end / m
-        peak = 0.0
-        rate = 0.0
-        for j in range(m):
-            ts = edges[j] + s4 * H
-            vals = bspline_design(n, t_end, ts) @ w
-            a = np.linalg.solve(V, vals)  # p(s) = a0 + a1 s + a2 s^2 + a3 s^3, s = (t - t_j)/H
-            # torque extremes: s in {0, 1} and roots of a1 + 2 a2 s + 3 a3 s^2
-            cand = [0.0, 1.0]
-            if np.any(a[1:] != 0):
-                for r in np.roots([3 * a[3], 2 * a[2], a[1]]):
-                    if abs(r.imag) < 1e-12 and 0.0 <= r.real <= 1.0:
-                        cand.append(float(r.real))
-            pv = [abs(a[0] + a[1] * s + a[2] * s * s + a[3] * s**3) for s in cand]
-            peak = max(peak, max(pv))
-            # rate p'(s)/H: extremes at s in {0, 1} and the vertex of the quadratic
-            rc = [0.0, 1.0]
-            if a[3] != 0:
-                sv = -a[2] / (3 * a[3])
-                if 0.0 <= sv <= 1.0:
-                    rc.append(float(sv))
-            rv = [abs(a[1] + 2 * a[2] * s + 3 * a[3] * s * s) / H for s in rc]
-            rate = max(rate, max(rv))
-        return gain * peak, gain * rate
+        H = t_end / (n - 1)
+        A = np.einsum("jcn,kn->jck", _spline_piece_matrices(n, t_end), W)  # (m, 4, k)
+        a0, a1, a2, a3 = A[:, 0], A[:, 1], A[:, 2], A[:, 3]
+
+        def p(s: np.ndarray) -> np.ndarray:
+            return np.abs(a0 + s * (a1 + s * (a2 + s * a3)))
+
+        def dp(s: np.ndarray) -> np.ndarray:
+            return np.abs(a1 + s * (2 * a2 + 3 * a3 * s)) / H
+
+        peak = np.maximum(p(np.zeros_like(a0)), p(np.ones_like(a0)))
+        # roots of p'(s) = 3 a3 s^2 + 2 a2 s + a1 inside [0, 1]
+        qa, qb, qc = 3 * a3, 2 * a2, a1
+        disc = qb * qb - 4 * qa * qc
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sq = np.sqrt(np.maximum(disc, 0.0))
+            quad = np.abs(qa) > 1e-14 * (np.abs(qb) + np.abs(qc) + 1e-300)
+            r1 = np.where(quad, (-qb + sq) / (2 * qa), -qc / qb)
+            r2 = np.where(quad, (-qb - sq) / (2 * qa), -qc / qb)
+            for r in (r1, r2):
+                good = np.isfinite(r) & (r >= 0.0) & (r <= 1.0) & (~quad | (disc >= 0))
+                peak = np.maximum(peak, np.where(good, p(np.where(good, r, 0.0)), 0.0))
+            rate = np.maximum(dp(np.zeros_like(a0)), dp(np.ones_like(a0)))
+            sv = -a2 / (3 * a3)
+            good = np.isfinite(sv) & (sv >= 0.0) & (sv <= 1.0)
+            rate = np.maximum(rate, np.where(good, dp(np.where(good, sv, 0.0)), 0.0))
+        return gain * peak.max(axis=0), gain * rate.max(axis=0)
     c = np.asarray(robot.rbf_centers)
     s = np.asarray(robot.rbf_widths)
     h = float(np.min(s)) / PEAK_GRID
     n_t = int(math.ceil(t_end / h)) + 1
     t = np.linspace(0.0, t_end, n_t)
     h = t_end / (n_t - 1)
-    tau = rbf_values(c, s, t) @ w
-    dtau = rbf_values(c, s, t, 1) @ w
-    aw = np.abs(w)
-    m2 = float(np.sum(aw / s**2))  # max |psi''| = 1 / sigma^2 (at the centre)
-    m3 = float(np.sum(aw * 1.3801 / s**3))  # max |psi'''| = 1.38 / sigma^3 (x = sqrt(3 - sqrt 6))
-    peak = float(np.max(np.abs(tau))) + m2 * h * h / 8.0
-    rate = float(np.max(np.abs(dtau))) + m3 * h * h / 8.0
+    tau = W @ rbf_values(c, s, t).T  # (k, n_t)
+    dtau = W @ rbf_values(c, s, t, 1).T
+    aw = np.abs(W)
+    m2 = aw @ (1.0 / s**2)  # max |psi''| = 1 / sigma^2 (at the centre)
+    m3 = aw @ (1.3801 / s**3)  # max |psi'''| = 1.38 / sigma^3 (at x = sqrt(3 - sqrt 6))
+    peak = np.max(np.abs(tau), axis=1) + m2 * h * h / 8.0
+    rate = np.max(np.abs(dtau), axis=1) + m3 * h * h / 8.0
     return gain * peak, gain * rate
 
 

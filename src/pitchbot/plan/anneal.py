@@ -34,6 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pitchbot.families import Limits, TorqueFamily, family_of
 from pitchbot.params import ParameterError, RobotParams
 from pitchbot.plan.criterion import (
     Bounds,
@@ -115,6 +116,8 @@ def plan_anneal(
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    family: TorqueFamily | None = None,
+    limits: Limits | None = None,
 ) -> PlanResult:
     """Simulated annealing on J (the paper's method), from the nearest seed.
 
@@ -132,6 +135,12 @@ def plan_anneal(
         Randomness of the proposals and of the Metropolis test.
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
+    family : TorqueFamily, optional
+        The torque family searched (default: the robot's own, weights only); the seeds
+        and bounds are then the family's parameter vectors (:mod:`pitchbot.families`).
+    limits : Limits, optional
+        Peak torque (N m) and rate (N m/s) limits: a proposal outside them counts as
+        invalid (J = inf), so every visited command, and the answer, is within them.
 
     Returns
     -------
@@ -140,23 +149,38 @@ def plan_anneal(
         ``status`` "ok" when the best throw is within tolerance, else "unreachable".
     """
     t_start = time.perf_counter()
-    params = params or RobotParams()
-    bounds = bounds or Bounds.paper(params.n_weights)
+    fam = family or family_of(params or RobotParams())
+    params = fam.robot0
+    bounds = bounds or Bounds(tuple(fam.lower), tuple(fam.upper))
     tolerance = tolerance or Tolerance()
     gains = gains or Gains()
     schedule = schedule or AnnealSchedule()
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip)
+    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip, family=fam, limits=limits)
     lo, hi = bounds.lo, bounds.hi
+    if len(seeds) and seeds.weights.shape[1] != fam.size:
+        raise ParameterError(
+            f"seeds have {seeds.weights.shape[1]} parameters but the {fam.name} family has {fam.size}; "
+            "allowed: seeds of the family (pitchbot.plan.family_seeds)"
+        )
 
-    start = seeds.nearest(target, 1, gains)
-    if len(start) == 0:
+    near = seeds.nearest(target, 1 if ev.limits is None else 64, gains)
+    if len(near) == 0:
         raise ParameterError("no seeds to start from; allowed: an atlas with released throws")
-    w = bounds.clip(start.weights[0])
-    vals, valid, _ = ev(w[None])
-    J = float(criterion(vals[0], target, gains)) if valid[0] else math.inf
-    if not math.isfinite(J):
-        raise ParameterError("the start throw does not release the disk validly; try another atlas")
+    # the nearest seed that is valid (inside the limits, when there are limits)
+    cand = bounds.clip(near.weights)
+    cv, cok, _ = ev(cand)
+    if not cok.any():
+        raise ParameterError(
+            "the start throw does not release the disk validly"
+            + (" within the torque limits" if ev.limits is not None else "")
+            + "; try another atlas"
+            + (" or wider limits" if ev.limits is not None else "")
+        )
+    i0 = int(np.argmax(cok))
+    start = Seeds(near.weights[i0 : i0 + 1], near.values[i0 : i0 + 1], near.status[i0 : i0 + 1])
+    w = cand[i0]
+    J = float(criterion(cv[i0], target, gains))
     best_w, best_J = w.copy(), J
     T0 = schedule.t0_fraction * max(J, 10 * schedule.t_final)
     ratio = schedule.t_final / T0
@@ -191,8 +215,9 @@ def plan_anneal(
             break
     history, best_history = history[: k + 1], best_history[: k + 1]
 
+    robot, best_weights = fam.split(best_w)
     throw, ach, err, Jv, ok = verify_plan(
-        best_w, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+        best_weights, target, robot, plane, tolerance, gains, engine, allow_recontact, allow_slip, limits
     )
     if ok:
         status, msg = "ok", f"annealing reached the target within tolerance (best J = {Jv:.4g})"
@@ -207,7 +232,7 @@ def plan_anneal(
         )
     return PlanResult(
         target=target,
-        weights=best_w,
+        weights=best_weights,
         achieved=ach,
         errors=err,
         J=Jv,
@@ -216,7 +241,7 @@ def plan_anneal(
         status=status,
         within_tolerance=ok,
         throw=throw,
-        params=params,
+        params=robot,
         plane=plane,
         tolerance=tolerance,
         history=history,
@@ -227,4 +252,7 @@ def plan_anneal(
         selection="best visited",
         message=msg,
         seed_weights=start.weights[0].copy(),
+        family=fam,
+        x=best_w.copy(),
+        limits=limits,
     )

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from pitchbot.engine import core
+from pitchbot.families import Limits, TorqueFamily, family_of
 from pitchbot.hybrid import Status
 from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.simulate import (
@@ -48,6 +49,7 @@ __all__ = [
     "Bounds",
     "Evaluator",
     "Gains",
+    "family_seeds",
     "PlanResult",
     "Seeds",
     "Target",
@@ -386,21 +388,54 @@ class Evaluator:
         options: EngineOptions | None = None,
         allow_recontact: bool = False,
         allow_slip: bool = False,
+        family: TorqueFamily | None = None,
+        limits: Limits | None = None,
     ) -> None:
+        self.family = family
+        self.limits = limits if limits is not None and limits.active else None
+        if family is not None:
+            params = family.robot0
         self.params = params
         self.plane = check_plane(plane)
         self.options = options or EngineOptions()
         self.allow_recontact = allow_recontact
         self.allow_slip = allow_slip
         self._sim = BatchSimulator(params, plane, self.options)
+        self._free: dict[tuple, BatchSimulator] = {}
+        self._n_free = 0
 
     @property
     def n_throws(self) -> int:
-        return self._sim.n_throws
+        return self._sim.n_throws + self._n_free
+
+    def _run(self, X: np.ndarray) -> np.ndarray:
+        fam = self.family
+        if fam is None:
+            return self._sim.run(X)[1]
+        if fam.fixed_basis:
+            return self._sim.run(fam.weights(X))[1]
+        out = np.zeros((len(X), core.N_OUT))
+        for i, x in enumerate(X):
+            robot = fam.robot(x)
+            key = (robot.rbf_centers, robot.rbf_widths)
+            sim = self._free.get(key)
+            if sim is None:
+                if len(self._free) > 64:
+                    self._free.clear()
+                sim = self._free[key] = BatchSimulator(robot, self.plane, self.options)
+            out[i] = sim.run(fam.weights(x)[None])[1][0]
+            self._n_free += 1
+        return out
 
     def __call__(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """values (N, 3), valid (N,) bool, status (N,) int for weights (N, n_weights)."""
-        _, out, _, _ = self._sim.run(W)
+        """values (N, 3), valid (N,) bool, status (N,) int for parameter vectors (N, size).
+
+        Without a family the vectors are the robot's weights; with one, the family's
+        parameter vectors.  With limits, a command outside them is invalid (the planners'
+        constraint: never clipped).
+        """
+        W = np.atleast_2d(np.asarray(W, dtype=float))
+        out = self._run(W)
         status = out[:, core.O_STATUS].astype(int)
         v, d, om = release_values(out[:, core.O_VX], out[:, core.O_VY], out[:, core.O_SPIN])
         values = np.column_stack([v, d, om])
@@ -409,6 +444,9 @@ class Evaluator:
             valid &= out[:, core.O_RECONTACT] == 0.0
         if not self.allow_slip:
             valid &= ~slipped(out[:, core.O_T_SLIDE], out[:, core.O_T_RELEASE], status, self.params)
+        if self.limits is not None:
+            fam = self.family or family_of(self.params)
+            valid &= fam.feasible(W, self.limits)
         return values, valid, status
 
 
@@ -461,6 +499,9 @@ class PlanResult:
     selection: str = ""
     message: str = ""
     seed_weights: np.ndarray | None = None
+    family: TorqueFamily | None = None
+    x: np.ndarray | None = None
+    limits: Limits | None = None
 
     @property
     def ok(self) -> bool:
@@ -470,6 +511,21 @@ class PlanResult:
     def peak_torque(self) -> float:
         """Largest |torque| of the command, N m."""
         return peak_torque(self.weights, self.params)
+
+    @property
+    def peaks(self) -> tuple[float, float]:
+        """(peak |tau| N m, peak |dtau/dt| N m/s) of the command as the limits count them
+        (:func:`pitchbot.families.command_peaks`, hold torque left out)."""
+        from pitchbot.families import command_peaks
+
+        return command_peaks(self.params, self.weights)
+
+    @property
+    def torque(self) -> dict[str, Any]:
+        """The whole command as JSON (:func:`pitchbot.families.command_dict`)."""
+        from pitchbot.families import command_dict
+
+        return command_dict(self.params, self.weights)
 
     def plot(self, path: str | Path | None = None, title: str | None = None) -> Any:
         """The per-throw figure of ``pitchbot plan --plot`` (Figs. 10-14 (a), (c), (d)): snapshots
@@ -512,6 +568,10 @@ class PlanResult:
             "recontact": None if self.throw is None else bool(self.throw.recontact),
             "peak_friction_ratio": None if self.throw is None else _num(self.throw.peak_friction_ratio),
             "peak_torque_Nm": self.peak_torque,
+            "torque": self.torque,
+            "family": (self.family or family_of(self.params)).to_dict(),
+            "peak_rate_Nm_s": self.peaks[1],
+            "limits": (self.limits or Limits()).to_dict(),
             "n_throws": int(self.n_throws),
             "time_s": float(self.time_s),
             "plane": self.plane,
@@ -541,8 +601,9 @@ def verify_plan(
     options: EngineOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    limits: Limits | None = None,
 ) -> tuple[ThrowResult, np.ndarray, np.ndarray, float, bool]:
-    """Simulate weights again from scratch and judge them.
+    """Simulate weights again from scratch and judge them (and the command against ``limits``).
 
     Returns
     -------
@@ -566,7 +627,66 @@ def verify_plan(
         and np.all(np.abs(errors) <= tolerance.as_array())
         and (allow_recontact or not throw.recontact)
         and (allow_slip or not throw.slip)
+        and (limits is None or family_of(params).feasible(np.asarray(weights, dtype=float)[None], limits)[0])
     )
     if throw.release is None:
         errors = np.full(3, math.nan)
     return throw, achieved, errors, J, ok
+
+
+def family_seeds(
+    family: TorqueFamily,
+    plane: str = "horizontal",
+    target: Target | None = None,
+    base_seeds: Seeds | None = None,
+    n_random: int = 2000,
+    n_project: int = 200,
+    seed: int | np.random.Generator | None = 0,
+    options: EngineOptions | None = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+    limits: Limits | None = None,
+    gains: Gains | None = None,
+) -> Seeds:
+    """Seeds for a torque family without an atlas of its own: simulated, released ones kept.
+
+    Two sources, all simulated with the family's evaluator (limits applied):
+
+    * ``n_project`` throws of ``base_seeds`` (an atlas of the base robot's own family, e.g. the
+      paper's grid) nearest to ``target``, each projected into the family: the family's
+      weights fitted by least squares to the seed's torque command on 1,001 times over
+      [0, t_end] (the basis at the family's default); a base-family throw of the same N
+      maps exactly;
+    * ``n_random`` vectors drawn uniformly from the family's box (``seed``).
+
+    Returns
+    -------
+    Seeds
+        Parameter vectors of the family (k, family.size) with their release values.
+    """
+    from pitchbot.torque import torque_profile
+
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    parts = []
+    if base_seeds is not None and len(base_seeds) and n_project > 0:
+        near = base_seeds.nearest(target, n_project, gains) if target is not None else base_seeds
+        base_robot = family.base
+        t = np.linspace(0.0, base_robot.t_end, 1001)
+        x0 = family.initial()
+        robot0 = family.robot(x0)
+        B = np.column_stack([torque_profile(e, robot0, t) for e in np.eye(family.n_basis)])
+        G = np.column_stack([torque_profile(e, base_robot, t) for e in np.eye(base_robot.n_weights)])
+        if base_robot.torque_gain != 0 and base_robot.n_weights == near.weights.shape[1]:
+            fit = np.linalg.lstsq(B, G, rcond=None)[0]  # (n_family, n_base): weights of each base function
+            Wp = near.weights @ fit.T
+            Xp = np.tile(x0, (len(Wp), 1))
+            Xp[:, : family.n_basis] = Wp
+            parts.append(np.clip(Xp, family.lower, family.upper))
+    if n_random > 0:
+        parts.append(family.sample(rng, n_random))
+    if not parts:
+        return Seeds(np.zeros((0, family.size)), np.zeros((0, 3)))
+    X = np.vstack(parts)
+    ev = Evaluator(family.robot0, plane, options, allow_recontact, allow_slip, family=family, limits=limits)
+    vals, valid, status = ev(X)
+    return Seeds(X[valid], vals[valid], status[valid])

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pitchbot.families import Limits, TorqueFamily, family_of
 from pitchbot.params import ParameterError, RobotParams
 from pitchbot.plan.criterion import (
     Bounds,
@@ -275,6 +276,8 @@ def plan_exact(
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    family: TorqueFamily | None = None,
+    limits: Limits | None = None,
 ) -> PlanResult:
     """Solve the release equations for the weights (exact planner).
 
@@ -296,6 +299,13 @@ def plan_exact(
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
         Accept throws whose disk touches the link again after release / that need more friction than mu.
+    family : TorqueFamily, optional
+        The torque family solved over (default: the robot's own, weights only); seeds and
+        bounds are then the family's parameter vectors (:mod:`pitchbot.families`).
+    limits : Limits, optional
+        Peak torque (N m) and rate (N m/s) limits, a constraint of the solve: seeds and
+        trial steps outside them are invalid, so the solver only walks through commands
+        within them (a constrained solve, never a clipped torque).
 
     Returns
     -------
@@ -303,16 +313,22 @@ def plan_exact(
         ``status`` "ok" (verified within tolerance) or "unreachable" (nearest throw found).
     """
     t0 = time.perf_counter()
-    params = params or RobotParams()
-    bounds = bounds or Bounds.paper(params.n_weights)
+    fam = family or family_of(params or RobotParams())
+    params = fam.robot0
+    bounds = bounds or Bounds(tuple(fam.lower), tuple(fam.upper))
     tolerance = tolerance or Tolerance()
     options = options or ExactOptions()
-    if seeds.weights.shape[1] != params.n_weights:
+    if seeds.weights.shape[1] != fam.size:
         raise ParameterError(
-            f"seeds have {seeds.weights.shape[1]} weights but the robot has {params.n_weights} "
-            "basis functions"
+            f"seeds have {seeds.weights.shape[1]} weights but the robot has {fam.size} "
+            "basis functions" + ("" if fam.fixed_basis else " and basis parameters")
         )
-    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip)
+    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip, family=fam, limits=limits)
+    if ev.limits is not None:
+        # only seeds within the limits can start the constrained solve
+        pool = seeds.nearest(target, 20 * (options.n_seeds + options.retry_seeds), gains)
+        keep = fam.feasible(bounds.clip(pool.weights), ev.limits)
+        seeds = Seeds(pool.weights[keep], pool.values[keep], pool.status[keep])
     start = seeds.nearest(target, options.n_seeds, gains, options.min_seed_distance)
     if len(start) == 0:
         start = seeds.nearest(target, options.n_seeds, gains)
@@ -335,13 +351,14 @@ def plan_exact(
     iterations = sum(s.iterations for s in runs)
     solutions = _cluster([s for s in runs if s.converged], options.cluster_distance)
     if options.select == "peak-torque":
-        solutions.sort(key=lambda s: peak_torque(s.weights, params))
+        solutions.sort(key=lambda s: peak_torque(fam.weights(s.weights), fam.robot(s.weights)))
     elif options.select == "nearest-seed":
         solutions.sort(key=lambda s: float(np.linalg.norm(s.weights - s.seed)))
     chosen = None
     for s in solutions:
+        robot, w = fam.split(s.weights)
         throw, ach, err, J, ok = verify_plan(
-            s.weights, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+            w, target, robot, plane, tolerance, gains, engine, allow_recontact, allow_slip, limits
         )
         if ok:
             chosen = (s, throw, ach, err, J)
@@ -361,9 +378,16 @@ def plan_exact(
             finite = runs
         s = min(finite, key=lambda s: s.worst) if finite else None
         if s is None:
+            if ev.limits is not None:
+                raise ParameterError(
+                    "no seed within the torque limits "
+                    f"(tau_max {ev.limits.tau_max}, tau_rate_max {ev.limits.tau_rate_max}); allowed: limits "
+                    "that some seed meets (seeds from pitchbot.plan.family_seeds with the same limits)"
+                )
             raise ParameterError("no seeds to start from; allowed: an atlas with released throws")
+        robot, w = fam.split(s.weights)
         throw, ach, err, J, _ = verify_plan(
-            s.weights, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+            w, target, robot, plane, tolerance, gains, engine, allow_recontact, allow_slip, limits
         )
         status, msg = (
             "unreachable",
@@ -374,7 +398,7 @@ def plan_exact(
         )
     return PlanResult(
         target=target,
-        weights=np.array(s.weights),
+        weights=np.array(fam.weights(s.weights)),
         achieved=ach,
         errors=err,
         J=J,
@@ -383,10 +407,10 @@ def plan_exact(
         status=status,
         within_tolerance=status == "ok",
         throw=throw,
-        params=params,
+        params=fam.robot(s.weights),
         plane=plane,
         tolerance=tolerance,
-        solutions=np.array([q.weights for q in solutions]) if solutions else np.zeros((0, params.n_weights)),
+        solutions=np.array([q.weights for q in solutions]) if solutions else np.zeros((0, fam.size)),
         n_solutions=len(solutions),
         n_throws=ev.n_throws + 1,
         time_s=time.perf_counter() - t0,
@@ -394,4 +418,7 @@ def plan_exact(
         message=msg,
         seed_weights=np.array(s.seed),
         history=s.history,
+        family=fam,
+        x=np.array(s.weights),
+        limits=limits,
     )

@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from pitchbot.families import Limits, TorqueFamily
 from pitchbot.params import ParameterError, RobotParams
 from pitchbot.plan.anneal import AnnealSchedule, plan_anneal
 from pitchbot.plan.criterion import Bounds, Gains, PlanResult, Seeds, Target, Tolerance
@@ -58,14 +59,17 @@ def plan(
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    family: TorqueFamily | None = None,
+    limits: Limits | None = None,
 ) -> PlanResult:
     """Plan a throw with ``method`` "exact" (default) or "anneal".
 
-    See :func:`~pitchbot.plan.plan_exact` and :func:`~pitchbot.plan.plan_anneal` for the parameters.
+    See :func:`~pitchbot.plan.plan_exact` and :func:`~pitchbot.plan.plan_anneal` for the parameters;
+    ``family`` (:mod:`pitchbot.families`) and ``limits`` (peak torque, rate) go to either.
     """
     common = dict(
         params=params, plane=plane, bounds=bounds, tolerance=tolerance, gains=gains, engine=engine,
-        allow_recontact=allow_recontact, allow_slip=allow_slip,
+        allow_recontact=allow_recontact, allow_slip=allow_slip, family=family, limits=limits,
     )  # fmt: skip
     if method == "exact":
         return plan_exact(target, seeds, options=exact, **common)
