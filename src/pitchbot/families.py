@@ -573,6 +573,16 @@ def command_peaks_many(robot: RobotParams, W: np.ndarray) -> tuple[np.ndarray, n
     return gain * peak, gain * rate
 
 
+def command_values(robot: RobotParams, weights: np.ndarray, t: np.ndarray, deriv: int = 0) -> np.ndarray:
+    """tau(t) (deriv 0, N m) or dtau/dt (deriv 1, N m/s) of the command, hold torque left out."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    if robot.torque_family == "spline":
+        B = bspline_design(robot.spline_n, robot.t_end, t, deriv)
+    else:
+        B = rbf_values(robot.rbf_centers, robot.rbf_widths, t, deriv)
+    return float(robot.torque_gain) * (B @ np.asarray(weights, dtype=float))
+
+
 def command_dict(robot: RobotParams, weights: np.ndarray) -> dict[str, Any]:
     """The whole command as JSON: ``{"family": "rbf", "gain_Nm", "centers_s", "widths_s", "weights"}``
     or ``{"family": "spline", "gain_Nm", "n_coefficients", "knots_s", "coefficients"}``."""

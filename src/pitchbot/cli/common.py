@@ -19,6 +19,10 @@ from pitchbot.validate import Range
 
 #: Limits of the cluster options (stated in --help).
 WORKERS = Range(1, 4096, "workers", integer=True)
+#: Limits of the torque-family options (stated in --help).
+N_BASIS = Range(1, 32, "basis functions", integer=True)
+TAU_MAX = Range(0.0, 1e4, "N m", lo_open=True)
+TAU_RATE_MAX = Range(0.0, 1e7, "N m/s", lo_open=True)
 SCHEDULER_TIMEOUT = Range(0.1, 3600.0, "s")
 
 if TYPE_CHECKING:
@@ -32,6 +36,8 @@ __all__ = [
     "Command",
     "Parser",
     "add_cluster_options",
+    "add_family_options",
+    "family_from_args",
     "add_robot_options",
     "add_recontact_option",
     "check_output_path",
@@ -274,6 +280,85 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
         [*getattr(args, "assignments", ()), *extra],
         plane=getattr(args, "plane", None) or "horizontal",
     )
+
+
+def add_family_options(parser: argparse.ArgumentParser, free: bool = True, limits: bool = True) -> None:
+    """Add ``--family``, ``--n-basis`` (and ``--free-centers``, ``--free-widths``, ``--tau-max``,
+    ``--tau-rate-max`` if asked).  Read them back with :func:`family_from_args`."""
+    g = parser.add_argument_group("torque family (beyond the paper; pitchbot.families)")
+    g.add_argument(
+        "--family",
+        choices=("rbf", "spline"),
+        default=None,
+        help="torque family: rbf (the paper's Gaussians, tau = torque_gain sum w_i exp(-(t - c_i)^2 / "
+        "(2 sigma_i^2))) or spline (a clamped cubic B-spline of N coefficients on uniform knots over "
+        "[0, t_end], zero at both ends, tau = torque_gain sum c_i B_i(t)) (default: the robot's, "
+        "torque_family, rbf)",
+    )
+    g.add_argument(
+        "--n-basis",
+        type=N_BASIS.arg(),
+        default=None,
+        metavar="N",
+        help="number of basis functions (weights): rbf 1 to 32 (other than the robot's count: centres "
+        "(i+1) t_end/(N+3) s, widths 0.56 t_end/(N+3) s), spline 2 to 32 (default: rbf the robot's 4, "
+        "spline 8)",
+    )
+    if free:
+        g.add_argument(
+            "--free-centers",
+            action="store_true",
+            help="rbf: the centres c_i [s] join the planned parameters, each within 0 .. t_end "
+            "(default: fixed)",
+        )
+        g.add_argument(
+            "--free-widths",
+            action="store_true",
+            help="rbf: the widths sigma_i [s] join the planned parameters, each within 0.02 .. 0.3 t_end "
+            "(default: fixed)",
+        )
+    if limits:
+        g.add_argument(
+            "--tau-max",
+            type=TAU_MAX.arg(),
+            default=None,
+            metavar="NM",
+            help="limit on the peak |tau| of the command over [0, t_end] [N m], > 0 and <= 1e4, a "
+            "constraint of the planners (commands above it are rejected, never clipped) (default: none)",
+        )
+        g.add_argument(
+            "--tau-rate-max",
+            type=TAU_RATE_MAX.arg(),
+            default=None,
+            metavar="NM_S",
+            help="limit on the peak |dtau/dt| over [0, t_end] [N m/s], > 0 and <= 1e7 (the switch-on/off "
+            "steps at 0 and t_end not counted), a constraint like --tau-max (default: none)",
+        )
+
+
+def family_from_args(args: argparse.Namespace, params: RobotParams) -> tuple[Any, Any, RobotParams]:
+    """(family, limits, robot) from the options of :func:`add_family_options`.
+
+    The robot is ``params`` with the family's basis (``torque_family``, ``spline_n``, and the rbf
+    layout); without any family option, the robot's own family (weights only).
+
+    Raises
+    ------
+    ParameterError
+        A family option that does not fit (free centres with the spline, N out of range).
+    """
+    from pitchbot.families import Limits, family_from_options, family_of
+
+    name = getattr(args, "family", None)
+    n = getattr(args, "n_basis", None)
+    fc = bool(getattr(args, "free_centers", False))
+    fw = bool(getattr(args, "free_widths", False))
+    limits = Limits(getattr(args, "tau_max", None), getattr(args, "tau_rate_max", None))
+    if name is None and n is None and not fc and not fw:
+        fam = family_of(params)
+    else:
+        fam = family_from_options(name or params.torque_family, n, fc, fw, params)
+    return fam, limits, fam.robot0
 
 
 _SCHEDULER_HELP = (

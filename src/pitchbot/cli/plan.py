@@ -17,6 +17,8 @@ from pathlib import Path
 from pitchbot.cli.common import (
     Command,
     add_cluster_options,
+    add_family_options,
+    family_from_args,
     add_robot_options,
     check_output_path,
     print_json,
@@ -175,6 +177,7 @@ def _plan_arguments(parser: argparse.ArgumentParser) -> None:
     _target_arguments(parser)
     _planner_arguments(parser)
     add_robot_options(parser, friction=True)
+    add_family_options(parser)
     add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print JSON: weights, achieved {v [m/s], "
@@ -204,10 +207,53 @@ def _fmt_err(x: float, digits: int = 2) -> str:
     return "-" if not math.isfinite(x) else f"{x:+.{digits}e}"
 
 
+def _family_seeds(args: argparse.Namespace, base, fam, limits, target):
+    """(Seeds, where they come from, note) for a family other than the robot's own.
+
+    The nearest throws of the base robot's atlas (the paper's grid; only for a 4-weight rbf robot
+    or with --atlas) projected into the family, plus 2,000 random vectors of the family's box
+    (--seed), simulated, released ones kept (pitchbot.plan.family_seeds).
+    """
+    from pitchbot.plan import family_seeds
+    from pitchbot.progress import status
+
+    base_seeds = None
+    where = "2000 random family vectors"
+    if args.atlas or (base.torque_family == "rbf" and base.n_weights == 4):
+        base_seeds, path, _ = _load_seeds(args, base, args.plane)
+        where = f"{path} projected into the family + " + where
+    status(f"simulating seeds for the {fam.name} family ({fam.size} parameters)")
+    seeds = family_seeds(
+        fam, args.plane, target, base_seeds, n_random=2000, seed=args.seed, limits=limits,
+        allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
+    )  # fmt: skip
+    if len(seeds) == 0:
+        raise ParameterError(
+            f"no seed of the {fam.name} family releases the disk validly"
+            + (" within the torque limits" if limits.active else "")
+            + "; allowed: a family, bounds or limits that some throw meets"
+        )
+    return seeds, where, f"{len(seeds)} seeds"
+
+
 def _plan_run(args: argparse.Namespace) -> int:
-    from pitchbot.plan import Target, export_command, plan
+    from pitchbot.families import family_of
+    from pitchbot.plan import Bounds, Target, export_command, plan
 
     params, bounds, tol, schedule, exact = _common(args)
+    fam, limits, robot = family_from_args(args, params)
+    own = (
+        fam.fixed_basis
+        and robot == params
+        and repr(fam) == repr(family_of(params))
+        and (args.atlas or (params.torque_family == "rbf" and params.n_weights == 4))
+    )
+    if not own:
+        lo, hi = fam.lower[: fam.n_basis], fam.upper[: fam.n_basis]
+        if args.bounds:
+            wb = Bounds.parse(args.bounds, fam.n_basis)
+            lo, hi = wb.lo, wb.hi
+        bounds = Bounds(*fam.bounds_with(lo, hi))
     target = Target(args.v, args.direction, args.omega)
     if args.plot:
         from pitchbot.plots import PLOT_FORMATS
@@ -218,10 +264,14 @@ def _plan_run(args: argparse.Namespace) -> int:
                      params.t_end * args.rate + 1, MAX_SAMPLES, "a lower --rate or t_end (no option)",
                      "samples")  # fmt: skip
         check_output_folder(args.export, "--export")
-    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    if own:
+        seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    else:
+        seeds, atlas_path, note = _family_seeds(args, params, fam, limits, target)
     result = plan(
         target, seeds, args.method, params, args.plane, bounds, tol, seed=args.seed, schedule=schedule,
         exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
+        family=fam, limits=limits if limits.active else None,
     )  # fmt: skip
     files = []
     if args.plot:
@@ -244,7 +294,11 @@ def _plan_run(args: argparse.Namespace) -> int:
         print(f"method     {result.method}, {result.iterations} iterations, {result.n_throws} throws, "
               f"{result.time_s:.3f} s")  # fmt: skip
         print(f"atlas      {atlas_path} ({note})")
+        print(f"family     {fam!r}" + (f"; limits {limits.to_dict()}" if limits.active else ""))
         print("weights    " + " ".join(f"{w:.6f}" for w in result.weights))
+        if not fam.fixed_basis and result.x is not None:
+            print("basis      " + " ".join(f"{n}={v:.6f}" for n, v in
+                                        zip(fam.names[fam.n_basis:], result.x[fam.n_basis:], strict=True)))  # fmt: skip
         print(f"{'':11}{'target':>12}{'achieved':>14}{'error':>12}{'tolerance':>11}")
         rows = [("v [m/s]", tv, a[0], e[0], tol.v, 6), ("d_b [deg]", td, a[1], e[1], tol.direction_deg, 4),
                 ("omega [deg/s]", tw, a[2], e[2], tol.omega_deg_s, 3)]  # fmt: skip
@@ -256,7 +310,8 @@ def _plan_run(args: argparse.Namespace) -> int:
         if result.throw is not None:
             th = result.throw
             print(f"release    {th.status.label}, t = {th.end_time:.4f} s; recontact: "
-                  f"{'yes' if th.recontact else 'no'}; peak torque {result.peak_torque:.4f} N m")  # fmt: skip
+                  f"{'yes' if th.recontact else 'no'}; peak torque {result.peaks[0]:.4f} N m, "
+                  f"peak rate {result.peaks[1]:.4f} N m/s")  # fmt: skip
         if result.method == "exact":
             print(
                 f"solutions  {result.n_solutions} distinct (weights >= 0.02 apart), "
@@ -381,6 +436,15 @@ _PLAN_EPILOG = (
     "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4 --method anneal --seed 1 --plot throw.png\n"
     "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4 --json --export out/\n"
     "  pitchbot plan --v 1.0 --direction 190 --atlas paper.parquet   # spin free\n"
+    "  pitchbot plan --v 1.23 --direction 195.0 --omega 868.4 --family spline --n-basis 8 --tau-max 0.02 "
+    "--export out/\n"
+    "  pitchbot simulate --plan out/plan.json\n\n"
+    "torque families: without --family/--n-basis/--free-* the robot's own command (the paper's four "
+    "Gaussians) is planned from the atlas; with them, the seeds are the atlas's nearest throws projected "
+    "into the family (least squares on the torque) plus 2,000 random vectors of the family's box "
+    "(--seed), and --bounds bounds the weights only. --tau-max/--tau-rate-max are constraints: the "
+    "annealing rejects commands above them, the exact solver starts only from seeds within them and "
+    "keeps the active peaks at 0.999 of the limit (gradient projection).\n"
 )
 
 _STUDY_NOTE = (

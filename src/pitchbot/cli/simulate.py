@@ -183,6 +183,13 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         "sum w_i psi_i(t)); N = number of rbf_centers, 4 by default (paper eqs. 7-8)",
     )
     which.add_argument(
+        "--plan",
+        metavar="FILE",
+        help="a plan.json of `pitchbot plan --export`: simulate the throw it describes (any torque "
+        "family) with the robot, plane and command of the file alone, and compare the release with the "
+        "file's prediction (--config, --set, --mu, --mu-static are refused with it; --plane is the file's)",
+    )
+    which.add_argument(
         "--weights-file",
         metavar="FILE",
         help="CSV file, one weight vector per row, each weight from -1000 to 1000 (optional header "
@@ -237,6 +244,7 @@ examples:
   pitchbot simulate --weights 0.5 0 0 0 --plane vertical --set L=0.18
   pitchbot simulate --weights-file weights.csv --json > throws.jsonl
   pitchbot simulate --weights-file weights.csv --out throws.parquet
+  pitchbot simulate --plan out/plan.json --json
 """
 
 
@@ -246,7 +254,71 @@ def _options(args: argparse.Namespace):
     return EngineOptions(on_recontact=args.on_recontact)
 
 
+def _plan_file_run(args: argparse.Namespace) -> int:
+    """``simulate --plan FILE``: the throw of a plan file, compared with its predicted release."""
+    for opt, given in (("--config", args.config), ("--set", args.assignments),
+                       ("--mu", getattr(args, "mu", None)), ("--mu-static", getattr(args, "mu_static", None)),
+                       ("--out", args.out)):  # fmt: skip
+        if given:
+            raise ParameterError(
+                f"{opt} is not allowed with --plan {args.plan!r}; allowed: the plan file's own robot "
+                "(edit the file's params, or plan again)"
+            )
+    from pitchbot.plan.export import load_plan
+
+    params, plane, weights, doc = load_plan(args.plan)
+    if args.plot is not None:
+        from pitchbot.plots import PLOT_FORMATS
+
+        check_output_path(args.plot, PLOT_FORMATS, "--plot")
+    from pitchbot import simulate
+
+    result = simulate(weights, params=params, plane=plane, trajectory=args.plot is not None,
+                      options=_options(args))  # fmt: skip
+    if args.plot is not None:
+        from pitchbot.plots import plot_throw
+
+        try:
+            plot_throw(result, args.plot)
+        except OSError as exc:
+            raise ParameterError(
+                f"cannot write --plot {args.plot!r}: {exc.strerror or exc}; allowed: a path in a writable folder"
+            ) from None
+    pred = doc.get("predicted_release") if isinstance(doc.get("predicted_release"), dict) else None
+    keys = (("t_s", "t"), ("v_m_s", "v"), ("direction_deg", "direction_deg"), ("omega_deg_s", "omega_deg_s"))
+    diff = None
+    if pred is not None and result.release is not None:
+        diff = {}
+        for fk, attr in keys:
+            x = pred.get(fk)
+            if isinstance(x, (int, float)) and not isinstance(x, bool):
+                d = getattr(result.release, attr) - float(x)
+                if attr == "direction_deg":
+                    d = (d + 180.0) % 360.0 - 180.0
+                diff[fk] = d
+    if args.json:
+        d = result.to_dict()
+        d["plan_file"] = str(args.plan)
+        d["torque"] = doc.get("torque")
+        d["predicted_release"] = pred
+        d["difference"] = diff
+        print_json(d)
+    else:
+        print(format_throw(result))
+        fam = params.torque_family
+        print(f"plan        {args.plan}: family {fam}, {len(weights)} weights, plane {plane}")
+        if diff is not None:
+            print("difference  " + ", ".join(f"{k} {v:+.3e}" for k, v in diff.items()) + " (this run - plan)")
+        elif pred is None:
+            print("difference  the plan file predicts no release")
+        if args.plot is not None:
+            print(f"plot        {args.plot}")
+    return 0
+
+
 def _simulate_run(args: argparse.Namespace) -> int:
+    if args.plan is not None:
+        return _plan_file_run(args)
     params = robot_from_args(args)
     from pitchbot.params import check_plane
 

@@ -657,6 +657,8 @@ def family_seeds(
       weights fitted by least squares to the seed's torque command on 1,001 times over
       [0, t_end] (the basis at the family's default); a base-family throw of the same N
       maps exactly;
+    * with ``limits``, the projected seeds above them scaled down (weights times one factor)
+      to 0.999 of the limit;
     * ``n_random`` vectors drawn uniformly from the family's box (``seed``).
 
     Returns
@@ -681,7 +683,21 @@ def family_seeds(
             Wp = near.weights @ fit.T
             Xp = np.tile(x0, (len(Wp), 1))
             Xp[:, : family.n_basis] = Wp
-            parts.append(np.clip(Xp, family.lower, family.upper))
+            Xp = np.clip(Xp, family.lower, family.upper)
+            parts.append(Xp)
+            if limits is not None and limits.active:
+                # projected seeds above the limits, scaled down into them (a start for the constrained solve)
+                pk = family.peaks_many(Xp)
+                f = np.ones(len(Xp))
+                if limits.tau_max is not None:
+                    f = np.minimum(f, 0.999 * limits.tau_max / np.maximum(pk[:, 0], 1e-300))
+                if limits.tau_rate_max is not None:
+                    f = np.minimum(f, 0.999 * limits.tau_rate_max / np.maximum(pk[:, 1], 1e-300))
+                over = f < 1.0
+                if over.any():
+                    Xs = Xp[over].copy()
+                    Xs[:, : family.n_basis] *= f[over, None]
+                    parts.append(np.clip(Xs, family.lower, family.upper))
     if n_random > 0:
         parts.append(family.sample(rng, n_random))
     if not parts:

@@ -188,6 +188,13 @@ def solve_from_seed(
         if not free.any():
             break
         Jf = jac[:, free]
+        rhs = -r
+        rows, vals = _limit_rows(w, evaluator, free, h)
+        if rows:
+            # limits that are (nearly) active: keep the peak at 0.999 of the limit to first order
+            # (gradient projection), so the step walks along the constraint instead of into it
+            Jf = np.vstack([Jf, *rows])
+            rhs = np.concatenate([rhs, vals])
         JJ = Jf @ Jf.T
         scale = np.trace(JJ) / max(JJ.shape[0], 1)
         eye = np.eye(JJ.shape[0])
@@ -197,7 +204,7 @@ def solve_from_seed(
         for group in (dampings[:1], dampings[1:]):
             trials = []
             for lam in group:
-                y = np.linalg.lstsq(JJ + lam * scale * eye, -r, rcond=None)[0]
+                y = np.linalg.lstsq(JJ + lam * scale * eye, rhs, rcond=None)[0]
                 dw = np.zeros(n)
                 dw[free] = Jf.T @ y
                 trials.append(np.clip(w + dw, lo, hi))
@@ -219,6 +226,55 @@ def solve_from_seed(
         history.append(float(criterion(v, target)))
     converged = bool(np.max(np.abs(r)) <= 1.0)
     return SeedRun(w, v, r, it, converged, seed, branch, np.array(history))
+
+
+LIMIT_ACTIVE = 0.99  # a limit counts as active from this fraction of it
+LIMIT_AIM = 0.999  # the constrained step aims the peak at this fraction of the limit
+
+
+def _limit_rows(w, evaluator, free, h):
+    """Rows and right-hand sides of the active torque limits, scaled like the residuals.
+
+    The peak of a command is a max over time, so each local maximum of |tau(t)| (or
+    |dtau/dt|) on a grid of 4,001 times that lies above ``LIMIT_ACTIVE`` of its limit is one
+    constraint (a flattened command has several).  By the envelope theorem the gradient of a
+    local maximum is the gradient of |tau(t_j)| at its time t_j: forward differences over
+    the free parameters (no throw is simulated).  Each row asks for the change that takes
+    the maximum to ``LIMIT_AIM`` of the limit; rows and values are over 1e-4 of the limit.
+    """
+    from pitchbot.families import command_values
+
+    lim = getattr(evaluator, "limits", None)
+    fam = getattr(evaluator, "family", None)
+    if lim is None or fam is None:
+        return [], np.zeros(0)
+    robot, weights = fam.split(w)
+    t = np.linspace(0.0, robot.t_end, 4001)
+    rows, vals = [], []
+    for deriv, cap in enumerate((lim.tau_max, lim.tau_rate_max)):
+        if cap is None:
+            continue
+        f = command_values(robot, weights, t, deriv)
+        a = np.abs(f)
+        inner = (a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:])
+        peaks = np.concatenate([[a[0] >= a[1]], inner, [a[-1] >= a[-2]]]) & (a >= LIMIT_ACTIVE * cap)
+        idx = np.flatnonzero(peaks)
+        if idx.size == 0:
+            continue
+        idx = idx[np.argsort(-a[idx])][:8]
+        tj = t[idx]
+        base = np.abs(command_values(robot, weights, tj, deriv))
+        grads = np.zeros((idx.size, w.size))
+        for k in np.flatnonzero(free):
+            wk = w.copy()
+            wk[k] += h
+            rk, qk = fam.split(wk)
+            grads[:, k] = (np.abs(command_values(rk, qk, tj, deriv)) - base) / h
+        unit = 1e-4 * cap
+        for j in range(idx.size):
+            rows.append(grads[j, free][None, :] / unit)
+            vals.append((LIMIT_AIM * cap - base[j]) / unit)
+    return rows, np.array(vals)
 
 
 def _jacobian(w, r, target, evaluator, lo, hi, tolerance, branch, h, central):

@@ -6,10 +6,15 @@
   t_k = k / rate_hz from 0 to ``t_end`` inclusive (the command is zero after
   ``t_end``; in the vertical plane the holding torque is included, as the
   simulator applies it);
-* ``plan.json``: the weights, the robot parameters and plane, the control
-  rate, the basis (centres, widths, gain), the target, and the predicted
-  release state of the planned throw (time, v, direction, omega, position,
-  velocity, release mode, flags).
+* ``plan.json``: the weights, the robot parameters (the torque family and its
+  whole basis among them: ``torque_family``, ``rbf_centers``, ``rbf_widths``,
+  ``spline_n``) and plane, the control rate, the command (``torque``: family,
+  gain and the family's own keys, peak torque and rate, the limits planned
+  under), the target, and the predicted release state of the planned throw
+  (time, v, direction, omega, position, velocity, release mode, flags).
+
+The file alone reproduces the throw: :func:`load_plan` reads it back (robot, plane,
+weights), and ``pitchbot simulate --plan FILE`` simulates it.
 """
 
 from __future__ import annotations
@@ -26,7 +31,13 @@ from pitchbot.params import ParameterError
 from pitchbot.plan.criterion import PlanResult
 from pitchbot.torque import torque_profile
 
-__all__ = ["export_command", "command_samples"]
+__all__ = ["export_command", "command_samples", "load_plan"]
+
+_FORMULAS = {
+    "rbf": "tau(t) = torque_gain * sum_i w_i exp(-(t - c_i)^2 / (2 sigma_i^2)) for 0 <= t <= t_end",
+    "spline": "tau(t) = torque_gain * sum_i c_i B_i(t) for 0 <= t <= t_end, B_i the interior cubic "
+    "B-splines of the clamped uniform knot vector (knots_s; the two end coefficients are 0)",
+}
 
 
 def command_samples(result: PlanResult, rate_hz: float = 1000.0) -> tuple[np.ndarray, np.ndarray]:
@@ -81,19 +92,29 @@ def export_command(result: PlanResult, out_dir: str | Path, rate_hz: float = 100
             "peak_friction_ratio": result.throw.peak_friction_ratio,
         }
     p = result.params
-    doc = {
-        "weights": [float(x) for x in result.weights],
-        "torque": {
-            "formula": "tau(t) = torque_gain * sum_i w_i exp(-(t - c_i)^2 / (2 sigma_i^2)) "
-            "for 0 <= t <= t_end"
+    from pitchbot.families import command_dict, family_of
+
+    peak, rate = result.peaks
+    torque = command_dict(p, result.weights)
+    torque.update(
+        {
+            "formula": _FORMULAS[p.torque_family]
             + (" + hold torque" if result.plane == "vertical" and p.hold_torque else ""),
             "torque_gain_Nm": p.torque_gain,
-            "centers_s": list(p.rbf_centers),
-            "widths_s": list(p.rbf_widths),
-            "t_end_s": p.t_end,
             "hold_torque_Nm": p.hold_torque_value(result.plane),
             "peak_torque_Nm": float(np.max(np.abs(tau))),
-        },
+            "peak_abs_torque_Nm": peak,
+            "peak_rate_Nm_s": rate,
+            "planned_family": (result.family or family_of(p)).to_dict(),
+            "limits": (result.limits.to_dict() if result.limits is not None else None),
+        }
+    )
+    if p.torque_family == "rbf":
+        torque.setdefault("centers_s", list(p.rbf_centers))
+        torque.setdefault("widths_s", list(p.rbf_widths))
+    doc = {
+        "weights": [float(x) for x in result.weights],
+        "torque": torque,
         "control_rate_hz": float(rate_hz),
         "samples": int(t.size),
         "csv": csv_path.name,
@@ -119,3 +140,39 @@ def _json_default(x: Any) -> Any:
     if isinstance(x, np.generic):
         return x.item()
     raise TypeError(f"not JSON serialisable: {x!r}")
+
+
+def load_plan(path: str | Path) -> tuple[Any, str, np.ndarray, dict[str, Any]]:
+    """Read a ``plan.json`` of :func:`export_command`: (robot, plane, weights, the whole document).
+
+    Raises
+    ------
+    ParameterError
+        An unreadable file, not JSON, or a document without valid ``params``, ``plane``, ``weights``.
+    """
+    from pitchbot.params import RobotParams, check_plane
+    from pitchbot.torque import check_weights
+
+    where = f"--plan {str(path)!r}"
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, "strerror", None) or type(exc).__name__
+        raise ParameterError(f"cannot read {where}: {reason}; allowed: a plan.json of `pitchbot plan --export`") from None
+    try:
+        doc = json.loads(text)
+    except ValueError:
+        raise ParameterError(f"{where} is not JSON; allowed: a plan.json of `pitchbot plan --export`") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("params"), dict) or "weights" not in doc:
+        raise ParameterError(f"{where} has no params and weights; allowed: a plan.json of `pitchbot plan --export`")
+    plane = doc.get("plane")
+    if not isinstance(plane, str):
+        raise ParameterError(f"{where} has no plane; allowed: horizontal or vertical")
+    check_plane(plane)
+    values = {k: (math.inf if v == "inf" else v) for k, v in doc["params"].items()}
+    robot = RobotParams.from_mapping(values)
+    raw = doc["weights"]
+    if not isinstance(raw, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in raw):
+        raise ParameterError(f"{where}: weights are not a list of numbers; allowed: {robot.n_weights} numbers")
+    weights = check_weights(raw, robot.n_weights)
+    return robot, plane, np.asarray(weights, dtype=float), doc
