@@ -19,11 +19,14 @@ Families
     Bounds: w_1 in [0, 1], w_2..w_N in [-1, 1] (the paper's grid); centres in
     [0, t_end]; widths in [0.02, 0.3] t_end.
 ``SplineFamily(n_basis)``
-    tau(t) = torque_gain * sum_i c_i B_i(t), B_i the cubic B-splines of the clamped knot
-    vector with N - 1 uniform intervals on [0, t_end] whose two end coefficients are
-    held at zero (the command starts and ends at 0 N m, no step at switch-on or off).
-    ``x = (c_1..c_N)``, bounds [-2, 2] (weight units, as the RBF weights: N m per
-    torque_gain).  N from 2 to 32.
+    tau(t) = torque_gain * sum_i c_i B_i(t), B_i the N cubic B-splines of the clamped
+    knot vector with N - 3 uniform intervals on [0, t_end] (breakpoints ``knots_s``), so
+    tau(0) = torque_gain c_1 and tau(t_end) = torque_gain c_N.  ``x = (c_1..c_N)``, bounds
+    c_1 in [0, 2] (the first push goes into the disk, as the paper's w_1 >= 0), c_2..c_N in
+    [-2, 2] (weight units, as the RBF weights: N m per torque_gain).  N from 4 to 32.
+    (A command that starts at exactly 0 N m is a degenerate start: the disk sits at rest
+    with zero contact force, and the engine takes that as a candidate release; the family
+    starts at torque_gain c_1 instead, a switch-on step like the RBF command's.)
 
 Every family gives :meth:`~TorqueFamily.peaks` (largest |tau| N m and |dtau/dt| N m/s over
 [0, t_end]): exact for the spline (piecewise cubic: end points and the roots of the
@@ -289,7 +292,9 @@ class RBFFamily(TorqueFamily):
         self.centers = tuple(float(c) for c in centers)
         self.widths = tuple(float(s) for s in widths)
         if len(self.centers) != n or len(self.widths) != n:
-            raise ParameterError(f"rbf family: {n} centres and widths needed; allowed: one per basis function")
+            raise ParameterError(
+                f"rbf family: {n} centres and widths needed; allowed: one per basis function"
+            )
         self.free_centers = bool(free_centers)
         self.free_widths = bool(free_widths)
         wlo, whi = WIDTH_BOUNDS[0] * t_end, WIDTH_BOUNDS[1] * t_end
@@ -365,12 +370,12 @@ class RBFFamily(TorqueFamily):
 
 
 class SplineFamily(TorqueFamily):
-    """Clamped cubic B-spline with N free coefficients, zero at 0 and t_end (module docstring).
+    """Clamped cubic B-spline with N coefficients on uniform knots over [0, t_end] (module docstring).
 
     Parameters
     ----------
     n_basis : int
-        Number of coefficients (2 to 32; default 8).
+        Number of coefficients (4 to 32; default 8).
     base : RobotParams, optional
     """
 
@@ -385,6 +390,7 @@ class SplineFamily(TorqueFamily):
         self.names = tuple(f"c{i + 1}" for i in range(n))
         self.units = ("-",) * n
         self.lower = np.full(n, -SPLINE_BOUND)
+        self.lower[0] = 0.0
         self.upper = np.full(n, SPLINE_BOUND)
         self.fixed_basis = True
 
@@ -392,7 +398,9 @@ class SplineFamily(TorqueFamily):
         return self.robot0
 
     def initial(self) -> np.ndarray:
-        return np.zeros(self.n_basis)
+        x = np.zeros(self.n_basis)
+        x[0] = 0.5
+        return x
 
     def vector(self, robot: RobotParams, weights: np.ndarray) -> np.ndarray:
         return np.asarray(weights, dtype=float).copy()
@@ -425,7 +433,8 @@ def family_from_options(
     if name == "spline":
         if free_centers or free_widths:
             raise ParameterError(
-                "--free-centers/--free-widths are not allowed with --family spline; allowed: with --family rbf "
+                "--free-centers/--free-widths are not allowed with --family spline; "
+                "allowed: with --family rbf "
                 "(the spline's knots are uniform)"
             )
         n = base.spline_n if n_basis is None and base.torque_family == "spline" else (n_basis or 8)
@@ -435,15 +444,15 @@ def family_from_options(
 
 # --------------------------------------------------------------------------- evaluation
 def bspline_design(n: int, t_end: float, t: np.ndarray, deriv: int = 0) -> np.ndarray:
-    """Values (or derivatives) of the N interior cubic B-splines at ``t``, shape (len(t), N).
+    """Values (or derivatives) of the N cubic B-splines at ``t``, shape (len(t), N).
 
-    Cox-de Boor on the clamped knot vector with N - 1 uniform intervals on [0, t_end]
-    (N + 2 basis functions, the first and last left out: the spline is zero at both ends).
+    Cox-de Boor on the clamped knot vector with N - 3 uniform intervals on [0, t_end]
+    (knots 0, 0, 0, 0, H, 2H, ..., t_end, t_end, t_end, t_end with H = t_end / (N - 3)).
     Plain numpy, for the tables of :mod:`pitchbot.torque`; tests check it against scipy.
     """
     t = np.atleast_1d(np.asarray(t, dtype=float))
     k = 3
-    m = n - 1
+    m = n - 3
     inner = np.linspace(0.0, t_end, m + 1)
     knots = np.concatenate([[0.0] * k, inner, [t_end] * k])
     nb = len(knots) - k - 1  # = n + 2
@@ -480,7 +489,7 @@ def bspline_design(n: int, t_end: float, t: np.ndarray, deriv: int = 0) -> np.nd
             return out
 
         full = np.column_stack([d(k, j, deriv) for j in range(nb)])
-    return full[:, 1 : nb - 1]
+    return full
 
 
 def rbf_values(centers, widths, t: np.ndarray, deriv: int = 0) -> np.ndarray:
@@ -512,8 +521,8 @@ def command_peaks(robot: RobotParams, weights: np.ndarray) -> tuple[float, float
 
 
 def _spline_piece_matrices(n: int, t_end: float) -> np.ndarray:
-    """(N - 1, 4, N): coefficients of each interval's cubic in s = (t - t_j) / H, per weight."""
-    m = n - 1
+    """(N - 3, 4, N): coefficients of each interval's cubic in s = (t - t_j) / H, per weight."""
+    m = n - 3
     H = t_end / m
     s4 = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0])
     Vinv = np.linalg.inv(np.vander(s4, 4, increasing=True))
@@ -530,7 +539,7 @@ def command_peaks_many(robot: RobotParams, W: np.ndarray) -> tuple[np.ndarray, n
     t_end = float(robot.t_end)
     if robot.torque_family == "spline":
         n = robot.spline_n
-        H = t_end / (n - 1)
+        H = t_end / (n - 3)
         A = np.einsum("jcn,kn->jck", _spline_piece_matrices(n, t_end), W)  # (m, 4, k)
         a0, a1, a2, a3 = A[:, 0], A[:, 1], A[:, 2], A[:, 3]
 
@@ -594,7 +603,7 @@ def command_dict(robot: RobotParams, weights: np.ndarray) -> dict[str, Any]:
             "gain_Nm": float(robot.torque_gain),
             "n_coefficients": n,
             "degree": 3,
-            "knots_s": [float(x) for x in np.linspace(0.0, robot.t_end, n)],
+            "knots_s": [float(x) for x in np.linspace(0.0, robot.t_end, n - 2)],
             "coefficients": w,
             "t_end_s": float(robot.t_end),
         }

@@ -106,7 +106,7 @@ PARAM_DOCS: dict[str, ParamDoc] = {
         "-",
         "our addition (beyond the paper): the torque family, rbf (the paper's Gaussians, centres and "
         "widths from rbf_centers, rbf_widths) or spline (a clamped cubic B-spline of spline_n "
-        "coefficients on uniform knots over [0, t_end], zero at both ends; pitchbot.families)",
+        "coefficients on uniform knots over [0, t_end]; pitchbot.families)",
     ),
     "spline_n": ParamDoc(
         "-",
@@ -140,7 +140,7 @@ PARAM_RANGES: dict[str, Range] = {
 #: Number of basis functions allowed (length of rbf_centers and rbf_widths).
 RBF_COUNT = Range(1, 32, integer=True)
 #: Number of spline coefficients allowed (spline_n).
-SPLINE_COUNT = Range(2, 32, integer=True)
+SPLINE_COUNT = Range(4, 32, integer=True)
 #: Torque families (pitchbot.families).
 TORQUE_FAMILIES = ("rbf", "spline")
 
@@ -223,7 +223,7 @@ class RobotParams:
         number is the number of weights (torque_family "rbf").
     torque_family : {"rbf", "spline"}
         The torque family (:mod:`pitchbot.families`): "rbf" the paper's Gaussians,
-        "spline" a clamped cubic B-spline over [0, t_end], zero at both ends.
+        "spline" a clamped cubic B-spline on uniform knots over [0, t_end].
     spline_n : int
         Number of spline coefficients (weights) when ``torque_family`` is "spline".
     """

@@ -4,7 +4,7 @@ tau(t) = torque_gain * sum_i w_i psi_i(t) for 0 <= t <= t_end, zero after; in th
 vertical plane a constant holding torque is added (MODEL.md section 3).  The basis
 comes from :class:`pitchbot.params.RobotParams`: ``torque_family`` "rbf" (the paper's
 Gaussians, centres c_i and widths sigma_i from ``rbf_centers``/``rbf_widths``) or
-"spline" (``spline_n`` cubic B-splines, zero at both ends); only the weights W vary.
+"spline" (``spline_n`` clamped cubic B-splines on uniform knots); only the weights W vary.
 :func:`make_basis` builds the engine's table for either; the engine evaluates any family
 through the ``w``/``basis`` arrays.
 """
@@ -110,10 +110,10 @@ def poly_layout(params: RobotParams) -> tuple[int, float]:
     """(number of pieces, 1 / piece width in 1/s) of the engine's basis expansion.
 
     RBF: uniform pieces no wider than a quarter of the narrowest width (at least 16);
-    spline: one piece per knot interval (N - 1), where each piece is one cubic.
+    spline: one piece per knot interval (N - 3), where each piece is one cubic.
     """
     if params.torque_family == "spline":
-        n = params.spline_n - 1
+        n = params.spline_n - 3
         return n, n / params.t_end
     sig_min = min(params.rbf_widths)
     n = max(16, math.ceil(params.t_end / (0.25 * sig_min)))
@@ -214,7 +214,7 @@ SPLINE_ROWS = 4  # a cubic: 4 Taylor rows of the torque (5, 6 for its antideriva
 def spline_tables(n: int, t_end: float) -> np.ndarray:
     """Piecewise Taylor tables of the N interior cubic B-splines and their antiderivatives.
 
-    Returns (3, N - 1, POLY_ROWS, N): kind, piece (one per knot interval), coefficient m of
+    Returns (3, N - 3, POLY_ROWS, N): kind, piece (one per knot interval), coefficient m of
     (t - mid_j)^m, basis function.  Kind 0 is B_i, kind 1 F1_i(t) = int_0^t B_i, kind 2
     F2_i(t) = int_0^t F1_i; exact (to rounding): each piece of B_i is one cubic, found from
     four values (:func:`pitchbot.families.bspline_design`), integrated term by term with the
@@ -222,7 +222,7 @@ def spline_tables(n: int, t_end: float) -> np.ndarray:
     """
     from pitchbot.families import bspline_design
 
-    m = n - 1
+    m = n - 3
     H = t_end / m
     out = np.zeros((3, m, POLY_ROWS, n))
     s4 = np.array([-0.5, -1.0 / 6.0, 1.0 / 6.0, 0.5]) * H
@@ -287,7 +287,10 @@ class SplineBasis:
 
 
 def make_basis(params: RobotParams) -> RBFBasis | SplineBasis:
-    """The engine's basis table for the robot's torque family (``table``, ``size``, ``n_pieces``, ``inv_h``)."""
+    """The engine's basis table for the robot's torque family.
+
+    Has ``table``, ``size``, ``n_pieces`` and ``inv_h`` (:class:`RBFBasis` or :class:`SplineBasis`).
+    """
     if params.torque_family == "spline":
         return SplineBasis(params)
     return RBFBasis(params)

@@ -292,7 +292,7 @@ def add_family_options(parser: argparse.ArgumentParser, free: bool = True, limit
         default=None,
         help="torque family: rbf (the paper's Gaussians, tau = torque_gain sum w_i exp(-(t - c_i)^2 / "
         "(2 sigma_i^2))) or spline (a clamped cubic B-spline of N coefficients on uniform knots over "
-        "[0, t_end], zero at both ends, tau = torque_gain sum c_i B_i(t)) (default: the robot's, "
+        "[0, t_end], tau = torque_gain sum c_i B_i(t), c_1 >= 0) (default: the robot's, "
         "torque_family, rbf)",
     )
     g.add_argument(
@@ -301,7 +301,7 @@ def add_family_options(parser: argparse.ArgumentParser, free: bool = True, limit
         default=None,
         metavar="N",
         help="number of basis functions (weights): rbf 1 to 32 (other than the robot's count: centres "
-        "(i+1) t_end/(N+3) s, widths 0.56 t_end/(N+3) s), spline 2 to 32 (default: rbf the robot's 4, "
+        "(i+1) t_end/(N+3) s, widths 0.56 t_end/(N+3) s), spline 4 to 32 (default: rbf the robot's 4, "
         "spline 8)",
     )
     if free:

@@ -18,9 +18,9 @@ from pitchbot.cli.common import (
     Command,
     add_cluster_options,
     add_family_options,
-    family_from_args,
     add_robot_options,
     check_output_path,
+    family_from_args,
     print_json,
     robot_from_args,
 )
@@ -297,8 +297,8 @@ def _plan_run(args: argparse.Namespace) -> int:
         print(f"family     {fam!r}" + (f"; limits {limits.to_dict()}" if limits.active else ""))
         print("weights    " + " ".join(f"{w:.6f}" for w in result.weights))
         if not fam.fixed_basis and result.x is not None:
-            print("basis      " + " ".join(f"{n}={v:.6f}" for n, v in
-                                        zip(fam.names[fam.n_basis:], result.x[fam.n_basis:], strict=True)))  # fmt: skip
+            pairs = zip(fam.names[fam.n_basis :], result.x[fam.n_basis :], strict=True)
+            print("basis      " + " ".join(f"{n}={v:.6f}" for n, v in pairs))
         print(f"{'':11}{'target':>12}{'achieved':>14}{'error':>12}{'tolerance':>11}")
         rows = [("v [m/s]", tv, a[0], e[0], tol.v, 6), ("d_b [deg]", td, a[1], e[1], tol.direction_deg, 4),
                 ("omega [deg/s]", tw, a[2], e[2], tol.omega_deg_s, 3)]  # fmt: skip

@@ -282,7 +282,8 @@ def _plan_file_run(args: argparse.Namespace) -> int:
             plot_throw(result, args.plot)
         except OSError as exc:
             raise ParameterError(
-                f"cannot write --plot {args.plot!r}: {exc.strerror or exc}; allowed: a path in a writable folder"
+                f"cannot write --plot {args.plot!r}: {exc.strerror or exc}; "
+                "allowed: a path in a writable folder"
             ) from None
     pred = doc.get("predicted_release") if isinstance(doc.get("predicted_release"), dict) else None
     keys = (("t_s", "t"), ("v_m_s", "v"), ("direction_deg", "direction_deg"), ("omega_deg_s", "omega_deg_s"))

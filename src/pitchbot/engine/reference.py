@@ -178,8 +178,8 @@ def _reference_spline_torque(
     n = params.spline_n
     w = np.asarray(check_weights(weights, n), dtype=float)
     t_end = float(params.t_end)
-    knots = np.concatenate([[0.0] * 3, np.linspace(0.0, t_end, n), [t_end] * 3])
-    spl = BSpline(knots, np.concatenate([[0.0], w, [0.0]]), 3, extrapolate=False)
+    knots = np.concatenate([[0.0] * 3, np.linspace(0.0, t_end, n - 2), [t_end] * 3])
+    spl = BSpline(knots, w, 3, extrapolate=False)
     gain = float(params.torque_gain)
     hold = float(params.hold_torque_value(plane))
 

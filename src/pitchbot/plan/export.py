@@ -35,8 +35,8 @@ __all__ = ["export_command", "command_samples", "load_plan"]
 
 _FORMULAS = {
     "rbf": "tau(t) = torque_gain * sum_i w_i exp(-(t - c_i)^2 / (2 sigma_i^2)) for 0 <= t <= t_end",
-    "spline": "tau(t) = torque_gain * sum_i c_i B_i(t) for 0 <= t <= t_end, B_i the interior cubic "
-    "B-splines of the clamped uniform knot vector (knots_s; the two end coefficients are 0)",
+    "spline": "tau(t) = torque_gain * sum_i c_i B_i(t) for 0 <= t <= t_end, B_i the cubic "
+    "B-splines of the clamped knot vector on the uniform breakpoints knots_s (each end knot 4 times)",
 }
 
 
@@ -142,6 +142,9 @@ def _json_default(x: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {x!r}")
 
 
+_PLAN_FILE = "a plan.json of `pitchbot plan --export`"
+
+
 def load_plan(path: str | Path) -> tuple[Any, str, np.ndarray, dict[str, Any]]:
     """Read a ``plan.json`` of :func:`export_command`: (robot, plane, weights, the whole document).
 
@@ -158,13 +161,13 @@ def load_plan(path: str | Path) -> tuple[Any, str, np.ndarray, dict[str, Any]]:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         reason = getattr(exc, "strerror", None) or type(exc).__name__
-        raise ParameterError(f"cannot read {where}: {reason}; allowed: a plan.json of `pitchbot plan --export`") from None
+        raise ParameterError(f"cannot read {where}: {reason}; allowed: {_PLAN_FILE}") from None
     try:
         doc = json.loads(text)
     except ValueError:
-        raise ParameterError(f"{where} is not JSON; allowed: a plan.json of `pitchbot plan --export`") from None
+        raise ParameterError(f"{where} is not JSON; allowed: {_PLAN_FILE}") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("params"), dict) or "weights" not in doc:
-        raise ParameterError(f"{where} has no params and weights; allowed: a plan.json of `pitchbot plan --export`")
+        raise ParameterError(f"{where} has no params and weights; allowed: {_PLAN_FILE}")
     plane = doc.get("plane")
     if not isinstance(plane, str):
         raise ParameterError(f"{where} has no plane; allowed: horizontal or vertical")
@@ -172,7 +175,12 @@ def load_plan(path: str | Path) -> tuple[Any, str, np.ndarray, dict[str, Any]]:
     values = {k: (math.inf if v == "inf" else v) for k, v in doc["params"].items()}
     robot = RobotParams.from_mapping(values)
     raw = doc["weights"]
-    if not isinstance(raw, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in raw):
-        raise ParameterError(f"{where}: weights are not a list of numbers; allowed: {robot.n_weights} numbers")
+    numbers = isinstance(raw, list) and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in raw
+    )
+    if not numbers:
+        raise ParameterError(
+            f"{where}: weights are not a list of numbers; allowed: {robot.n_weights} numbers"
+        )
     weights = check_weights(raw, robot.n_weights)
     return robot, plane, np.asarray(weights, dtype=float), doc
