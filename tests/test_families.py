@@ -19,7 +19,6 @@ import numpy as np
 import pytest
 from scipy.interpolate import BSpline
 from scipy.special import erf
-from test_engine_reference import compare
 
 from pitchbot import RobotParams, simulate
 from pitchbot.cli import main
@@ -35,6 +34,7 @@ from pitchbot.params import ParameterError, default_params
 from pitchbot.plan import AnnealSchedule, Target, family_seeds, plan, seeds_from_batch
 from pitchbot.simulate import simulate_batch
 from pitchbot.torque import RBFBasis, make_basis, rbf_poly_sum, torque, torque_profile
+from test_engine_reference import compare
 
 DATA = Path(__file__).parent / "data" / "rolling_mu_inf.json"
 BASE = Target(1.23, 195.0, 868.4)
@@ -341,7 +341,8 @@ def test_simulate_plan_file_bad_files(tmp_path, capsys):
     bad.write_text(json.dumps({"params": {"torque_family": "spline", "spline_n": 5}, "plane": "horizontal",
                                "weights": [0.1, 0.2]}))  # fmt: skip
     assert main(["simulate", "--plan", str(bad)]) == 2
-    good = {"params": {"torque_family": "spline", "spline_n": 4}, "plane": "horizontal", "weights": [1, 1, 1, 0]}
+    good = {"params": {"torque_family": "spline", "spline_n": 4}, "plane": "horizontal",
+            "weights": [1, 1, 1, 0]}  # fmt: skip
     bad.write_text(json.dumps(good))
     assert main(["simulate", "--plan", str(bad), "--set", "L=0.17"]) == 2
     capsys.readouterr()
