@@ -172,6 +172,7 @@ _FLOAT_NAMES = (
 _OPTIONAL_NAMES = ("I1", "I2", "mu_static")
 _TUPLE_NAMES = ("rbf_centers", "rbf_widths")
 _BOOL_NAMES = ("hold_torque",)
+_FAMILY_NAMES = ("torque_family", "spline_n")
 CANONICAL_NAMES: tuple[str, ...] = tuple(PARAM_DOCS)
 
 
@@ -380,7 +381,7 @@ class RobotParams:
         lines = []
         for name in CANONICAL_NAMES:
             doc = PARAM_DOCS[name]
-            value = values[name]
+            value = values.get(name, getattr(self, name))
             if isinstance(value, list):
                 text = ", ".join(f"{x:g}" for x in value)
             else:
@@ -425,9 +426,16 @@ class RobotParams:
         return dataclasses.replace(self, **changes, user_set=self.user_set | set(changes))
 
     def to_dict(self) -> dict[str, Any]:
-        """Canonical names and resolved values (I1, I2 filled in), JSON-friendly."""
+        """Canonical names and resolved values (I1, I2 filled in), JSON-friendly.
+
+        ``torque_family`` and ``spline_n`` appear only for a family other than "rbf" (the
+        default they take when left out), so that the dictionaries, hashes and atlas metadata
+        of rbf robots are those of the time before the torque families.
+        """
         out: dict[str, Any] = {}
         for name in CANONICAL_NAMES:
+            if name in _FAMILY_NAMES and self.torque_family == "rbf":
+                continue
             if name == "I1":
                 out[name] = self.I1_value
             elif name == "I2":
@@ -709,15 +717,15 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
         if name in ("I1", "I2") and getattr(params, name) is None:
             lines.append(f"# [{doc.unit}] derived: {_UNIFORM[name]} (not in the paper); recomputed on load")
             lines.append(f"#   allowed: {range_text(name)}")
-            lines.append(f"# {name} = {_toml_value(values[name])}")
+            lines.append(f"# {name} = {_toml_value(values.get(name, getattr(params, name)))}")
             continue
         lines.append(f"# [{doc.unit}] {source}")
         lines.append(f"#   allowed: {range_text(name)}")
         if name == "mu_static" and params.mu_static is None:
             # unset follows mu; written out it would pin a value that a later --set mu would not move
-            lines.append(f"# {name} = {_toml_value(values[name])}")
+            lines.append(f"# {name} = {_toml_value(values.get(name, getattr(params, name)))}")
             continue
         if name in warnings:
             lines.append(f"# warning: {warnings[name]}")
-        lines.append(f"{name} = {_toml_value(values[name])}")
+        lines.append(f"{name} = {_toml_value(values.get(name, getattr(params, name)))}")
     return "\n".join(lines) + "\n"

@@ -133,10 +133,10 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
     )
 
 
-def _common(args: argparse.Namespace):
+def _common(args: argparse.Namespace, params=None):  # noqa: ANN001
     from pitchbot.plan import AnnealSchedule, Bounds, ExactOptions, Tolerance
 
-    params = robot_from_args(args)
+    params = params or robot_from_args(args)
     if args.iterations < 1:
         raise ParameterError(f"--iterations {args.iterations}; allowed: an integer >= 1")
     if args.seeds < 1:
@@ -207,6 +207,17 @@ def _fmt_err(x: float, digits: int = 2) -> str:
     return "-" if not math.isfinite(x) else f"{x:+.{digits}e}"
 
 
+def _atlas_robot(path: str):
+    """The robot an atlas file was made with (None when its metadata cannot say)."""
+    from pitchbot.params import RobotParams
+    from pitchbot.search.atlas import read_meta
+
+    try:
+        return RobotParams.from_mapping(read_meta(path)["params"])
+    except (ParameterError, OSError, KeyError, TypeError, ValueError):
+        return None
+
+
 def _family_seeds(args: argparse.Namespace, base, fam, limits, target):
     """(Seeds, where they come from, note) for a family other than the robot's own.
 
@@ -240,20 +251,28 @@ def _plan_run(args: argparse.Namespace) -> int:
     from pitchbot.families import family_of
     from pitchbot.plan import Bounds, Target, export_command, plan
 
-    params, bounds, tol, schedule, exact = _common(args)
+    params = robot_from_args(args)
     fam, limits, robot = family_from_args(args, params)
-    own = (
-        fam.fixed_basis
-        and robot == params
-        and repr(fam) == repr(family_of(params))
-        and (args.atlas or (params.torque_family == "rbf" and params.n_weights == 4))
-    )
-    if not own:
+    # the family's own atlas seeds it: the paper-grid cache for a 4-weight rbf robot, or an --atlas
+    # made with the family's robot (pitchbot search --family ...); otherwise seeds are projected
+    own = fam.fixed_basis and repr(fam) == repr(family_of(robot))
+    if own and args.atlas:
+        own = _atlas_robot(args.atlas) == robot
+    elif own:
+        own = robot == params and robot.torque_family == "rbf" and robot.n_weights == 4
+    if own and robot == params:
+        params, bounds, tol, schedule, exact = _common(args, params)  # today's path, bit for bit
+    else:
+        saved, args.bounds = args.bounds, None
+        _, _, tol, schedule, exact = _common(args, params)
+        args.bounds = saved
         lo, hi = fam.lower[: fam.n_basis], fam.upper[: fam.n_basis]
         if args.bounds:
             wb = Bounds.parse(args.bounds, fam.n_basis)
             lo, hi = wb.lo, wb.hi
         bounds = Bounds(*fam.bounds_with(lo, hi))
+        if own:
+            params = robot
     target = Target(args.v, args.direction, args.omega)
     if args.plot:
         from pitchbot.plots import PLOT_FORMATS

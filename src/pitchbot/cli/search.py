@@ -14,6 +14,7 @@ import time
 from pitchbot.cli.common import (
     Command,
     add_cluster_options,
+    add_family_options,
     add_recontact_option,
     add_robot_options,
     check_output_path,
@@ -167,16 +168,18 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         "one Dask task",
     )
     add_robot_options(parser, friction=True)
+    add_family_options(parser, free=False, limits=False)
     add_cluster_options(parser, parts=True)
     add_recontact_option(parser.add_argument_group("contact"))
 
 
 def _search_run(args: argparse.Namespace) -> int:
+    from pitchbot.cli.common import family_from_args
     from pitchbot.search.grids import make_search_spec
     from pitchbot.search.run import SearchInterrupted, run_search
     from pitchbot.simulate import EngineOptions
 
-    params = robot_from_args(args)
+    _, _, params = family_from_args(args, robot_from_args(args))  # --family/--n-basis: the robot's basis
     refine_near = None if args.refine_near is None else _triple(args.refine_near)
     spec = make_search_spec(
         grid=args.grid,
