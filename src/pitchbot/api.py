@@ -206,21 +206,29 @@ def plan(
         Seed of the annealing (reproducible).
     **kwargs
         Passed to :func:`pitchbot.plan.plan` (``bounds``, ``tolerance``,
-        ``schedule``, ``exact``, ``allow_recontact``, ``allow_slip``, ...).
+        ``schedule``, ``exact``, ``allow_recontact``, ``allow_slip``, ``family``,
+        ``limits``, ...).  With a ``family`` (:mod:`pitchbot.families`) other than the
+        robot's own, the seeds are the atlas's nearest throws projected into the family
+        plus 2,000 random vectors of its box (:func:`pitchbot.plan.family_seeds`, ``seed``).
 
     Returns
     -------
     PlanResult
-        ``.ok``, ``.weights``, ``.achieved``, ``.errors``; ``.plot()``, ``.to_dict()``.
+        ``.ok``, ``.weights``, ``.achieved``, ``.errors``; ``.plot()``, ``.to_dict()``;
+        ``.params`` is the robot of the planned command (its basis included).
     """
-    from pitchbot.plan import Target
+    from pitchbot.families import family_of
+    from pitchbot.plan import Target, family_seeds
     from pitchbot.plan import plan as _plan
 
-    params = _robot(params, plane)
+    family = kwargs.get("family")
+    params = _robot(params if family is None else family.base, plane)
     target = Target(v, direction_deg, omega_deg_s)
-    s = seeds(
-        params, plane, atlas, kwargs.get("allow_recontact", False), kwargs.get("allow_slip", False)
-    )
+    allow = (kwargs.get("allow_recontact", False), kwargs.get("allow_slip", False))
+    s = seeds(params, plane, atlas, *allow)
+    if family is not None and (not family.fixed_basis or repr(family) != repr(family_of(params))):
+        s = family_seeds(family, plane, target, s, seed=seed, limits=kwargs.get("limits"),
+                         allow_recontact=allow[0], allow_slip=allow[1])  # fmt: skip
     return _plan(target, s, method, params, plane, seed=seed, **kwargs)
 
 

@@ -28,7 +28,7 @@ Families
     with zero contact force, and the engine takes that as a candidate release; the family
     starts at torque_gain c_1 instead, a switch-on step like the RBF command's.)
 
-Every family gives :meth:`~TorqueFamily.peaks` (largest |tau| N m and |dtau/dt| N m/s over
+Every family gives :meth:`~TorqueFamily.peaks` (largest abs(tau) N m and abs(dtau/dt) N m/s over
 [0, t_end]): exact for the spline (piecewise cubic: end points and the roots of the
 derivative), for Gaussians a grid maximum plus a rigorous bound on what lies between grid
 points (so ``peaks(x)[0] <= tau_max`` guarantees the true peak is within the limit).
@@ -90,9 +90,9 @@ class Limits:
     Parameters
     ----------
     tau_max : float or None, N m
-        Largest allowed peak |tau| over [0, t_end] (None: no limit).
+        Largest allowed peak abs(tau) over [0, t_end] (None: no limit).
     tau_rate_max : float or None, N m/s
-        Largest allowed peak |dtau/dt| over [0, t_end] (None: no limit).
+        Largest allowed peak abs(dtau/dt) over [0, t_end] (None: no limit).
     """
 
     tau_max: float | None = None
@@ -178,7 +178,7 @@ class TorqueFamily:
         raise NotImplementedError
 
     def peaks(self, x: np.ndarray) -> tuple[float, float]:
-        """(peak |tau| N m, peak |dtau/dt| N m/s) of the command of ``x`` over [0, t_end]."""
+        """(peak abs(tau) N m, peak abs(dtau/dt) N m/s) of the command of ``x`` over [0, t_end]."""
         robot, w = self.split(x)
         return command_peaks(robot, w)
 
@@ -507,12 +507,12 @@ def rbf_values(centers, widths, t: np.ndarray, deriv: int = 0) -> np.ndarray:
 
 
 def command_peaks(robot: RobotParams, weights: np.ndarray) -> tuple[float, float]:
-    """(peak |tau| N m, peak |dtau/dt| N m/s) over [0, t_end], hold torque left out.
+    """(peak abs(tau) N m, peak abs(dtau/dt) N m/s) over [0, t_end], hold torque left out.
 
     Spline: exact (per knot interval, the end points and the roots of the derivative of the
     piecewise cubic, and the vertex of its quadratic derivative for the rate).  RBF: the
     maximum on a grid of spacing h <= sigma_min / 40 plus the bound M h^2 / 8 on how far a
-    smooth function can rise above its grid values (M = gain sum |w_i| max |d^2 psi_i / dt^2|
+    smooth function can rise above its grid values (M = gain sum abs(w_i) max abs(d^2 psi_i / dt^2)
     for the torque, the third derivative for the rate): an upper bound, within about 1e-4
     relative of the true peak, so a command that passes ``peak <= tau_max`` is truly within it.
     """
