@@ -180,7 +180,8 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
         type=WEIGHT_RANGE.arg(),
         metavar="W",
         help="RBF weights w1 .. wN (dimensionless, each from -1000 to 1000; torque = torque_gain [N m] * "
-        "sum w_i psi_i(t)); N = number of rbf_centers, 4 by default (paper eqs. 7-8)",
+        "sum w_i psi_i(t)); N = number of rbf_centers, 4 by default (paper eqs. 7-8), or spline_n with "
+        "torque_family = spline",
     )
     which.add_argument(
         "--plan",
@@ -379,7 +380,7 @@ def _simulate_run(args: argparse.Namespace) -> int:
     if len(weights) != n:
         raise ParameterError(
             f"--weights got {len(weights)} values ({' '.join(f'{w:g}' for w in weights)}); allowed: "
-            f"exactly {n} numbers, one per basis function in rbf_centers"
+            f"exactly {n} numbers, one per basis function of the torque family"
         )
     for k, w in enumerate(weights):
         if not math.isfinite(w):
