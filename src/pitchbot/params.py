@@ -377,9 +377,10 @@ class RobotParams:
     def describe(self) -> str:
         """Every parameter with its value, unit and source, one a line (derived inertias resolved)."""
         values = self.to_dict()
-        width = max(len(n) for n in CANONICAL_NAMES)
+        names = [n for n in CANONICAL_NAMES if n in values]  # the family's names only beyond rbf
+        width = max(len(n) for n in names)
         lines = []
-        for name in CANONICAL_NAMES:
+        for name in names:
             doc = PARAM_DOCS[name]
             value = values.get(name, getattr(self, name))
             if isinstance(value, list):

@@ -213,8 +213,9 @@ def _atlas_robot(path: str):
     from pitchbot.search.atlas import read_meta
 
     try:
-        return RobotParams.from_mapping(read_meta(path)["params"])
-    except (ParameterError, OSError, KeyError, TypeError, ValueError):
+        made = read_meta(path).get("params")
+        return RobotParams.from_mapping(made) if isinstance(made, dict) else None
+    except (ParameterError, OSError, KeyError, TypeError, ValueError, AttributeError):
         return None
 
 
@@ -256,10 +257,12 @@ def _plan_run(args: argparse.Namespace) -> int:
     # the family's own atlas seeds it: the paper-grid cache for a 4-weight rbf robot, or an --atlas
     # made with the family's robot (pitchbot search --family ...); otherwise seeds are projected
     own = fam.fixed_basis and repr(fam) == repr(family_of(robot))
-    if own and args.atlas:
+    if own and robot == params and (args.atlas or (robot.torque_family == "rbf" and robot.n_weights == 4)):
+        pass  # no family option changed the robot: today's path (the atlas must match the robot)
+    elif own and args.atlas:
         own = _atlas_robot(args.atlas) == robot
-    elif own:
-        own = robot == params and robot.torque_family == "rbf" and robot.n_weights == 4
+    else:
+        own = False
     if own and robot == params:
         params, bounds, tol, schedule, exact = _common(args, params)  # today's path, bit for bit
     else:
