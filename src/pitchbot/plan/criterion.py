@@ -475,6 +475,11 @@ class PlanResult:
     time_s : float, wall-clock time of the plan, s
     selection : str, the rule used to pick among solutions
     message : str
+    family : TorqueFamily, the torque family planned over (:mod:`pitchbot.families`)
+    x : (family.size,) the family's parameter vector of the answer (weights first; for free
+        centres/widths the basis after them); ``params`` is the robot of ``x`` (its basis
+        included) and ``weights`` its weights, so ``simulate(weights, params)`` is the throw
+    limits : Limits or None, the torque limits the plan was made under
     """
 
     target: Target
