@@ -73,6 +73,10 @@ def parameter_rows(params: Any, params_vertical: Any) -> list[dict[str, Any]]:
     h, v = params.to_dict(), params_vertical.to_dict()
     rows = []
     for name, doc in PARAM_DOCS.items():
+        if name not in h and name not in v:
+            continue  # torque_family, spline_n: listed only for a family other than the paper's rbf
+        h.setdefault(name, getattr(params, name))
+        v.setdefault(name, getattr(params_vertical, name))
         in_paper = doc.source.startswith("paper")
         source = doc.source
         if not in_paper and not source.startswith("not in the paper"):
