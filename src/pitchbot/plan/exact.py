@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pitchbot.families import Limits, TorqueFamily, family_of
 from pitchbot.params import ParameterError, RobotParams
 from pitchbot.plan.criterion import (
     Bounds,
@@ -187,6 +188,13 @@ def solve_from_seed(
         if not free.any():
             break
         Jf = jac[:, free]
+        rhs = -r
+        rows, vals = _limit_rows(w, evaluator, free, h)
+        if rows:
+            # limits that are (nearly) active: keep the peak at 0.999 of the limit to first order
+            # (gradient projection), so the step walks along the constraint instead of into it
+            Jf = np.vstack([Jf, *rows])
+            rhs = np.concatenate([rhs, vals])
         JJ = Jf @ Jf.T
         scale = np.trace(JJ) / max(JJ.shape[0], 1)
         eye = np.eye(JJ.shape[0])
@@ -196,7 +204,7 @@ def solve_from_seed(
         for group in (dampings[:1], dampings[1:]):
             trials = []
             for lam in group:
-                y = np.linalg.lstsq(JJ + lam * scale * eye, -r, rcond=None)[0]
+                y = np.linalg.lstsq(JJ + lam * scale * eye, rhs, rcond=None)[0]
                 dw = np.zeros(n)
                 dw[free] = Jf.T @ y
                 trials.append(np.clip(w + dw, lo, hi))
@@ -218,6 +226,55 @@ def solve_from_seed(
         history.append(float(criterion(v, target)))
     converged = bool(np.max(np.abs(r)) <= 1.0)
     return SeedRun(w, v, r, it, converged, seed, branch, np.array(history))
+
+
+LIMIT_ACTIVE = 0.99  # a limit counts as active from this fraction of it
+LIMIT_AIM = 0.999  # the constrained step aims the peak at this fraction of the limit
+
+
+def _limit_rows(w, evaluator, free, h):
+    """Rows and right-hand sides of the active torque limits, scaled like the residuals.
+
+    The peak of a command is a max over time, so each local maximum of |tau(t)| (or
+    |dtau/dt|) on a grid of 4,001 times that lies above ``LIMIT_ACTIVE`` of its limit is one
+    constraint (a flattened command has several).  By the envelope theorem the gradient of a
+    local maximum is the gradient of |tau(t_j)| at its time t_j: forward differences over
+    the free parameters (no throw is simulated).  Each row asks for the change that takes
+    the maximum to ``LIMIT_AIM`` of the limit; rows and values are over 1e-4 of the limit.
+    """
+    from pitchbot.families import command_values
+
+    lim = getattr(evaluator, "limits", None)
+    fam = getattr(evaluator, "family", None)
+    if lim is None or fam is None:
+        return [], np.zeros(0)
+    robot, weights = fam.split(w)
+    t = np.linspace(0.0, robot.t_end, 4001)
+    rows, vals = [], []
+    for deriv, cap in enumerate((lim.tau_max, lim.tau_rate_max)):
+        if cap is None:
+            continue
+        f = command_values(robot, weights, t, deriv)
+        a = np.abs(f)
+        inner = (a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:])
+        peaks = np.concatenate([[a[0] >= a[1]], inner, [a[-1] >= a[-2]]]) & (a >= LIMIT_ACTIVE * cap)
+        idx = np.flatnonzero(peaks)
+        if idx.size == 0:
+            continue
+        idx = idx[np.argsort(-a[idx])][:8]
+        tj = t[idx]
+        base = np.abs(command_values(robot, weights, tj, deriv))
+        grads = np.zeros((idx.size, w.size))
+        for k in np.flatnonzero(free):
+            wk = w.copy()
+            wk[k] += h
+            rk, qk = fam.split(wk)
+            grads[:, k] = (np.abs(command_values(rk, qk, tj, deriv)) - base) / h
+        unit = 1e-4 * cap
+        for j in range(idx.size):
+            rows.append(grads[j, free][None, :] / unit)
+            vals.append((LIMIT_AIM * cap - base[j]) / unit)
+    return rows, np.array(vals)
 
 
 def _jacobian(w, r, target, evaluator, lo, hi, tolerance, branch, h, central):
@@ -275,6 +332,8 @@ def plan_exact(
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    family: TorqueFamily | None = None,
+    limits: Limits | None = None,
 ) -> PlanResult:
     """Solve the release equations for the weights (exact planner).
 
@@ -296,6 +355,13 @@ def plan_exact(
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
         Accept throws whose disk touches the link again after release / that need more friction than mu.
+    family : TorqueFamily, optional
+        The torque family solved over (default: the robot's own, weights only); seeds and
+        bounds are then the family's parameter vectors (:mod:`pitchbot.families`).
+    limits : Limits, optional
+        Peak torque (N m) and rate (N m/s) limits, a constraint of the solve: seeds and
+        trial steps outside them are invalid, so the solver only walks through commands
+        within them (a constrained solve, never a clipped torque).
 
     Returns
     -------
@@ -303,16 +369,22 @@ def plan_exact(
         ``status`` "ok" (verified within tolerance) or "unreachable" (nearest throw found).
     """
     t0 = time.perf_counter()
-    params = params or RobotParams()
-    bounds = bounds or Bounds.paper(params.n_weights)
+    fam = family or family_of(params or RobotParams())
+    params = fam.robot0
+    bounds = bounds or Bounds(tuple(fam.lower), tuple(fam.upper))
     tolerance = tolerance or Tolerance()
     options = options or ExactOptions()
-    if seeds.weights.shape[1] != params.n_weights:
+    if seeds.weights.shape[1] != fam.size:
         raise ParameterError(
-            f"seeds have {seeds.weights.shape[1]} weights but the robot has {params.n_weights} "
-            "basis functions"
+            f"seeds have {seeds.weights.shape[1]} weights but the robot has {fam.size} "
+            "basis functions" + ("" if fam.fixed_basis else " and basis parameters")
         )
-    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip)
+    ev = Evaluator(params, plane, engine, allow_recontact, allow_slip, family=fam, limits=limits)
+    if ev.limits is not None:
+        # only seeds within the limits can start the constrained solve
+        pool = seeds.nearest(target, 20 * (options.n_seeds + options.retry_seeds), gains)
+        keep = fam.feasible(bounds.clip(pool.weights), ev.limits)
+        seeds = Seeds(pool.weights[keep], pool.values[keep], pool.status[keep])
     start = seeds.nearest(target, options.n_seeds, gains, options.min_seed_distance)
     if len(start) == 0:
         start = seeds.nearest(target, options.n_seeds, gains)
@@ -335,13 +407,14 @@ def plan_exact(
     iterations = sum(s.iterations for s in runs)
     solutions = _cluster([s for s in runs if s.converged], options.cluster_distance)
     if options.select == "peak-torque":
-        solutions.sort(key=lambda s: peak_torque(s.weights, params))
+        solutions.sort(key=lambda s: peak_torque(fam.weights(s.weights), fam.robot(s.weights)))
     elif options.select == "nearest-seed":
         solutions.sort(key=lambda s: float(np.linalg.norm(s.weights - s.seed)))
     chosen = None
     for s in solutions:
+        robot, w = fam.split(s.weights)
         throw, ach, err, J, ok = verify_plan(
-            s.weights, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+            w, target, robot, plane, tolerance, gains, engine, allow_recontact, allow_slip, limits
         )
         if ok:
             chosen = (s, throw, ach, err, J)
@@ -361,9 +434,16 @@ def plan_exact(
             finite = runs
         s = min(finite, key=lambda s: s.worst) if finite else None
         if s is None:
+            if ev.limits is not None:
+                raise ParameterError(
+                    "no seed within the torque limits "
+                    f"(tau_max {ev.limits.tau_max}, tau_rate_max {ev.limits.tau_rate_max}); allowed: limits "
+                    "that some seed meets (seeds from pitchbot.plan.family_seeds with the same limits)"
+                )
             raise ParameterError("no seeds to start from; allowed: an atlas with released throws")
+        robot, w = fam.split(s.weights)
         throw, ach, err, J, _ = verify_plan(
-            s.weights, target, params, plane, tolerance, gains, engine, allow_recontact, allow_slip
+            w, target, robot, plane, tolerance, gains, engine, allow_recontact, allow_slip, limits
         )
         status, msg = (
             "unreachable",
@@ -374,7 +454,7 @@ def plan_exact(
         )
     return PlanResult(
         target=target,
-        weights=np.array(s.weights),
+        weights=np.array(fam.weights(s.weights)),
         achieved=ach,
         errors=err,
         J=J,
@@ -383,10 +463,10 @@ def plan_exact(
         status=status,
         within_tolerance=status == "ok",
         throw=throw,
-        params=params,
+        params=fam.robot(s.weights),
         plane=plane,
         tolerance=tolerance,
-        solutions=np.array([q.weights for q in solutions]) if solutions else np.zeros((0, params.n_weights)),
+        solutions=np.array([q.weights for q in solutions]) if solutions else np.zeros((0, fam.size)),
         n_solutions=len(solutions),
         n_throws=ev.n_throws + 1,
         time_s=time.perf_counter() - t0,
@@ -394,4 +474,7 @@ def plan_exact(
         message=msg,
         seed_weights=np.array(s.seed),
         history=s.history,
+        family=fam,
+        x=np.array(s.weights),
+        limits=limits,
     )
