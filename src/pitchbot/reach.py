@@ -1,0 +1,400 @@
+"""How far independent control reaches: continuation along the solution family (issue 12).
+
+The old measure (:func:`pitchbot.studies.independent_ranges`) doubles a symmetric
+change +-delta and bisects; it assumes every smaller change is feasible and counts
+a planner failure at one trial point as the edge of the reachable range, so it can
+under-report badly (a single failed trial inside the range ends the search).
+
+:func:`continuation_reach` walks instead, for each variable and each side
+separately, from the base point outwards along the family of solutions:
+
+1. the base point is planned (exact planner, smallest peak torque);
+2. the next change ``delta + step`` is solved from *warm starts*: the previous
+   solution and a linear predictor through the last two (the tangent of the
+   solution path), with the exact planner's Gauss-Newton corrector;
+3. *step control*: after a success the step grows by 1.6 (up to ``max_step``),
+   after a failure it halves;
+4. when the step has shrunk to ``min_step`` and the warm starts still fail, the
+   change is retried from *other seeds* (the atlas seeds nearest to the target,
+   the planner's own retry rule, plus every solution met on the path); only if
+   that fails too is the change a *real failure*, and the walk stops there,
+   after :data:`REFINE` more halvings of the step from the last planned change
+   (warm starts only), which locate the edge to ``min_step / 2**REFINE``.
+
+A change counts as planned when the exact planner reaches the target within
+tolerance, a fresh simulation agrees (:func:`pitchbot.studies.recheck`), and the
+command's peak torque |tau| (N m, :func:`pitchbot.families.command_peaks`) and
+peak rate |dtau/dt| (N m/s) are within ``limits``.  The one-sided reaches
+``minus`` and ``plus`` are the largest changes planned on each side (>= 0, in the
+variable's unit) and ``full = minus + plus`` the full width.
+
+The same robot with another torque family is a robot whose ``torque_family``,
+``rbf_centers``/``rbf_widths`` or ``spline_n`` differ (:mod:`pitchbot.families`);
+:func:`project_seeds` carries the atlas of the paper's family over to it
+(least-squares fit of each seed's torque command in the new basis, simulated again).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from pitchbot.params import ParameterError, RobotParams
+from pitchbot.plan import Bounds, ExactOptions, PlanResult, Seeds, Target, Tolerance, plan
+from pitchbot.plan.criterion import VARIABLES
+from pitchbot.progress import ProgressCallback
+
+__all__ = [
+    "CONTINUATION_STEPS",
+    "Reach",
+    "SideReach",
+    "command_of",
+    "continuation_reach",
+    "plan_limited",
+    "project_seeds",
+]
+
+#: Extra halvings of the smallest step after the real failure (finer edge, warm starts only).
+REFINE = 3
+
+_UNIT = {"v": "m/s", "direction_deg": "deg", "omega_deg_s": "deg/s"}
+
+#: (first step, smallest step, largest step, cap) of the walk per variable, in its unit.
+CONTINUATION_STEPS: dict[str, tuple[float, float, float, float]] = {
+    "v": (0.005, 0.001, 0.04, 1.0),
+    "direction_deg": (0.2, 0.02, 1.5, 45.0),
+    "omega_deg_s": (4.0, 0.2, 40.0, 600.0),
+}
+
+
+def command_of(result: PlanResult) -> dict[str, Any]:
+    """The whole torque command of a plan as JSON (family, gain and the family's own keys)."""
+    from pitchbot.families import command_dict
+
+    return command_dict(result.params, result.weights)
+
+
+def _peaks(result: PlanResult) -> tuple[float, float]:
+    from pitchbot.families import command_peaks
+
+    return command_peaks(result.params, result.weights)
+
+
+def _limits_ok(result: PlanResult, limits: Any) -> bool:
+    if limits is None or not getattr(limits, "active", False):
+        return True
+    return bool(limits.ok(*_peaks(result)))
+
+
+def _good(result: PlanResult, limits: Any) -> bool:
+    from pitchbot.studies import recheck
+
+    return bool(result.ok and _limits_ok(result, limits) and recheck(result))
+
+
+def plan_limited(
+    target: Target,
+    seeds: Seeds,
+    params: RobotParams,
+    plane: str = "horizontal",
+    bounds: Bounds | None = None,
+    tolerance: Tolerance | None = None,
+    exact: ExactOptions | None = None,
+    limits: Any = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+) -> tuple[PlanResult, bool]:
+    """Plan with the exact planner and check the command against ``limits``.
+
+    Returns
+    -------
+    (PlanResult, bool)
+        The plan and whether it is *good*: within tolerance, confirmed by a fresh
+        simulation, peak torque / rate within ``limits`` (a
+        :class:`pitchbot.families.Limits` or None).  When the chosen solution breaks the
+        limits, the other distinct solutions the planner found are tried in order of
+        peak torque.
+    """
+    r = plan(
+        target, seeds, "exact", params, plane, bounds, tolerance, exact=exact,
+        allow_recontact=allow_recontact, allow_slip=allow_slip,
+    )  # fmt: skip
+    if _good(r, limits):
+        return r, True
+    if r.ok and r.n_solutions > 1 and limits is not None:
+        # another distinct solution may keep within the limits: re-solve from each (cheap, converged)
+        others = Seeds(r.solutions, np.tile(r.achieved, (len(r.solutions), 1)), np.zeros(len(r.solutions), int))
+        one = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
+        for w in others.weights[1:]:
+            q = plan(
+                target, Seeds(w[None], r.achieved[None], np.zeros(1, int)), "exact", params, plane, bounds,
+                tolerance, exact=one, allow_recontact=allow_recontact, allow_slip=allow_slip,
+            )  # fmt: skip
+            if _good(q, limits):
+                return q, True
+    return r, False
+
+
+@dataclass
+class SideReach:
+    """One side of one variable's continuation.
+
+    Attributes
+    ----------
+    variable : str
+    sign : int, -1 or +1
+    reach : float
+        Largest change planned on this side (>= 0; m/s, deg or deg/s).
+    failed_at : float or None
+        The change that failed at the smallest step after the retries (None when the cap stopped the walk).
+    stop : str
+        "failure" (a real failure), "cap" (the search cap was reached) or "base" (the base point itself
+        could not be planned).
+    result : PlanResult or None
+        The plan at ``reach`` (the base plan when reach is 0).
+    path : list of (change, planned)
+        Every change tried, in order, and whether it was planned.
+    n_plans : int
+        Planner calls made.
+    """
+
+    variable: str
+    sign: int
+    reach: float
+    failed_at: float | None
+    stop: str
+    result: PlanResult | None
+    path: list[tuple[float, bool]] = field(default_factory=list)
+    n_plans: int = 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "reach": self.reach,
+            "failed_at": self.failed_at,
+            "stop": self.stop,
+            "n_plans": self.n_plans,
+            "n_steps": sum(1 for _, ok in self.path if ok),
+        }
+
+
+@dataclass
+class Reach:
+    """The continuation reach of one variable: one-sided reaches and full width.
+
+    Attributes
+    ----------
+    variable : str
+    minus, plus : SideReach
+    base : PlanResult
+        The plan of the base point.
+    """
+
+    variable: str
+    minus: SideReach
+    plus: SideReach
+    base: PlanResult
+
+    @property
+    def full(self) -> float:
+        """minus + plus (units of the variable)."""
+        return self.minus.reach + self.plus.reach
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "minus": self.minus.reach,
+            "plus": self.plus.reach,
+            "full": self.full,
+            "unit": _UNIT[self.variable],
+            "minus_detail": self.minus.to_dict(),
+            "plus_detail": self.plus.to_dict(),
+        }
+
+
+def _warm_seeds(path_w: list[np.ndarray], path_d: list[float], trial: float, value: np.ndarray) -> Seeds:
+    """The previous solution and the linear predictor through the last two, as seeds."""
+    ws = [path_w[-1]]
+    if len(path_w) >= 2 and path_d[-1] != path_d[-2]:
+        slope = (path_w[-1] - path_w[-2]) / (path_d[-1] - path_d[-2])
+        ws.insert(0, path_w[-1] + slope * (trial - path_d[-1]))
+    W = np.array(ws)
+    return Seeds(W, np.tile(value, (len(W), 1)), np.zeros(len(W), dtype=int))
+
+
+def continuation_reach(
+    seeds: Seeds,
+    params: RobotParams | None = None,
+    plane: str = "horizontal",
+    base: Sequence[float] | None = None,
+    variables: Sequence[str] = VARIABLES,
+    bounds: Bounds | None = None,
+    tolerance: Tolerance | None = None,
+    exact: ExactOptions | None = None,
+    limits: Any = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+    steps: dict[str, tuple[float, float, float, float]] | None = None,
+    base_result: PlanResult | None = None,
+    progress: ProgressCallback | None = None,
+) -> dict[str, Reach]:
+    """For each variable, the one-sided reaches from ``base`` by continuation (module docstring).
+
+    Parameters
+    ----------
+    seeds : Seeds
+        Seeds of the robot's torque family (e.g. an atlas, or :func:`project_seeds`).
+    params, plane, bounds, tolerance, allow_recontact, allow_slip : as in :func:`pitchbot.plan.plan`
+    base : (v m/s, d_b deg, omega deg/s), optional
+        Default the paper's base point :data:`pitchbot.studies.BASE_POINT`.
+    variables : names among "v", "direction_deg", "omega_deg_s"
+    exact : ExactOptions, optional
+        Options of the retries from other seeds (and of the base plan); the warm solves use the
+        same with only the warm seeds.
+    limits : pitchbot.families.Limits, optional
+        Peak torque (N m) and rate (N m/s) limits every planned change must keep.
+    steps : dict variable -> (first, smallest, largest step, cap), optional
+        Default :data:`CONTINUATION_STEPS`.
+    base_result : PlanResult, optional
+        An already planned base throw (skips planning it).
+    progress : callable(done, total, what), optional
+        One step per side of each variable.
+
+    Returns
+    -------
+    dict of variable -> Reach
+
+    Raises
+    ------
+    ParameterError
+        An unknown variable name.
+    """
+    from pitchbot.studies import BASE_POINT
+
+    params = params or RobotParams()
+    base = tuple(float(x) for x in (base or BASE_POINT))
+    exact = exact or ExactOptions()
+    st = dict(CONTINUATION_STEPS, **(steps or {}))
+    for var in variables:
+        if var not in VARIABLES:
+            raise ParameterError(f"variable {var!r} is not allowed; allowed: {', '.join(VARIABLES)}")
+    warm_opts = ExactOptions(
+        n_seeds=2, min_seed_distance=0.0, max_iter=exact.max_iter, goal=exact.goal, fd_step=exact.fd_step,
+        dampings=exact.dampings, cluster_distance=exact.cluster_distance, select=exact.select,
+        keep_branch=False, central=exact.central, retry_seeds=0,
+    )  # fmt: skip
+    kw = dict(
+        params=params, plane=plane, bounds=bounds, tolerance=tolerance, limits=limits,
+        allow_recontact=allow_recontact, allow_slip=allow_slip,
+    )  # fmt: skip
+    tell = progress or (lambda _d, _n, _w: None)
+    total = 2 * len(variables)
+    if base_result is None:
+        base_result, base_good = plan_limited(Target(*base), seeds, exact=exact, **kw)
+    else:
+        base_good = _good(base_result, limits)
+    out: dict[str, Reach] = {}
+    for i_var, var in enumerate(variables):
+        k = VARIABLES.index(var)
+        first, smallest, largest, cap = st[var]
+        sides = []
+        for i_side, sign in enumerate((-1, 1)):
+            done = 2 * i_var + i_side
+            tell(done, total, f"reach of {var} {'-+'[i_side]}")
+            if not base_good:
+                sides.append(SideReach(var, sign, 0.0, 0.0, "base", base_result))
+                continue
+            path_w = [np.array(base_result.weights)]
+            path_d = [0.0]
+            path: list[tuple[float, bool]] = []
+            best = base_result
+            current, step, n_plans = 0.0, first, 0
+            failed_at: float | None = None
+            stop = "cap"
+            refine = False  # after the real failure: halve the step REFINE times more, warm starts only
+            while current < cap - 1e-12:
+                trial = min(current + step, cap)
+                t = list(base)
+                t[k] += sign * trial
+                target = Target(*t)
+                warm = _warm_seeds(path_w, path_d, trial, np.array(t))
+                r, good = plan_limited(target, warm, exact=warm_opts, **kw)
+                n_plans += 1
+                if not good and not refine and step <= smallest * (1 + 1e-9):
+                    # retries from other seeds: the atlas's nearest and every solution on the path
+                    pool = seeds + Seeds(np.array(path_w), np.tile(np.array(t), (len(path_w), 1)),
+                                         np.zeros(len(path_w), dtype=int))  # fmt: skip
+                    r, good = plan_limited(target, pool, exact=exact, **kw)
+                    n_plans += 1
+                path.append((trial, good))
+                tell(done, total, f"reach of {var} {'-+'[i_side]}: {trial:.4g} {'ok' if good else 'failed'}")
+                if good:
+                    current, best = trial, r
+                    path_w.append(np.array(r.weights))
+                    path_d.append(trial)
+                if refine:
+                    if not good:
+                        failed_at = trial
+                    step /= 2
+                    if step < smallest / 2**REFINE * (1 - 1e-9):
+                        break
+                elif good:
+                    step = min(step * 1.6, largest)
+                elif step <= smallest * (1 + 1e-9):
+                    failed_at, stop, refine = trial, "failure", True
+                    step = smallest / 2
+                else:
+                    step = max(step / 2, smallest)
+            sides.append(SideReach(var, sign, current, failed_at, stop, best, path, n_plans))
+        out[var] = Reach(var, sides[0], sides[1], base_result)
+    tell(total, total, "reach done")
+    return out
+
+
+def project_seeds(
+    seeds: Seeds,
+    source: RobotParams,
+    params: RobotParams,
+    plane: str = "horizontal",
+    bounds: Bounds | None = None,
+    n_samples: int = 401,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+) -> Seeds:
+    """Seeds of another torque family: each seed's command fitted in the new basis and simulated again.
+
+    Parameters
+    ----------
+    seeds : Seeds
+        Seeds of the robot ``source`` (e.g. the paper's atlas).
+    source, params : RobotParams
+        The robot of the seeds and the robot with the new family (same mechanics, other command).
+    plane : str
+    bounds : Bounds, optional
+        The new family's weight box (the fitted weights are clipped into it; default the paper's rule).
+    n_samples : int
+        Time samples of the least-squares fit over [0, t_end].
+    allow_recontact, allow_slip : bool
+        Keep projected throws with re-contact / early slip.
+
+    Returns
+    -------
+    Seeds
+        The released projected throws with their new release values.
+    """
+    from pitchbot.plan import seeds_from_batch
+    from pitchbot.simulate import simulate_batch
+    from pitchbot.torque import torque_profile
+
+    t = np.linspace(0.0, params.t_end, int(n_samples))
+    bounds = bounds or Bounds.paper(params.n_weights)
+
+    def design(robot: RobotParams) -> np.ndarray:  # (n_t, n_weights): each basis function sampled
+        cols = [torque_profile(e, robot, t) - robot.hold_torque_value(plane) for e in np.eye(robot.n_weights)]
+        return np.column_stack(cols)
+
+    old = design(source) @ np.asarray(seeds.weights, dtype=float).T  # (n_t, N)
+    fit = np.linalg.lstsq(design(params), old, rcond=None)[0].T
+    W = bounds.clip(fit)
+    return seeds_from_batch(simulate_batch(W, params, plane), allow_recontact, allow_slip)
