@@ -53,6 +53,7 @@ __all__ = [
     "SideReach",
     "command_of",
     "continuation_reach",
+    "lowest_peak",
     "plan_limited",
     "project_seeds",
 ]
@@ -95,6 +96,87 @@ def _good(result: PlanResult, limits: Any) -> bool:
     return bool(result.ok and _limits_ok(result, limits) and recheck(result))
 
 
+def lowest_peak(
+    w0: np.ndarray,
+    target: Target,
+    params: RobotParams,
+    plane: str = "horizontal",
+    bounds: Bounds | None = None,
+    tolerance: Tolerance | None = None,
+    limits: Any = None,
+    allow_recontact: bool = False,
+    allow_slip: bool = False,
+    max_iter: int = 60,
+    n_grid: int = 801,
+    fd_step: float = 1e-6,
+) -> np.ndarray:
+    """The weights of the smallest-peak command reaching ``target``, from ``w0`` (fixed-basis families).
+
+    Minimises s subject to -s <= tau(t_j) <= s on a grid of ``n_grid`` times over [0, t_end]
+    (linear in the weights), |dtau/dt| <= ``limits.tau_rate_max`` on the same grid when set,
+    the three release equations (scaled by the tolerances) = 0 and the weight box, by
+    scipy's SLSQP; the release Jacobian is a forward difference (one batch of the compiled
+    engine).  The answer still has to be verified (:func:`plan_limited` does).
+
+    Returns
+    -------
+    ndarray
+        The weights found (``w0`` clipped into the box if SLSQP made no progress).
+    """
+    from scipy.optimize import minimize
+
+    from pitchbot.plan import Evaluator
+    from pitchbot.plan.exact import _scaled_residual
+    from pitchbot.torque import torque_profile
+
+    bounds = bounds or Bounds.paper(params.n_weights)
+    tolerance = tolerance or Tolerance()
+    n = params.n_weights
+    t = np.linspace(0.0, params.t_end, int(n_grid))
+    hold = params.hold_torque_value(plane)
+    A = np.column_stack([torque_profile(e, params, t) - hold for e in np.eye(n)])  # (n_t, n) N m
+    ev = Evaluator(params, plane, None, allow_recontact, allow_slip)
+    w_start = bounds.clip(np.asarray(w0, dtype=float))
+    cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def res_jac(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w = z[:n]
+        key = w.tobytes()
+        if key not in cache:
+            W = np.vstack([w, w + np.eye(n) * fd_step])
+            vals, _valid, _st = ev(W)
+            r = _scaled_residual(vals, target, tolerance)
+            r = np.where(np.isfinite(r), r, 1e3)
+            jac = np.zeros((r.shape[1], n + 1))
+            jac[:, :n] = ((r[1:] - r[0]) / fd_step).T
+            cache.clear()
+            cache[key] = (r[0], jac)
+        return cache[key]
+
+    cons = [
+        {"type": "eq", "fun": lambda z: res_jac(z)[0], "jac": lambda z: res_jac(z)[1]},
+        {"type": "ineq", "fun": lambda z: z[n] - A @ z[:n], "jac": lambda z: np.column_stack([-A, np.ones(len(A))])},
+        {"type": "ineq", "fun": lambda z: z[n] + A @ z[:n], "jac": lambda z: np.column_stack([A, np.ones(len(A))])},
+    ]
+    rate = None if limits is None else getattr(limits, "tau_rate_max", None)
+    if rate is not None:
+        D = np.diff(A, axis=0) / (t[1] - t[0])
+        cons.append({"type": "ineq", "fun": lambda z: rate - D @ z[:n],
+                     "jac": lambda z: np.column_stack([-D, np.zeros(len(D))])})  # fmt: skip
+        cons.append({"type": "ineq", "fun": lambda z: rate + D @ z[:n],
+                     "jac": lambda z: np.column_stack([D, np.zeros(len(D))])})  # fmt: skip
+    z0 = np.append(w_start, float(np.max(np.abs(A @ w_start))))
+    box = list(zip(bounds.lo, bounds.hi, strict=True)) + [(0.0, None)]
+    try:
+        sol = minimize(
+            lambda z: z[n], z0, jac=lambda z: np.eye(n + 1)[n], method="SLSQP", bounds=box,
+            constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12},
+        )  # fmt: skip
+    except (ValueError, np.linalg.LinAlgError):
+        return w_start
+    return bounds.clip(np.asarray(sol.x[:n], dtype=float))
+
+
 def plan_limited(
     target: Target,
     seeds: Seeds,
@@ -106,36 +188,65 @@ def plan_limited(
     limits: Any = None,
     allow_recontact: bool = False,
     allow_slip: bool = False,
+    family: Any = None,
+    corrector: bool = True,
 ) -> tuple[PlanResult, bool]:
-    """Plan with the exact planner and check the command against ``limits``.
+    """Plan with the exact planner under ``limits`` and, if that fails, by the smallest-peak corrector.
+
+    Parameters
+    ----------
+    target, seeds, params, plane, bounds, tolerance, exact, allow_recontact, allow_slip :
+        as in :func:`pitchbot.plan.plan`
+    limits : pitchbot.families.Limits, optional
+        Peak torque (N m) / rate (N m/s) limits: a constraint of the planner.
+    family : pitchbot.families.TorqueFamily, optional
+        The torque family of the seeds (default: the fixed-basis family of ``params``).
+    corrector : bool
+        With active limits and a fixed-basis family: when the planner fails, run
+        :func:`lowest_peak` from the first seed (the continuation's predictor) and verify its answer.
 
     Returns
     -------
     (PlanResult, bool)
-        The plan and whether it is *good*: within tolerance, confirmed by a fresh
-        simulation, peak torque / rate within ``limits`` (a
-        :class:`pitchbot.families.Limits` or None).  When the chosen solution breaks the
-        limits, the other distinct solutions the planner found are tried in order of
-        peak torque.
+        The plan and whether it is *good*: within tolerance, confirmed by a fresh simulation,
+        and the command within ``limits``.
     """
-    r = plan(
-        target, seeds, "exact", params, plane, bounds, tolerance, exact=exact,
-        allow_recontact=allow_recontact, allow_slip=allow_slip,
+    kw = dict(
+        params=params, plane=plane, bounds=bounds, tolerance=tolerance, exact=exact,
+        allow_recontact=allow_recontact, allow_slip=allow_slip, family=family, limits=limits,
     )  # fmt: skip
-    if _good(r, limits):
+    r = _plan_or_none(target, seeds, **kw)
+    if r is not None and _good(r, limits):
         return r, True
-    if r.ok and r.n_solutions > 1 and limits is not None:
-        # another distinct solution may keep within the limits: re-solve from each (cheap, converged)
-        others = Seeds(r.solutions, np.tile(r.achieved, (len(r.solutions), 1)), np.zeros(len(r.solutions), int))
-        one = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
-        for w in others.weights[1:]:
-            q = plan(
-                target, Seeds(w[None], r.achieved[None], np.zeros(1, int)), "exact", params, plane, bounds,
-                tolerance, exact=one, allow_recontact=allow_recontact, allow_slip=allow_slip,
-            )  # fmt: skip
-            if _good(q, limits):
-                return q, True
+    active = limits is not None and getattr(limits, "active", False)
+    fixed = family is None or getattr(family, "fixed_basis", True)
+    if corrector and active and fixed and len(seeds):
+        w = lowest_peak(seeds.weights[0], target, params, plane, bounds, tolerance, limits,
+                        allow_recontact, allow_slip)  # fmt: skip
+        one = Seeds(w[None], np.array([[x if x is not None else 0.0 for x in target.values()]]), np.zeros(1, int))
+        opts = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
+        q = _plan_or_none(target, one, **dict(kw, exact=opts))
+        if q is not None and _good(q, limits):
+            return q, True
+        r = r if r is not None else q
+    if r is None:  # no seed within the limits at all: plan without them to report the nearest throw
+        r = plan(target, seeds, "exact", **dict(kw, limits=None))
     return r, False
+
+
+def _vector(result: PlanResult) -> np.ndarray:
+    """The family parameter vector of a plan (its weights for a fixed-basis family)."""
+    x = getattr(result, "x", None)
+    return np.array(result.weights if x is None else x, dtype=float)
+
+
+def _plan_or_none(target: Target, seeds: Seeds, **kw: Any) -> PlanResult | None:
+    try:
+        return plan(target, seeds, "exact", **kw)
+    except ParameterError:
+        if kw.get("limits") is None:
+            raise
+        return None  # no seed within the limits
 
 
 @dataclass
@@ -237,6 +348,7 @@ def continuation_reach(
     allow_slip: bool = False,
     steps: dict[str, tuple[float, float, float, float]] | None = None,
     base_result: PlanResult | None = None,
+    family: Any = None,
     progress: ProgressCallback | None = None,
 ) -> dict[str, Reach]:
     """For each variable, the one-sided reaches from ``base`` by continuation (module docstring).
@@ -258,6 +370,9 @@ def continuation_reach(
         Default :data:`CONTINUATION_STEPS`.
     base_result : PlanResult, optional
         An already planned base throw (skips planning it).
+    family : pitchbot.families.TorqueFamily, optional
+        The torque family (default: the fixed-basis family of ``params``); seeds and solutions are
+        its parameter vectors.
     progress : callable(done, total, what), optional
         One step per side of each variable.
 
@@ -286,7 +401,7 @@ def continuation_reach(
     )  # fmt: skip
     kw = dict(
         params=params, plane=plane, bounds=bounds, tolerance=tolerance, limits=limits,
-        allow_recontact=allow_recontact, allow_slip=allow_slip,
+        allow_recontact=allow_recontact, allow_slip=allow_slip, family=family,
     )  # fmt: skip
     tell = progress or (lambda _d, _n, _w: None)
     total = 2 * len(variables)
@@ -305,7 +420,7 @@ def continuation_reach(
             if not base_good:
                 sides.append(SideReach(var, sign, 0.0, 0.0, "base", base_result))
                 continue
-            path_w = [np.array(base_result.weights)]
+            path_w = [_vector(base_result)]
             path_d = [0.0]
             path: list[tuple[float, bool]] = []
             best = base_result
@@ -331,7 +446,7 @@ def continuation_reach(
                 tell(done, total, f"reach of {var} {'-+'[i_side]}: {trial:.4g} {'ok' if good else 'failed'}")
                 if good:
                     current, best = trial, r
-                    path_w.append(np.array(r.weights))
+                    path_w.append(_vector(r))
                     path_d.append(trial)
                 if refine:
                     if not good:

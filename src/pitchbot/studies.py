@@ -225,6 +225,8 @@ def independent_ranges(
     allow_recontact: bool = False,
     allow_slip: bool = False,
     progress: ProgressCallback | None = None,
+    family: Any = None,
+    limits: Any = None,
 ) -> dict[str, RangeResult]:
     """For each variable, the widest symmetric change around ``base`` that the exact planner achieves.
 
@@ -238,6 +240,8 @@ def independent_ranges(
         Bisection resolution per variable (default 0.001 m/s, 0.02 deg, 0.2 deg/s).
     progress : callable(done, total, what), optional
         Called as each variable's search starts and with each plan tried (one step a variable).
+    family, limits : optional
+        Torque family and limits, as in :func:`pitchbot.plan.plan`.
 
     Returns
     -------
@@ -262,7 +266,7 @@ def independent_ranges(
                 pool = seeds + Seeds.from_results(extra)  # noqa: B023
                 r = plan(
                     Target(*t), pool, "exact", params, plane, bounds, tolerance, exact=exact,
-                    allow_recontact=allow_recontact, allow_slip=allow_slip,
+                    allow_recontact=allow_recontact, allow_slip=allow_slip, family=family, limits=limits,
                 )  # fmt: skip
                 n_plans += 1
                 tell(i_var, len(variables), f"range of {var}: {n_plans} plans, +-{delta:.4g}")  # noqa: B023
@@ -324,7 +328,15 @@ class IndependentStudy:
     method : str
         ``"exact"`` or ``"anneal"``.
     ranges : dict of RangeResult or None
-        The widest independent change of each variable, when measured.
+        The widest symmetric change of each variable by doubling and bisection, when measured.
+    reach : dict of pitchbot.reach.Reach or None
+        The one-sided reaches and full width of each variable by continuation
+        (:func:`pitchbot.reach.continuation_reach`), when measured; the plans at each end are
+        also in ``throws`` (named ``v-``, ``v+``, ``direction_deg-``, ...).
+    family : dict or None
+        The torque family's settings (``TorqueFamily.to_dict``) when one was given.
+    limits : dict or None
+        The torque limits (``Limits.to_dict``) when given.
     """
 
     base: tuple[float, float, float]
@@ -332,10 +344,16 @@ class IndependentStudy:
     throws: list[StudyThrow]
     method: str
     ranges: dict[str, RangeResult] | None = None
+    reach: dict[str, Any] | None = None
+    family: dict[str, Any] | None = None
+    limits: dict[str, Any] | None = None
 
     def table(self) -> str:
         """Target, achieved and error of each throw as a text table (Table 3)."""
-        return _table(self.throws) + ("" if self.ranges is None else "\n\n" + _range_table(self.ranges))
+        out = _table(self.throws) + ("" if self.ranges is None else "\n\n" + _range_table(self.ranges))
+        if self.reach is not None:
+            out += "\n\n" + _reach_table(self.reach)
+        return out
 
     def plot(self, path: str | Path | None = None) -> Any:
         """Fig. 9: targets and planned throws in the (v m/s, d_b deg, omega deg/s) space and its
@@ -357,14 +375,35 @@ class IndependentStudy:
         return shown(independent_figure(self), path)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``pitchbot study independent --json``: every throw's plan and the ranges."""
+        """The JSON of ``pitchbot study independent --json``: every throw's plan and the ranges.
+
+        ``ranges`` holds, for each of ``v``, ``direction_deg``, ``omega_deg_s``, the one-sided
+        reaches ``minus``, ``plus`` and the full width ``full`` (units of the variable): by
+        continuation when measured (``"method": "continuation"``), else from the bisection
+        (``minus = plus = half_width``, ``"method": "bisection"``); None when not measured.
+        """
+        ranges: dict[str, Any] | None = None
+        if self.reach is not None:
+            ranges = {}
+            for k, r in self.reach.items():
+                ranges[k] = {**r.to_dict(), "paper_width": PAPER_CHANGES.get(k), "method": "continuation"}
+                if self.ranges is not None and k in self.ranges:
+                    ranges[k]["bisection"] = self.ranges[k].to_dict()
+        elif self.ranges is not None:
+            ranges = {
+                k: {"minus": r.half_width, "plus": r.half_width, "full": r.width, **r.to_dict(),
+                    "method": "bisection"}  # fmt: skip
+                for k, r in self.ranges.items()
+            }
         return {
             "study": "independent",
             "method": self.method,
             "base": list(self.base),
             "changes": self.changes,
+            "family": self.family,
+            "limits": self.limits,
             "throws": [t.to_dict() for t in self.throws],
-            "ranges": None if self.ranges is None else {k: r.to_dict() for k, r in self.ranges.items()},
+            "ranges": ranges,
         }
 
 
@@ -409,6 +448,9 @@ def study_independent(
     allow_slip: bool = False,
     at_range: float | None = None,
     progress: ProgressCallback | None = None,
+    reach: bool = False,
+    family: Any = None,
+    limits: Any = None,
 ) -> IndependentStudy:
     """Plan the base point and throws 1-6 (Table 3, Fig. 9) and, optionally, the ranges.
 
@@ -432,16 +474,32 @@ def study_independent(
         Measure the ranges first and plan throws 1-6 at this fraction of them
         (e.g. 0.9: each change 90 % of the widest one found) instead of dv, dd, domega.
     progress : callable(done, total, what), optional
-        Told of each step: one per variable of the ranges, then one per throw.
+        Told of each step: one per variable of the ranges, then one per throw, then one per side
+        of each variable of the continuation reach.
+    reach : bool
+        Also measure the one-sided reaches by continuation (:func:`pitchbot.reach.continuation_reach`,
+        exact planner) and add the plan at each end to the throws (``v-``, ``v+``, ...).
+    family : pitchbot.families.TorqueFamily, optional
+        Torque family to plan over (default the robot's own; ``seeds`` must be of this family,
+        e.g. from :func:`pitchbot.plan.family_seeds`).
+    limits : pitchbot.families.Limits, optional
+        Peak torque (N m) / rate (N m/s) limits of every planned command (a planner constraint).
     """
+    if family is not None:
+        params = family.robot0
     params = params or RobotParams()
     kw = dict(
         bounds=bounds, tolerance=tolerance, schedule=schedule, exact=exact,
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
+    if family is not None:
+        kw["family"] = family
+    if limits is not None:
+        kw["limits"] = limits
     rng = None
     n_range = len(VARIABLES) if (ranges or at_range is not None) else 0
-    n_steps = n_range + 7
+    n_reach = 2 * len(VARIABLES) if reach else 0
+    n_steps = n_range + 7 + n_reach
 
     def tell_ranges(done: int, _total: int, what: str) -> None:
         if progress is not None:
@@ -455,6 +513,7 @@ def study_independent(
         rng = independent_ranges(
             seeds, params, plane, base, resolution=range_resolution, bounds=bounds, tolerance=tolerance,
             exact=exact, allow_recontact=allow_recontact, allow_slip=allow_slip, progress=tell_ranges,
+            family=family, limits=limits,
         )  # fmt: skip
     if at_range is not None:
         assert rng is not None
@@ -463,12 +522,35 @@ def study_independent(
         dv, dd, domega = (at_range * rng[k].width for k in VARIABLES)
     targets = independent_targets(base, dv, dd, domega)
     throws = _plan_all(targets, seeds, method, params, plane, seed, kw, tell_throws)
+    reached = None
+    if reach:
+        from pitchbot.reach import continuation_reach
+
+        def tell_reach(done: int, _total: int, what: str) -> None:
+            if progress is not None:
+                progress(n_range + 7 + done, n_steps, what)
+
+        base_plan = throws[0].result if method == "exact" else None
+        reached = continuation_reach(
+            seeds, params, plane, base, bounds=bounds, tolerance=tolerance, exact=exact, limits=limits,
+            allow_recontact=allow_recontact, allow_slip=allow_slip, base_result=base_plan, family=family,
+            progress=tell_reach,
+        )  # fmt: skip
+        for var, r in reached.items():
+            for side, sign in ((r.minus, "-"), (r.plus, "+")):
+                if side.result is not None and side.reach > 0:
+                    throws.append(
+                        StudyThrow(f"{var}{sign}", side.result.target, side.result, var, recheck(side.result))
+                    )
     return IndependentStudy(
         base=tuple(float(x) for x in base),  # type: ignore[arg-type]
         changes={"v": dv, "direction_deg": dd, "omega_deg_s": domega},
         throws=throws,
         method=method,
         ranges=rng,
+        reach=reached,
+        family=None if family is None else family.to_dict(),
+        limits=None if limits is None else limits.to_dict(),
     )
 
 
@@ -596,6 +678,23 @@ def _table(throws: Sequence[StudyThrow]) -> str:
 
 
 _SIDE = {"both": "both sides", "-": "the - side", "+": "the + side", "cap": "the search cap", "": "-"}
+
+
+def _reach_table(reach: dict[str, Any]) -> str:
+    lines = [
+        "reach by continuation (other two variables within tolerance):",
+        f"{'variable':<18}{'minus':>10}{'plus':>10}{'full':>10}{'paper':>8}  {'unit':<6} stopped by",
+    ]
+    for var, r in reach.items():
+        paper = "-" if PAPER_CHANGES.get(var) is None else f"{PAPER_CHANGES[var]:g}"
+        why = []
+        for side, sign in ((r.minus, "-"), (r.plus, "+")):
+            why.append(f"{sign}: {side.stop}" + ("" if side.failed_at is None else f" at {side.failed_at:.4g}"))
+        lines.append(
+            f"{_LABEL[var]:<18}{r.minus.reach:>10.4g}{r.plus.reach:>10.4g}{r.full:>10.4g}{paper:>8}  "
+            f"{_UNIT[var]:<6} {'; '.join(why)}"
+        )
+    return "\n".join(lines)
 
 
 def _range_table(ranges: dict[str, RangeResult]) -> str:

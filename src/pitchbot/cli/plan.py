@@ -131,6 +131,42 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
     )
 
 
+TAU_MAX = Range(0.0, 1e4, "N m", lo_open=True)
+TAU_RATE_MAX = Range(0.0, 1e7, "N m/s", lo_open=True)
+N_BASIS = Range(1, 32, "basis functions", integer=True)
+
+
+def _family_arguments(parser: argparse.ArgumentParser) -> None:
+    g = parser.add_argument_group("torque family and limits (beyond the paper)")
+    g.add_argument("--family", choices=("rbf", "spline"), default="rbf",
+                   help="torque family: rbf (Gaussians, the paper's; default) or spline (clamped cubic "
+                   "B-spline, zero at both ends)")  # fmt: skip
+    g.add_argument("--n-basis", type=N_BASIS.arg(), default=None, metavar="N",
+                   help="number of basis functions, 1 to 32 (default: the robot's 4 for rbf, 8 for spline); "
+                   "rbf with another N: centres (i + 1) t_end / (N + 3), widths 0.56 t_end / (N + 3) s")  # fmt: skip
+    g.add_argument("--free-centers", action="store_true",
+                   help="rbf: the centres [s] are solved for too (default: fixed)")  # fmt: skip
+    g.add_argument("--free-widths", action="store_true",
+                   help="rbf: the widths [s] are solved for too (default: fixed)")  # fmt: skip
+    g.add_argument("--tau-max", type=TAU_MAX.arg(), default=None, metavar="NM",
+                   help="largest peak |torque| of every planned command [N m], > 0 and <= 1e4, a constraint of "
+                   "the planner (default: no limit)")  # fmt: skip
+    g.add_argument("--tau-rate-max", type=TAU_RATE_MAX.arg(), default=None, metavar="NMS",
+                   help="largest peak |dtorque/dt| of every planned command [N m/s], > 0 and <= 1e7 "
+                   "(default: no limit)")  # fmt: skip
+
+
+def _family_from_args(args: argparse.Namespace, params):
+    """(family, limits, own): the family of --family/--n-basis/--free-*, the Limits, and whether it is
+    the robot's own fixed-basis family (the atlas serves as seeds unchanged)."""
+    from pitchbot.families import Limits, family_from_options
+
+    fam = family_from_options(args.family, args.n_basis, args.free_centers, args.free_widths, base=params)
+    limits = Limits(args.tau_max, args.tau_rate_max)
+    own = fam.fixed_basis and fam.robot0 == params
+    return fam, (limits if limits.active else None), own
+
+
 def _common(args: argparse.Namespace):
     from pitchbot.plan import AnnealSchedule, Bounds, ExactOptions, Tolerance
 
@@ -270,6 +306,8 @@ def _plan_run(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- studies
 def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
     _planner_arguments(parser, studies=True)
+    if independent:
+        _family_arguments(parser)
     add_robot_options(parser, friction=True)
     add_cluster_options(parser)
     g = parser.add_argument_group("study")
@@ -287,7 +325,11 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
                        help="measure the ranges first and plan throws 1-6 at the fraction F of them "
                        "(e.g. 0.9; > 0 and <= 1) instead of --dv/--dd/--domega")  # fmt: skip
         g.add_argument("--no-ranges", action="store_true",
-                       help="skip the search for the widest symmetric change of each variable")  # fmt: skip
+                       help="skip the reach of each variable (continuation from the base point, one-sided "
+                       "reaches minus/plus and the full width)")  # fmt: skip
+        g.add_argument("--bisection", action="store_true",
+                       help="also measure the old range: the widest symmetric change found by doubling then "
+                       "bisection (it under-reports where one trial point fails)")  # fmt: skip
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print the study as JSON")
     out.add_argument(
@@ -315,60 +357,85 @@ def _study_finish(args, study, figures) -> int:
     return 0 if all(t.verified for t in study.throws) else 1
 
 
-def _independent_run(args: argparse.Namespace) -> int:
-    from pitchbot.studies import study_independent
+def _study_setup(args: argparse.Namespace, what: str):
+    """Shared set-up of the study commands: parameters, --plot-dir check, seeds, the atlas line.
 
+    Returns (params, bounds, tol, schedule, exact, seeds).
+    """
     params, bounds, tol, schedule, exact = _common(args)
     if args.plot_dir:
         _check_dir(args.plot_dir)
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     if not args.json:
-        print(f"atlas {atlas_path} ({note}); method {args.method}")
-    from pitchbot.progress import StepBar
+        print(f"atlas {atlas_path} ({note}); method {args.method}{what}")
+    return params, bounds, tol, schedule, exact, seeds
 
+
+def _study_figures(args: argparse.Namespace, study, main_figure) -> list[str]:
+    """Write the study's figures into --plot-dir (main figure, then one per throw)."""
+    if not args.plot_dir:
+        return []
+    from pitchbot.plan.plots import plot_study_throws
+
+    with output_folder(args.plot_dir, "--plot-dir") as tmp:
+        written = [main_figure(tmp)]
+        written += plot_study_throws(study, tmp, prefix="throw")
+    return [str(Path(args.plot_dir) / Path(p).name) for p in written]
+
+
+def _independent_run(args: argparse.Namespace) -> int:
+    from pitchbot.progress import StepBar
+    from pitchbot.studies import BASE_POINT, study_independent
+
+    params0, bounds, tol, schedule, exact = _common(args)
+    family, limits, own = _family_from_args(args, params0)
+    if args.bounds and not own:
+        from pitchbot.plan import Bounds
+
+        bounds = Bounds.parse(args.bounds, family.size)
+    elif not own:
+        bounds = None  # the family's own box
+    params, _b, tol, schedule, exact, seeds = _study_setup(
+        args, "" if own else f"; family {family.name}, {family.n_basis} basis functions"
+    )
+    if not own:
+        from pitchbot.plan import Target, family_seeds
+        from pitchbot.progress import status
+
+        status(f"seeds for the {family.name} family: atlas throws near the base point projected, and random ones")
+        seeds = family_seeds(family, args.plane, Target(*BASE_POINT), base_seeds=seeds, n_random=2000,
+                             n_project=5000, allow_recontact=args.allow_recontact,
+                             allow_slip=not args.no_slip)  # fmt: skip
     with StepBar("study independent") as bar:
         study = study_independent(
-            seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
-            ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
-            schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
-            progress=bar.update,
+            seeds, family.robot0, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
+            ranges=args.bisection and not args.no_ranges, at_range=args.at_range, seed=args.seed,
+            bounds=bounds, tolerance=tol, schedule=schedule, exact=exact, allow_recontact=args.allow_recontact,
+            allow_slip=not args.no_slip, progress=bar.update, reach=not args.no_ranges,
+            family=None if own else family, limits=limits,
         )  # fmt: skip
-    figures: list[str] = []
-    if args.plot_dir:
-        from pitchbot.plan.plots import plot_independent, plot_study_throws
+    from pitchbot.plan.plots import plot_independent
 
-        with output_folder(args.plot_dir, "--plot-dir") as tmp:
-            written = [plot_independent(study, tmp / "fig9-independent.png")]
-            written += plot_study_throws(study, tmp, prefix="throw")
-        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
+    figures = _study_figures(args, study, lambda tmp: plot_independent(study, tmp / "fig9-independent.png"))
     return _study_finish(args, study, figures)
 
 
 def _two_variable_run(args: argparse.Namespace) -> int:
+    from pitchbot.progress import StepBar
     from pitchbot.studies import study_two_variable
 
-    params, bounds, tol, schedule, exact = _common(args)
-    if args.plot_dir:
-        _check_dir(args.plot_dir)
-    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
-    if not args.json:
-        print(f"atlas {atlas_path} ({note}); method {args.method}; spin free")
-    from pitchbot.progress import StepBar
-
+    params, bounds, tol, schedule, exact, seeds = _study_setup(args, "; spin free")
     with StepBar("study two-variable") as bar:
         study = study_two_variable(
             seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
             schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
             progress=bar.update,
         )  # fmt: skip
-    figures: list[str] = []
-    if args.plot_dir:
-        from pitchbot.plan.plots import plot_study_throws, plot_two_variable
+    from pitchbot.plan.plots import plot_two_variable
 
-        with output_folder(args.plot_dir, "--plot-dir") as tmp:
-            written = [plot_two_variable(study, tmp / "fig8-two-variable.png", seeds)]
-            written += plot_study_throws(study, tmp, prefix="throw")
-        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
+    figures = _study_figures(
+        args, study, lambda tmp: plot_two_variable(study, tmp / "fig8-two-variable.png", seeds)
+    )
     return _study_finish(args, study, figures)
 
 
