@@ -153,10 +153,11 @@ def lowest_peak(
             cache[key] = (r[0], jac)
         return cache[key]
 
+    ones = np.ones(len(A))
     cons = [
         {"type": "eq", "fun": lambda z: res_jac(z)[0], "jac": lambda z: res_jac(z)[1]},
-        {"type": "ineq", "fun": lambda z: z[n] - A @ z[:n], "jac": lambda z: np.column_stack([-A, np.ones(len(A))])},
-        {"type": "ineq", "fun": lambda z: z[n] + A @ z[:n], "jac": lambda z: np.column_stack([A, np.ones(len(A))])},
+        {"type": "ineq", "fun": lambda z: z[n] - A @ z[:n], "jac": lambda z: np.column_stack([-A, ones])},
+        {"type": "ineq", "fun": lambda z: z[n] + A @ z[:n], "jac": lambda z: np.column_stack([A, ones])},
     ]
     rate = None if limits is None else getattr(limits, "tau_rate_max", None)
     if rate is not None:
@@ -223,7 +224,8 @@ def plan_limited(
     if corrector and active and fixed and len(seeds):
         w = lowest_peak(seeds.weights[0], target, params, plane, bounds, tolerance, limits,
                         allow_recontact, allow_slip)  # fmt: skip
-        one = Seeds(w[None], np.array([[x if x is not None else 0.0 for x in target.values()]]), np.zeros(1, int))
+        value = np.array([[x if x is not None else 0.0 for x in target.values()]])
+        one = Seeds(w[None], value, np.zeros(1, int))
         opts = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
         q = _plan_or_none(target, one, **dict(kw, exact=opts))
         if q is not None and _good(q, limits):
@@ -513,3 +515,201 @@ def project_seeds(
     fit = np.linalg.lstsq(design(params), old, rcond=None)[0].T
     W = bounds.clip(fit)
     return seeds_from_batch(simulate_batch(W, params, plane), allow_recontact, allow_slip)
+
+
+# ----------------------------------------------------------------------------- checks and comparisons
+def reference_check(result: PlanResult, plane: str | None = None) -> tuple[bool, np.ndarray]:
+    """Re-simulate a plan with the tight scipy reference and compare with its target.
+
+    Returns
+    -------
+    (bool, ndarray)
+        Whether the reference's release lies within the plan's tolerance of the target, and the
+        errors (reference - target: m/s, deg, deg/s; NaN where the target is free or no release).
+    """
+    from pitchbot.engine.reference import simulate_reference
+    from pitchbot.plan import release_errors
+
+    ref = simulate_reference(result.weights, result.params, plane or result.plane)
+    if ref.release is None:
+        return False, np.full(3, np.nan)
+    rel = ref.release
+    err = release_errors(np.array([rel.v, rel.direction_deg, rel.omega_deg_s]), result.target)
+    free = ~result.target.mask
+    err = np.where(free, np.nan, err)
+    ok = bool(np.all(np.abs(err[~free]) <= result.tolerance.as_array()[~free]))
+    return ok, err
+
+
+@dataclass
+class FamilyReach:
+    """The continuation reach of one torque family under one set of limits (:func:`compare_families`).
+
+    Attributes
+    ----------
+    label : str
+        E.g. "rbf 4 (paper)", "rbf 8".
+    family : TorqueFamily
+    tau_max : float or None, N m
+    mu : float
+        Friction coefficient of the robot.
+    reach : dict of Reach
+    base_peak : float, N m
+        Peak |tau| of the family's base throw.
+    reference_ok : bool
+        Every end throw re-simulated by the scipy reference lies within the planner tolerance.
+    reference_errors : dict name -> errors (m/s, deg, deg/s)
+    time_s : float
+    """
+
+    label: str
+    family: Any
+    tau_max: float | None
+    mu: float
+    reach: dict[str, Reach]
+    base_peak: float
+    reference_ok: bool
+    reference_errors: dict[str, list[float]]
+    time_s: float
+
+    def row(self) -> dict[str, Any]:
+        """A flat table row: family, limits, each variable's minus/plus/full, checks."""
+        out: dict[str, Any] = {
+            "family": self.label, "n_basis": self.family.n_basis, "tau_max_Nm": self.tau_max, "mu": self.mu,
+            "base_peak_Nm": self.base_peak,
+        }  # fmt: skip
+        for var, r in self.reach.items():
+            out[f"{var}_minus"] = r.minus.reach
+            out[f"{var}_plus"] = r.plus.reach
+            out[f"{var}_full"] = r.full
+        out["reference_ok"] = self.reference_ok
+        out["time_s"] = self.time_s
+        return out
+
+
+def family_reach(
+    family: Any,
+    atlas_seeds: Seeds,
+    tau_max: float | None = None,
+    plane: str = "horizontal",
+    base: Sequence[float] | None = None,
+    variables: Sequence[str] = ("v", "direction_deg"),
+    tolerance: Tolerance | None = None,
+    allow_slip: bool = True,
+    label: str | None = None,
+    n_random: int = 2000,
+    n_project: int = 5000,
+    reference: bool = True,
+    seed: int = 0,
+    progress: ProgressCallback | None = None,
+) -> FamilyReach:
+    """The continuation reach of one family, seeded from the base robot's atlas, under ``tau_max``.
+
+    Parameters
+    ----------
+    family : pitchbot.families.TorqueFamily
+    atlas_seeds : Seeds
+        Seeds of the base robot's own family (e.g. its atlas); projected into ``family``
+        (:func:`pitchbot.plan.family_seeds`) unless ``family`` is the robot's own.
+    tau_max : float or None, N m
+        Peak torque limit of every command (None: none).
+    plane, base, variables, tolerance : as in :func:`continuation_reach`
+    allow_slip : bool
+        False: only throws whose disk does not slide before the last 1 ms (``--no-slip``).
+    label : str, optional
+    n_random, n_project, seed : seeds of the family (see :func:`pitchbot.plan.family_seeds`)
+    reference : bool
+        Re-simulate every end throw with the scipy reference.
+    progress : callable(done, total, what), optional
+    """
+    import time
+
+    from pitchbot.families import Limits, command_peaks
+    from pitchbot.plan import family_seeds
+    from pitchbot.studies import BASE_POINT
+
+    t0 = time.perf_counter()
+    base = tuple(base or BASE_POINT)
+    robot = family.robot0
+    own = family.fixed_basis and robot == family.base
+    limits = Limits(tau_max=tau_max) if tau_max is not None else None
+    seeds = atlas_seeds if own else family_seeds(
+        family, plane, Target(*base), base_seeds=atlas_seeds, n_random=n_random, n_project=n_project,
+        seed=seed, allow_slip=allow_slip,
+    )  # fmt: skip
+    bounds = Bounds(tuple(family.lower), tuple(family.upper))
+    fam = None if own else family
+    reach = continuation_reach(
+        seeds, robot, plane, base, variables, bounds, tolerance, limits=limits, allow_slip=allow_slip,
+        family=fam, progress=progress,
+    )  # fmt: skip
+    first = next(iter(reach.values()))
+    errors: dict[str, list[float]] = {}
+    ok_all = True
+    if reference:
+        ends = [("base", first.base)] + [
+            (f"{v}{s}", side.result)
+            for v, r in reach.items()
+            for side, s in ((r.minus, "-"), (r.plus, "+"))
+            if side.result is not None and side.reach > 0
+        ]
+        for name, res in ends:
+            ok, err = reference_check(res, plane)
+            ok_all &= ok
+            errors[name] = [float(x) for x in err]
+    return FamilyReach(
+        label or f"{family.name} {family.n_basis}", family, tau_max, float(robot.mu), reach,
+        command_peaks(first.base.params, first.base.weights)[0], ok_all, errors, time.perf_counter() - t0,
+    )  # fmt: skip
+
+
+def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
+    """Full widths by continuation against the torque family (bars) and against tau_max (lines).
+
+    Parameters
+    ----------
+    rows : sequence of FamilyReach
+        From :func:`family_reach`; rows of one family at several ``tau_max`` make its line.
+    path : str or Path, optional
+        Also write the figure here.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.figure import Figure
+
+    from pitchbot.plots import shown
+
+    variables = list(rows[0].reach) if rows else []
+    fig = Figure(figsize=(5.0 * max(1, len(variables)), 7.5), layout="constrained")
+    axes = fig.subplots(2, max(1, len(variables)), squeeze=False)
+    labels = list(dict.fromkeys(r.label for r in rows))
+    for j, var in enumerate(variables):
+        ax = axes[0, j]
+        # bars: at the smallest tau_max each family was measured at
+        for i, lab in enumerate(labels):
+            mine = [r for r in rows if r.label == lab]
+            r0 = min(mine, key=lambda r: np.inf if r.tau_max is None else r.tau_max)
+            ax.bar(i, r0.reach[var].minus.reach, color="tab:blue", label="minus" if i == 0 else None)
+            ax.bar(i, r0.reach[var].plus.reach, bottom=r0.reach[var].minus.reach, color="tab:orange",
+                   label="plus" if i == 0 else None)  # fmt: skip
+        from pitchbot.studies import PAPER_CHANGES
+
+        if var in PAPER_CHANGES:
+            ax.axhline(PAPER_CHANGES[var], color="k", ls="--", lw=1, label="paper's change")
+        ax.set_xticks(range(len(labels)), labels, rotation=20)
+        ax.set_ylabel(f"full width [{_UNIT[var]}]")
+        ax.set_title(f"reach of {var} by family")
+        ax.legend(fontsize=8)
+        ax = axes[1, j]
+        for lab in labels:
+            mine = [r for r in rows if r.label == lab and r.tau_max is not None]
+            mine.sort(key=lambda r: r.tau_max)
+            if mine:
+                ax.plot([r.tau_max for r in mine], [r.reach[var].full for r in mine], "o-", label=lab)
+        ax.set_xlabel("tau_max [N m]")
+        ax.set_ylabel(f"full width [{_UNIT[var]}]")
+        ax.set_title(f"reach of {var} against the peak-torque limit")
+        ax.legend(fontsize=8)
+    return shown(fig, path)

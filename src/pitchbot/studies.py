@@ -689,7 +689,8 @@ def _reach_table(reach: dict[str, Any]) -> str:
         paper = "-" if PAPER_CHANGES.get(var) is None else f"{PAPER_CHANGES[var]:g}"
         why = []
         for side, sign in ((r.minus, "-"), (r.plus, "+")):
-            why.append(f"{sign}: {side.stop}" + ("" if side.failed_at is None else f" at {side.failed_at:.4g}"))
+            at = "" if side.failed_at is None else f" at {side.failed_at:.4g}"
+            why.append(f"{sign}: {side.stop}{at}")
         lines.append(
             f"{_LABEL[var]:<18}{r.minus.reach:>10.4g}{r.plus.reach:>10.4g}{r.full:>10.4g}{paper:>8}  "
             f"{_UNIT[var]:<6} {'; '.join(why)}"

@@ -138,19 +138,23 @@ N_BASIS = Range(1, 32, "basis functions", integer=True)
 
 def _family_arguments(parser: argparse.ArgumentParser) -> None:
     g = parser.add_argument_group("torque family and limits (beyond the paper)")
-    g.add_argument("--family", choices=("rbf", "spline"), default="rbf",
-                   help="torque family: rbf (Gaussians, the paper's; default) or spline (clamped cubic "
-                   "B-spline, zero at both ends)")  # fmt: skip
-    g.add_argument("--n-basis", type=N_BASIS.arg(), default=None, metavar="N",
-                   help="number of basis functions, 1 to 32 (default: the robot's 4 for rbf, 8 for spline); "
-                   "rbf with another N: centres (i + 1) t_end / (N + 3), widths 0.56 t_end / (N + 3) s")  # fmt: skip
+    g.add_argument(
+        "--family", choices=("rbf", "spline"), default="rbf",
+        help="torque family: rbf (Gaussians, the paper's; default) or spline (clamped cubic B-spline, "
+        "zero at both ends)",
+    )  # fmt: skip
+    g.add_argument(
+        "--n-basis", type=N_BASIS.arg(), default=None, metavar="N",
+        help="number of basis functions, 1 to 32 (default: the robot's 4 for rbf, 8 for spline); rbf with "
+        "another N: centres (i + 1) t_end / (N + 3), widths 0.56 t_end / (N + 3) s",
+    )  # fmt: skip
     g.add_argument("--free-centers", action="store_true",
                    help="rbf: the centres [s] are solved for too (default: fixed)")  # fmt: skip
     g.add_argument("--free-widths", action="store_true",
                    help="rbf: the widths [s] are solved for too (default: fixed)")  # fmt: skip
     g.add_argument("--tau-max", type=TAU_MAX.arg(), default=None, metavar="NM",
-                   help="largest peak |torque| of every planned command [N m], > 0 and <= 1e4, a constraint of "
-                   "the planner (default: no limit)")  # fmt: skip
+                   help="largest peak |torque| of every planned command [N m], > 0 and <= 1e4, a "
+                   "constraint of the planner (default: no limit)")  # fmt: skip
     g.add_argument("--tau-rate-max", type=TAU_RATE_MAX.arg(), default=None, metavar="NMS",
                    help="largest peak |dtorque/dt| of every planned command [N m/s], > 0 and <= 1e7 "
                    "(default: no limit)")  # fmt: skip
@@ -402,7 +406,7 @@ def _independent_run(args: argparse.Namespace) -> int:
         from pitchbot.plan import Target, family_seeds
         from pitchbot.progress import status
 
-        status(f"seeds for the {family.name} family: atlas throws near the base point projected, and random ones")
+        status(f"seeds for the {family.name} family: atlas throws near the base point projected, random ones")
         seeds = family_seeds(family, args.plane, Target(*BASE_POINT), base_seeds=seeds, n_random=2000,
                              n_project=5000, allow_recontact=args.allow_recontact,
                              allow_slip=not args.no_slip)  # fmt: skip
@@ -410,8 +414,9 @@ def _independent_run(args: argparse.Namespace) -> int:
         study = study_independent(
             seeds, family.robot0, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
             ranges=args.bisection and not args.no_ranges, at_range=args.at_range, seed=args.seed,
-            bounds=bounds, tolerance=tol, schedule=schedule, exact=exact, allow_recontact=args.allow_recontact,
-            allow_slip=not args.no_slip, progress=bar.update, reach=not args.no_ranges,
+            bounds=bounds, tolerance=tol, schedule=schedule, exact=exact,
+            allow_recontact=args.allow_recontact, allow_slip=not args.no_slip, progress=bar.update,
+            reach=not args.no_ranges,
             family=None if own else family, limits=limits,
         )  # fmt: skip
     from pitchbot.plan.plots import plot_independent

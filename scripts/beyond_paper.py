@@ -1,0 +1,62 @@
+"""Issue 12's headline measurement: continuation reach of richer torque families at the paper's peak torque.
+
+For each family given (``rbf:4`` is the paper's), plans the base point (1.23 m/s, 195 deg,
+868.4 deg/s) under the peak-torque limit tau_max = the paper family's base throw's peak
+(:func:`pitchbot.families.command_peaks`), walks the reach of v and d_b by continuation
+(:func:`pitchbot.reach.continuation_reach`), re-simulates every end throw with the scipy
+reference, and prints one row per family (minus / plus / full width, reference check).
+``--mu 1 --no-slip`` repeats it with friction mu = 1 and only throws that do not slide.
+
+Run:  .venv/bin/python scripts/beyond_paper.py [--families rbf:4,rbf:6,rbf:8] [--mu 1 --no-slip]
+      [--no-limit] [--plot reach.png]
+(needs the default robot's cached atlas: built on first use, about 10 minutes on a loaded machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from pitchbot.families import command_peaks, family_from_options
+from pitchbot.params import RobotParams
+from pitchbot.plan import Target, plan, seeds_from_atlas
+from pitchbot.plan.cache import cached_atlas
+from pitchbot.reach import family_reach, reach_figure
+from pitchbot.studies import BASE_POINT
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--families", default="rbf:4,rbf:6,rbf:8", help="NAME:N,... (default: %(default)s)")
+    ap.add_argument("--mu", type=float, default=None, help="friction coefficient (default: the robot's, inf)")
+    ap.add_argument("--no-slip", action="store_true", help="accept only throws that do not slide")
+    ap.add_argument("--no-limit", action="store_true", help="no peak-torque limit (weight box only)")
+    ap.add_argument("--variables", default="v,direction_deg", help="(default: %(default)s)")
+    ap.add_argument("--plot", default=None, help="write the reach figure here (png)")
+    args = ap.parse_args()
+    robot = RobotParams() if args.mu is None else RobotParams().replace(mu=args.mu)
+    atlas, _, _ = cached_atlas(robot, "horizontal", progress=True)
+    seeds = seeds_from_atlas(atlas, allow_slip=not args.no_slip)
+    paper = plan(Target(*BASE_POINT), seeds, "exact", robot, allow_slip=not args.no_slip)
+    tau = None if args.no_limit else command_peaks(robot, paper.weights)[0]
+    print(f"paper-family base throw: {paper.status}, peak {command_peaks(robot, paper.weights)[0]:.6f} N m; "
+          f"tau_max = {tau}; mu = {robot.mu}; no-slip: {args.no_slip}", flush=True)  # fmt: skip
+    rows = []
+    for spec in args.families.split(","):
+        name, n = spec.split(":")
+        fam = family_from_options(name, int(n), base=robot)
+        label = f"{name} {n}" + (" (paper)" if name == "rbf" and int(n) == 4 else "")
+        fr = family_reach(fam, seeds, tau, variables=tuple(args.variables.split(",")),
+                          allow_slip=not args.no_slip, label=label)  # fmt: skip
+        rows.append(fr)
+        print(json.dumps(fr.row()), flush=True)
+        print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)
+    if args.plot:
+        reach_figure(rows, args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,161 @@
+"""Continuation reach (pitchbot.reach) and ``study independent`` with a torque family.
+
+Seeds come from a small grid (step 0.25), as in test_studies.py.  Every end throw is
+checked by a fresh simulation inside the continuation (``recheck``) and here against
+its target and the planner tolerance.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pitchbot.families import Limits, RBFFamily, command_peaks
+from pitchbot.params import RobotParams
+from pitchbot.plan import Bounds, Seeds, Target, Tolerance, family_seeds, grid_seeds, plan
+from pitchbot.reach import continuation_reach, lowest_peak, plan_limited
+from pitchbot.studies import BASE_POINT, independent_ranges, recheck
+
+
+@pytest.fixture(scope="module")
+def seeds() -> Seeds:
+    return grid_seeds(step=0.25)
+
+
+def _held(result, var):
+    """Every variable (the changed one and the two held) is within tolerance of its target."""
+    err = np.abs(result.errors)
+    return bool(np.all(err <= Tolerance().as_array()))
+
+
+def test_continuation_never_smaller_than_bisection(seeds):
+    variables = ("direction_deg",)
+    old = independent_ranges(seeds, variables=variables)
+    new = continuation_reach(seeds, variables=variables)
+    for var in variables:
+        o, n = old[var], new[var]
+        # each side at least the bisection's half width (it bisects to 0.02 deg; ours walks to 0.0025)
+        assert n.minus.reach >= o.half_width and n.plus.reach >= o.half_width
+        assert n.full >= o.width
+        for side in (n.minus, n.plus):
+            assert side.stop in ("failure", "cap")
+            r = side.result
+            assert r.ok and recheck(r) and _held(r, var)
+            k = ("v", "direction_deg", "omega_deg_s").index(var)
+            assert r.target.as_array()[k] == pytest.approx(BASE_POINT[k] + side.sign * side.reach)
+            # the path only records changes tried; the reach is the largest planned one
+            assert side.reach == max(d for d, ok in side.path if ok)
+
+
+def test_bisection_under_reports_where_a_trial_point_fails(seeds):
+    """Bisection stops at the first failed trial; the continuation walks on past it.
+
+    The default robot's spin range: bisection doubles 2, 4, ..., 32 deg/s and then fails at
+    +-32 on the - side (the nearest seeds of -32 lie on another branch), while the warm-started
+    walk reaches past it on that side.
+    """
+    old = independent_ranges(seeds, variables=("omega_deg_s",))["omega_deg_s"]
+    new = continuation_reach(seeds, variables=("omega_deg_s",))["omega_deg_s"]
+    assert max(new.minus.reach, new.plus.reach) > old.failed_at
+    assert new.full > 1.2 * old.width
+
+
+def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
+    fam = RBFFamily(6)
+    target = Target(*BASE_POINT)
+    fs = family_seeds(fam, target=target, base_seeds=seeds, n_random=500, n_project=300)
+    bounds = Bounds(tuple(fam.lower), tuple(fam.upper))
+    r = plan(target, fs, "exact", fam.robot0, bounds=bounds)
+    assert r.ok
+    w = lowest_peak(r.weights, target, fam.robot0, bounds=bounds)
+    one = Seeds(w[None], target.as_array()[None], np.zeros(1, int))
+    q = plan(target, one, "exact", fam.robot0, bounds=bounds)
+    assert q.ok and recheck(q)
+    p0, p1 = command_peaks(fam.robot0, r.weights)[0], command_peaks(fam.robot0, q.weights)[0]
+    assert p1 < p0 - 1e-4
+    # a limit between the two: the planner alone may fail, plan_limited's corrector must not
+    lim = Limits(tau_max=0.5 * (p0 + p1))
+    res, good = plan_limited(target, Seeds(r.weights[None], target.as_array()[None], np.zeros(1, int)),
+                             fam.robot0, bounds=bounds, limits=lim)  # fmt: skip
+    assert good and command_peaks(fam.robot0, res.weights)[0] <= lim.tau_max
+
+
+def test_reach_under_a_torque_limit_keeps_every_end_within_it(seeds):
+    robot = RobotParams()
+    base, _ = plan_limited(Target(*BASE_POINT), seeds, robot)
+    tau = command_peaks(base.params, base.weights)[0] * 1.02
+    lim = Limits(tau_max=tau)
+    rr = continuation_reach(seeds, robot, variables=("v",), limits=lim, base_result=base)["v"]
+    for side in (rr.minus, rr.plus):
+        assert side.result.ok and command_peaks(side.result.params, side.result.weights)[0] <= tau
+    free = continuation_reach(seeds, robot, variables=("v",), base_result=base)["v"]
+    assert rr.full <= free.full + 1e-12
+
+
+# ----------------------------------------------------------------------------- CLI
+@pytest.fixture(scope="module")
+def atlas_path(tmp_path_factory):
+    from pitchbot.search.grids import make_search_spec
+    from pitchbot.search.run import run_search
+
+    out = tmp_path_factory.mktemp("atlas") / "coarse.parquet"
+    spec = make_search_spec("0:1:0.25,-1:1:0.25*3", n_weights=4)
+    return str(run_search(spec, out=out, progress=False))
+
+
+def test_study_independent_family_json(atlas_path, capsys):
+    from pitchbot.cli import main
+
+    code = main(["study", "independent", "--atlas", atlas_path, "--family", "rbf", "--n-basis", "6",
+                 "--no-ranges", "--seeds", "2", "--json"])  # fmt: skip
+    doc = json.loads(capsys.readouterr().out)
+    assert code in (0, 1)
+    assert doc["family"]["family"] == "rbf" and doc["family"]["n_basis"] == 6
+    assert [t["name"] for t in doc["throws"]] == ["base", "1", "2", "3", "4", "5", "6"]
+    base = doc["throws"][0]
+    assert base["status"] == "ok"
+    tq = base["torque"]
+    assert tq["family"] == "rbf" and len(tq["weights"]) == len(tq["centers_s"]) == len(tq["widths_s"]) == 6
+    assert set(base["target"]) == {"v", "direction_deg", "omega_deg_s"}
+    assert base["peak_torque_Nm"] > 0 and "achieved" in base
+
+
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        (["--n-basis", "0"], "--n-basis"),
+        (["--n-basis", "33"], "--n-basis"),
+        (["--tau-max", "-1"], "--tau-max"),
+        (["--tau-max", "nan"], "--tau-max"),
+        (["--tau-rate-max", "0"], "--tau-rate-max"),
+        (["--family", "spline", "--free-centers"], "--free-centers"),
+        (["--family", "cosine"], "--family"),
+    ],
+)
+def test_study_independent_family_bad_input(atlas_path, capsys, extra, needle):
+    from pitchbot.cli import main
+
+    code = main(["study", "independent", "--atlas", atlas_path, "--no-ranges", *extra])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert needle in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_study_independent_reach_json(atlas_path, capsys):
+    from pitchbot.cli import main
+
+    code = main(["study", "independent", "--atlas", atlas_path, "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 0
+    for var in ("v", "direction_deg", "omega_deg_s"):
+        r = doc["ranges"][var]
+        assert r["method"] == "continuation"
+        assert r["full"] == pytest.approx(r["minus"] + r["plus"]) and r["minus"] > 0 and r["plus"] > 0
+    names = [t["name"] for t in doc["throws"]]
+    assert names[:7] == ["base", "1", "2", "3", "4", "5", "6"]
+    assert {"v-", "v+", "direction_deg-", "direction_deg+", "omega_deg_s-", "omega_deg_s+"} <= set(names)
+    for t in doc["throws"][7:]:
+        assert t["status"] == "ok" and t["verified"] and t["torque"]["family"] == "rbf"
