@@ -114,12 +114,24 @@ def test_report_folder_has_every_part(quick_report: Path) -> None:
         "two-variable",
         "three-variable",
         "friction",
+        "beyond",
         "vertical-throws",
         "animation",
         "comparison",
     }
     for f in manifest["files"]:
         assert (out / f).is_file(), f
+
+
+@pytest.mark.slow
+def test_report_beyond_the_paper_quick_variant(quick_report: Path) -> None:
+    """--quick: throws 1-6 with the richer family under the paper base throw's peak torque, no walk."""
+    rows = _csv(quick_report / "tables" / "beyond_throws.csv")
+    assert [r["throw"] for r in rows] == ["base", "1", "2", "3", "4", "5", "6"]
+    base = rows[0]
+    assert base["status"] == "ok" and base["verified"] == "True"
+    page = (quick_report / "report.html").read_text()
+    assert "Beyond the paper" in page
 
 
 @pytest.mark.slow

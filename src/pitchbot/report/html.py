@@ -672,6 +672,44 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             f"before their last {fr['no_slip_window_ms']:g} ms (exact planner)",
         )
 
+    # ----------------------------------------------------------------- beyond the paper
+    bp = R.get("beyond")
+    if bp is not None:
+        pg.h2("beyond", "Beyond the paper: richer torque families")
+        pg.p(
+            "The paper asks whether another torque generation would widen the independent-control range. "
+            f"Here every command is held to the peak torque of the paper-family base throw "
+            f"({bp['tau_max_Nm']:.5f} N m, a constraint of the planner) and each variable is walked from the "
+            "base point by continuation (pitchbot.reach: warm starts, step control, retries from other seeds "
+            "at the first failure), once at mu = inf and once at mu = 1 with throws that do not slide. "
+            "Every end throw is re-simulated by the scipy reference."
+        )
+        if bp["reach"]:
+            hdr = ["family", "mu", "no slip", "base peak [N m]"]
+            for v in bp["variables"]:
+                hdr += [f"{v} minus", f"{v} plus", f"{v} full"]
+            hdr += ["reference ok"]
+            brows = []
+            for r in bp["reach"]:
+                row = [_e(r["family"]), r["mu"], "yes" if r["no_slip"] else "no", r["base_peak_Nm"]]
+                for v in bp["variables"]:
+                    row += [r[f"{v}_minus"], r[f"{v}_plus"], r[f"{v}_full"]]
+                brows.append(row + ["yes" if r["reference_ok"] else "NO"])
+            pg.table(hdr, brows, bp["tables"]["reach"], wide=True,
+                     caption="Continuation reach (m/s, deg) at the same peak torque, by family")  # fmt: skip
+            pg.figure({"png": bp["tables"]["figure"]}, "Full widths by family (mu = inf)")
+        else:
+            pg.p("Quick report: the reach walks (minutes a family) are left out; the full report has them.")
+        pg.table(
+            ["throw", "target v", "target d_b", "target omega", "v", "d_b", "omega", "status", "peak [N m]"],
+            [[_e(t["throw"]), t["target_v"], t["target_direction_deg"], t["target_omega_deg_s"], t["v"],
+              t["direction_deg"], t["omega_deg_s"], _e(t["status"]), t["peak_torque_Nm"]]
+             for t in bp["throws"]],
+            bp["tables"]["throws"],
+            caption=f"The paper's base point and throws 1-6 with the {_e(bp['best'])} family at the same "
+            "peak torque",
+        )  # fmt: skip
+
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]
     pg.h2("vertical", "Vertical plane: throws V1 and V2 into a box (Figs. 22-23)")

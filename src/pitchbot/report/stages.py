@@ -15,6 +15,8 @@ search-vertical    global search in the vertical plane: atlas, Fig. 20
 two-variable       throws A-E: Table 2 (simulation), Figs. 8, 15, 16
 three-variable     base point and throws 1-6: Table 3, Fig. 9, Figs. 17-19,
                    and the independent-control ranges
+beyond             beyond the paper: richer torque families at the same peak
+                   torque (continuation reach, with and without slip; throws 1-6)
 vertical-throws    throws V1 and V2 into a box: Figs. 22-23
 animation          GIF of the base throw
 comparison         every number the paper's text gives, against ours;
@@ -861,6 +863,112 @@ def stage_comparison(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> d
     }
     return {**cmp, "tables": files}
 
+# ============================================================================ beyond the paper
+#: Torque families of "Beyond the paper": the paper's (first) and the richer ones, (name, N).
+BEYOND_FAMILIES: tuple[tuple[str, int], ...] = (("rbf", 4), ("rbf", 8))
+#: Friction settings of the comparison: (mu, no-slip); mu = 1 with --no-slip is the slip limit.
+BEYOND_FRICTION: tuple[tuple[float, bool], ...] = ((math.inf, False), (1.0, True))
+
+
+def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Beyond the paper: the continuation reach of the paper's torque family and of richer ones
+    at the paper-family base throw's peak torque, without and with a slip limit (mu = 1, no
+    sliding), and throws 1-6 redone with the best family.
+
+    ``--quick`` runs a reduced variant: no reach walk (the slow part, minutes a family), only
+    throws 1-6 with the richer family under the same peak-torque limit (cheap planner settings).
+    """
+    import numpy as np
+
+    from pitchbot.families import Limits, command_peaks, family_from_options
+    from pitchbot.plan import ExactOptions, Target, family_seeds
+    from pitchbot.reach import family_reach, reach_figure
+    from pitchbot.studies import BASE_POINT, study_independent
+
+    figures, tables, _ = _dirs(work)
+    seeds = _seeds(cfg, work)
+    base = next(t for t in prev["three-variable"]["throws"] if t["name"] == "base")
+    tau = command_peaks(cfg.params, np.asarray(base["weights"], dtype=float))[0]
+    variables = ("v", "direction_deg")
+    rows: list[dict[str, Any]] = []
+    files: dict[str, str] = {}
+    best = BEYOND_FAMILIES[1]
+    if not cfg.quick:
+        results = []
+        with StepBar("beyond the paper: reach by family") as bar:
+            n = len(BEYOND_FAMILIES) * len(BEYOND_FRICTION)
+            i = 0
+            for mu, no_slip in BEYOND_FRICTION:
+                robot = cfg.params.replace(mu=mu)
+                fseeds = seeds if math.isinf(mu) else _seeds_mu(cfg, work, robot, no_slip)
+                for name, nb in BEYOND_FAMILIES:
+                    bar.update(i, n, f"{name} {nb}, mu = {mu:g}")
+                    fam = family_from_options(name, nb, base=robot)
+                    label = f"{name} {nb}" + (" (paper)" if (name, nb) == BEYOND_FAMILIES[0] else "")
+                    fr = family_reach(fam, fseeds, tau, variables=variables, allow_slip=not no_slip,
+                                      label=label, seed=cfg.seed)  # fmt: skip
+                    results.append((mu, no_slip, fr))
+                    rows.append({**fr.row(), "no_slip": no_slip, "mu": mu if math.isfinite(mu) else "inf"})
+                    i += 1
+            bar.update(n, n, "done")
+        inf_rows = [fr for mu, _, fr in results if math.isinf(mu)]
+        richer = inf_rows[1:]
+        if richer:
+            ref = inf_rows[0].reach
+            score = [sum(fr.reach[v].full / max(ref[v].full, 1e-12) for v in variables) for fr in richer]
+            best = BEYOND_FAMILIES[1 + int(np.argmax(score))]
+        png = figures / "beyond-reach.png"
+        reach_figure(inf_rows, png)
+        files["figure"] = _rel(work, png)
+        head = list(rows[0])
+        cells = [[_cell(r[k]) for k in head] for r in rows]
+        files["reach"] = write_csv(tables / "beyond_reach.csv", head, cells)
+    # throws 1-6 with the best family, at the paper's changes, under the same peak torque
+    fam = family_from_options(best[0], best[1], base=cfg.params)
+    fseeds = family_seeds(fam, "horizontal", Target(*BASE_POINT), base_seeds=seeds,
+                          n_random=500 if cfg.quick else 2000, n_project=1000 if cfg.quick else 5000,
+                          seed=cfg.seed)  # fmt: skip
+    opts = ExactOptions(n_seeds=2, retry_seeds=0) if cfg.quick else None
+    with StepBar(f"beyond the paper: throws 1-6, {best[0]} {best[1]}") as bar:
+        study = study_independent(fseeds, fam.robot0, "horizontal", "exact", ranges=False, exact=opts,
+                                  family=fam, limits=Limits(tau_max=tau), progress=bar.update)  # fmt: skip
+    trows = []
+    for t in study.throws:
+        r = t.result
+        trows.append({
+            "throw": t.name, "target_v": t.target.v, "target_direction_deg": t.target.direction_deg,
+            "target_omega_deg_s": t.target.omega_deg_s, "v": _num(r.achieved[0]),
+            "direction_deg": _num(r.achieved[1]), "omega_deg_s": _num(r.achieved[2]),
+            "err_v": _num(r.errors[0]), "err_direction_deg": _num(r.errors[1]),
+            "err_omega_deg_s": _num(r.errors[2]),
+            "status": r.status, "verified": t.verified,
+            "peak_torque_Nm": command_peaks(r.params, r.weights)[0],
+        })  # fmt: skip
+    head = list(trows[0])
+    cells = [[_cell(r[k]) for k in head] for r in trows]
+    files["throws"] = write_csv(tables / "beyond_throws.csv", head, cells)
+    return {
+        "quick": bool(cfg.quick),
+        "tau_max_Nm": tau,
+        "families": [f"{n} {k}" for n, k in BEYOND_FAMILIES],
+        "friction": [[m if math.isfinite(m) else "inf", ns] for m, ns in BEYOND_FRICTION],
+        "variables": list(variables),
+        "reach": rows,
+        "best": f"{best[0]} {best[1]}",
+        "throws": trows,
+        "tables": files,
+    }
+
+
+def _seeds_mu(cfg: Any, work: Path, robot: Any, no_slip: bool):
+    """Seeds for the robot at another mu: the atlas throws re-simulated with its friction."""
+    from pitchbot.plan import seeds_from_batch
+    from pitchbot.simulate import simulate_batch
+
+    s = _seeds(cfg, work)
+    return seeds_from_batch(simulate_batch(s.weights, robot), allow_slip=not no_slip)
+
+
 
 STAGES: tuple[Stage, ...] = (
     Stage("derivation", "symbolic derivation and Appendix A", stage_derivation),
@@ -873,6 +981,7 @@ STAGES: tuple[Stage, ...] = (
         stage_three_variable,
     ),
     Stage("friction", "what friction changes (mu = 0.5, 1, 2, inf; ranges without slip)", stage_friction),
+    Stage("beyond", "beyond the paper: richer torque families at the same peak torque", stage_beyond),
     Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
     Stage("animation", "animation of the base throw", stage_animation),
     Stage("comparison", "comparison with the paper's numbers", stage_comparison),
