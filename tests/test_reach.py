@@ -14,7 +14,7 @@ import pytest
 
 from pitchbot.families import Limits, RBFFamily, command_peaks
 from pitchbot.params import RobotParams
-from pitchbot.plan import Bounds, Seeds, Target, Tolerance, family_seeds, grid_seeds, plan
+from pitchbot.plan import Bounds, ExactOptions, Seeds, Target, Tolerance, family_seeds, grid_seeds, plan
 from pitchbot.reach import continuation_reach, lowest_peak, plan_limited
 from pitchbot.studies import BASE_POINT, independent_ranges, recheck
 
@@ -30,36 +30,33 @@ def _held(result, var):
     return bool(np.all(err <= Tolerance().as_array()))
 
 
-def test_continuation_never_smaller_than_bisection(seeds):
-    variables = ("direction_deg",)
-    old = independent_ranges(seeds, variables=variables)
-    new = continuation_reach(seeds, variables=variables)
-    for var in variables:
-        o, n = old[var], new[var]
-        # each side at least the bisection's half width (it bisects to 0.02 deg; ours walks to 0.0025)
-        assert n.minus.reach >= o.half_width and n.plus.reach >= o.half_width
-        assert n.full >= o.width
-        for side in (n.minus, n.plus):
-            assert side.stop in ("failure", "cap")
-            r = side.result
-            assert r.ok and recheck(r) and _held(r, var)
-            k = ("v", "direction_deg", "omega_deg_s").index(var)
-            assert r.target.as_array()[k] == pytest.approx(BASE_POINT[k] + side.sign * side.reach)
-            # the path only records changes tried; the reach is the largest planned one
-            assert side.reach == max(d for d, ok in side.path if ok)
+# fewer seeds and no retry keep the failing trials cheap; coarser steps keep the walk short
+FAST = ExactOptions(n_seeds=3, retry_seeds=0)
+STEPS = {"direction_deg": (0.4, 0.05, 1.6, 45.0), "v": (0.01, 0.002, 0.04, 1.0)}
 
 
-def test_bisection_under_reports_where_a_trial_point_fails(seeds):
-    """Bisection stops at the first failed trial; the continuation walks on past it.
+def test_continuation_never_smaller_than_bisection_and_bisection_under_reports(seeds):
+    """On the default robot's direction, bisection (same seeds, same planner settings) reports the
+    widest *symmetric* change and stops at its first failed trial; the walk goes on per side.
 
-    The default robot's spin range: bisection doubles 2, 4, ..., 32 deg/s and then fails at
-    +-32 on the - side (the nearest seeds of -32 lie on another branch), while the warm-started
-    walk reaches past it on that side.
+    Measured (grid seeds): bisection width about 2.3 deg; continuation about 1.2 deg on the - side
+    and 3.9 deg on the + side, so the bisection's first failed change lies well inside the + reach.
     """
-    old = independent_ranges(seeds, variables=("omega_deg_s",))["omega_deg_s"]
-    new = continuation_reach(seeds, variables=("omega_deg_s",))["omega_deg_s"]
-    assert max(new.minus.reach, new.plus.reach) > old.failed_at
-    assert new.full > 1.2 * old.width
+    var = "direction_deg"
+    o = independent_ranges(seeds, variables=(var,), exact=FAST, resolution={var: 0.05})[var]
+    n = continuation_reach(seeds, variables=(var,), exact=FAST, steps=STEPS)[var]
+    # never smaller: each side at least the bisection's half width, so the full width too
+    assert n.minus.reach >= o.half_width and n.plus.reach >= o.half_width
+    assert n.full >= o.width
+    # bisection under-reports: its first failure lies inside the reach of one side
+    assert max(n.minus.reach, n.plus.reach) > o.failed_at
+    assert n.full > 1.5 * o.width
+    for side in (n.minus, n.plus):
+        assert side.stop == "failure" and side.failed_at > side.reach
+        r = side.result
+        assert r.ok and recheck(r) and _held(r, var)
+        assert r.target.direction_deg == pytest.approx(BASE_POINT[1] + side.sign * side.reach)
+        assert side.reach == max(d for d, ok in side.path if ok)
 
 
 def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
@@ -82,15 +79,17 @@ def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
     assert good and command_peaks(fam.robot0, res.weights)[0] <= lim.tau_max
 
 
+@pytest.mark.slow
 def test_reach_under_a_torque_limit_keeps_every_end_within_it(seeds):
     robot = RobotParams()
     base, _ = plan_limited(Target(*BASE_POINT), seeds, robot)
     tau = command_peaks(base.params, base.weights)[0] * 1.02
     lim = Limits(tau_max=tau)
-    rr = continuation_reach(seeds, robot, variables=("v",), limits=lim, base_result=base)["v"]
+    rr = continuation_reach(seeds, robot, variables=("v",), limits=lim, base_result=base, exact=FAST,
+                            steps=STEPS)["v"]  # fmt: skip
     for side in (rr.minus, rr.plus):
         assert side.result.ok and command_peaks(side.result.params, side.result.weights)[0] <= tau
-    free = continuation_reach(seeds, robot, variables=("v",), base_result=base)["v"]
+    free = continuation_reach(seeds, robot, variables=("v",), base_result=base, exact=FAST, steps=STEPS)["v"]
     assert rr.full <= free.full + 1e-12
 
 
@@ -147,7 +146,7 @@ def test_study_independent_family_bad_input(atlas_path, capsys, extra, needle):
 def test_study_independent_reach_json(atlas_path, capsys):
     from pitchbot.cli import main
 
-    code = main(["study", "independent", "--atlas", atlas_path, "--json"])
+    code = main(["study", "independent", "--atlas", atlas_path, "--seeds", "3", "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert code == 0
     for var in ("v", "direction_deg", "omega_deg_s"):

@@ -22,7 +22,7 @@ separately, from the base point outwards along the family of solutions:
    (warm starts only), which locate the edge to ``min_step / 2**REFINE``.
 
 A change counts as planned when the exact planner reaches the target within
-tolerance, a fresh simulation agrees (:func:`pitchbot.studies.recheck`), and the
+:data:`MARGIN` (half) of the tolerance, a fresh simulation agrees (:func:`pitchbot.studies.recheck`), and the
 command's peak torque |tau| (N m, :func:`pitchbot.families.command_peaks`) and
 peak rate |dtau/dt| (N m/s) are within ``limits``.  The one-sided reaches
 ``minus`` and ``plus`` are the largest changes planned on each side (>= 0, in the
@@ -90,10 +90,19 @@ def _limits_ok(result: PlanResult, limits: Any) -> bool:
     return bool(limits.ok(*_peaks(result)))
 
 
+#: A planned change counts only when its engine errors are within this fraction of the tolerance,
+#: so that the scipy reference (which differs from the engine by up to ~1e-3 deg on some throws)
+#: also lands within the tolerance.
+MARGIN = 0.5
+
+
 def _good(result: PlanResult, limits: Any) -> bool:
     from pitchbot.studies import recheck
 
-    return bool(result.ok and _limits_ok(result, limits) and recheck(result))
+    tol = result.tolerance.as_array()
+    err = np.where(result.target.mask, np.abs(np.nan_to_num(result.errors, nan=np.inf)), 0.0)
+    inside = bool(np.all(err <= MARGIN * tol))
+    return bool(result.ok and inside and _limits_ok(result, limits) and recheck(result))
 
 
 def lowest_peak(
@@ -222,12 +231,13 @@ def plan_limited(
     active = limits is not None and getattr(limits, "active", False)
     fixed = family is None or getattr(family, "fixed_basis", True)
     if corrector and active and fixed and len(seeds):
-        w = lowest_peak(seeds.weights[0], target, params, plane, bounds, tolerance, limits,
-                        allow_recontact, allow_slip)  # fmt: skip
+        start = seeds.weights[0] if len(seeds) <= 2 else seeds.nearest(target, 1).weights[0]
+        w = lowest_peak(start, target, params, plane, bounds, tolerance, limits, allow_recontact, allow_slip)
         value = np.array([[x if x is not None else 0.0 for x in target.values()]])
         one = Seeds(w[None], value, np.zeros(1, int))
         opts = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
-        q = _plan_or_none(target, one, **dict(kw, exact=opts))
+        # polish the corrector's answer without the limits (a tiny minimum-norm step), then check them
+        q = _plan_or_none(target, one, **dict(kw, exact=opts, limits=None))
         if q is not None and _good(q, limits):
             return q, True
         r = r if r is not None else q

@@ -421,7 +421,13 @@ def _plan_all(
     for i, (name, target, varied) in enumerate(items):
         if progress is not None:
             progress(i, len(items), f"planning {name}")
-        r = plan(target, seeds, method, params, plane, seed=seed + i, **kwargs)
+        if method == "exact" and kwargs.get("limits") is not None:
+            from pitchbot.reach import plan_limited
+
+            kw = {k: v for k, v in kwargs.items() if k != "schedule"}
+            r, _good = plan_limited(target, seeds, params, plane, **kw)
+        else:
+            r = plan(target, seeds, method, params, plane, seed=seed + i, **kwargs)
         out.append(StudyThrow(name, target, r, varied, recheck(r)))
     if progress is not None:
         progress(len(items), len(items), "planned")
