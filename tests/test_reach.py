@@ -131,6 +131,7 @@ def test_study_independent_family_json(atlas_path, capsys):
         (["--tau-rate-max", "0"], "--tau-rate-max"),
         (["--family", "spline", "--free-centers"], "--free-centers"),
         (["--family", "cosine"], "--family"),
+        (["--reach-variables", "v,spin"], "--reach-variables"),
     ],
 )
 def test_study_independent_family_bad_input(atlas_path, capsys, extra, needle):
@@ -146,15 +147,17 @@ def test_study_independent_family_bad_input(atlas_path, capsys, extra, needle):
 def test_study_independent_reach_json(atlas_path, capsys):
     from pitchbot.cli import main
 
-    code = main(["study", "independent", "--atlas", atlas_path, "--seeds", "3", "--json"])
+    code = main(["study", "independent", "--atlas", atlas_path, "--seeds", "3", "--reach-variables",
+                 "direction_deg", "--json"])  # fmt: skip
     doc = json.loads(capsys.readouterr().out)
     assert code == 0
-    for var in ("v", "direction_deg", "omega_deg_s"):
+    assert set(doc["ranges"]) == {"direction_deg"}
+    for var in ("direction_deg",):
         r = doc["ranges"][var]
         assert r["method"] == "continuation"
         assert r["full"] == pytest.approx(r["minus"] + r["plus"]) and r["minus"] > 0 and r["plus"] > 0
     names = [t["name"] for t in doc["throws"]]
     assert names[:7] == ["base", "1", "2", "3", "4", "5", "6"]
-    assert {"v-", "v+", "direction_deg-", "direction_deg+", "omega_deg_s-", "omega_deg_s+"} <= set(names)
+    assert names[7:] == ["direction_deg-", "direction_deg+"]
     for t in doc["throws"][7:]:
         assert t["status"] == "ok" and t["verified"] and t["torque"]["family"] == "rbf"

@@ -457,6 +457,7 @@ def study_independent(
     reach: bool = False,
     family: Any = None,
     limits: Any = None,
+    reach_variables: Sequence[str] = VARIABLES,
 ) -> IndependentStudy:
     """Plan the base point and throws 1-6 (Table 3, Fig. 9) and, optionally, the ranges.
 
@@ -490,6 +491,8 @@ def study_independent(
         e.g. from :func:`pitchbot.plan.family_seeds`).
     limits : pitchbot.families.Limits, optional
         Peak torque (N m) / rate (N m/s) limits of every planned command (a planner constraint).
+    reach_variables : sequence of str
+        The variables whose reach is walked (default all three).
     """
     if family is not None:
         params = family.robot0
@@ -504,7 +507,7 @@ def study_independent(
         kw["limits"] = limits
     rng = None
     n_range = len(VARIABLES) if (ranges or at_range is not None) else 0
-    n_reach = 2 * len(VARIABLES) if reach else 0
+    n_reach = 2 * len(reach_variables) if reach else 0
     n_steps = n_range + 7 + n_reach
 
     def tell_ranges(done: int, _total: int, what: str) -> None:
@@ -538,7 +541,8 @@ def study_independent(
 
         base_plan = throws[0].result if method == "exact" else None
         reached = continuation_reach(
-            seeds, params, plane, base, bounds=bounds, tolerance=tolerance, exact=exact, limits=limits,
+            seeds, params, plane, base, tuple(reach_variables), bounds=bounds, tolerance=tolerance,
+            exact=exact, limits=limits,
             allow_recontact=allow_recontact, allow_slip=allow_slip, base_result=base_plan, family=family,
             progress=tell_reach,
         )  # fmt: skip

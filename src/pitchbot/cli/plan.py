@@ -368,6 +368,10 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
         g.add_argument("--no-ranges", action="store_true",
                        help="skip the reach of each variable (continuation from the base point, one-sided "
                        "reaches minus/plus and the full width)")  # fmt: skip
+        g.add_argument("--reach-variables", default="v,direction_deg,omega_deg_s", metavar="NAMES",
+                       type=_variables_arg,
+                       help="comma-separated variables whose reach is walked, among v, direction_deg, "
+                       "omega_deg_s (default: all three; a walk takes seconds to minutes)")  # fmt: skip
         g.add_argument("--bisection", action="store_true",
                        help="also measure the old range: the widest symmetric change found by doubling then "
                        "bisection (it under-reports where one trial point fails)")  # fmt: skip
@@ -380,6 +384,17 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
         "folder, an empty one or one pitchbot wrote (replaced whole; other folders refused) "
         "(default: no figures)",
     )
+
+
+def _variables_arg(text: str) -> tuple[str, ...]:
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    allowed = ("v", "direction_deg", "omega_deg_s")
+    bad = [x for x in names if x not in allowed]
+    if bad or not names or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; allowed: distinct names among {', '.join(allowed)}, comma-separated"
+        )
+    return names
 
 
 def _check_dir(path: str) -> None:
@@ -455,7 +470,7 @@ def _independent_run(args: argparse.Namespace) -> int:
             ranges=args.bisection and not args.no_ranges, at_range=args.at_range, seed=args.seed,
             bounds=bounds, tolerance=tol, schedule=schedule, exact=exact,
             allow_recontact=args.allow_recontact, allow_slip=not args.no_slip, progress=bar.update,
-            reach=not args.no_ranges,
+            reach=not args.no_ranges, reach_variables=args.reach_variables,
             family=None if own else family, limits=limits,
         )  # fmt: skip
     from pitchbot.plan.plots import plot_independent
