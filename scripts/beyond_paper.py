@@ -32,6 +32,8 @@ def main() -> int:
     ap.add_argument("--mu", type=float, default=None, help="friction coefficient (default: the robot's, inf)")
     ap.add_argument("--no-slip", action="store_true", help="accept only throws that do not slide")
     ap.add_argument("--no-limit", action="store_true", help="no peak-torque limit (weight box only)")
+    ap.add_argument("--tau-scales", default="1", help="tau_max as these multiples of the paper base throw's "
+                    "peak, comma-separated (several: the reach-against-tau_max plot) (default: %(default)s)")
     ap.add_argument("--variables", default="v,direction_deg", help="(default: %(default)s)")
     ap.add_argument("--plot", default=None, help="write the reach figure here (png)")
     args = ap.parse_args()
@@ -43,15 +45,18 @@ def main() -> int:
     print(f"paper-family base throw: {paper.status}, peak {command_peaks(robot, paper.weights)[0]:.6f} N m; "
           f"tau_max = {tau}; mu = {robot.mu}; no-slip: {args.no_slip}", flush=True)  # fmt: skip
     rows = []
+    scales = [float(x) for x in args.tau_scales.split(",")]
     for spec in args.families.split(","):
         name, n = spec.split(":")
         fam = family_from_options(name, int(n), base=robot)
         label = f"{name} {n}" + (" (paper)" if name == "rbf" and int(n) == 4 else "")
-        fr = family_reach(fam, seeds, tau, variables=tuple(args.variables.split(",")),
-                          allow_slip=not args.no_slip, label=label)  # fmt: skip
-        rows.append(fr)
-        print(json.dumps(fr.row()), flush=True)
-        print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)
+        for k in scales:
+            fr = family_reach(fam, seeds, None if tau is None else k * tau,
+                              variables=tuple(args.variables.split(",")), allow_slip=not args.no_slip,
+                              label=label)  # fmt: skip
+            rows.append(fr)
+            print(json.dumps(fr.row()), flush=True)
+            print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)
     if args.plot:
         reach_figure(rows, args.plot)
         print(f"wrote {args.plot}")
