@@ -161,3 +161,25 @@ def test_study_independent_reach_json(atlas_path, capsys):
     assert names[7:] == ["direction_deg-", "direction_deg+"]
     for t in doc["throws"][7:]:
         assert t["status"] == "ok" and t["verified"] and t["torque"]["family"] == "rbf"
+
+
+def test_reachable_set_volume_slices_and_limit(seeds, tmp_path):
+    from pitchbot.reach import reachable_figure, reachable_set
+
+    robot = RobotParams()
+    full = reachable_set(seeds, robot, label="paper")
+    assert full.n_cells > 0 and full.volume == pytest.approx(full.n_cells * 0.01 * 0.25 * 5.0)
+    # the cells are those of the points: no two points of one cell counted twice, every point in one
+    cells = np.unique(np.floor(full.points / full.cell).astype(int), axis=0)
+    assert len(cells) == full.n_cells and len(full.points) == len(seeds)
+    # a peak-torque limit keeps a subset: never more volume
+    pk = np.array([command_peaks(robot, w)[0] for w in seeds.weights[:400]])
+    tau = float(np.median(pk))
+    lim = reachable_set(seeds, robot, tau_max=tau, label="limited")
+    assert 0 < len(lim.points) < len(full.points) and lim.n_cells <= full.n_cells
+    sl = full.slice("omega_deg_s", half_width=30.0)
+    assert sl.shape[1] == 2
+    assert len(sl) == int(np.sum(np.abs(seeds.values[:, 2] - 868.4) <= 30.0))
+    png = tmp_path / "slices.png"
+    reachable_figure([full, lim], png)
+    assert png.read_bytes()[:4] == b"\x89PNG"

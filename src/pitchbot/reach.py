@@ -49,13 +49,21 @@ from pitchbot.progress import ProgressCallback
 
 __all__ = [
     "CONTINUATION_STEPS",
+    "FamilyReach",
+    "REACH_CELL",
     "Reach",
+    "ReachableSet",
     "SideReach",
     "command_of",
     "continuation_reach",
     "lowest_peak",
+    "family_reach",
     "plan_limited",
     "project_seeds",
+    "reach_figure",
+    "reference_check",
+    "reachable_figure",
+    "reachable_set",
 ]
 
 #: Extra halvings of the smallest step after the real failure (finer edge, warm starts only).
@@ -722,4 +730,141 @@ def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
         ax.set_ylabel(f"full width [{_UNIT[var]}]")
         ax.set_title(f"reach of {var} against the peak-torque limit")
         ax.legend(fontsize=8)
+    return shown(fig, path)
+
+
+# ----------------------------------------------------------------------------- the reachable set
+#: Cell of the reachable-set grid: (v m/s, d_b deg, omega deg/s).
+REACH_CELL: tuple[float, float, float] = (0.01, 0.25, 5.0)
+
+
+@dataclass
+class ReachableSet:
+    """The (v, d_b, omega) a family reaches under its limits, from a dense sample and boundary points.
+
+    Attributes
+    ----------
+    label : str
+    points : (N, 3) ndarray
+        Release values (m/s, deg, deg/s) of every throw within the limits (dense search) and the
+        planners' boundary points (the continuation's end throws).
+    cell : (3,) ndarray
+        Grid cell (m/s, deg, deg/s).
+    n_cells : int
+        Occupied cells.
+    volume : float
+        n_cells times the cell volume, m/s * deg * deg/s (an outer estimate at this resolution).
+    base : (3,) ndarray
+    """
+
+    label: str
+    points: np.ndarray
+    cell: np.ndarray
+    n_cells: int
+    volume: float
+    base: np.ndarray
+
+    def slice(self, fixed: str, half_width: float | None = None) -> np.ndarray:
+        """The points within one cell (or ``half_width``) of the base point in variable ``fixed``,
+        projected on the other two, shape (k, 2)."""
+        k = VARIABLES.index(fixed)
+        hw = self.cell[k] if half_width is None else half_width
+        keep = np.abs(self.points[:, k] - self.base[k]) <= hw
+        others = [i for i in range(3) if i != k]
+        return self.points[keep][:, others]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"label": self.label, "n_points": len(self.points), "cell": self.cell.tolist(),
+                "n_cells": self.n_cells, "volume": self.volume, "unit": "m/s * deg * deg/s"}  # fmt: skip
+
+
+def reachable_set(
+    seeds: Seeds,
+    params: RobotParams,
+    tau_max: float | None = None,
+    boundary: Sequence[PlanResult] = (),
+    base: Sequence[float] | None = None,
+    cell: Sequence[float] = REACH_CELL,
+    label: str = "",
+    family: Any = None,
+) -> ReachableSet:
+    """The reachable set of a family: its dense sample within ``tau_max`` plus boundary points.
+
+    Parameters
+    ----------
+    seeds : Seeds
+        A dense search of the family (an atlas, :func:`pitchbot.plan.family_seeds`): parameter
+        vectors and release values.
+    params : RobotParams
+        The family's robot (for the peaks of fixed-basis families).
+    tau_max : float or None, N m
+        Keep only commands whose peak |tau| is within it.
+    boundary : sequence of PlanResult
+        Planned throws on the boundary (e.g. each Reach side's ``result``), added to the points.
+    base : (v, d_b, omega), optional
+        Default the paper's base point.
+    cell : (3,) m/s, deg, deg/s
+    label : str
+    family : TorqueFamily, optional
+        The seeds' family (default: the fixed-basis family of ``params``).
+    """
+    from pitchbot.families import Limits, family_of
+    from pitchbot.studies import BASE_POINT
+
+    fam = family or family_of(params)
+    vals = np.asarray(seeds.values, dtype=float)
+    if tau_max is not None and len(vals):
+        keep = fam.feasible(np.asarray(seeds.weights, dtype=float), Limits(tau_max=tau_max))
+        vals = vals[keep]
+    extra = [np.asarray(r.achieved, dtype=float) for r in boundary if r is not None and r.ok]
+    pts = np.vstack([vals.reshape(-1, 3)] + ([np.array(extra)] if extra else []))
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    c = np.asarray(cell, dtype=float)
+    if np.any(c <= 0) or c.shape != (3,):
+        raise ParameterError(f"cell {list(cell)!r} is not allowed; allowed: three sizes > 0 (m/s, deg, deg/s"
+                             ")")  # fmt: skip
+    n_cells = len(np.unique(np.floor(pts / c).astype(np.int64), axis=0)) if len(pts) else 0
+    return ReachableSet(label, pts, c, int(n_cells), float(n_cells * np.prod(c)),
+                        np.asarray(base or BASE_POINT, dtype=float))  # fmt: skip
+
+
+def reachable_figure(sets: Sequence[ReachableSet], path: Any = None) -> Any:
+    """The paper's Fig. 7 (b)-(d) through the base point, each family's slice with its boundary.
+
+    Three panels: v-d_b at the base omega, v-omega at the base d_b, d_b-omega at the base v
+    (slabs one cell thick); each family's points and the convex hull of its slice drawn as the
+    boundary; the base point marked.
+    """
+    from matplotlib.figure import Figure
+
+    from pitchbot.plots import shown
+
+    fig = Figure(figsize=(15, 4.8), layout="constrained")
+    axes = fig.subplots(1, 3)
+    names = {"v": "v [m/s]", "direction_deg": "d_b [deg]", "omega_deg_s": "omega [deg/s]"}
+    colors = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+    for ax, fixed in zip(axes, ("omega_deg_s", "direction_deg", "v"), strict=True):
+        others = [v for v in VARIABLES if v != fixed]
+        for i, rs in enumerate(sets):
+            col = colors[i % len(colors)]
+            sl = rs.slice(fixed)
+            ax.plot(sl[:, 0], sl[:, 1], ".", ms=2, color=col, alpha=0.4)
+            if len(sl) >= 3:
+                try:
+                    from scipy.spatial import ConvexHull
+
+                    hull = ConvexHull(sl)
+                    ring = np.append(hull.vertices, hull.vertices[0])
+                    ax.plot(sl[ring, 0], sl[ring, 1], "-", color=col,
+                            label=f"{rs.label} ({len(sl)} throws)")  # fmt: skip
+                except Exception:  # noqa: BLE001 - a degenerate slice: points only
+                    ax.plot([], [], "-", color=col, label=f"{rs.label} ({len(sl)} throws)")
+        if sets:
+            b = sets[0].base
+            i0, i1 = VARIABLES.index(others[0]), VARIABLES.index(others[1])
+            ax.plot(b[i0], b[i1], "k*", ms=12, label="base point")
+        ax.set_xlabel(names[others[0]])
+        ax.set_ylabel(names[others[1]])
+        ax.set_title(f"slice at the base {names[fixed].split(' ')[0]}")
+        ax.legend(fontsize=7)
     return shown(fig, path)
