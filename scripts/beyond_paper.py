@@ -22,7 +22,7 @@ from pitchbot.families import command_peaks, family_from_options
 from pitchbot.params import RobotParams
 from pitchbot.plan import Target, plan, seeds_from_atlas
 from pitchbot.plan.cache import cached_atlas
-from pitchbot.reach import family_reach, reach_figure
+from pitchbot.reach import family_reach, reach_figure, reachable_figure
 from pitchbot.studies import BASE_POINT
 
 
@@ -36,6 +36,7 @@ def main() -> int:
                     "peak, comma-separated (several: the reach-against-tau_max plot) (default: %(default)s)")
     ap.add_argument("--variables", default="v,direction_deg", help="(default: %(default)s)")
     ap.add_argument("--plot", default=None, help="write the reach figure here (png)")
+    ap.add_argument("--slices", default=None, help="write the reachable-set slices here (png)")
     args = ap.parse_args()
     robot = RobotParams() if args.mu is None else RobotParams().replace(mu=args.mu)
     atlas, _, _ = cached_atlas(robot, "horizontal", progress=True)
@@ -57,9 +58,17 @@ def main() -> int:
             rows.append(fr)
             print(json.dumps(fr.row()), flush=True)
             print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)
+    sets = []
+    for fr in rows:
+        rs = fr.reachable()
+        sets.append(rs)
+        print(f"reachable set {fr.label} (tau_max {fr.tau_max}):", json.dumps(rs.to_dict()), flush=True)
     if args.plot:
         reach_figure(rows, args.plot)
         print(f"wrote {args.plot}")
+    if args.slices:
+        reachable_figure(sets, args.slices)
+        print(f"wrote {args.slices}")
     return 0
 
 

@@ -71,6 +71,9 @@ REFINE = 3
 
 _UNIT = {"v": "m/s", "direction_deg": "deg", "omega_deg_s": "deg/s"}
 
+#: Cell of the reachable-set grid: (v m/s, d_b deg, omega deg/s).
+REACH_CELL: tuple[float, float, float] = (0.01, 0.25, 5.0)
+
 #: (first step, smallest step, largest step, cap) of the walk per variable, in its unit.
 CONTINUATION_STEPS: dict[str, tuple[float, float, float, float]] = {
     "v": (0.005, 0.001, 0.04, 1.0),
@@ -589,6 +592,14 @@ class FamilyReach:
     reference_ok: bool
     reference_errors: dict[str, list[float]]
     time_s: float
+    seeds: Any = None
+
+    def reachable(self, cell: Sequence[float] = REACH_CELL) -> ReachableSet:
+        """The family's reachable set under ``tau_max``: its seeds (dense sample) and the end throws."""
+        own = self.family.fixed_basis and self.family.robot0 == self.family.base
+        ends = [side.result for r in self.reach.values() for side in (r.minus, r.plus)]
+        return reachable_set(self.seeds, self.family.robot0, self.tau_max, ends, cell=cell, label=self.label,
+                             family=None if own else self.family)  # fmt: skip
 
     def row(self) -> dict[str, Any]:
         """A flat table row: family, limits, each variable's minus/plus/full, checks."""
@@ -678,6 +689,7 @@ def family_reach(
     return FamilyReach(
         label or f"{family.name} {family.n_basis}", family, tau_max, float(robot.mu), reach,
         command_peaks(first.base.params, first.base.weights)[0], ok_all, errors, time.perf_counter() - t0,
+        seeds,
     )  # fmt: skip
 
 
@@ -734,8 +746,6 @@ def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
 
 
 # ----------------------------------------------------------------------------- the reachable set
-#: Cell of the reachable-set grid: (v m/s, d_b deg, omega deg/s).
-REACH_CELL: tuple[float, float, float] = (0.01, 0.25, 5.0)
 
 
 @dataclass

@@ -698,6 +698,16 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             pg.table(hdr, brows, bp["tables"]["reach"], wide=True,
                      caption="Continuation reach (m/s, deg) at the same peak torque, by family")  # fmt: skip
             pg.figure({"png": bp["tables"]["figure"]}, "Full widths by family (mu = inf)")
+            pg.table(
+                ["family", "throws", "occupied cells", "volume [m/s deg deg/s]"],
+                [[_e(v["label"]), v["n_points"], v["n_cells"], v["volume"]]
+                 for v in bp["reachable_sets"]],
+                caption="Reachable sets within the peak-torque limit (dense search plus the end throws; "
+                "cells 0.01 m/s x 0.25 deg x 5 deg/s)",
+            )
+            pg.figure({"png": bp["tables"]["slices"]},
+                      "Slices of the reachable sets through the base point (Fig. 7 (b)-(d)), boundaries "
+                      "drawn")
         else:
             pg.p("Quick report: the reach walks (minutes a family) are left out; the full report has them.")
         pg.table(

@@ -882,10 +882,11 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
 
     from pitchbot.families import Limits, command_peaks, family_from_options
     from pitchbot.plan import ExactOptions, Target, family_seeds
-    from pitchbot.reach import family_reach, reach_figure
+    from pitchbot.reach import family_reach, reach_figure, reachable_figure
     from pitchbot.studies import BASE_POINT, study_independent
 
     figures, tables, _ = _dirs(work)
+    volumes: list[dict[str, Any]] = []
     seeds = _seeds(cfg, work)
     base = next(t for t in prev["three-variable"]["throws"] if t["name"] == "base")
     tau = command_peaks(cfg.params, np.asarray(base["weights"], dtype=float))[0]
@@ -920,6 +921,11 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
         png = figures / "beyond-reach.png"
         reach_figure(inf_rows, png)
         files["figure"] = _rel(work, png)
+        sets = [fr.reachable() for fr in inf_rows]
+        png = figures / "beyond-reachable-set.png"
+        reachable_figure(sets, png)
+        files["slices"] = _rel(work, png)
+        volumes = [rs.to_dict() for rs in sets]
         head = list(rows[0])
         cells = [[_cell(r[k]) for k in head] for r in rows]
         files["reach"] = write_csv(tables / "beyond_reach.csv", head, cells)
@@ -954,6 +960,7 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
         "friction": [[m if math.isfinite(m) else "inf", ns] for m, ns in BEYOND_FRICTION],
         "variables": list(variables),
         "reach": rows,
+        "reachable_sets": volumes,
         "best": f"{best[0]} {best[1]}",
         "throws": trows,
         "tables": files,
