@@ -347,6 +347,8 @@ def _plan_run(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- studies
 def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
     _planner_arguments(parser, studies=True)
+    if independent:
+        add_family_options(parser)
     add_robot_options(parser, friction=True)
     add_cluster_options(parser)
     g = parser.add_argument_group("study")
@@ -364,7 +366,15 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
                        help="measure the ranges first and plan throws 1-6 at the fraction F of them "
                        "(e.g. 0.9; > 0 and <= 1) instead of --dv/--dd/--domega")  # fmt: skip
         g.add_argument("--no-ranges", action="store_true",
-                       help="skip the search for the widest symmetric change of each variable")  # fmt: skip
+                       help="skip the reach of each variable (continuation from the base point, one-sided "
+                       "reaches minus/plus and the full width)")  # fmt: skip
+        g.add_argument("--reach-variables", default="v,direction_deg,omega_deg_s", metavar="NAMES",
+                       type=_variables_arg,
+                       help="comma-separated variables whose reach is walked, among v, direction_deg, "
+                       "omega_deg_s (default: all three; a walk takes seconds to minutes)")  # fmt: skip
+        g.add_argument("--bisection", action="store_true",
+                       help="also measure the old range: the widest symmetric change found by doubling then "
+                       "bisection (it under-reports where one trial point fails)")  # fmt: skip
     out = parser.add_argument_group("output")
     out.add_argument("--json", action="store_true", help="print the study as JSON")
     out.add_argument(
@@ -374,6 +384,17 @@ def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None
         "folder, an empty one or one pitchbot wrote (replaced whole; other folders refused) "
         "(default: no figures)",
     )
+
+
+def _variables_arg(text: str) -> tuple[str, ...]:
+    names = tuple(x.strip() for x in text.split(",") if x.strip())
+    allowed = ("v", "direction_deg", "omega_deg_s")
+    bad = [x for x in names if x not in allowed]
+    if bad or not names or len(set(names)) != len(names):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed; allowed: distinct names among {', '.join(allowed)}, comma-separated"
+        )
+    return names
 
 
 def _check_dir(path: str) -> None:
@@ -392,60 +413,88 @@ def _study_finish(args, study, figures) -> int:
     return 0 if all(t.verified for t in study.throws) else 1
 
 
-def _independent_run(args: argparse.Namespace) -> int:
-    from pitchbot.studies import study_independent
+def _study_setup(args: argparse.Namespace, what: str):
+    """Shared set-up of the study commands: parameters, --plot-dir check, seeds, the atlas line.
 
+    Returns (params, bounds, tol, schedule, exact, seeds).
+    """
     params, bounds, tol, schedule, exact = _common(args)
     if args.plot_dir:
         _check_dir(args.plot_dir)
     seeds, atlas_path, note = _load_seeds(args, params, args.plane)
     if not args.json:
-        print(f"atlas {atlas_path} ({note}); method {args.method}")
-    from pitchbot.progress import StepBar
+        print(f"atlas {atlas_path} ({note}); method {args.method}{what}")
+    return params, bounds, tol, schedule, exact, seeds
 
+
+def _study_figures(args: argparse.Namespace, study, main_figure) -> list[str]:
+    """Write the study's figures into --plot-dir (main figure, then one per throw)."""
+    if not args.plot_dir:
+        return []
+    from pitchbot.plan.plots import plot_study_throws
+
+    with output_folder(args.plot_dir, "--plot-dir") as tmp:
+        written = [main_figure(tmp)]
+        written += plot_study_throws(study, tmp, prefix="throw")
+    return [str(Path(args.plot_dir) / Path(p).name) for p in written]
+
+
+def _independent_run(args: argparse.Namespace) -> int:
+    from pitchbot.progress import StepBar
+    from pitchbot.studies import BASE_POINT, study_independent
+
+    params0, bounds, tol, schedule, exact = _common(args)
+    family, limits, robot = family_from_args(args, params0)
+    own = family.fixed_basis and robot == params0
+    limits = limits if limits.active else None
+    if args.bounds and not own:
+        from pitchbot.plan import Bounds
+
+        bounds = Bounds.parse(args.bounds, family.size)
+    elif not own:
+        bounds = None  # the family's own box
+    params, _b, tol, schedule, exact, seeds = _study_setup(
+        args, "" if own else f"; family {family.name}, {family.n_basis} basis functions"
+    )
+    if not own:
+        from pitchbot.plan import Target, family_seeds
+        from pitchbot.progress import status
+
+        status(f"seeds for the {family.name} family: atlas throws near the base point projected, random ones")
+        seeds = family_seeds(family, args.plane, Target(*BASE_POINT), base_seeds=seeds, n_random=2000,
+                             n_project=5000, allow_recontact=args.allow_recontact,
+                             allow_slip=not args.no_slip)  # fmt: skip
     with StepBar("study independent") as bar:
         study = study_independent(
-            seeds, params, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
-            ranges=not args.no_ranges, at_range=args.at_range, seed=args.seed, bounds=bounds, tolerance=tol,
-            schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
-            progress=bar.update,
+            seeds, family.robot0, args.plane, args.method, dv=args.dv, dd=args.dd, domega=args.domega,
+            ranges=args.bisection and not args.no_ranges, at_range=args.at_range, seed=args.seed,
+            bounds=bounds, tolerance=tol, schedule=schedule, exact=exact,
+            allow_recontact=args.allow_recontact, allow_slip=not args.no_slip, progress=bar.update,
+            reach=not args.no_ranges, reach_variables=args.reach_variables,
+            family=None if own else family, limits=limits,
         )  # fmt: skip
-    figures: list[str] = []
-    if args.plot_dir:
-        from pitchbot.plan.plots import plot_independent, plot_study_throws
+    from pitchbot.plan.plots import plot_independent
 
-        with output_folder(args.plot_dir, "--plot-dir") as tmp:
-            written = [plot_independent(study, tmp / "fig9-independent.png")]
-            written += plot_study_throws(study, tmp, prefix="throw")
-        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
+    figures = _study_figures(args, study, lambda tmp: plot_independent(study, tmp / "fig9-independent.png"))
     return _study_finish(args, study, figures)
 
 
 def _two_variable_run(args: argparse.Namespace) -> int:
+    from pitchbot.progress import StepBar
     from pitchbot.studies import study_two_variable
 
-    params, bounds, tol, schedule, exact = _common(args)
-    if args.plot_dir:
-        _check_dir(args.plot_dir)
-    seeds, atlas_path, note = _load_seeds(args, params, args.plane)
-    if not args.json:
-        print(f"atlas {atlas_path} ({note}); method {args.method}; spin free")
-    from pitchbot.progress import StepBar
-
+    params, bounds, tol, schedule, exact, seeds = _study_setup(args, "; spin free")
     with StepBar("study two-variable") as bar:
         study = study_two_variable(
             seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
             schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
             progress=bar.update,
         )  # fmt: skip
-    figures: list[str] = []
-    if args.plot_dir:
-        from pitchbot.plan.plots import plot_study_throws, plot_two_variable
+    from pitchbot.plan.plots import plot_two_variable
 
-        with output_folder(args.plot_dir, "--plot-dir") as tmp:
-            written = [plot_two_variable(study, tmp / "fig8-two-variable.png", seeds)]
-            written += plot_study_throws(study, tmp, prefix="throw")
-        figures = [str(Path(args.plot_dir) / Path(p).name) for p in written]
+    figures = _study_figures(
+        args, study, lambda tmp: plot_two_variable(study, tmp / "fig8-two-variable.png", seeds)
+    )
     return _study_finish(args, study, figures)
 
 

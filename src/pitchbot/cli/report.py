@@ -64,6 +64,14 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         "iterations instead of 3000, coarser range bisection, 4 vertical seeds, a shorter animation",
     )
     g.add_argument(
+        "--beyond-reach",
+        action="store_true",
+        help="also run the continuation reach walks of the 'Beyond the paper' section (the paper's "
+        "torque family and an 8-RBF family at the same peak torque, mu = inf and mu = 1 without slip): "
+        "tens of minutes on two cores; without it the section plans throws 1-6 with the richer family "
+        "only (scripts/beyond_paper.py runs the walks on their own)",
+    )
+    g.add_argument(
         "--seed",
         type=seed_arg(),
         default=0,
@@ -182,6 +190,7 @@ def _run(args: argparse.Namespace) -> int:
         seed=args.seed,
         method=args.method,
         iterations=args.iterations,
+        beyond_reach=args.beyond_reach,
         command=command.strip(),
         sources=sources,
     )

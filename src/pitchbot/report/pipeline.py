@@ -136,6 +136,10 @@ class ReportConfig:
         Planner of the studies: the paper's simulated annealing (default) or the exact solver.
     iterations : int or None
         Annealing iterations per throw (default 3000, quick 1000).
+    beyond_reach : bool
+        Run the continuation reach walks of the "Beyond the paper" section (two torque families,
+        mu = inf and mu = 1 without slip: tens of minutes on two cores). Off by default: the
+        section then gives throws 1-6 with the richer family only.
     command : str
         The command line, for the report.
     sources : dict
@@ -148,6 +152,7 @@ class ReportConfig:
     seed: int = 0
     method: str = "anneal"
     iterations: int | None = None
+    beyond_reach: bool = False
     command: str = "pitchbot reproduce"
     sources: dict[str, Any] = field(default_factory=dict)
 
@@ -201,6 +206,7 @@ class ReportConfig:
                 "seed": self.seed,
                 "method": self.method,
                 "iterations": self.anneal_iterations,
+                "beyond_reach": self.beyond_reach,
             }
         )
 
