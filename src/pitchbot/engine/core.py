@@ -125,6 +125,20 @@ OPT_RECONTACT = 5  # 1: run the post-release re-contact check
 OPT_ON_RECONTACT = 6  # 1: continue through a re-contact (impact, contact resumes); 0: flag it
 N_OPT = 7
 
+# ---- hand-off state: a throw taken over mid-mode (pitchbot.engine.lockstep) ----
+# simulate_from(..., start) goes on from this state exactly as simulate_one
+# would have from its own; seq/seq_t then already hold the sequence so far.
+R_MODE = 0  # the (rolling) mode the throw is in
+R_T = 1  # time of the last accepted step, s
+R_H = 2  # step size the integrator tries next, s
+R_E_IN = 3  # T + V on entering the mode, J
+R_T_IN = 4  # time of entering the mode, s
+R_NSEG = 5  # entries of seq so far
+R_STEPS = 6  # integrator steps so far (accepted and rejected)
+R_FN_MAX = 7  # running peak normal force, N
+R_PEAK = 8  # running peak friction ratio
+R_Y = 9  # R_Y .. R_Y + N_STATE - 1: the state y at R_T
+
 # State y = (theta, q2, dtheta, dq2, dpsi, work, dissipated).  Rolling modes (and
 # the link alone) integrate the first N_ROLL entries only, exactly as before
 # sliding existed; the sliding modes integrate all N_STATE (the disk's own spin
@@ -132,6 +146,7 @@ N_OPT = 7
 N_STATE = 7
 N_ROLL = 4
 N_GUARD = 4
+N_RESUME = R_Y + N_STATE
 # A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
 # (internal only: sequences record the mode itself).
 SLIP_NEG = 8
@@ -1163,7 +1178,20 @@ def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, 
 
 @njit(cache=True, error_model="numpy")
 def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
+    """Simulate one throw through the hybrid machine from t = 0; returns recorded rows
+    (see :func:`simulate_from`)."""
+    return simulate_from(w, basis, P, opts, out, seq, seq_t, rec, np.zeros(0))
+
+
+@njit(cache=True, error_model="numpy")
+def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     """Simulate one throw through the hybrid machine; returns recorded rows.
+
+    ``start`` empty: from t = 0.  Otherwise a hand-off state (``R_*`` layout,
+    ``N_RESUME`` entries) of a throw another driver (the lockstep engine) has
+    integrated so far, at an accepted step inside a rolling mode, with
+    ``seq``/``seq_t`` holding its sequence: the throw goes on from there
+    exactly as it would have here (the same steps, bit for bit).
 
     The energy account: a rolling segment dissipates nothing, so the motor's
     work over it is the change of T + V across it; a sliding segment
@@ -1172,11 +1200,13 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     ``O_IMPACT_LOSS`` and in ``O_DISSIPATED`` (the other resets keep the
     state, up to the root finder's tolerance at a sliding-to-rolling switch).
     """
+    resumed = start.shape[0] >= N_RESUME
     for i in range(out.shape[0]):
         out[i] = 0.0
-    for i in range(seq.shape[0]):
-        seq[i] = -1
-        seq_t[i] = 0.0
+    if not resumed:
+        for i in range(seq.shape[0]):
+            seq[i] = -1
+            seq_t[i] = 0.0
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
     out[O_T_SLIDE] = -1.0
@@ -1208,11 +1238,25 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     t_first_hit = -1.0
     bx = by = bvx = bvy = spin = math.nan
     th_rel = dth_rel = math.nan
+    if resumed:
+        mode = int(start[R_MODE])
+        t = start[R_T]
+        h = start[R_H]
+        for j in range(N_STATE):
+            y[j] = start[R_Y + j]
+        nseg = int(start[R_NSEG])
+        total_steps = int(start[R_STEPS])
+        fstate[0] = start[R_FN_MAX]
+        fstate[1] = start[R_PEAK]
     while True:
         t_in = t
         if mode < FINGER_LINK_SLIDING:
             tk, vk = mode_energy(mode, y, P)
             e_in = tk + vk
+        if resumed:
+            t_in = start[R_T_IN]  # the mode was entered before the hand-off
+            e_in = start[R_E_IN]
+            resumed = False
         event, t, h, nrec, nsteps = _integrate_mode(
             mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec
         )
