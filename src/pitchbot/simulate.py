@@ -57,6 +57,7 @@ __all__ = [
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
 ON_RECONTACT = ("continue", "flag")
+BATCH_ENGINES = ("auto", "lockstep", "scalar")
 ENDINGS = (
     "clean",
     "after-recontact",
@@ -99,6 +100,12 @@ class EngineOptions:
         sequence shows a ``flight`` segment for each); ``"flag"``: a re-contact
         is only reported, and a disk that does not separate ends the throw
         with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
+    batch_engine : {"auto", "lockstep", "scalar"}
+        How a batch is run (the numbers are the same bit for bit, only the speed
+        differs): ``"lockstep"`` the blocked engine of
+        :mod:`pitchbot.engine.lockstep`, ``"scalar"`` one throw after another
+        (:func:`pitchbot.engine.core.simulate_many`), ``"auto"`` (default)
+        lockstep for batches of at least ``lockstep.MIN_BATCH`` throws.
     """
 
     rtol: float = 1e-10
@@ -108,10 +115,13 @@ class EngineOptions:
     recontact_tol: float = 1e-6
     recontact: bool = True
     on_recontact: str = "continue"
+    batch_engine: str = "auto"
 
     def __post_init__(self) -> None:
         if self.on_recontact not in ON_RECONTACT:
             raise ParameterError(f"on_recontact = {self.on_recontact!r}; allowed: {', '.join(ON_RECONTACT)}")
+        if self.batch_engine not in BATCH_ENGINES:
+            raise ParameterError(f"batch_engine = {self.batch_engine!r}; allowed: {', '.join(BATCH_ENGINES)}")
 
     def as_array(self) -> np.ndarray:
         return core.default_options(
@@ -876,6 +886,16 @@ class BatchSimulator:
         self._opts = self.options.as_array()
         self.serial_below = serial_below
         self.n_throws = 0
+        self.last_stats: np.ndarray | None = None  # lockstep per-throw statistics of the last run (N x 2)
+
+    def uses_lockstep(self, n: int) -> bool:
+        """Whether a batch of n throws runs on the lockstep engine (see ``EngineOptions.batch_engine``)."""
+        engine = self.options.batch_engine
+        if engine == "auto":
+            from pitchbot.engine.lockstep import MIN_BATCH
+
+            return n >= MIN_BATCH
+        return engine == "lockstep"
 
     def run(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Raw engine rows for weights (N, n_weights): (W, out, seq, seq_t).
@@ -895,7 +915,15 @@ class BatchSimulator:
             if serial:
                 numba.set_num_threads(1)
             try:
-                core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)
+                if self.uses_lockstep(n):
+                    from pitchbot.engine import lockstep
+
+                    self.last_stats = np.zeros((n, 2))
+                    lockstep.simulate_many_lockstep(
+                        W, self._table, self._P, self._opts, out, seq, seq_t, self.last_stats, lockstep.LANES
+                    )
+                else:
+                    core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)
             finally:
                 if serial:
                     numba.set_num_threads(old)

@@ -23,6 +23,7 @@ def engine_fingerprint() -> str:
     root = Path(__file__).resolve().parent.parent
     files = sorted(
         [*root.joinpath("engine").glob("core.py"), *root.joinpath("engine").glob("tableau.py"),
+         *root.joinpath("engine").glob("lockstep.py"),
          *root.joinpath("models").glob("*.py"), root / "torque.py", root / "params.py",
          root / "hybrid.py"]
     )  # fmt: skip

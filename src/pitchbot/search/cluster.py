@@ -281,11 +281,12 @@ def _engine_threads() -> Iterator[None]:
 
 
 def _warm_engine() -> dict[str, int]:
-    """Run on a worker: one throw through the engine (compiles or loads the numba cache)."""
-    from pitchbot.simulate import simulate_batch
+    """Run on a worker: one throw through each batch engine (compiles or loads the numba cache)."""
+    from pitchbot.simulate import EngineOptions, simulate_batch
 
     with _ENGINE_LOCK, _engine_threads():
-        simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]]))
+        for engine in ("scalar", "lockstep"):
+            simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]]), options=EngineOptions(batch_engine=engine))
     return _engine_stats()
 
 

@@ -120,7 +120,8 @@ def search_key(spec: SearchSpec, params: RobotParams, plane: str, options: Engin
         "spec": spec.to_dict(),
         "params": json.loads(json.dumps(params.to_dict())),
         "plane": plane,
-        "engine_options": asdict(options),
+        # the batch engine (lockstep or scalar) gives the same numbers bit for bit
+        "engine_options": {k: v for k, v in asdict(options).items() if k != "batch_engine"},
         "version": _version(),
         "engine": engine_fingerprint(),
     }

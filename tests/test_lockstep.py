@@ -1,0 +1,144 @@
+"""The lockstep batch engine (pitchbot.engine.lockstep) against the scalar engine and the reference.
+
+The lockstep engine keeps each throw's own step sizes and the scalar engine's
+order of arithmetic, so its rows must equal core.simulate_many's bit for bit:
+every output column (status, release values, energies, step counts, ...),
+the mode sequence and the mode entry times.  The batches mix throws that
+leave the block at every kind of hand-off (guards crossing inside a block,
+screened steps near release, the end of the command, the stopper's entry
+switch at t = 0, lanes that stay on the stopper) in both planes, at mu = inf
+and at a finite mu (sliding taken over by the scalar path).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import pitchbot
+from pitchbot import RobotParams
+from pitchbot.engine import core, lockstep
+from pitchbot.params import ParameterError, default_params
+from pitchbot.simulate import BatchSimulator, EngineOptions
+
+
+def mixed_weights(n: int, seed: int) -> np.ndarray:
+    """Paper-range weights, plus rows beyond it (w1 = 0 with a negative w2: the disk stays on the
+    stopper for a while; large weights: fast throws that wrap round the tip or run to the end)."""
+    rng = np.random.default_rng(seed)
+    W = rng.uniform(-1.0, 1.0, (n, 4))
+    W[:, 0] = rng.uniform(0.0, 1.0, n)
+    k = n // 10
+    W[:k, 0] = 0.0
+    W[:k, 1] = -rng.uniform(0.0, 1.0, k)
+    W[k : 2 * k] *= 3.0
+    return W
+
+
+def run(W: np.ndarray, params: RobotParams, plane: str, engine: str, **options):
+    sim = BatchSimulator(params, plane, EngineOptions(batch_engine=engine, **options))
+    _, out, seq, seq_t = sim.run(W)
+    return out, seq, seq_t, sim.last_stats
+
+
+def assert_same(a, b) -> None:
+    out_a, seq_a, t_a, _ = a
+    out_b, seq_b, t_b, _ = b
+    bad = np.nonzero(~np.all((out_a == out_b) | (np.isnan(out_a) & np.isnan(out_b)), axis=1))[0]
+    assert bad.size == 0, f"rows {bad[:10]} differ in columns {np.nonzero(out_a[bad[0]] != out_b[bad[0]])[0]}"
+    assert np.array_equal(seq_a, seq_b)
+    assert np.array_equal(t_a, t_b)
+
+
+ENGINES = ("scalar", "lockstep")
+CASES = [
+    ("horizontal", math.inf),
+    ("horizontal", 0.6),
+    ("vertical", math.inf),
+    ("vertical", 0.6),
+]
+
+
+@pytest.mark.parametrize(("plane", "mu"), CASES)
+def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
+    params = RobotParams(mu=mu)
+    W = mixed_weights(2000, seed=13)
+    fast = run(W, params, plane, "lockstep")
+    slow = run(W, params, plane, "scalar")
+    assert_same(fast, slow)
+    out, seq, _, stats = fast
+    status = out[:, core.O_STATUS].astype(int)
+    # the batch really exercises the engine: several outcomes, mode changes, steps inside blocks
+    assert len(np.unique(status)) >= 3, np.unique(status)
+    assert (out[:, core.O_N_SEG] >= 3).sum() > 50
+    in_block = stats[:, lockstep.S_BLOCK_STEPS]
+    total = out[:, core.O_N_STEPS]
+    assert in_block.sum() > 0.3 * total.sum(), (in_block.sum(), total.sum())
+    assert np.all(in_block <= total)
+    # throws left the block at different times (not all at t = 0), some from the stopper mode
+    left = stats[:, lockstep.S_HANDOFF_T]
+    assert (left > 0.1).sum() > 0.5 * len(W)
+    if mu < math.inf:
+        assert (out[:, core.O_T_SLIDE] >= 0).sum() > 20  # sliding happened (on the scalar path)
+
+
+def test_lockstep_stays_on_stopper_in_block():
+    """w1 = 0, w2 < 0: the first torque presses the disk on the stopper; the block steps the stopper
+    mode until the reaction crosses zero, which the scalar path locates."""
+    W = np.tile([[0.0, -0.5, 0.8, 0.3]], (3, 1))
+    W[1, 1] = -0.9
+    W[2] = [0.0, -0.2, -0.4, 0.9]
+    fast = run(W, RobotParams(), "horizontal", "lockstep")
+    assert_same(fast, run(W, RobotParams(), "horizontal", "scalar"))
+    out, seq, seq_t, stats = fast
+    assert np.all(stats[:, lockstep.S_BLOCK_STEPS] > 3)
+    assert np.all(seq[:, 1] == core.FINGER_LINK) and np.all(seq_t[:, 1] > 0.05)  # left the stopper later
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"recontact": False}, {"on_recontact": "flag"}, {"h_max": 0.005, "rtol": 1e-8, "atol": 1e-10}],
+)
+def test_lockstep_honours_engine_options(options):
+    W = mixed_weights(600, seed=5)
+    for plane in ("horizontal", "vertical"):
+        fast = run(W, RobotParams(), plane, "lockstep", **options)
+        assert_same(fast, run(W, RobotParams(), plane, "scalar", **options))
+
+
+def test_lockstep_other_robot_and_odd_block_sizes():
+    """The vertical defaults (theta0 = 0, a larger gain, the holding torque); batches that do not fill
+    the last block, and one throw alone."""
+    params = default_params("vertical")
+    W = mixed_weights(lockstep.LANES * 3 + 7, seed=3)
+    assert_same(run(W, params, "vertical", "lockstep"), run(W, params, "vertical", "scalar"))
+    assert_same(run(W[:1], params, "vertical", "lockstep"), run(W[:1], params, "vertical", "scalar"))
+
+
+def test_batch_engine_option_and_auto_threshold():
+    sim = BatchSimulator(RobotParams())
+    assert not sim.uses_lockstep(lockstep.MIN_BATCH - 1)
+    assert sim.uses_lockstep(lockstep.MIN_BATCH)
+    forced = {e: BatchSimulator(RobotParams(), options=EngineOptions(batch_engine=e)) for e in ENGINES}
+    assert not forced["scalar"].uses_lockstep(10**6)
+    assert forced["lockstep"].uses_lockstep(1)
+    with pytest.raises(ParameterError, match="batch_engine = 'simd'; allowed: auto, lockstep, scalar"):
+        EngineOptions(batch_engine="simd")
+    # simulate_batch goes through it, and a row equals the single-throw simulate()
+    W = mixed_weights(lockstep.MIN_BATCH, seed=8)
+    batch = pitchbot.simulate_batch(W)
+    one = pitchbot.simulate(W[77])
+    assert batch.status[77] == one.status.value
+    if one.release is not None:
+        assert batch.v[77] == one.release.v and batch.omega_deg_s[77] == one.release.omega_deg_s
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_lockstep_matches_reference(plane, monkeypatch):
+    """The reference (scipy, tight tolerance) on throws run through the lockstep engine."""
+    from test_engine_reference import compare, paper_weights
+
+    monkeypatch.setattr(lockstep, "MIN_BATCH", 1)  # "auto" takes the lockstep path for any batch
+    compare(paper_weights(40, seed=21), plane, processes=1)
