@@ -286,7 +286,8 @@ def _warm_engine() -> dict[str, int]:
 
     with _ENGINE_LOCK, _engine_threads():
         for engine in ("scalar", "lockstep"):
-            simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]]), options=EngineOptions(batch_engine=engine))
+            w = np.array([[0.451, 0.364, 0.628, 0.170]])
+            simulate_batch(w, options=EngineOptions(batch_engine=engine))
     return _engine_stats()
 
 
