@@ -85,16 +85,17 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
 
 
 def test_lockstep_stays_on_stopper_in_block():
-    """w1 = 0, w2 < 0: the first torque presses the disk on the stopper; the block steps the stopper
-    mode until the reaction crosses zero, which the scalar path locates."""
-    W = np.tile([[0.0, -0.5, 0.8, 0.3]], (3, 1))
-    W[1, 1] = -0.9
-    W[2] = [0.0, -0.2, -0.4, 0.9]
-    fast = run(W, RobotParams(), "horizontal", "lockstep")
-    assert_same(fast, run(W, RobotParams(), "horizontal", "scalar"))
+    """Vertical plane, w1 = 0: gravity holds the disk on the stopper for about half a second; the
+    block steps the stopper mode until the reaction crosses zero, which the scalar path locates.
+    (In the horizontal plane the disk always leaves the stopper at t = 0.)"""
+    W = np.array([[0.0, -0.542, -0.712, 0.897], [0.0, -0.968, 0.655, -0.182], [0.0, -0.705, 0.507, 0.076]])
+    fast = run(W, RobotParams(), "vertical", "lockstep")
+    assert_same(fast, run(W, RobotParams(), "vertical", "scalar"))
     out, seq, seq_t, stats = fast
     assert np.all(stats[:, lockstep.S_BLOCK_STEPS] > 3)
-    assert np.all(seq[:, 1] == core.FINGER_LINK) and np.all(seq_t[:, 1] > 0.05)  # left the stopper later
+    assert np.all(seq[:, 1] == core.FINGER_LINK) and np.all(seq_t[:, 1] > 0.4)  # left the stopper later
+    left = stats[:, lockstep.S_HANDOFF_T]
+    assert np.all((left < seq_t[:, 1]) & (left > 0.3))  # at the accepted step before the crossing
 
 
 @pytest.mark.parametrize(

@@ -1,13 +1,12 @@
-"""The lockstep batch engine: many throws advance together in blocks of lanes.
+"""The lockstep batch engine: throws advance together in blocks of lanes.
 
-A block holds up to ``LANES`` throws.  Every sweep advances each live lane by
-one DOP853 trial step, stage by stage across the block (all lanes' stage 1,
-then all lanes' stage 2, ...), with the per-lane state in block arrays.  The
-physics is not copied: the right-hand side, the guards, the friction record,
-the energies and the tableau are :mod:`pitchbot.engine.core`'s (``rhs``,
-``guards``, ``_track_friction``, ``mode_energy``, the coefficients of
-:mod:`pitchbot.engine.tableau`), so new parameters in ``P``, new torque
-families in ``w``/``basis`` and new modes reach this engine unchanged.
+A block holds up to ``LANES`` throws; each sweep gives every live lane one
+DOP853 trial step, then the lanes that need more than a plain step leave.
+The physics is not copied: the step (:func:`core._step`, the tableau of
+:mod:`pitchbot.engine.tableau`), the right-hand side, the guards, the
+friction record and the energies are :mod:`pitchbot.engine.core`'s, so new
+parameters in ``P``, new torque families in ``w``/``basis`` and changes to
+the modes reach this engine unchanged.
 
 What the block does itself is only the plain part of a throw: accepted steps
 inside a rolling mode whose guards stay positive and whose normal force stays
@@ -15,24 +14,30 @@ above the screening level of :func:`core._integrate_mode`, rejected steps,
 and the stopper -> finger-link switch at t = 0 (the stopper's entry check,
 where the first torque lifts the disk off the stopper at once).  A lane whose
 next step needs anything else (a guard crossing to locate, a screened step
-near release, a sliding or fingertip mode, the end of the command, a step
-size underflow) leaves the block at its last accepted state and is finished
-by the scalar path, :func:`core.simulate_from`, which redoes that step and
-goes on exactly as :func:`core.simulate_one` would (the release look-ahead,
-the re-contact check, impacts, and every option in ``opts``).
+near release, the last step to the end of the command, a step-size
+underflow; sliding and fingertip modes are only entered at a located event)
+leaves the block at its last accepted state and is finished by the scalar
+path, :func:`core.simulate_from`, which redoes that step and goes on exactly
+as :func:`core.simulate_one` would: event location to the root, the release
+look-ahead, the re-contact check, impacts, and every option in ``opts``.
 
-Each lane keeps its own step size and time, and the block performs each
-lane's arithmetic in the scalar engine's order, so the results are the
-scalar engine's bit for bit (tested): every status, mode sequence, release
-value, step count and energy.  Sharing one step size across a block (the
-issue's first idea: 78 % of steps sit at ``h_max``) would change the last
-digits of every throw, and the measured cost of a throw is not in the plain
-steps alone (see ``benchmarks/engine.py``), so this engine keeps them exact.
+Each lane keeps its own step size and time and the scalar engine's
+arithmetic, so the results are the scalar engine's bit for bit (tested):
+every status, mode sequence, release value, step count and energy.
+
+Measured (``benchmarks/engine.py``; the module's history in the closing note
+of issue 13): about 89 % (horizontal) and 69 % (vertical) of a paper-range
+throw's steps run inside blocks, but a block gains little over the scalar
+engine, because a step's cost is its 13 right-hand sides (about 70 ns each,
+two ``exp`` calls of the torque among them), which a lane with its own time
+cannot share and which numba does not vectorise; a stage-by-stage variant
+over struct-of-arrays blocks measured the same.  A block sharing one step
+size (and so one torque evaluation a stage) would be faster but would change
+the last digits of every throw; this engine is the exact frame (blocks, the
+hand-off to the scalar path, tests) such a variant can be built on.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit, prange
@@ -66,7 +71,6 @@ from pitchbot.engine.core import (
     mode_energy,
     rhs,
 )
-from pitchbot.engine.tableau import E3, E5, A, B, C
 from pitchbot.models.common import FINGER_LINK, P_L0, P_TEND, P_THETA0, STOPPER
 
 __all__ = ["LANES", "MIN_BATCH", "simulate_many_lockstep"]
@@ -122,18 +126,17 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
     start = np.zeros(N_RESUME)
     fresh = np.zeros(0)
     Y = np.zeros((nl, N_STATE))
-    F = np.zeros((nl, N_ROLL))
-    K = np.zeros((13, nl, N_ROLL))
+    F = np.zeros((nl, N_STATE))
+    K = np.zeros((nl, 13, N_STATE))
+    Fnew = np.zeros((nl, N_STATE))
     Ynew = np.zeros((nl, N_STATE))
-    tmp = np.zeros((nl, N_STATE))
+    tmp = np.zeros(N_STATE)
     G = np.zeros((nl, N_GUARD))
     gnew = np.zeros(N_GUARD)
     fst = np.zeros((nl, 2))
     mode = np.zeros(nl, dtype=np.int64)
     T = np.zeros(nl)
     H = np.zeros(nl)
-    Heff = np.zeros(nl)
-    err = np.zeros(nl)
     e_in = np.zeros(nl)
     t_in = np.zeros(nl)
     nseg = np.zeros(nl, dtype=np.int64)
@@ -195,68 +198,22 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
         n_live += 1
 
     while n_live > 0:
-        # the trial step of every live lane, stage by stage across the block
-        for a in range(n_live):
-            i = live[a]
-            Heff[i] = min(H[i], hmax, t_end - T[i])
-            for j in range(N_ROLL):
-                K[0, i, j] = F[i, j]
-        for s in range(1, 12):
-            cs = C[s]
-            for a in range(n_live):
-                i = live[a]
-                h = Heff[i]
-                for j in range(N_ROLL):
-                    acc = 0.0
-                    for k in range(s):
-                        acc += A[s, k] * K[k, i, j]
-                    tmp[i, j] = Y[i, j] + h * acc
-                rhs(mode[i], T[i] + cs * h, tmp[i], K[s, i], W[rows[i]], basis, P)
-        for a in range(n_live):
-            i = live[a]
-            h = Heff[i]
-            y = Y[i]
-            yn = Ynew[i]
-            for j in range(N_ROLL):
-                acc = 0.0
-                for k in range(12):
-                    acc += B[k] * K[k, i, j]
-                yn[j] = y[j] + h * acc
-            for j in range(N_ROLL, N_STATE):
-                yn[j] = y[j]
-            rhs(mode[i], T[i] + h, yn, K[12, i], W[rows[i]], basis, P)
-            err5 = 0.0
-            err3 = 0.0
-            for j in range(N_ROLL):
-                sc = atol + rtol * max(abs(y[j]), abs(yn[j]))
-                e5 = 0.0
-                e3 = 0.0
-                for k in range(13):
-                    e5 += E5[k] * K[k, i, j]
-                    e3 += E3[k] * K[k, i, j]
-                e5 /= sc
-                e3 /= sc
-                err5 += e5 * e5
-                err3 += e3 * e3
-            if err5 == 0.0 and err3 == 0.0:
-                err[i] = 0.0
-            else:
-                err[i] = abs(h) * err5 / math.sqrt((err5 + 0.01 * err3) * N_ROLL)
-        # each lane's verdict, as core._integrate_mode would give it
         kept = 0
         for a in range(n_live):
             i = live[a]
             row = rows[i]
-            h = Heff[i]
+            # the trial step (core's DOP853 step), then its verdict as core._integrate_mode gives it
+            h = min(H[i], hmax, t_end - T[i])
+            e = core._step(mode[i], T[i], Y[i], F[i], h, K[i], Ynew[i], Fnew[i], W[row], basis, P, rtol, atol,
+                           tmp)  # fmt: skip
             steps[i] += 1
             leave = False
-            if err[i] < 1.0:
-                e = err[i]
+            if e < 1.0:
                 factor = MAX_FACTOR if e == 0.0 else min(MAX_FACTOR, SAFETY * e**ERR_EXP)
                 if rejected[i]:
                     factor = min(1.0, factor)
                 last = h == t_end - T[i]
-                core.guards(mode[i], Ynew[i], K[12, i], P, gnew)
+                core.guards(mode[i], Ynew[i], Fnew[i], P, gnew)
                 screened = min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]
                 crossing = False
                 for k in range(N_GUARD):
@@ -267,20 +224,17 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
                 else:
                     rejected[i] = False
                     T[i] = T[i] + h
-                    for j in range(N_STATE):
-                        Y[i, j] = Ynew[i, j]
                     for j in range(N_ROLL):
-                        F[i, j] = K[12, i, j]
+                        Y[i, j] = Ynew[i, j]
+                        F[i, j] = Fnew[i, j]
                     for k in range(N_GUARD):
                         G[i, k] = gnew[k]
                     core._track_friction(mode[i], Y[i], F[i], P, floor, fst[i])
                     H[i] = h * factor
                     h_acc[i] = H[i]
                     s_acc[i] = steps[i]
-                    if T[i] >= t_end:
-                        leave = True
             else:
-                H[i] = h * max(MIN_FACTOR, SAFETY * err[i] ** ERR_EXP)
+                H[i] = h * max(MIN_FACTOR, SAFETY * e**ERR_EXP)
                 rejected[i] = True
                 if H[i] < 1e-14 * max(1.0, abs(T[i])):
                     leave = True
