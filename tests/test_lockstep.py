@@ -143,3 +143,26 @@ def test_lockstep_matches_reference(plane, monkeypatch):
 
     monkeypatch.setattr(lockstep, "MIN_BATCH", 1)  # "auto" takes the lockstep path for any batch
     compare(paper_weights(40, seed=21), plane, processes=1)
+
+
+def test_cli_batch_engine_option(tmp_path, capsys):
+    """simulate --weights-file --batch-engine lockstep|scalar|auto: the same bytes; --help names it;
+    a bad value is one line and exit 2."""
+    from pitchbot.cli import main
+
+    W = mixed_weights(lockstep.MIN_BATCH + 3, seed=4)
+    path = tmp_path / "w.csv"
+    path.write_text("w1,w2,w3,w4\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in W) + "\n")
+    outputs = {}
+    for engine in ("lockstep", "scalar", "auto"):
+        code = main(["simulate", "--weights-file", str(path), "--json", "--batch-engine", engine])
+        outputs[engine] = capsys.readouterr().out
+        assert code == 0
+    assert outputs["lockstep"] == outputs["scalar"] == outputs["auto"]
+    assert outputs["scalar"].count("\n") == len(W)
+    assert main(["simulate", "--weights-file", str(path), "--batch-engine", "fast"]) == 2
+    err = capsys.readouterr().err
+    assert "--batch-engine" in err and "lockstep" in err and "Traceback" not in err and err.count("\n") == 1
+    for command in ("simulate", "search"):
+        assert main([command, "--help"]) == 0
+        assert "--batch-engine" in capsys.readouterr().out

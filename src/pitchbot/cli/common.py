@@ -34,6 +34,7 @@ __all__ = [
     "add_cluster_options",
     "add_robot_options",
     "add_recontact_option",
+    "add_batch_engine_option",
     "check_output_path",
     "cluster_from_args",
     "fit_line",
@@ -251,6 +252,19 @@ def add_recontact_option(parser: argparse.ArgumentParser) -> None:
         "into contact and on to the next release, the mode sequence showing a flight segment for "
         "each; or flag it (a re-contact is reported, a disk that does not separate ends the throw "
         "as no-clean-release) (default: %(default)s)",
+    )
+
+
+def add_batch_engine_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--batch-engine auto|lockstep|scalar`` (the result is ``args.batch_engine``)."""
+    parser.add_argument(
+        "--batch-engine",
+        choices=("auto", "lockstep", "scalar"),
+        default="auto",
+        help="how a batch of throws is integrated; the numbers are the same bit for bit, only the "
+        "speed differs: lockstep (blocks of throws stepped together, the scalar path finishing "
+        "each throw's events), scalar (one throw after another), auto (lockstep for batches of "
+        "at least 512 throws) (default: %(default)s)",
     )
 
 

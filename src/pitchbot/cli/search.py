@@ -13,6 +13,7 @@ import time
 
 from pitchbot.cli.common import (
     Command,
+    add_batch_engine_option,
     add_cluster_options,
     add_recontact_option,
     add_robot_options,
@@ -169,6 +170,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     add_robot_options(parser, friction=True)
     add_cluster_options(parser, parts=True)
     add_recontact_option(parser.add_argument_group("contact"))
+    add_batch_engine_option(parser.add_argument_group("engine"))
 
 
 def _search_run(args: argparse.Namespace) -> int:
@@ -202,7 +204,7 @@ def _search_run(args: argparse.Namespace) -> int:
             progress=progress,
             chunk_size=args.chunk_size,
             fresh=args.fresh,
-            options=EngineOptions(on_recontact=args.on_recontact),
+            options=EngineOptions(on_recontact=args.on_recontact, batch_engine=args.batch_engine),
             parts=args.parts,
             layout=args.layout,
         )

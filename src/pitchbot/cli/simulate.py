@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from pitchbot.cli.common import (
     Command,
+    add_batch_engine_option,
     add_recontact_option,
     add_robot_options,
     check_output_path,
@@ -199,6 +200,7 @@ def _simulate_arguments(parser: argparse.ArgumentParser) -> None:
     )
     add_robot_options(parser, friction=True)
     add_recontact_option(parser.add_argument_group("contact"))
+    add_batch_engine_option(parser.add_argument_group("engine"))
     out = parser.add_argument_group("output")
     out.add_argument(
         "--json",
@@ -243,7 +245,7 @@ examples:
 def _options(args: argparse.Namespace):
     from pitchbot.simulate import EngineOptions
 
-    return EngineOptions(on_recontact=args.on_recontact)
+    return EngineOptions(on_recontact=args.on_recontact, batch_engine=args.batch_engine)
 
 
 def _simulate_run(args: argparse.Namespace) -> int:
