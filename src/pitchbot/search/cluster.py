@@ -292,12 +292,12 @@ def _warm_engine() -> dict[str, int]:
 
 
 def _engine_stats() -> dict[str, int]:
-    from pitchbot.engine import core
+    from pitchbot.engine import core, lockstep
 
-    stats = core.simulate_many.stats
+    both = (core.simulate_many.stats, lockstep.simulate_many_lockstep.stats)  # the two batch engines
     return {
-        "cache_hits": int(sum(stats.cache_hits.values())),
-        "cache_misses": int(sum(stats.cache_misses.values())),
+        "cache_hits": int(sum(sum(stats.cache_hits.values()) for stats in both)),
+        "cache_misses": int(sum(sum(stats.cache_misses.values()) for stats in both)),
         "engine_threads": int(os.environ.get(ENGINE_THREADS_ENV, "0") or 0)
         or int(__import__("numba").config.NUMBA_NUM_THREADS),
         "pid": os.getpid(),
