@@ -13,6 +13,7 @@ import time
 
 from pitchbot.cli.common import (
     Command,
+    add_batch_engine_option,
     add_cluster_options,
     add_family_options,
     add_recontact_option,
@@ -182,6 +183,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         "shown by `pitchbot atlas info`); the planners check the rows they use from the stored "
         "release state (default: off)",
     )
+    add_batch_engine_option(parser.add_argument_group("engine"))
 
 
 def _search_run(args: argparse.Namespace) -> int:
@@ -216,7 +218,9 @@ def _search_run(args: argparse.Namespace) -> int:
             progress=progress,
             chunk_size=args.chunk_size,
             fresh=args.fresh,
-            options=EngineOptions(on_recontact=args.on_recontact, recontact=args.recontact),
+            options=EngineOptions(
+                on_recontact=args.on_recontact, recontact=args.recontact, batch_engine=args.batch_engine
+            ),
             parts=args.parts,
             layout=args.layout,
         )

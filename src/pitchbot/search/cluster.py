@@ -281,21 +281,23 @@ def _engine_threads() -> Iterator[None]:
 
 
 def _warm_engine() -> dict[str, int]:
-    """Run on a worker: one throw through the engine (compiles or loads the numba cache)."""
-    from pitchbot.simulate import simulate_batch
+    """Run on a worker: one throw through each batch engine (compiles or loads the numba cache)."""
+    from pitchbot.simulate import EngineOptions, simulate_batch
 
     with _ENGINE_LOCK, _engine_threads():
-        simulate_batch(np.array([[0.451, 0.364, 0.628, 0.170]]))
+        # the engine "auto" uses (the lockstep engine compiles only when a run forces it)
+        w = np.array([[0.451, 0.364, 0.628, 0.170]])
+        simulate_batch(w, options=EngineOptions(batch_engine="scalar"))
     return _engine_stats()
 
 
 def _engine_stats() -> dict[str, int]:
-    from pitchbot.engine import core
+    from pitchbot.engine import core, lockstep
 
-    stats = core.simulate_many.stats
+    both = (core.simulate_many.stats, lockstep.simulate_many_lockstep.stats)  # the two batch engines
     return {
-        "cache_hits": int(sum(stats.cache_hits.values())),
-        "cache_misses": int(sum(stats.cache_misses.values())),
+        "cache_hits": int(sum(sum(stats.cache_hits.values()) for stats in both)),
+        "cache_misses": int(sum(sum(stats.cache_misses.values()) for stats in both)),
         "engine_threads": int(os.environ.get(ENGINE_THREADS_ENV, "0") or 0)
         or int(__import__("numba").config.NUMBA_NUM_THREADS),
         "pid": os.getpid(),
