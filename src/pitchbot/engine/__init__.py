@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import os
 from pathlib import Path
 
-__all__ = ["engine_fingerprint"]
+__all__ = ["drop_stale_numba_cache", "engine_fingerprint"]
 
 
 @functools.cache
@@ -20,18 +21,70 @@ def engine_fingerprint() -> str:
     parts) made by other code are not mistaken for this code's, even within one
     pitchbot version.
     """
-    root = Path(__file__).resolve().parent.parent
-    files = sorted(
+    return _digest(_engine_sources())
+
+
+def _engine_sources(root: Path | None = None) -> list[Path]:
+    root = root or Path(__file__).resolve().parent.parent
+    return sorted(
         [*root.joinpath("engine").glob("core.py"), *root.joinpath("engine").glob("tableau.py"),
-         *root.joinpath("engine").glob("lockstep.py"),
+         *root.joinpath("engine").glob("lockstep.py"), *root.joinpath("engine").glob("recontact.py"),
          *root.joinpath("models").glob("*.py"), root / "torque.py", root / "params.py",
          root / "hybrid.py"]
     )  # fmt: skip
+
+
+def _digest(files: list[Path]) -> str:
     digest = hashlib.sha256()
     for path in files:
         digest.update(path.name.encode())
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
+
+
+CACHE_MARKER = "pitchbot-numba-sources"
+
+
+def drop_stale_numba_cache(root: Path | None = None) -> bool:
+    """Remove pitchbot's numba cache files when any source they were compiled from changed.
+
+    numba's on-disk cache (``cache=True``) checks only the file of the function
+    itself: an engine function that inlines the torque (``torque.py``) or reads
+    the packed-parameter indices (``models/common.py``) would load a stale
+    compile after only those files changed.  So the digest of every file the
+    compiled code is built from is kept in ``engine/__pycache__`` next to
+    numba's files, and when it differs every ``*.nbi``/``*.nbc`` file of the
+    package is removed (the next call compiles, with the usual notice).  Runs
+    once a process, before anything compiles; a read-only install is left as it
+    is.  Returns whether files were removed.
+
+    Parameters
+    ----------
+    root : Path, optional
+        The package folder (default: this pitchbot's).
+    """
+    root = root or Path(__file__).resolve().parent.parent
+    try:
+        sources = set(_engine_sources(root))
+        for path in root.rglob("*.py"):
+            if "njit(" in path.read_text(encoding="utf-8", errors="replace"):
+                sources.add(path)
+        digest = _digest(sorted(sources))
+        marker = root / "engine" / "__pycache__" / CACHE_MARKER
+        if marker.is_file() and marker.read_text().strip() == digest:
+            return False
+        removed = False
+        for cache in root.rglob("__pycache__"):
+            for f in [*cache.glob("*.nbi"), *cache.glob("*.nbc")]:
+                f.unlink(missing_ok=True)
+                removed = True
+        marker.parent.mkdir(exist_ok=True)
+        tmp = marker.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(digest + "\n")
+        os.replace(tmp, marker)
+        return removed
+    except OSError:
+        return False
 
 
 COMPILE_MESSAGE = "pitchbot: compiling the engine (first run only, about a minute)"
@@ -56,6 +109,7 @@ def announce_compiles(stream=None) -> None:
     global _compile_listener
     if _compile_listener is not None:
         return
+    drop_stale_numba_cache()
     import sys
 
     from numba.core import event

@@ -1,0 +1,23 @@
+"""The numba on-disk cache follows every source the compiled engine is built from."""
+
+
+def test_stale_numba_cache_dropped_when_an_inlined_source_changes(tmp_path):
+    """numba checks only a function's own file: a change to torque.py (inlined into the engine)
+    must still drop the engine's cached compile."""
+    from pitchbot.engine import drop_stale_numba_cache
+
+    root = tmp_path / "pitchbot"
+    (root / "engine" / "__pycache__").mkdir(parents=True)
+    (root / "models").mkdir()
+    (root / "engine" / "core.py").write_text("from numba import njit\n@njit(cache=True)\ndef f(): pass\n")
+    (root / "torque.py").write_text("X = 1\n")
+    for name in ("params.py", "hybrid.py"):
+        (root / name).write_text("\n")
+    cached = root / "engine" / "__pycache__" / "core.f-3.py311.nbi"
+    cached.write_bytes(b"old")
+    assert drop_stale_numba_cache(root) is True and not cached.exists()  # no marker yet: dropped
+    cached.write_bytes(b"fresh")
+    assert drop_stale_numba_cache(root) is False and cached.exists()  # same sources: kept
+    (root / "torque.py").write_text("X = 2\n")  # only the inlined file changes
+    assert drop_stale_numba_cache(root) is True and not cached.exists()
+    assert drop_stale_numba_cache(root) is False
