@@ -97,6 +97,9 @@ def test_report_folder_has_every_part(quick_report: Path) -> None:
         "eq-finger-link",
         "eq-fingertip",
         "eq-stopper",
+        "eq-finger-link-sliding",
+        "eq-fingertip-sliding",
+        "eq-stopper-sliding",
         "eq-appendix-a",
     ):
         png, svg = out / "figures" / f"{stem}.png", out / "figures" / f"{stem}.svg"

@@ -344,3 +344,64 @@ def test_plan_help_explains_friction_options(capsys):
     text = capsys.readouterr().out
     for opt in ("--mu MU", "--mu-static MU_S", "--no-slip"):
         assert opt in text
+
+
+# ------------------------------------------------------------ Coulomb impact
+@pytest.mark.parametrize("mu", [0.1, 0.5, 2.0])
+def test_coulomb_impact_bounds_the_tangential_impulse_and_slides_when_it_binds(mu):
+    """Issue 17's plastic re-contact impact at a finite mu: the tangential impulse is at
+    most mu times the normal one; where sticking would need more, the disk slides on
+    after the impact.  Engine = reference; with tau = 0 in the horizontal plane the
+    angular momentum about the joint is kept; kinetic energy is never gained."""
+    from pitchbot.engine.reference import reference_impact
+
+    params = RobotParams(mu=mu)
+    P = pack_params(params, "horizontal")
+    rng = np.random.default_rng(int(10 * mu))
+    L, d, r, m2 = params.L, params.d, params.r, params.m2
+    IL = params.I1_value + params.m1 * params.r_g1**2
+    kinds = set()
+    for _ in range(300):
+        th = rng.uniform(0.0, 2.0 * math.pi)
+        e = np.array([math.cos(th), math.sin(th)])
+        n = np.array([-math.sin(th), math.cos(th)])
+        if rng.uniform() < 0.5:  # on the face
+            centre = rng.uniform(params.l0, L) * e + (r + d / 2 - 1e-6) * n
+            normal = n
+        else:  # round the tip corner
+            phi = rng.uniform(0.0, math.pi / 2)
+            normal = math.cos(phi) * e + math.sin(phi) * n
+            centre = L * e + (d / 2) * n + (r - 1e-6) * normal
+        vel = rng.normal(0.0, 0.5, 2)
+        dth = rng.normal(0.0, 5.0)
+        # the disk approaches the link's contact point (a re-contact)
+        spin = rng.normal(0.0, 30.0)
+        disk = (centre[0], centre[1], *vel, spin)
+        y = np.zeros(7)
+        mode = core.impact(th, dth, *disk, P, y)
+        got = reference_impact(th, dth, disk, P, params)
+        assert got is not None and mode % core.SLIP_NEG == int(got[0])
+        mode_pub = Mode(int(core.public_mode(mode)))
+        n_state = 5 if mode_pub.sliding else 4
+        np.testing.assert_allclose(y[:n_state], got[1][:n_state], rtol=1e-9, atol=1e-11)
+        post = core.ball_from_state(mode, y, P)
+        jx, jy = m2 * (post[2] - vel[0]), m2 * (post[3] - vel[1])
+        jn = jx * normal[0] + jy * normal[1]
+        jt = -jx * normal[1] + jy * normal[0]
+        if jn <= 0.0:
+            continue  # the disk was leaving: no impulse to bound (the impact only keeps momentum)
+        kinds.add(mode_pub.sliding)
+        assert abs(jt) <= mu * jn * (1 + 1e-9) + 1e-15
+        if mode_pub.sliding:
+            assert abs(jt) == pytest.approx(mu * jn, rel=1e-9)  # the bound binds
+            s = core.slip_velocity(mode, y, P)
+            assert s != 0.0 and math.copysign(1.0, s) == (-1.0 if mode >= core.SLIP_NEG else 1.0)
+        # angular momentum of link + disk about the joint (the impulses are internal)
+        # (both at the disk's place after the impact, which moves it onto the surface by 1e-6 m)
+        before = IL * dth + m2 * (post[0] * vel[1] - post[1] * vel[0]) + params.I2_value * spin
+        after = IL * y[2] + m2 * (post[0] * post[3] - post[1] * post[2]) + params.I2_value * post[4]
+        assert after == pytest.approx(before, rel=1e-9, abs=1e-14)
+        e_before = 0.5 * (IL * dth**2 + m2 * (vel @ vel) + params.I2_value * spin**2)
+        e_after = 0.5 * (IL * y[2] ** 2 + m2 * (post[2] ** 2 + post[3] ** 2) + params.I2_value * post[4] ** 2)
+        assert e_after <= e_before * (1 + 1e-12)
+    assert kinds == {True, False}

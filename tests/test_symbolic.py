@@ -298,13 +298,22 @@ def test_appendix_quadratic_forms_and_no_unexpected_failures():
 
 def test_reports():
     tex = S.latex_report()
-    assert set(tex) == {"finger_link", "fingertip", "stopper", "appendix_a", "paper_checks"}
+    assert set(tex) == {
+        "finger_link", "fingertip", "stopper", "finger_link_sliding", "fingertip_sliding", "stopper_sliding",
+        "appendix_a", "paper_checks",
+    }  # fmt: skip
     assert r"\begin{align*}" in tex["finger_link"] and r"\dot{\theta}" in tex["fingertip"]
+    # the sliding modes: the derived slip velocities and the friction law are printed
+    assert r"\dot{\psi}" in tex["finger_link_sliding"]
+    assert r"f_{t} &= - f_{n} \mu \sigma" in tex["stopper_sliding"]
     assert r"\neq 0" in tex["appendix_a"]
     assert "eq. 5a" in tex["paper_checks"]
     text = S.text_report()
     assert "M11 = I1 + I2 + m1*r_g1**2" in text
     assert "[differs] eq. 5a M11 (as printed)" in text
+    assert "s = dl + dpsi*r - dtheta*r" in text  # finger-link sliding (MODEL.md: s = dl + r (dpsi - dtheta))
+    assert "s = dphi*r - dpsi*r + dtheta*r" in text  # fingertip sliding: r (dtheta + dphi - dpsi)
+    assert "Stopper sliding" in text and "f_friction = -f_n*mu*sigma" in text
 
 
 # ------------------------------------------------------------------- (c) invariants

@@ -142,7 +142,7 @@ def seeds(
     plane: str = "horizontal",
     atlas: Atlas | str | Path | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> Seeds:
     """Starting throws for the planners, from an atlas (default: the cached paper-grid atlas).
 
@@ -154,6 +154,9 @@ def seeds(
         An atlas or its Parquet file; it must match ``params`` and ``plane``.
     allow_recontact, allow_slip : bool
         Also seed from throws the link touches again after release, or that slip.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Returns
     -------
@@ -219,7 +222,7 @@ def plan(
     params = _robot(params, plane)
     target = Target(v, direction_deg, omega_deg_s)
     s = seeds(
-        params, plane, atlas, kwargs.get("allow_recontact", False), kwargs.get("allow_slip", False)
+        params, plane, atlas, kwargs.get("allow_recontact", False), kwargs.get("allow_slip", True)
     )
     return _plan(target, s, method, params, plane, seed=seed, **kwargs)
 

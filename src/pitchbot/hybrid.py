@@ -87,6 +87,14 @@ finger-link-sliding sign(s) s                      finger-link         none (s =
 fingertip-sliding   normal force f_f               released            none
 fingertip-sliding   phi / pi/2 - phi               failed              (wrapped / rolled back)
 fingertip-sliding   sign(s) s                      fingertip           none (s = 0: rolling)
+any sliding         det(friction-coupled M) /      failed              (PAINLEVE: the slide has
+                    det(M) - 1e-3                                      no solution ahead)
+finger-link-sliding L - l, fingertip-sliding       failed              (PAINLEVE: the slip cannot
+                    with the flipped slip has no                       go on round the tip)
+                    solution
+flight              Coulomb re-contact impact:     the sliding         tangential impulse
+                    sticking needs |J_t| >         variant of the      mu J_n sign(J_t), J_n
+                    mu_static J_n                  contact hit         plastic; dpsi its own
 =================== ============================== =================== ==========================
 
 Every guard is checked on entering a mode (the fingertip force jumps at
@@ -173,6 +181,7 @@ class Status(IntEnum):
     STEP_FAILURE = 7
     NO_CLEAN_RELEASE = 8
     LEFT_AT_REST = 9
+    PAINLEVE = 10
 
     @property
     def released(self) -> bool:
@@ -207,6 +216,9 @@ STATUS_MESSAGES: dict[Status, str] = {
     "cannot continue (its back or end face)",
     Status.LEFT_AT_REST: "left at rest: the first torque swings the link away from the disk at "
     "t = 0 and the disk stays where it lay (not a release)",
+    Status.PAINLEVE: "failed: the sliding disk's equations lose their solution (Painleve's paradox of "
+    "rigid Coulomb contact, only for mu above about 8): the slip cannot go on round the tip, or the "
+    "friction-coupled equations became singular mid-slide; a lower mu, or mu = inf, avoids it",
 }
 
 SLIDING_MODES = frozenset({Mode.STOPPER_SLIDING, Mode.FINGER_LINK_SLIDING, Mode.FINGERTIP_SLIDING})

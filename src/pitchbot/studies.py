@@ -223,7 +223,7 @@ def independent_ranges(
     tolerance: Tolerance | None = None,
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     progress: ProgressCallback | None = None,
 ) -> dict[str, RangeResult]:
     """For each variable, the widest symmetric change around ``base`` that the exact planner achieves.
@@ -406,7 +406,7 @@ def study_independent(
     exact: ExactOptions | None = None,
     range_resolution: dict[str, float] | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     at_range: float | None = None,
     progress: ProgressCallback | None = None,
 ) -> IndependentStudy:
@@ -537,7 +537,7 @@ def study_two_variable(
     schedule: AnnealSchedule | None = None,
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     progress: ProgressCallback | None = None,
 ) -> TwoVariableStudy:
     """Plan throws A-E (v, d_b set; spin free): Figs. 8, 15, 16 and Table 2's simulation column.

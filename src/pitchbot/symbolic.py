@@ -114,6 +114,8 @@ _LATEX_NAMES: dict[sp.Symbol, str] = {
     ddtheta: r"\ddot{\theta}",
     ddl: r"\ddot{l}",
     ddphi: r"\ddot{\phi}",
+    dpsi: r"\dot{\psi}",
+    ddpsi: r"\ddot{\psi}",
 }
 
 
@@ -211,17 +213,26 @@ def _lagrangian_terms(T: sp.Expr, V: sp.Expr, q, dq, ddq):
     return M, h, G
 
 
-def _derive(name: str, q, dq, ddq, position: sp.Matrix, spin: sp.Expr, force_rule) -> Derivation:
+def _mechanics(q, dq, ddq, position: sp.Matrix, spin: sp.Expr):
+    """The disk centre's velocity and acceleration, T and V of link plus disk, and M, h, G.
+
+    The link turns about the joint (inertia I1 + m1 r_g1^2); the disk's centre is at
+    ``position`` and it turns at ``spin`` (CCW); gravity along -y in the vertical plane.
+    """
     velocity = _ddt(position, q, dq, ddq)
     acceleration = _ddt(velocity, q, dq, ddq)
-    T = (
+    T = _simp(
         sp.Rational(1, 2) * (I1 + m1 * r_g1**2) * dtheta**2
         + sp.Rational(1, 2) * m2 * (velocity.T * velocity)[0, 0]
         + sp.Rational(1, 2) * I2 * spin**2
     )
-    T = _simp(T)
     V = g * (m1 * r_g1 * sp.sin(theta) + m2 * position[1])
     M, h, G = _lagrangian_terms(T, V, q, dq, ddq)
+    return velocity, acceleration, T, V, M, h, G
+
+
+def _derive(name: str, q, dq, ddq, position: sp.Matrix, spin: sp.Expr, force_rule) -> Derivation:
+    velocity, acceleration, T, V, M, h, G = _mechanics(q, dq, ddq, position, spin)
     rhs = sp.Matrix([tau] + [0] * (len(q) - 1)) - h - G
     acc = M.adjugate() * rhs / M.det()
     # force of the link on the ball: m2 p_ddot = F - m2 g y_hat
@@ -360,16 +371,8 @@ def _derive_sliding(name, q, dq, ddq, position, normal_dir, contact_offset, tang
     """Sliding model: the disk's centre at ``position``, its contact point at
     ``position + contact_offset`` (a point the link shares), normal ``normal_dir`` and
     tangent ``tangent`` (unit vectors) there; psi is ``q[-1]``."""
-    velocity = _ddt(position, q, dq, ddq)
-    acceleration = _ddt(velocity, q, dq, ddq)
     spin = dq[-1]
-    T = _simp(
-        sp.Rational(1, 2) * (I1 + m1 * r_g1**2) * dtheta**2
-        + sp.Rational(1, 2) * m2 * (velocity.T * velocity)[0, 0]
-        + sp.Rational(1, 2) * I2 * spin**2
-    )
-    V = g * (m1 * r_g1 * sp.sin(theta) + m2 * position[1])
-    M, h, G = _lagrangian_terms(T, V, q, dq, ddq)
+    velocity, acceleration, T, V, M, h, G = _mechanics(q, dq, ddq, position, spin)
     # velocity of the disk's material point at the contact, and of the link's point there
     point = position + contact_offset
     disk_point = velocity + spin * sp.Matrix([-contact_offset[1], contact_offset[0]])
@@ -947,11 +950,57 @@ def _pretty_terms(der: Derivation) -> list[tuple[str, str, sp.Expr]]:
     return rows
 
 
+def _pretty_sliding_terms(der: SlidingDerivation) -> list[tuple[str, str, sp.Expr]]:
+    """(plain name, LaTeX name, expression) of a sliding model: M, h, G, the slip s, the
+    friction's generalised direction ds/dq_dot, the normal force and the friction law.
+
+    The equations of motion are M q_ddot + h + G = (tau, 0, ...) + f_t ds/dq_dot with
+    f_t = -mu sigma f_n (sigma = sign(s), fixed while sliding); f_n is linear in q_ddot,
+    so they are one linear system (solved in :func:`derive_finger_link_sliding` and the
+    others; its solution is too long to print usefully).
+    """
+    n = len(der.q)
+    rows: list[tuple[str, str, sp.Expr]] = []
+    for i in range(n):
+        for j in range(i, n):
+            rows.append((f"M{i + 1}{j + 1}", f"M_{{{i + 1}{j + 1}}}", sp.collect(der.M[i, j], m2)))
+    for i in range(n):
+        rows.append((f"h{i + 1}", f"h_{{{i + 1}}}", sp.factor(der.h[i]) if der.h[i] != 0 else der.h[i]))
+    for i in range(n):
+        rows.append((f"G{i + 1}", f"G_{{{i + 1}}}", sp.collect(der.G[i], g)))
+    rows.append(("s", "s", der.slip))
+    for i in range(n):
+        tex = rf"\partial s / \partial \dot{{q}}_{{{i + 1}}}"
+        rows.append((f"ds/d{der.dq[i]}", tex, der.friction_jacobian[i]))
+    rows.append(("f_normal", r"f_{n}", sp.collect(der.normal_force, [m2 * g, *der.ddq])))
+    rows.append(("f_friction", r"f_{t}", -mu * sigma * sp.Symbol("f_n")))
+    return rows
+
+
 _TITLES = {
     "finger_link": "Finger-link contact model, q = (theta, l)",
     "fingertip": "Fingertip contact model, q = (theta, phi)",
     "stopper": "Stopper mode, q = (theta), ball held at l = l0",
+    "finger_link_sliding": "Finger-link sliding (finite mu), q = (theta, l, psi); "
+    "M qdd + h + G = (tau, 0, 0) + f_t ds/dqdot",
+    "fingertip_sliding": "Fingertip sliding (finite mu), q = (theta, phi, psi); "
+    "M qdd + h + G = (tau, 0, 0) + f_t ds/dqdot",
+    "stopper_sliding": "Stopper sliding (finite mu), q = (theta, psi), disk held at l = l0; "
+    "M qdd + h + G = (tau, 0) + f_t ds/dqdot",
 }
+_SLIDING_DERIVERS: dict[str, Callable[[], SlidingDerivation]] = {
+    "finger_link_sliding": derive_finger_link_sliding,
+    "fingertip_sliding": derive_fingertip_sliding,
+    "stopper_sliding": derive_stopper_sliding,
+}
+
+
+def _all_pretty_terms():
+    """(key, rows) of every model, rolling then sliding."""
+    for key, derive in _DERIVERS.items():
+        yield key, _pretty_terms(derive())
+    for key, derive in _SLIDING_DERIVERS.items():
+        yield key, _pretty_sliding_terms(derive())
 
 
 def latex_report() -> dict[str, str]:
@@ -961,14 +1010,15 @@ def latex_report() -> dict[str, str]:
     -------
     dict of str to str
         Keys ``"finger_link"``, ``"fingertip"``, ``"stopper"`` (an ``align*`` block of
-        M, h, G, ball state and contact forces each), ``"appendix_a"`` and
+        M, h, G, ball state and contact forces each), ``"finger_link_sliding"``,
+        ``"fingertip_sliding"``, ``"stopper_sliding"`` (M, h, G, the slip, its
+        generalised direction, the normal force and the friction law), ``"appendix_a"`` and
         ``"paper_checks"`` (a ``tabular``).  No preamble; needs ``amsmath``.  Join the
         values with blank lines for the whole report.
     """
     out: dict[str, str] = {}
-    for key, derive in _DERIVERS.items():
-        der = derive()
-        lines = [rf"{lhs} &= {_tex(expr)}" for _, lhs, expr in _pretty_terms(der)]
+    for key, terms in _all_pretty_terms():
+        lines = [rf"{lhs} &= {_tex(expr)}" for _, lhs, expr in terms]
         out[key] = f"% {_TITLES[key]}\n\\begin{{align*}}\n" + " \\\\\n".join(lines) + "\n\\end{align*}"
     rows = []
     for res in appendix_a():
@@ -993,11 +1043,10 @@ def latex_report() -> dict[str, str]:
 def text_report() -> str:
     """The derived equations, Appendix A and the paper checks as plain text."""
     lines: list[str] = []
-    for key, derive in _DERIVERS.items():
-        der = derive()
+    for key, terms in _all_pretty_terms():
         lines.append(_TITLES[key])
         lines.append("-" * len(_TITLES[key]))
-        for name, _, expr in _pretty_terms(der):
+        for name, _, expr in terms:
             lines.append(f"  {name} = {sp.sstr(expr)}")
         lines.append("")
     lines.append("Appendix A: d(q_dot^T M q_dot)/dq2")

@@ -78,6 +78,7 @@ ST_CHATTER = 6
 ST_STEP_FAILURE = 7
 ST_NO_CLEAN_RELEASE = 8  # the normal force reached zero but the disk does not separate
 ST_LEFT_AT_REST = 9  # the first torque swings the link away from the disk at t = 0
+ST_PAINLEVE = 10  # a slide whose equations lose their solution (Painleve's paradox)
 
 MAX_SEGMENTS = 32
 
@@ -131,11 +132,15 @@ N_OPT = 7
 # dpsi, the motor's work and the friction loss, J).
 N_STATE = 7
 N_ROLL = 4
-N_GUARD = 4
+N_GUARD = 5
 # A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
 # (internal only: sequences record the mode itself).
 SLIP_NEG = 8
 SLIP_TOL = 1e-13  # m/s: a slip this small counts as zero (rounding at the switch to sliding)
+# A slide ends as ST_PAINLEVE when the determinant of its friction-coupled equations falls
+# below this fraction of the rolling one (the accelerations grow as 1/det: the rigid
+# Coulomb model has no solution at det = 0, Painleve's paradox).
+PAINLEVE_MARGIN = 1e-3
 N_WORK = 34  # rows of the work array of _integrate_mode (simulate_one allocates it)
 GUARD_SAMPLES = 7  # interior dense-output points where the guards are checked in a screened step
 GUARD_SCREEN = 0.25  # screened step: its normal force falls below this fraction of the running peak
@@ -327,12 +332,13 @@ def slip_velocity(mode, y, P):
 
 @njit(cache=True, error_model="numpy")
 def guards(mode, y, dy, P, g):
-    """Guard values of a mode into g[0..3]; an event fires when one is < 0.
+    """Guard values of a mode into g[0..4]; an event fires when one is < 0.
 
     g[0] is the normal force (release), g[1] and g[2] the mode's geometric or
     stopper guards, g[3] the friction guard: in a rolling mode
     mu_static f_n - |f_t| (1 when mu is inf: the old machine), in a sliding
-    mode sign(s) s + SLIP_TOL (the slip reaching zero).
+    mode sign(s) s + SLIP_TOL (the slip reaching zero); g[4] in a sliding mode
+    the Painleve guard :func:`slide_margin` - PAINLEVE_MARGIN (1 when rolling).
     """
     fn, ft, reaction = forces(mode, y, dy, P)
     g[0] = fn
@@ -346,12 +352,34 @@ def guards(mode, y, dy, P, g):
     else:
         g[1] = y[1]
         g[2] = HALF_PI - y[1]
+    g[4] = 1.0
     if mode >= FINGER_LINK_SLIDING:
         g[3] = slip_sign(mode) * slip_velocity(mode, y, P) + SLIP_TOL
+        g[4] = slide_margin(mode, y, P) - PAINLEVE_MARGIN
     elif P[P_MU] < math.inf and can_slide(mode, y, -1.0 if ft > 0.0 else 1.0, P):
         g[3] = P[P_MU_S] * fn - abs(ft)
     else:
         g[3] = 1.0  # mu = inf, or the sliding equations have no solution (Painleve): the contact jams
+
+
+@njit(cache=True, error_model="numpy")
+def slide_margin(mode, y, P):
+    """Determinant of a sliding mode's friction-coupled equations over the rolling one's [-].
+
+    1 without friction coupling; it falls to 0 where the slide loses its solution
+    (Painleve's paradox: possible only for mu above about 8 at the tip, 47 on the
+    stopper, 100 on the face for the default robot).
+    """
+    sigma = slip_sign(mode)
+    pub = public_mode(mode)
+    if pub == STOPPER_SLIDING:
+        m11, _, _ = finger_link_sliding.mass_matrix(P[P_L0], P)
+        return stopper_sliding.solvable(sigma, P) / m11
+    if pub == FINGER_LINK_SLIDING:
+        m11, m12, m22 = finger_link_sliding.mass_matrix(y[1], P)
+        return finger_link_sliding.solvable(y[1], sigma, P) / (m11 * m22 - m12 * m12)
+    m11, m12, m22 = fingertip_sliding.mass_matrix(y[1], P)
+    return fingertip_sliding.solvable(y[1], sigma, P) / (m11 * m22 - m12 * m12)
 
 
 @njit(cache=True, error_model="numpy")
@@ -906,7 +934,81 @@ def impact(th, dth, bx, by, bvx, bvy, spin, P, y):
     y[1] = q
     y[2] = (m22 * b1 - m12 * b2) / det
     y[3] = (m11 * b2 - m12 * b1) / det
+    if P[P_MU] < math.inf:
+        return _coulomb_impact(mode, th, dth, bx, by, bvx, bvy, spin, P, y)
     return mode
+
+
+@njit(cache=True, error_model="numpy")
+def _coulomb_impact(mode, th, dth, bx, by, bvx, bvy, spin, P, y):
+    """Bound the sticking impact of :func:`impact` (in y) by Coulomb's law; returns the mode.
+
+    The impulse on the disk, m2 (v+ - v-), has a normal part J_n and a tangential
+    part J_t at the contact point.  While |J_t| <= mu_static J_n the tangent sticks
+    (y is kept).  Otherwise the tangential impulse is mu J_n sign(J_t) (the slip does
+    not stop within the impact), J_n follows from the plastic normal condition alone,
+    and the disk slides on in the sliding variant of the mode with its own spin y[4].
+    Where that slide has no solution (Painleve) the contact jams: sticking is kept.
+    """
+    c = math.cos(th)
+    s = math.sin(th)
+    L = P[P_L]
+    r = P[P_R]
+    hd = 0.5 * P[P_D]
+    m2 = P[P_M2]
+    I2 = P[P_I2]
+    IL = P[P_I1] + P[P_M1] * P[P_RG1] ** 2
+    if mode == FINGER_LINK:
+        nx = -s
+        ny = c
+        cx = y[1] * c - hd * s  # the contact point on the face
+        cy = y[1] * s + hd * c
+    else:
+        nx = math.cos(th + y[1])
+        ny = math.sin(th + y[1])
+        cx = L * c - hd * s  # the tip corner
+        cy = L * s + hd * c
+    tx = -ny
+    ty = nx
+    _, _, vx1, vy1, _ = finger_link.ball_state(th, y[1], y[2], y[3], P) if mode == FINGER_LINK else \
+        fingertip.ball_state(th, y[1], y[2], y[3], P)
+    jn = m2 * ((vx1 - bvx) * nx + (vy1 - bvy) * ny)
+    jt = m2 * ((vx1 - bvx) * tx + (vy1 - bvy) * ty)
+    if abs(jt) <= P[P_MU_S] * jn:
+        return mode
+    k = P[P_MU] if jt > 0.0 else -P[P_MU]
+    fx = nx + k * tx  # the impulse's direction on the disk, per unit J_n
+    fy = ny + k * ty
+    # per unit J_n: link rate -(c x f)/IL, disk velocity f/m2; the normal velocity of the
+    # disk's centre relative to the link's contact point, (v - dth z x c) . n, goes to zero
+    cxf = cx * fy - cy * fx
+    zcn = -cy * nx + cx * ny  # (z x c) . n
+    v0 = bvx * nx + bvy * ny - dth * zcn
+    v1 = (fx * nx + fy * ny) / m2 + cxf / IL * zcn
+    jn_s = -v0 / v1
+    dth_new = dth - jn_s * cxf / IL
+    vx = bvx + jn_s * fx / m2
+    vy = bvy + jn_s * fy / m2
+    # the disk's spin: the tangential impulse at -r n from the centre, (-r n) x (k t) = -r k
+    spin_new = spin - r * k * jn_s / I2
+    if mode == FINGER_LINK:
+        dq = vx * c + vy * s + (r + hd) * dth_new  # p = l e + (r + d/2) n
+        new = FINGER_LINK_SLIDING
+    else:
+        ux = -math.sin(th + y[1])
+        uy = math.cos(th + y[1])
+        vcx = dth_new * (-L * s - hd * c)  # the corner's velocity
+        vcy = dth_new * (L * c - hd * s)
+        dq = ((vx - vcx) * ux + (vy - vcy) * uy) / r - dth_new
+        new = FINGERTIP_SLIDING
+    slip = finger_link_sliding.slip(y[1], dth_new, dq, spin_new, P) if mode == FINGER_LINK else \
+        fingertip_sliding.slip(y[1], dth_new, dq, spin_new, P)
+    if slip == 0.0 or not can_slide(mode, y, 1.0 if slip > 0.0 else -1.0, P):
+        return mode  # the slide has no solution (Painleve): the contact jams and sticks
+    y[2] = dth_new
+    y[3] = dq
+    y[4] = spin_new
+    return new if slip > 0.0 else new + SLIP_NEG
 
 
 @njit(cache=True, error_model="numpy")
@@ -1228,6 +1330,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         if event == -2:
             status = ST_STEP_FAILURE
             break
+        if event == 4:
+            status = ST_PAINLEVE  # the slide's equations are losing their solution
+            break
         if event == 0:
             # A candidate release.  It is a release only if the freed disk and
             # link separate: the look-ahead of the re-contact check decides
@@ -1301,9 +1406,11 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             seq_t[nseg] = t_rel
             nseg += 1
             mode = new_mode
-            seq[nseg] = mode
+            seq[nseg] = public_mode(mode)
             seq_t[nseg] = t
             nseg += 1
+            if mode >= FINGER_LINK_SLIDING and out[O_T_SLIDE] < 0.0:
+                out[O_T_SLIDE] = t  # a Coulomb impact that could not stick
             out[O_RECONTACT] = 0.0
             out[O_T_RECONTACT] = -1.0
             out[O_MIN_GAP] = 1e300
@@ -1333,6 +1440,10 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
                 else:
                     # s_tip = -s_face at the corner: the slip keeps its direction in space
                     new_mode = FINGERTIP_SLIDING + (0 if mode >= SLIP_NEG else SLIP_NEG)
+                    if slide_margin(new_mode, y, P) < PAINLEVE_MARGIN:
+                        # the slide cannot go on round the tip (Painleve, mu > ~8)
+                        status = ST_PAINLEVE
+                        break
             else:
                 new_mode = _stopper_impact(pub, y, P)
         else:

@@ -119,6 +119,7 @@ RECONTACT_DS = 2e-5  # m of relative link-disk motion between gap samples
 FRICTION_SAMPLES = 2000  # dense-output samples per segment for the peak friction ratio
 FRICTION_FLOOR = 0.05  # as the engine's default: ratio counted where f_n >= floor * running max
 METHODS = ("DOP853", "Radau")
+PAINLEVE_MARGIN = 1e-3  # as the engine: a slide whose det(friction-coupled) / det(M) falls below ends
 
 
 # ---------------------------------------------------------------------------
@@ -334,6 +335,17 @@ def _solvable(mode: int, y, sigma: float, P: np.ndarray) -> bool:
     return fingertip_sliding.solvable(y[1], sigma, P) > 0.0
 
 
+def slide_margin(mode: int, y, sigma: float, P: np.ndarray) -> float:
+    """det of a sliding mode's friction-coupled equations over the rolling det [-] (0: Painleve)."""
+    if mode == Mode.STOPPER_SLIDING:
+        return stopper_sliding.solvable(sigma, P) / finger_link_sliding.mass_matrix(P[P_L0], P)[0]
+    if mode == Mode.FINGER_LINK_SLIDING:
+        m11, m12, m22 = finger_link_sliding.mass_matrix(y[1], P)
+        return finger_link_sliding.solvable(y[1], sigma, P) / (m11 * m22 - m12 * m12)
+    m11, m12, m22 = fingertip_sliding.mass_matrix(y[1], P)
+    return fingertip_sliding.solvable(y[1], sigma, P) / (m11 * m22 - m12 * m12)
+
+
 def slip_velocity(mode: int, y, P: np.ndarray) -> float:
     """Slip velocity s of the disk's contact point relative to the link in a sliding mode, m/s."""
     if mode == Mode.FINGER_LINK_SLIDING:
@@ -382,6 +394,13 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
         g.many = lambda ts, ys: np.array([g(float(ts[j]), ys[:, j]) for j in range(len(ts))])
         return g
 
+    def painleve_guard():
+        def g(t, y):
+            return slide_margin(mode, y, sigma, P) - PAINLEVE_MARGIN
+
+        g.many = lambda ts, ys: np.array([g(float(ts[j]), ys[:, j]) for j in range(len(ts))])
+        return g
+
     def coord_guard(sign: float, offset: float):
         def g(t, y):
             return sign * y[1] + offset
@@ -399,6 +418,7 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
         gs = [force_guard(0), coord_guard(1.0, 0.0), coord_guard(-1.0, HALF_PI)]
     if Mode(mode).sliding:
         gs.append(slip_guard())
+        gs.append(painleve_guard())
     elif math.isfinite(float(P[P_MU])):
         gs.append(friction_guard())
     for g in gs:
@@ -725,7 +745,7 @@ def separation_acceleration_fd(
 
 
 def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: RobotParams):
-    """Plastic, sticking re-contact of the free disk with the link: (mode, state) or None.
+    """Plastic re-contact of the free disk with the link, Coulomb friction: (mode, state) or None.
 
     Written apart from the engine's :func:`pitchbot.engine.core.impact`: the
     contact point is the nearest point of the link rectangle to the disk
@@ -733,8 +753,17 @@ def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: R
     0 <= phi <= pi/2: fingertip; anything else: None); the velocity map G of
     the mode (link rate, disk velocity, disk spin per unit generalised
     velocity) is read from the models' ``ball_state`` (linear in the rates),
-    and the new rates solve (G^T M G) qd = G^T M V with M = diag(link inertia
-    about the joint, m2, m2, I2) and V the velocities before the impact.
+    and the sticking rates solve (G^T M G) qd = G^T M V with M = diag(link
+    inertia about the joint, m2, m2, I2) and V the velocities before the impact.
+
+    With a finite ``mu`` the impulse the sticking impact needs, M (V+ - V), is
+    split by least squares into its normal and tangential parts at the contact
+    point (J_n, J_t); if |J_t| > mu_static J_n the tangent cannot stick: the
+    impulse is J_n (n + mu sign(J_t) t) with J_n from the plastic normal
+    condition alone (the contact point's normal relative velocity zero after),
+    and the disk goes on sliding, in the sliding variant of the mode with its
+    own spin.  The state returned is (theta, q2, dtheta, dq2), plus the disk's
+    spin dpsi rad/s (CCW) in a sliding mode.
     """
     bx, by, bvx, bvy, spin = disk
     L, d = params.L, params.d
@@ -745,12 +774,16 @@ def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: R
     if params.l0 <= sb <= L and wb > 0.0:
         mode, q = Mode.FINGER_LINK, sb
         state = finger_link.ball_state
+        normal = n
+        contact = sb * e + 0.5 * d * n
     elif sb > L:
         q = math.atan2(wb - 0.5 * d, sb - L)
         if not 0.0 <= q <= HALF_PI:
             return None
         mode = Mode.FINGERTIP
         state = fingertip.ball_state
+        normal = math.cos(q) * e + math.sin(q) * n
+        contact = L * e + 0.5 * d * n
     else:
         return None
     cols = []
@@ -762,7 +795,45 @@ def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: R
     M = np.diag([inertia, params.m2, params.m2, params.I2_value])
     V = np.array([dtheta, bvx, bvy, spin])
     qd = np.linalg.solve(G.T @ M @ G, G.T @ M @ V)
-    return mode, np.array([theta, q, qd[0], qd[1]])
+    if math.isinf(params.mu):
+        return mode, np.array([theta, q, qd[0], qd[1]])
+    # generalised impulse of a unit force f on the disk at the contact point (and -f on
+    # the link there): (link: -(c x f), disk centre: f, disk spin: (c - p) x f)
+    tangent = np.array([-normal[1], normal[0]])
+
+    def cross(a, b) -> float:
+        return float(a[0] * b[1] - a[1] * b[0])
+
+    lever = -params.r * normal  # the contact point from the disk's centre, once on the surface
+
+    def impulse(f):
+        return np.array([-cross(contact, f), f[0], f[1], cross(lever, f)])
+
+    Qn, Qt = impulse(normal), impulse(tangent)
+    need = M @ (G @ qd - V)
+    (jn, jt), *_ = np.linalg.lstsq(np.column_stack([Qn, Qt]), need, rcond=None)
+    if abs(jt) <= params.mu_static_value * jn:
+        return mode, np.array([theta, q, qd[0], qd[1]])
+    # Coulomb bound: the normal relative velocity of the contact point is zero after
+    Q = Qn + params.mu * math.copysign(1.0, jt) * Qt
+    row = np.array([-cross(contact, normal), normal[0], normal[1], 0.0])  # normal rel. velocity . V
+    Minv = 1.0 / np.diag(M)
+    jn_s = -float(row @ V) / float(row @ (Minv * Q))
+    Vp = V + jn_s * Minv * Q
+    dth, vd = float(Vp[0]), Vp[1:3]
+    if mode == Mode.FINGER_LINK:
+        dq = float(vd @ e) + (params.r + 0.5 * d) * dth  # p = l e + (r + d/2) n
+    else:
+        u_perp = np.array([-math.sin(theta + q), math.cos(theta + q)])
+        v_corner = dth * (L * n - 0.5 * d * e)
+        dq = float((vd - v_corner) @ u_perp) / params.r - dth
+    smode = SLIDING_OF_MODE[mode]
+    y = np.array([theta, q, dth, dq, float(Vp[3])])
+    s = slip_velocity(smode, y, P)
+    sig = 1.0 if s >= 0.0 else -1.0
+    if s == 0.0 or not _solvable(mode, y, sig, P):
+        return mode, np.array([theta, q, qd[0], qd[1]])  # Painleve: the contact jams, it sticks
+    return smode, y
 
 
 # ---------------------------------------------------------------------------
@@ -915,6 +986,9 @@ def simulate_reference(
         if seg.event == -1:
             status = Status.NO_RELEASE
             break
+        if seg.event == 4:
+            status = Status.PAINLEVE  # the slide's equations are losing their solution
+            break
         if seg.event == 0:
             # candidate release: a release only if the freed disk and link separate
             ball = _ball(mode, full, P)
@@ -967,6 +1041,12 @@ def simulate_reference(
             full[5] += e_hit - e_rel
             mode = new[0]
             full[:4] = new[1][:4]
+            if mode.sliding:
+                # Coulomb impact: the tangent could not stick, the disk slides on
+                full[4] = new[1][4]
+                sigma = 1.0 if slip_velocity(mode, full, P) > 0.0 else -1.0
+                if slide_start is None:
+                    slide_start = float(t)
             lost += e_hit - kinetic(mode, full) - potential_energy(mode, full[0], full[1], P)
             modes.append((mode, t))
             continue
@@ -993,6 +1073,9 @@ def simulate_reference(
                 if mode.sliding:
                     new_mode = Mode.FINGERTIP_SLIDING
                     sigma = -sigma  # the tip's tangent u_perp is -e at the corner
+                    if slide_margin(new_mode, full, sigma, P) < PAINLEVE_MARGIN:
+                        status = Status.PAINLEVE  # the slip cannot go on round the tip
+                        break
                 else:
                     new_mode = Mode.FINGERTIP
             elif params.sliding:

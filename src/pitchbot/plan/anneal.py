@@ -114,7 +114,7 @@ def plan_anneal(
     seed: int | np.random.Generator | None = 0,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> PlanResult:
     """Simulated annealing on J (the paper's method), from the nearest seed.
 
@@ -132,6 +132,9 @@ def plan_anneal(
         Randomness of the proposals and of the Metropolis test.
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Returns
     -------

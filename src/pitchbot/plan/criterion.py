@@ -325,7 +325,7 @@ class Seeds:
         return Seeds(self.weights[idx], self.values[idx], self.status[idx])
 
 
-def seeds_from_batch(batch: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
+def seeds_from_batch(batch: Any, allow_recontact: bool = False, allow_slip: bool = True) -> Seeds:
     """Seeds from a :class:`~pitchbot.BatchResult` (released throws only)."""
     ok = np.asarray(batch.released, dtype=bool) & (np.asarray(batch.v) > 0)
     if not allow_recontact:
@@ -372,6 +372,9 @@ class Evaluator:
     plane : str
     options : EngineOptions, optional
     allow_recontact, allow_slip : bool
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Attributes
     ----------
@@ -385,7 +388,7 @@ class Evaluator:
         plane: str,
         options: EngineOptions | None = None,
         allow_recontact: bool = False,
-        allow_slip: bool = False,
+        allow_slip: bool = True,
     ) -> None:
         self.params = params
         self.plane = check_plane(plane)
@@ -540,7 +543,7 @@ def verify_plan(
     gains: Gains | None = None,
     options: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> tuple[ThrowResult, np.ndarray, np.ndarray, float, bool]:
     """Simulate weights again from scratch and judge them.
 

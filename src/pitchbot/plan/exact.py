@@ -274,7 +274,7 @@ def plan_exact(
     options: ExactOptions | None = None,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> PlanResult:
     """Solve the release equations for the weights (exact planner).
 
@@ -296,6 +296,9 @@ def plan_exact(
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
         Accept throws whose disk touches the link again after release / that need more friction than mu.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Returns
     -------

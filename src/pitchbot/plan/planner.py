@@ -17,7 +17,7 @@ __all__ = ["METHODS", "plan", "seeds_from_atlas"]
 METHODS = ("exact", "anneal")
 
 
-def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
+def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = True) -> Seeds:
     """All usable throws of an atlas as :class:`Seeds`.
 
     Parameters
@@ -27,6 +27,9 @@ def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool
         ``recontact``, ``slip`` arrays.
     allow_recontact, allow_slip : bool
         Keep throws with re-contact / slip.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
     """
     v = np.asarray(atlas.v, dtype=float)
     status = np.asarray(atlas.status).astype(int)
@@ -57,7 +60,7 @@ def plan(
     exact: ExactOptions | None = None,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> PlanResult:
     """Plan a throw with ``method`` "exact" (default) or "anneal".
 

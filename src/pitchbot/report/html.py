@@ -474,7 +474,11 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
     pg.h2("derivation", "Contact models: symbolic derivation and Appendix A")
     pg.p(
         "Lagrange's equations of the three contact modes derived with sympy (M: inertia matrix, h: "
-        "velocity terms, G: gravity terms, the disk's position, velocity and spin, the contact forces). "
+        "velocity terms, G: gravity terms, the disk's position, velocity and spin, the contact forces), "
+        "then the three sliding modes of a finite friction coefficient mu, where the disk's own angle psi "
+        "is a coordinate: their M, h, G, the slip velocity s of the disk's contact point, the friction's "
+        "generalised direction ds/dq_dot and the normal force; with f_t = -mu sign(s) f_n the equations "
+        "M q_ddot + h + G = (tau, 0, ...) + f_t ds/dq_dot are one linear system in q_ddot. "
         "Equations are drawn with matplotlib's mathtext (no TeX, no network); the LaTeX source of each "
         f"block is below it and in <a href='{_e(der['files']['tex'])}'>{_e(der['files']['tex'])}</a> "
         f"(plain text: <a href='{_e(der['files']['txt'])}'>{_e(der['files']['txt'])}</a>)."

@@ -99,6 +99,12 @@ _BLOCK_TITLES = {
     "finger_link": "Finger-link contact model, q = (theta, l)",
     "fingertip": "Fingertip contact model, q = (theta, phi)",
     "stopper": "Stopper mode, q = (theta); disk held at l = l0",
+    "finger_link_sliding": "Finger-link sliding (finite mu), q = (theta, l, psi): "
+    "M qdd + h + G = (tau, 0, 0) + f_t ds/dqdot, f_t = -mu sign(s) f_n",
+    "fingertip_sliding": "Fingertip sliding (finite mu), q = (theta, phi, psi): "
+    "M qdd + h + G = (tau, 0, 0) + f_t ds/dqdot, f_t = -mu sign(s) f_n",
+    "stopper_sliding": "Stopper sliding (finite mu), q = (theta, psi); disk held at l = l0: "
+    "M qdd + h + G = (tau, 0) + f_t ds/dqdot",
     "appendix_a": "Appendix A: d(q_dot^T M q_dot)/dq2 (non-zero: second-order nonholonomic)",
 }
 
@@ -121,7 +127,8 @@ def _align_lines(tex: str) -> list[tuple[str, str]]:
 
 
 def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """Symbolic derivation of the three modes, Appendix A and the paper-equation checks."""
+    """Symbolic derivation of the three rolling and three sliding modes, Appendix A and the
+    paper-equation checks."""
     import sympy as sp
 
     from pitchbot import symbolic
@@ -138,7 +145,10 @@ def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> d
     )
     (d / "derivation.txt").write_text(text, encoding="utf-8")
     blocks = []
-    for key in ("finger_link", "fingertip", "stopper", "appendix_a"):
+    for key in (
+        "finger_link", "fingertip", "stopper", "finger_link_sliding", "fingertip_sliding", "stopper_sliding",
+        "appendix_a",
+    ):  # fmt: skip
         lines = _align_lines(tex[key])
         paths, rel = _both(work, f"eq-{key.replace('_', '-')}")
         try:
