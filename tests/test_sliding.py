@@ -405,3 +405,37 @@ def test_coulomb_impact_bounds_the_tangential_impulse_and_slides_when_it_binds(m
         e_after = 0.5 * (IL * y[2] ** 2 + m2 * (post[2] ** 2 + post[3] ** 2) + params.I2_value * post[4] ** 2)
         assert e_after <= e_before * (1 + 1e-12)
     assert kinds == {True, False}
+
+
+# ------------------------------------------------------- defaults that agree
+def test_library_planners_accept_sliding_by_default_as_the_cli_does():
+    """allow_slip defaults to True everywhere in the library, as the CLI without --no-slip."""
+    import inspect
+
+    from pitchbot import api, studies
+    from pitchbot.cli import build_parser
+    from pitchbot.plan import anneal, criterion, exact, planner
+
+    funcs = [
+        anneal.plan_anneal, exact.plan_exact, planner.plan, planner.seeds_from_atlas,
+        criterion.seeds_from_batch, criterion.Evaluator, studies.study_independent, api.plan,
+    ]  # fmt: skip
+    for f in funcs:
+        default = inspect.signature(f).parameters["allow_slip"].default
+        assert default is True, f
+    parser = build_parser()
+    for argv in (["plan", "--v", "1.2"], ["study", "independent"]):
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit:  # pragma: no cover - an option renamed: say which
+            pytest.fail(f"cannot parse {argv}")
+        assert args.no_slip is False  # sliding accepted unless --no-slip
+
+
+def test_report_sliding_robot_is_the_paper_ranges_config():
+    import tomllib
+
+    from pitchbot.report.stages import PAPER_RANGES_ROBOT
+
+    cfg = tomllib.loads((Path(__file__).parents[1] / "configs" / "paper-ranges.toml").read_text())
+    assert cfg["robot"] == PAPER_RANGES_ROBOT

@@ -675,6 +675,53 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             caption=f"Independent-control ranges at mu = {fr['ranges_mu']:g} with throws that do not slide "
             f"before their last {fr['no_slip_window_ms']:g} ms (exact planner)",
         )
+        sr = fr.get("sliding_robot")
+        if sr is not None:
+            pg.add("<h3 id='friction-robot'>A robot that needs the friction: where sliding shows</h3>")
+            pg.p(
+                "On the default robot the planned throws leave the tip the instant they reach it and need "
+                "a friction ratio of about 0.26, so nothing above slides early. The robot of "
+                f"configs/paper-ranges.toml (L = {sr['robot']['L']:g} m, torque_gain = "
+                f"{sr['robot']['torque_gain']:g} N m; its independent-control ranges come near the paper's) "
+                f"throws harder: of {sr['n']} random throws (seed {sr['seed']}, the paper's weight ranges) "
+                "the one nearest the base point needs a friction ratio of "
+                f"{sr['base_peak_friction_ratio']:.2f} to roll. Below: that throw, and the whole sample, "
+                "re-simulated at each mu."
+            )
+            pg.table(
+                [
+                    "mu", "status", "v [m/s]", "d_b [deg]", "omega [deg/s]", "dv", "dd_b", "domega",
+                    "slides from [ms before release]", "sliding [ms]", "dissipated [mJ]", "work [mJ]",
+                ],
+                [
+                    [
+                        r["mu"], _e(r["status"]), r["v"], r["direction_deg"], r["omega_deg_s"], r["dv"],
+                        r["ddirection_deg"], r["domega_deg_s"],
+                        r["before_release_ms"] if r["before_release_ms"] is not None else "never",
+                        r["slide_time_ms"], r["dissipated_mJ"], r["work_mJ"],
+                    ]
+                    for r in sr["base_rows"]
+                ],
+                fr["tables"]["sliding_base"], wide=True,
+                caption="The sampled throw nearest the base point on the paper-ranges robot, against mu",
+            )  # fmt: skip
+            pg.table(
+                [
+                    "mu", "throws", "released", "slide early", "status changed", "median |dv| [m/s]",
+                    "max |dv|", "median |dd_b| [deg]", "max |dd_b|", "median |domega| [deg/s]",
+                    "max |domega|", "median dissipated [% of work]",
+                ],
+                [
+                    [
+                        r["mu"], r["n"], r["released"], r["slide_early"], r["status_changed"], r["median_dv"],
+                        r["max_dv"], r["median_ddirection_deg"], r["max_ddirection_deg"],
+                        r["median_domega_deg_s"], r["max_domega_deg_s"], r["median_dissipated_pct"],
+                    ]
+                    for r in sr["stats"]
+                ],
+                fr["tables"]["sliding_sample"], wide=True,
+                caption="Random throws on the paper-ranges robot: what each mu changes against mu = inf",
+            )  # fmt: skip
 
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]

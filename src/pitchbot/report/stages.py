@@ -625,6 +625,84 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
 FRICTION_MUS: tuple[float, ...] = (0.5, 1.0, 2.0, math.inf)
 """Friction coefficients of the report's "What friction changes" (inf: the paper's rolling)."""
 NO_SLIP_MU = 1.0
+PAPER_RANGES_ROBOT: dict[str, float] = {"L": 0.16, "torque_gain": 0.10}
+"""The robot of ``configs/paper-ranges.toml`` (its ranges near the paper's), over the default one:
+its throws need friction ratios near 5, so the section shows what sliding does."""
+SLIDING_SAMPLE = (2000, 400)  # random throws (paper's weight ranges) on that robot: full, quick
+
+
+def _sliding_robot(cfg: Any) -> dict[str, Any]:
+    """Friction on the paper-ranges robot: the sampled throw nearest the base point, and the
+    sample's statistics, at every mu of :data:`FRICTION_MUS`."""
+    import numpy as np
+
+    from pitchbot.hybrid import Status
+    from pitchbot.plan.criterion import Target, criterion
+    from pitchbot.simulate import simulate_batch
+    from pitchbot.studies import BASE_POINT
+
+    robot = cfg.params.replace(**PAPER_RANGES_ROBOT)
+    n = SLIDING_SAMPLE[1] if cfg.quick else SLIDING_SAMPLE[0]
+    rng = np.random.default_rng(cfg.seed)
+    W = np.column_stack([rng.uniform(0.0, 1.0, n), rng.uniform(-1.0, 1.0, (n, 3))])
+    by_mu = {mu: simulate_batch(W, robot.replace(mu=mu)) for mu in FRICTION_MUS}
+    ref = by_mu[math.inf]
+    clean = ref.released & (ref.impacts == 0) & (ref.not_separated == 0)
+    vals = np.column_stack([ref.v, ref.direction_deg, ref.omega_deg_s])
+    J = criterion(vals, Target(*BASE_POINT))
+    J = np.where(clean, J, np.inf)
+    k = int(np.argmin(J))
+    base_rows, stats = [], []
+    for mu in FRICTION_MUS:
+        b = by_mu[mu]
+        both = b.released & ref.released
+        dd = (b.direction_deg - ref.direction_deg + 180.0) % 360.0 - 180.0
+        dv, dom = np.abs(b.v - ref.v)[both], np.abs(b.omega_deg_s - ref.omega_deg_s)[both]
+        add = np.abs(dd)[both]
+        start = float(b.slide_start[k])
+        base_rows.append(
+            {
+                "mu": mu if math.isfinite(mu) else "inf",
+                "status": Status(int(b.status[k])).label,
+                "v": _num(b.v[k]), "direction_deg": _num(b.direction_deg[k]),
+                "omega_deg_s": _num(b.omega_deg_s[k]),
+                "dv": _num(b.v[k] - ref.v[k]) if both[k] else None,
+                "ddirection_deg": _num(dd[k]) if both[k] else None,
+                "domega_deg_s": _num(b.omega_deg_s[k] - ref.omega_deg_s[k]) if both[k] else None,
+                "before_release_ms": (float(b.t_release[k]) - start) * 1e3 if start >= 0 else None,
+                "slide_time_ms": float(b.slide_time[k]) * 1e3,
+                "dissipated_mJ": float(b.dissipated[k]) * 1e3,
+                "work_mJ": float(b.work[k]) * 1e3,
+            }
+        )  # fmt: skip
+        rel = b.released
+        stats.append(
+            {
+                "mu": mu if math.isfinite(mu) else "inf",
+                "n": int(n),
+                "released": int(rel.sum()),
+                "slide_early": int((rel & b.slip).sum()),
+                "status_changed": int((b.status != ref.status).sum()),
+                "median_dv": _num(np.median(dv)) if dv.size else None,
+                "max_dv": _num(dv.max()) if dv.size else None,
+                "median_ddirection_deg": _num(np.median(add)) if add.size else None,
+                "max_ddirection_deg": _num(add.max()) if add.size else None,
+                "median_domega_deg_s": _num(np.median(dom)) if dom.size else None,
+                "max_domega_deg_s": _num(dom.max()) if dom.size else None,
+                "median_dissipated_pct": _num(
+                    100.0 * np.median(b.dissipated[rel] / np.maximum(b.work[rel], 1e-12))
+                ) if rel.any() else None,
+            }
+        )  # fmt: skip
+    return {
+        "robot": dict(PAPER_RANGES_ROBOT),
+        "n": int(n),
+        "seed": int(cfg.seed),
+        "base_weights": [float(x) for x in W[k]],
+        "base_peak_friction_ratio": float(ref.peak_friction_ratio[k]),
+        "base_rows": base_rows,
+        "stats": stats,
+    }
 
 
 def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -676,6 +754,17 @@ def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
         _seeds(cfg, work), params, "horizontal", resolution=cfg.range_resolution, allow_slip=False
     )
     rdict = {k: r.to_dict() for k, r in ranges.items()}
+    sliding = _sliding_robot(cfg)
+    head_b = list(sliding["base_rows"][0])
+    btable = write_csv(
+        tables / "friction_sliding_robot_base.csv", head_b,
+        [[_cell(r[k]) for k in head_b] for r in sliding["base_rows"]],
+    )  # fmt: skip
+    head_s = list(sliding["stats"][0])
+    stable = write_csv(
+        tables / "friction_sliding_robot_sample.csv", head_s,
+        [[_cell(r[k]) for k in head_s] for r in sliding["stats"]],
+    )  # fmt: skip
     inf_ranges = prev["three-variable"]["ranges"]
     rtable = write_csv(
         tables / "friction_ranges_no_slip.csv",
@@ -692,7 +781,8 @@ def stage_friction(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
         "rows": rows,
         "ranges_mu": NO_SLIP_MU,
         "ranges_no_slip": rdict,
-        "tables": {"changes": table, "ranges": rtable},
+        "sliding_robot": sliding,
+        "tables": {"changes": table, "ranges": rtable, "sliding_base": btable, "sliding_sample": stable},
     }
 
 
