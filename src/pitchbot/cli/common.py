@@ -222,21 +222,35 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
         "true/false. Names [allowed range and unit] (`pitchbot params` lists them too): " + _param_list(),
     )
     if friction:
-        group.add_argument(
-            "--mu",
-            metavar="MU",
-            default=None,
-            help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
-            "value simulates the disk sliding when rolling needs more friction than it has; inf is "
-            "the paper's disk that never slides (default: the robot's mu, inf unless set)",
-        )
-        group.add_argument(
-            "--mu-static",
-            metavar="MU_S",
-            default=None,
-            help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
-            "it needs exceeds MU_S times the normal force (default: equal to mu)",
-        )
+        add_friction_options(group)
+
+
+def add_friction_options(group: Any) -> None:
+    """Add ``--mu`` and ``--mu-static`` to a parser or argument group.
+
+    Read them back with :func:`friction_assignments` (``--set`` style pairs, applied last).
+    """
+    group.add_argument(
+        "--mu",
+        metavar="MU",
+        default=None,
+        help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
+        "value simulates the disk sliding when rolling needs more friction than it has; inf is "
+        "the paper's disk that never slides (default: the robot's mu, inf unless set)",
+    )
+    group.add_argument(
+        "--mu-static",
+        metavar="MU_S",
+        default=None,
+        help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
+        "it needs exceeds MU_S times the normal force (default: equal to mu)",
+    )
+
+
+def friction_assignments(args: argparse.Namespace) -> list[str]:
+    """``NAME=VALUE`` assignments of ``--mu`` / ``--mu-static`` (those given), to apply after ``--set``."""
+    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
+    return [f"{name}={value}" for name, value in pairs if value is not None]
 
 
 def add_recontact_option(parser: argparse.ArgumentParser) -> None:
@@ -267,11 +281,9 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     # defaults follow the plane: the vertical plane starts from the vertical
     # defaults (pitchbot.params.default_params), then --config, then --set,
     # then --mu / --mu-static
-    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
-    extra = [f"{name}={value}" for name, value in pairs if value is not None]
     return load_params(
         getattr(args, "config", None),
-        [*getattr(args, "assignments", ()), *extra],
+        [*getattr(args, "assignments", ()), *friction_assignments(args)],
         plane=getattr(args, "plane", None) or "horizontal",
     )
 

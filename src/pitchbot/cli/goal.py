@@ -20,7 +20,15 @@ import argparse
 import math
 from pathlib import Path
 
-from pitchbot.cli.common import Command, _param_list, add_cluster_options, check_output_path, print_json
+from pitchbot.cli.common import (
+    Command,
+    _param_list,
+    add_cluster_options,
+    add_friction_options,
+    check_output_path,
+    friction_assignments,
+    print_json,
+)
 from pitchbot.outputs import check_output_folder, output_folder
 from pitchbot.params import PLANES, ParameterError
 from pitchbot.validate import Range, seed_arg
@@ -100,19 +108,7 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="set one parameter after --config; repeatable. Numbers may be written as expressions "
         "(-pi/2, (1+2)/4). Names [unit] allowed range: " + _param_list(),
     )
-    g.add_argument(
-        "--mu",
-        metavar="MU",
-        default=None,
-        help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
-        "value simulates the disk sliding (default: the robot's mu, inf unless set)",
-    )
-    g.add_argument(
-        "--mu-static",
-        metavar="MU_S",
-        default=None,
-        help="static friction coefficient [-], >= mu (default: equal to mu)",
-    )
+    add_friction_options(g)
 
 
 def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
@@ -193,9 +189,8 @@ def robot_for_goal(args: argparse.Namespace):
     from pitchbot.goal import base_params
     from pitchbot.params import load_params
 
-    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
-    extra = [f"{k}={v}" for k, v in pairs if v is not None]
-    return load_params(args.config, [*args.assignments, *extra], base=base_params(args.base))
+    assignments = [*args.assignments, *friction_assignments(args)]
+    return load_params(args.config, assignments, base=base_params(args.base))
 
 
 def _check_gravity(params, plane: str) -> None:

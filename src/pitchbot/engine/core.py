@@ -1132,21 +1132,19 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
 
 
 @njit(cache=True, error_model="numpy")
-def _gap_hermite(s, t, h, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P):
-    """Link-disk gap at t + s h, the link angle from the step's cubic Hermite interpolant."""
+def _gap_dense(s, t, h, t_rel, y, F, buf, bx, by, bvx, bvy, g, reach, P):
+    """Link-disk gap at t + s h, the link angle from the step's DOP853 dense output F.
+
+    (A cubic Hermite interpolant was used before: over the long steps of a free link
+    its angle error reached ~5e-6 rad, a bracket of a penetration the exact link did
+    not have, and hit times up to 1e-6 s off the reference's.)
+    """
     px, py = _ball_flight(t + s * h, t_rel, bx, by, bvx, bvy, g)
     rho2 = px * px + py * py
     if rho2 > reach * reach:
         return math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
-    s2 = s * s
-    s3 = s2 * s
-    thk = (
-        (2 * s3 - 3 * s2 + 1) * y[0]
-        + (s3 - 2 * s2 + s) * h * f[0]
-        + (-2 * s3 + 3 * s2) * y_new[0]
-        + (s3 - s2) * h * f_new[0]
-    )
-    return link_gap(thk, px, py, P)
+    _dense_eval(t, h, y, F, t + s * h, buf, N_ROLL)
+    return link_gap(buf[0], px, py, P)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1160,11 +1158,13 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     hmax = opts[OPT_HMAX]
     reach = math.sqrt(P[P_L] ** 2 + 0.25 * P[P_D] ** 2) + P[P_R]
     K = work[0:16]
+    F = work[16:23]
     f = work[23]
     y_new = work[24]
     f_new = work[25]
     tmp = work[26]
     y = work[27]
+    buf = work[30]
     y[0] = th
     y[1] = 0.0
     y[2] = dth
@@ -1200,14 +1200,15 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
         # Sample the gap along the step, no further apart than RECONTACT_DS of
         # relative motion (the disk's travel plus the link's sweep at its reach);
-        # theta comes from the cubic Hermite interpolant of the step.
+        # theta comes from the step's dense output.
+        _dense_setup(FREE_LINK, t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
         v_ball = math.sqrt(bvx * bvx + bvy * bvy) + g * (t + h_eff - t_rel)
         sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
         nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
         s_prev = 0.0
         for k in range(1, nsub + 1):
             s = k / nsub
-            gap = _gap_hermite(s, t, h_eff, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach, P)
+            gap = _gap_dense(s, t, h_eff, t_rel, y, F, buf, bx, by, bvx, bvy, g, reach, P)
             if gap > tol:
                 separated = True
             if separated and gap < min_gap:

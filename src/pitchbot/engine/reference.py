@@ -32,7 +32,7 @@ With a finite ``mu`` it walks the sliding rows of the table as well (the
 table in :mod:`pitchbot.hybrid`): a fourth event per rolling mode,
 ``mu_static f_n - |f_t|`` (left out where the sliding equations have no
 solution, Painleve's paradox, as in the engine), and in a sliding mode the
-slip guard ``sign(s) s`` (not checked on entry, where the slip is zero by
+slip guard ``sign(s) s + 1e-13 m/s`` (not checked on entry, where the slip is zero by
 construction).  A sliding mode integrates seven states: (theta, q2, dtheta,
 dq2) and the disk's spin dpsi, the motor's work and the friction loss; with
 ``work=True`` the rolling modes integrate the work too, so that every term of
@@ -119,6 +119,7 @@ RECONTACT_DS = 2e-5  # m of relative link-disk motion between gap samples
 FRICTION_SAMPLES = 2000  # dense-output samples per segment for the peak friction ratio
 FRICTION_FLOOR = 0.05  # as the engine's default: ratio counted where f_n >= floor * running max
 METHODS = ("DOP853", "Radau")
+SLIP_TOL = 1e-13  # m/s: a slip this small counts as zero (the engine's rule)
 PAINLEVE_MARGIN = 1e-3  # as the engine: a slide whose det(friction-coupled) / det(M) falls below ends
 
 
@@ -389,7 +390,10 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
 
     def slip_guard():
         def g(t, y):
-            return sigma * slip_velocity(mode, y, P)
+            # the slip counts as zero within SLIP_TOL (as the engine): a slide that starts
+            # where rolling needs only just more than mu_static f_n grows from rounding
+            # level, and a bare sign test would send it straight back to rolling (chatter)
+            return sigma * slip_velocity(mode, y, P) + SLIP_TOL
 
         g.many = lambda ts, ys: np.array([g(float(ts[j]), ys[:, j]) for j in range(len(ts))])
         return g
@@ -549,7 +553,33 @@ def integrate_mode_reference(
         if early is not None:
             t1, event = early
             y1 = sol.sol(t1)
+    if event >= 0:
+        t1, y1 = _past_root(sol.sol, guards[event], float(t1), y1, float(sol.t[-1]))
     return ReferenceSegment(mode, t0, float(t1), y0, y1, event, sol.sol)
+
+
+def _past_root(dense, guard: Callable, t: float, y, t_max: float):
+    """The first time at or after a located root where the guard is negative (and the state there).
+
+    Scipy's and Brent's roots lie on either side of the zero (within ~1e-15 s); the
+    next mode must start where the guard condition holds, as in the engine (which
+    returns its bracket's negative end): a switch to sliding taken where rolling
+    still needed less than mu_static f_n would slide against its own friction and
+    come straight back (a stick-slip chatter of the root's side, not of the model).
+    The time moves forward by at most ~1e-12 s.
+    """
+    if guard(t, y) < 0.0:
+        return t, y
+    dt = 4.0 * np.finfo(float).eps * max(1.0, abs(t))
+    for _ in range(12):
+        tn = min(t + dt, t_max)
+        yn = dense(tn)
+        if guard(tn, yn) < 0.0:
+            return tn, yn
+        if tn >= t_max:
+            break
+        dt *= 2.0
+    return t, y  # a root the dense output cannot pass (a touching zero): keep scipy's
 
 
 def _interior_crossing(dense, guards: list[Callable], t0: float, t1: float, dt: float):

@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from pitchbot.models import finger_link
+from pitchbot.models import coupled, finger_link
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_MU, P_R, P_RG1
 
 
@@ -49,15 +49,8 @@ def accelerations(theta, l, dtheta, dl, tau, sigma, P):
     cn = m2 * (2.0 * dl * dtheta - a * dtheta * dtheta)
     if P[P_G] != 0.0:
         cn += m2 * P[P_G] * math.cos(theta)
-    # f_n = m2 l ddtheta + cn
-    a11 = m11 + r * k * m2 * l
-    a21 = m12 - k * m2 * l
-    b1 = tau - h1 - g1 - r * k * cn
-    b2 = -h2 - g2 + k * cn
-    det = a11 * m22 - m12 * a21
-    ddth = (m22 * b1 - m12 * b2) / det
-    ddl = (a11 * b2 - a21 * b1) / det
-    fn = m2 * l * ddth + cn
+    # f_n = m2 l ddtheta + cn; friction direction ds/d(dtheta, dl) = (-r, 1)
+    ddth, ddl, fn = coupled.solve(m11, m12, m22, m2 * l, cn, -r, 1.0, k, tau - h1 - g1, -h2 - g2)
     return ddth, ddl, r * k * fn / P[P_I2], fn
 
 
@@ -94,4 +87,4 @@ def solvable(l, sigma, P):
     m2 = P[P_M2]
     k = -P[P_MU] * sigma
     m11, m12, m22 = mass_matrix(l, P)
-    return (m11 + P[P_R] * k * m2 * l) * m22 - m12 * (m12 - k * m2 * l)
+    return coupled.determinant(m11, m12, m22, m2 * l, -P[P_R], 1.0, k)

@@ -24,7 +24,7 @@ import math
 
 from numba import njit
 
-from pitchbot.models import fingertip
+from pitchbot.models import coupled, fingertip
 from pitchbot.models.common import P_D, P_G, P_I2, P_L, P_M2, P_MU, P_R
 
 
@@ -54,15 +54,8 @@ def accelerations(theta, phi, dtheta, dphi, tau, sigma, P):
     cn = -m2 * (dtheta * dtheta * (L * c + hd * s) + r * w * w)
     if P[P_G] != 0.0:
         cn += m2 * P[P_G] * math.sin(theta + phi)
-    # f_n = alpha ddtheta + cn, f_t = k f_n
-    a11 = m11 - r * k * alpha
-    a21 = m12 - r * k * alpha
-    b1 = tau - h1 - g1 + r * k * cn
-    b2 = -h2 - g2 + r * k * cn
-    det = a11 * m22 - m12 * a21
-    ddth = (m22 * b1 - m12 * b2) / det
-    ddphi = (a11 * b2 - a21 * b1) / det
-    fn = alpha * ddth + cn
+    # f_n = alpha ddtheta + cn, f_t = k f_n; friction direction ds/d(dtheta, dphi) = (r, r)
+    ddth, ddphi, fn = coupled.solve(m11, m12, m22, alpha, cn, r, r, k, tau - h1 - g1, -h2 - g2)
     return ddth, ddphi, -r * k * fn / P[P_I2], fn
 
 
@@ -100,4 +93,4 @@ def solvable(phi, sigma, P):
     k = -P[P_MU] * sigma
     alpha = m2 * (P[P_L] * math.sin(phi) - 0.5 * P[P_D] * math.cos(phi))
     m11, m12, m22 = mass_matrix(phi, P)
-    return (m11 - r * k * alpha) * m22 - m12 * (m12 - r * k * alpha)
+    return coupled.determinant(m11, m12, m22, alpha, r, r, k)
