@@ -143,19 +143,32 @@ def test_engine_matches_reference_sliding_quick():
 def test_engine_matches_reference_sliding_250(plane, mu):
     """250 throws at each of mu = 0.3 and 1, so 500 a plane: same statuses and mode
     sequences, the issue's release tolerances, slide time, work and dissipation, with
-    the separation check and re-contact continuation of issue 17 in both."""
+    the separation check and re-contact continuation of issue 17 in both.
+
+    The vertical plane was an xfail until both engines took every switch on the same
+    side of its guard: the engine's re-contact samples now read the free link's angle
+    from the DOP853 dense output (its cubic Hermite interpolant was ~5e-6 rad off over
+    long free-link steps, so a hit could be bracketed where the exact link had not yet
+    penetrated: hit times 1e-6 s off, no-clean-release end times 1.6e-4 s off); the
+    reference moves each located root to the guard's negative side and counts a slip
+    within 1e-13 m/s as zero, as the engine does (a slide entered where rolling needs
+    only just more than mu_static f_n grows from rounding level; a bare sign test sent
+    it straight back to rolling, 7 reference-only chatters in 250 throws).
+    """
     from pitchbot.params import default_params
 
-    if plane == "vertical":
-        pytest.xfail(
-            "open (issue 10 note): on the vertical defaults the statuses, mode sequences and release "
-            "values agree, but the end times of throws that stop at a re-contact the model cannot "
-            "continue (no-clean-release) differ by up to 1.6e-4 s and those of impacted throws by "
-            "3.3e-4 s (TOL_IMPACT 1e-4); with RobotParams() 7 of 250 throws chatter in the reference"
-        )
     params = default_params(plane).replace(mu=mu)
     errs = compare(paper_weights(250, seed=300 + int(10 * mu)), plane, processes=2, params=params, work=True)
     assert errs["slide_time"] >= 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("mu", [0.3, 1.0])
+def test_engine_matches_reference_sliding_vertical_default_robot(mu):
+    """The vertical plane with RobotParams() (theta0 = pi/4, the horizontal torque scale): the
+    case where the reference alone chattered at the stick-slip switch."""
+    params = RobotParams(mu=mu)
+    compare(paper_weights(250, seed=300 + int(10 * mu)), "vertical", processes=2, params=params, work=True)
 
 
 def test_base_throw_matches_reference_and_paper_calibration():

@@ -974,8 +974,8 @@ def _coulomb_impact(mode, th, dth, bx, by, bvx, bvy, spin, P, y):
         fingertip.ball_state(th, y[1], y[2], y[3], P)
     jn = m2 * ((vx1 - bvx) * nx + (vy1 - bvy) * ny)
     jt = m2 * ((vx1 - bvx) * tx + (vy1 - bvy) * ty)
-    if abs(jt) <= P[P_MU_S] * jn:
-        return mode
+    if jn <= 0.0 or abs(jt) <= P[P_MU_S] * jn:
+        return mode  # inside the friction cone (or no compression to bound: the disk leaves)
     k = P[P_MU] if jt > 0.0 else -P[P_MU]
     fx = nx + k * tx  # the impulse's direction on the disk, per unit J_n
     fy = ny + k * ty

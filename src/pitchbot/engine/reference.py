@@ -842,7 +842,7 @@ def reference_impact(theta: float, dtheta: float, disk, P: np.ndarray, params: R
     Qn, Qt = impulse(normal), impulse(tangent)
     need = M @ (G @ qd - V)
     (jn, jt), *_ = np.linalg.lstsq(np.column_stack([Qn, Qt]), need, rcond=None)
-    if abs(jt) <= params.mu_static_value * jn:
+    if jn <= 0.0 or abs(jt) <= params.mu_static_value * jn:
         return mode, np.array([theta, q, qd[0], qd[1]])
     # Coulomb bound: the normal relative velocity of the contact point is zero after
     Q = Qn + params.mu * math.copysign(1.0, jt) * Qt
