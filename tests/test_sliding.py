@@ -439,3 +439,33 @@ def test_report_sliding_robot_is_the_paper_ranges_config():
 
     cfg = tomllib.loads((Path(__file__).parents[1] / "configs" / "paper-ranges.toml").read_text())
     assert cfg["robot"] == PAPER_RANGES_ROBOT
+
+
+# ------------------------------------------------------------------ Painleve
+def test_painleve_margin_is_the_same_in_both_engines_and_vanishes_at_the_paradox():
+    """The Painleve guard of a slide, det(friction-coupled) / det(M), in the engine and the
+    reference: equal, 1 at mu = 0, and through zero at the tip for mu above about 8 with the
+    slip sign whose friction pushes the disk into the corner (the engine ends such a slide
+    with status painleve; entering one is refused: the contact jams)."""
+    from pitchbot.engine.reference import slide_margin
+
+    phis = np.linspace(0.0, math.pi / 2, 41)
+    for mu, expect_zero in ((0.0, False), (1.0, False), (30.0, True)):
+        P = pack_params(RobotParams(mu=mu), "horizontal")
+        crossed = False
+        tip = int(Mode.FINGERTIP_SLIDING)
+        for sigma, internal in ((1.0, tip), (-1.0, tip + core.SLIP_NEG)):
+            vals = []
+            for phi in phis:
+                y = np.array([0.3, phi, 1.0, -2.0, 0.0, 0.0, 0.0])
+                a = core.slide_margin(internal, y, P)
+                b = slide_margin(Mode.FINGERTIP_SLIDING, y, sigma, P)
+                assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+                vals.append(a)
+            vals = np.array(vals)
+            if mu == 0.0:
+                np.testing.assert_allclose(vals, 1.0, rtol=1e-12)
+            crossed |= bool(np.any(vals < core.PAINLEVE_MARGIN))
+        assert crossed == expect_zero, mu
+    assert Status.PAINLEVE.label == "painleve" and "Painleve" in Status.PAINLEVE.message
+    assert not Status.PAINLEVE.released

@@ -928,8 +928,8 @@ def _tex_text(text: str) -> str:
     return "".join(_TEX_TEXT_ESCAPES.get(ch, ch) for ch in text)
 
 
-def _pretty_terms(der: Derivation) -> list[tuple[str, str, sp.Expr]]:
-    """(plain name, LaTeX name, expression) of the derived equations, factored for reading."""
+def _lagrange_rows(der: Derivation | SlidingDerivation) -> list[tuple[str, str, sp.Expr]]:
+    """(plain name, LaTeX name, expression) of M (upper triangle), h and G of a model."""
     n = len(der.q)
     rows: list[tuple[str, str, sp.Expr]] = []
     for i in range(n):
@@ -939,6 +939,12 @@ def _pretty_terms(der: Derivation) -> list[tuple[str, str, sp.Expr]]:
         rows.append((f"h{i + 1}", f"h_{{{i + 1}}}", sp.factor(der.h[i]) if der.h[i] != 0 else der.h[i]))
     for i in range(n):
         rows.append((f"G{i + 1}", f"G_{{{i + 1}}}", sp.collect(der.G[i], g)))
+    return rows
+
+
+def _pretty_terms(der: Derivation) -> list[tuple[str, str, sp.Expr]]:
+    """(plain name, LaTeX name, expression) of the derived equations, factored for reading."""
+    rows = _lagrange_rows(der)
     rows.append(("x", "x_b", der.ball_position[0]))
     rows.append(("y", "y_b", der.ball_position[1]))
     rows.append(("vx", r"\dot{x}_b", sp.collect(der.ball_velocity[0], der.dq)))
@@ -960,14 +966,7 @@ def _pretty_sliding_terms(der: SlidingDerivation) -> list[tuple[str, str, sp.Exp
     others; its solution is too long to print usefully).
     """
     n = len(der.q)
-    rows: list[tuple[str, str, sp.Expr]] = []
-    for i in range(n):
-        for j in range(i, n):
-            rows.append((f"M{i + 1}{j + 1}", f"M_{{{i + 1}{j + 1}}}", sp.collect(der.M[i, j], m2)))
-    for i in range(n):
-        rows.append((f"h{i + 1}", f"h_{{{i + 1}}}", sp.factor(der.h[i]) if der.h[i] != 0 else der.h[i]))
-    for i in range(n):
-        rows.append((f"G{i + 1}", f"G_{{{i + 1}}}", sp.collect(der.G[i], g)))
+    rows = _lagrange_rows(der)
     rows.append(("s", "s", der.slip))
     for i in range(n):
         tex = rf"\partial s / \partial \dot{{q}}_{{{i + 1}}}"

@@ -247,6 +247,16 @@ def add_friction_options(group: Any) -> None:
     )
 
 
+def add_no_slip_option(group: Any) -> None:
+    """Add ``--no-slip`` (``args.no_slip``; the library's ``allow_slip`` is its negation, default True)."""
+    group.add_argument(
+        "--no-slip",
+        action="store_true",
+        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
+        "before release (default: sliding throws are simulated and accepted)",
+    )
+
+
 def friction_assignments(args: argparse.Namespace) -> list[str]:
     """``NAME=VALUE`` assignments of ``--mu`` / ``--mu-static`` (those given), to apply after ``--set``."""
     pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))

@@ -25,6 +25,7 @@ from pitchbot.cli.common import (
     _param_list,
     add_cluster_options,
     add_friction_options,
+    add_no_slip_option,
     check_output_path,
     friction_assignments,
     print_json,
@@ -176,12 +177,7 @@ def _planner_arguments(parser: argparse.ArgumentParser) -> None:
         default="pick",
         help="which solutions get the independent check (default: %(default)s)",
     )
-    g.add_argument(
-        "--no-slip",
-        action="store_true",
-        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
-        "before release (default: sliding throws are simulated and accepted)",
-    )
+    add_no_slip_option(g)
 
 
 def robot_for_goal(args: argparse.Namespace):

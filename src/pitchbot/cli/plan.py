@@ -17,6 +17,7 @@ from pathlib import Path
 from pitchbot.cli.common import (
     Command,
     add_cluster_options,
+    add_no_slip_option,
     add_robot_options,
     check_output_path,
     print_json,
@@ -123,12 +124,7 @@ def _planner_arguments(parser: argparse.ArgumentParser, studies: bool = False) -
         action="store_true",
         help="accept throws whose disk the link touches again after release (default: rejected)",
     )
-    g.add_argument(
-        "--no-slip",
-        action="store_true",
-        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
-        "before release (default: sliding throws are simulated and accepted)",
-    )
+    add_no_slip_option(g)
 
 
 def _common(args: argparse.Namespace):
