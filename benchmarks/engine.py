@@ -71,7 +71,7 @@ def run_one(
     Ws = W[: args.sample]
     fast = simulate_batch(Ws, params, plane)
     t0 = time.perf_counter()
-    ref = reference_batch(Ws, params, plane, processes=1, recontact=math.isinf(mu))
+    ref = reference_batch(Ws, params, plane, processes=1)  # re-contact checked and continued, as the engine
     ref_rate = len(Ws) / (time.perf_counter() - t0)
     same_status = fast.status.astype(int) == ref["status"]
     same_modes = np.all(fast.modes.astype(int) == ref["modes"], axis=1)

@@ -160,6 +160,15 @@ def test_mu_1e6_agrees_with_rolling(plane):
     never = rel & (huge.slide_start < 0)
     slid = rel & ~never
     assert never.sum() >= 20 and slid.sum() >= 1
+    # Which throws never slide, and why: a release on entering the last mode (the tip's normal
+    # force jumps below zero at the finger-link -> fingertip switch: f_n never passes through the
+    # small values where any finite mu runs out) never slides; every throw that slid released
+    # where f_n fell continuously to zero (not on entry).  (Measured, 300 throws: horizontal 143
+    # never slide, 138 of them released on entry; vertical 290, 267 on entry.)
+    last = roll.n_modes - 1
+    on_entry = roll.mode_times[np.arange(len(W)), last] == roll.t_release
+    assert np.all(never[rel & on_entry])
+    assert not np.any(on_entry[slid])
     for key in ("v", "direction_deg", "omega_deg_s", "t_release"):
         a, b = getattr(huge, key)[never], getattr(roll, key)[never]
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=key)
