@@ -419,11 +419,15 @@ def test_coulomb_impact_bounds_the_tangential_impulse_and_slides_when_it_binds(m
 # ------------------------------------------------------- defaults that agree
 def test_library_planners_accept_sliding_by_default_as_the_cli_does():
     """allow_slip defaults to True everywhere in the library, as the CLI without --no-slip."""
+    import importlib
     import inspect
 
     from pitchbot import api, studies
     from pitchbot.cli import build_parser
-    from pitchbot.plan import anneal, criterion, exact, planner
+
+    anneal, criterion, exact, planner = (
+        importlib.import_module(f"pitchbot.plan.{m}") for m in ("anneal", "criterion", "exact", "planner")
+    )
 
     funcs = [
         anneal.plan_anneal, exact.plan_exact, planner.plan, planner.seeds_from_atlas,
