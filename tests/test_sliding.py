@@ -160,6 +160,15 @@ def test_mu_1e6_agrees_with_rolling(plane):
     never = rel & (huge.slide_start < 0)
     slid = rel & ~never
     assert never.sum() >= 20 and slid.sum() >= 1
+    # Which throws never slide, and why: a release on entering the last mode (the tip's normal
+    # force jumps below zero at the finger-link -> fingertip switch: f_n never passes through the
+    # small values where any finite mu runs out) never slides; every throw that slid released
+    # where f_n fell continuously to zero (not on entry).  (Measured, 300 throws: horizontal 143
+    # never slide, 138 of them released on entry; vertical 290, 267 on entry.)
+    last = roll.n_modes - 1
+    on_entry = roll.mode_times[np.arange(len(W)), last] == roll.t_release
+    assert np.all(never[rel & on_entry])
+    assert not np.any(on_entry[slid])
     for key in ("v", "direction_deg", "omega_deg_s", "t_release"):
         a, b = getattr(huge, key)[never], getattr(roll, key)[never]
         np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12, err_msg=key)
@@ -344,3 +353,132 @@ def test_plan_help_explains_friction_options(capsys):
     text = capsys.readouterr().out
     for opt in ("--mu MU", "--mu-static MU_S", "--no-slip"):
         assert opt in text
+
+
+# ------------------------------------------------------------ Coulomb impact
+@pytest.mark.parametrize("mu", [0.1, 0.5, 2.0])
+def test_coulomb_impact_bounds_the_tangential_impulse_and_slides_when_it_binds(mu):
+    """Issue 17's plastic re-contact impact at a finite mu: the tangential impulse is at
+    most mu times the normal one; where sticking would need more, the disk slides on
+    after the impact.  Engine = reference; with tau = 0 in the horizontal plane the
+    angular momentum about the joint is kept; kinetic energy is never gained."""
+    from pitchbot.engine.reference import reference_impact
+
+    params = RobotParams(mu=mu)
+    P = pack_params(params, "horizontal")
+    rng = np.random.default_rng(int(10 * mu))
+    L, d, r, m2 = params.L, params.d, params.r, params.m2
+    IL = params.I1_value + params.m1 * params.r_g1**2
+    kinds = set()
+    for _ in range(300):
+        th = rng.uniform(0.0, 2.0 * math.pi)
+        e = np.array([math.cos(th), math.sin(th)])
+        n = np.array([-math.sin(th), math.cos(th)])
+        if rng.uniform() < 0.5:  # on the face
+            centre = rng.uniform(params.l0, L) * e + (r + d / 2 - 1e-6) * n
+            normal = n
+        else:  # round the tip corner
+            phi = rng.uniform(0.0, math.pi / 2)
+            normal = math.cos(phi) * e + math.sin(phi) * n
+            centre = L * e + (d / 2) * n + (r - 1e-6) * normal
+        vel = rng.normal(0.0, 0.5, 2)
+        dth = rng.normal(0.0, 5.0)
+        # the disk approaches the link's contact point (a re-contact)
+        spin = rng.normal(0.0, 30.0)
+        disk = (centre[0], centre[1], *vel, spin)
+        y = np.zeros(7)
+        mode = core.impact(th, dth, *disk, P, y)
+        got = reference_impact(th, dth, disk, P, params)
+        assert got is not None and mode % core.SLIP_NEG == int(got[0])
+        mode_pub = Mode(int(core.public_mode(mode)))
+        n_state = 5 if mode_pub.sliding else 4
+        np.testing.assert_allclose(y[:n_state], got[1][:n_state], rtol=1e-9, atol=1e-11)
+        post = core.ball_from_state(mode, y, P)
+        jx, jy = m2 * (post[2] - vel[0]), m2 * (post[3] - vel[1])
+        jn = jx * normal[0] + jy * normal[1]
+        jt = -jx * normal[1] + jy * normal[0]
+        if jn <= 0.0:
+            continue  # the disk was leaving: no impulse to bound (the impact only keeps momentum)
+        kinds.add(mode_pub.sliding)
+        assert abs(jt) <= mu * jn * (1 + 1e-9) + 1e-15
+        if mode_pub.sliding:
+            assert abs(jt) == pytest.approx(mu * jn, rel=1e-9)  # the bound binds
+            s = core.slip_velocity(mode, y, P)
+            assert s != 0.0 and math.copysign(1.0, s) == (-1.0 if mode >= core.SLIP_NEG else 1.0)
+        # angular momentum of link + disk about the joint (the impulses are internal)
+        # (both at the disk's place after the impact, which moves it onto the surface by 1e-6 m)
+        before = IL * dth + m2 * (post[0] * vel[1] - post[1] * vel[0]) + params.I2_value * spin
+        after = IL * y[2] + m2 * (post[0] * post[3] - post[1] * post[2]) + params.I2_value * post[4]
+        assert after == pytest.approx(before, rel=1e-9, abs=1e-14)
+        e_before = 0.5 * (IL * dth**2 + m2 * (vel @ vel) + params.I2_value * spin**2)
+        e_after = 0.5 * (IL * y[2] ** 2 + m2 * (post[2] ** 2 + post[3] ** 2) + params.I2_value * post[4] ** 2)
+        assert e_after <= e_before * (1 + 1e-12)
+    assert kinds == {True, False}
+
+
+# ------------------------------------------------------- defaults that agree
+def test_library_planners_accept_sliding_by_default_as_the_cli_does():
+    """allow_slip defaults to True everywhere in the library, as the CLI without --no-slip."""
+    import importlib
+    import inspect
+
+    from pitchbot import api, studies
+    from pitchbot.cli import build_parser
+
+    anneal, criterion, exact, planner = (
+        importlib.import_module(f"pitchbot.plan.{m}") for m in ("anneal", "criterion", "exact", "planner")
+    )
+
+    funcs = [
+        anneal.plan_anneal, exact.plan_exact, planner.plan, planner.seeds_from_atlas,
+        criterion.seeds_from_batch, criterion.Evaluator, studies.study_independent, api.plan,
+    ]  # fmt: skip
+    for f in funcs:
+        default = inspect.signature(f).parameters["allow_slip"].default
+        assert default is True, f
+    parser = build_parser()
+    for argv in (["plan", "--v", "1.2"], ["study", "independent"]):
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit:  # pragma: no cover - an option renamed: say which
+            pytest.fail(f"cannot parse {argv}")
+        assert args.no_slip is False  # sliding accepted unless --no-slip
+
+
+def test_report_sliding_robot_is_the_paper_ranges_config():
+    import tomllib
+
+    from pitchbot.report.stages import PAPER_RANGES_ROBOT
+
+    cfg = tomllib.loads((Path(__file__).parents[1] / "configs" / "paper-ranges.toml").read_text())
+    assert cfg["robot"] == PAPER_RANGES_ROBOT
+
+
+# ------------------------------------------------------------------ Painleve
+def test_painleve_margin_is_the_same_in_both_engines_and_vanishes_at_the_paradox():
+    """The Painleve guard of a slide, det(friction-coupled) / det(M), in the engine and the
+    reference: equal, 1 at mu = 0, and through zero at the tip for mu above about 8 with the
+    slip sign whose friction pushes the disk into the corner (the engine ends such a slide
+    with status painleve; entering one is refused: the contact jams)."""
+    from pitchbot.engine.reference import slide_margin
+
+    phis = np.linspace(0.0, math.pi / 2, 41)
+    for mu, expect_zero in ((0.0, False), (1.0, False), (30.0, True)):
+        P = pack_params(RobotParams(mu=mu), "horizontal")
+        crossed = False
+        tip = int(Mode.FINGERTIP_SLIDING)
+        for sigma, internal in ((1.0, tip), (-1.0, tip + core.SLIP_NEG)):
+            vals = []
+            for phi in phis:
+                y = np.array([0.3, phi, 1.0, -2.0, 0.0, 0.0, 0.0])
+                a = core.slide_margin(internal, y, P)
+                b = slide_margin(Mode.FINGERTIP_SLIDING, y, sigma, P)
+                assert a == pytest.approx(b, rel=1e-12, abs=1e-15)
+                vals.append(a)
+            vals = np.array(vals)
+            if mu == 0.0:
+                np.testing.assert_allclose(vals, 1.0, rtol=1e-12)
+            crossed |= bool(np.any(vals < core.PAINLEVE_MARGIN))
+        assert crossed == expect_zero, mu
+    assert Status.PAINLEVE.label == "painleve" and "Painleve" in Status.PAINLEVE.message
+    assert not Status.PAINLEVE.released

@@ -142,7 +142,7 @@ def seeds(
     plane: str = "horizontal",
     atlas: Atlas | str | Path | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> Seeds:
     """Starting throws for the planners, from an atlas (default: the cached paper-grid atlas).
 
@@ -154,6 +154,9 @@ def seeds(
         An atlas or its Parquet file; it must match ``params`` and ``plane``.
     allow_recontact, allow_slip : bool
         Also seed from throws the link touches again after release, or that slip.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Returns
     -------
@@ -224,7 +227,7 @@ def plan(
     family = kwargs.get("family")
     params = _robot(params if family is None else family.base, plane)
     target = Target(v, direction_deg, omega_deg_s)
-    allow = (kwargs.get("allow_recontact", False), kwargs.get("allow_slip", False))
+    allow = (kwargs.get("allow_recontact", False), kwargs.get("allow_slip", True))
     s = seeds(params, plane, atlas, *allow)
     if family is not None and (not family.fixed_basis or repr(family) != repr(family_of(params))):
         s = family_seeds(family, plane, target, s, seed=seed, limits=kwargs.get("limits"),

@@ -125,7 +125,7 @@ def lowest_peak(
     tolerance: Tolerance | None = None,
     limits: Any = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     max_iter: int = 60,
     n_grid: int = 801,
     fd_step: float = 1e-6,
@@ -208,7 +208,7 @@ def plan_limited(
     exact: ExactOptions | None = None,
     limits: Any = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     family: Any = None,
     corrector: bool = True,
 ) -> tuple[PlanResult, bool]:
@@ -368,7 +368,7 @@ def continuation_reach(
     exact: ExactOptions | None = None,
     limits: Any = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     steps: dict[str, tuple[float, float, float, float]] | None = None,
     base_result: PlanResult | None = None,
     family: Any = None,
@@ -498,7 +498,7 @@ def project_seeds(
     bounds: Bounds | None = None,
     n_samples: int = 401,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
 ) -> Seeds:
     """Seeds of another torque family: each seed's command fitted in the new basis and simulated again.
 

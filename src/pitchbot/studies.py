@@ -223,7 +223,7 @@ def independent_ranges(
     tolerance: Tolerance | None = None,
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     progress: ProgressCallback | None = None,
     family: Any = None,
     limits: Any = None,
@@ -451,7 +451,7 @@ def study_independent(
     exact: ExactOptions | None = None,
     range_resolution: dict[str, float] | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     at_range: float | None = None,
     progress: ProgressCallback | None = None,
     reach: bool = False,
@@ -629,7 +629,7 @@ def study_two_variable(
     schedule: AnnealSchedule | None = None,
     exact: ExactOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     progress: ProgressCallback | None = None,
 ) -> TwoVariableStudy:
     """Plan throws A-E (v, d_b set; spin free): Figs. 8, 15, 16 and Table 2's simulation column.

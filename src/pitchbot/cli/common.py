@@ -232,21 +232,45 @@ def add_robot_options(parser: argparse.ArgumentParser, plane: bool = True, frict
         "true/false. Names [allowed range and unit] (`pitchbot params` lists them too): " + _param_list(),
     )
     if friction:
-        group.add_argument(
-            "--mu",
-            metavar="MU",
-            default=None,
-            help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
-            "value simulates the disk sliding when rolling needs more friction than it has; inf is "
-            "the paper's disk that never slides (default: the robot's mu, inf unless set)",
-        )
-        group.add_argument(
-            "--mu-static",
-            metavar="MU_S",
-            default=None,
-            help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
-            "it needs exceeds MU_S times the normal force (default: equal to mu)",
-        )
+        add_friction_options(group)
+
+
+def add_friction_options(group: Any) -> None:
+    """Add ``--mu`` and ``--mu-static`` to a parser or argument group.
+
+    Read them back with :func:`friction_assignments` (``--set`` style pairs, applied last).
+    """
+    group.add_argument(
+        "--mu",
+        metavar="MU",
+        default=None,
+        help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
+        "value simulates the disk sliding when rolling needs more friction than it has; inf is "
+        "the paper's disk that never slides (default: the robot's mu, inf unless set)",
+    )
+    group.add_argument(
+        "--mu-static",
+        metavar="MU_S",
+        default=None,
+        help="static friction coefficient [-], >= mu: rolling turns to sliding when the friction "
+        "it needs exceeds MU_S times the normal force (default: equal to mu)",
+    )
+
+
+def add_no_slip_option(group: Any) -> None:
+    """Add ``--no-slip`` (``args.no_slip``; the library's ``allow_slip`` is its negation, default True)."""
+    group.add_argument(
+        "--no-slip",
+        action="store_true",
+        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
+        "before release (default: sliding throws are simulated and accepted)",
+    )
+
+
+def friction_assignments(args: argparse.Namespace) -> list[str]:
+    """``NAME=VALUE`` assignments of ``--mu`` / ``--mu-static`` (those given), to apply after ``--set``."""
+    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
+    return [f"{name}={value}" for name, value in pairs if value is not None]
 
 
 def add_robot_name_option(group: Any) -> None:
@@ -305,11 +329,9 @@ def robot_from_args(args: argparse.Namespace) -> RobotParams:
     # defaults follow the plane: the vertical plane starts from the vertical
     # defaults (pitchbot.params.default_params), then --robot, then --config, then --set,
     # then --mu / --mu-static
-    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
-    extra = [f"{name}={value}" for name, value in pairs if value is not None]
     return load_params(
         getattr(args, "config", None),
-        [*getattr(args, "assignments", ()), *extra],
+        [*getattr(args, "assignments", ()), *friction_assignments(args)],
         plane=getattr(args, "plane", None) or "horizontal",
         robot=getattr(args, "robot", None),
     )

@@ -24,8 +24,11 @@ from pitchbot.cli.common import (
     Command,
     _param_list,
     add_cluster_options,
+    add_friction_options,
+    add_no_slip_option,
     add_robot_name_option,
     check_output_path,
+    friction_assignments,
     print_json,
 )
 from pitchbot.outputs import check_output_folder, output_folder
@@ -109,19 +112,7 @@ def _robot_arguments(parser: argparse.ArgumentParser) -> None:
         help="set one parameter after --config; repeatable. Numbers may be written as expressions "
         "(-pi/2, (1+2)/4). Names [unit] allowed range: " + _param_list(),
     )
-    g.add_argument(
-        "--mu",
-        metavar="MU",
-        default=None,
-        help="kinetic Coulomb friction coefficient between link and disk [-], after --set: a finite "
-        "value simulates the disk sliding (default: the robot's mu, inf unless set)",
-    )
-    g.add_argument(
-        "--mu-static",
-        metavar="MU_S",
-        default=None,
-        help="static friction coefficient [-], >= mu (default: equal to mu)",
-    )
+    add_friction_options(g)
 
 
 def _box_arguments(parser: argparse.ArgumentParser, goal: bool) -> None:
@@ -189,12 +180,7 @@ def _planner_arguments(parser: argparse.ArgumentParser) -> None:
         default="pick",
         help="which solutions get the independent check (default: %(default)s)",
     )
-    g.add_argument(
-        "--no-slip",
-        action="store_true",
-        help="with a finite --mu, accept only throws whose disk does not slide before the last 1 ms "
-        "before release (default: sliding throws are simulated and accepted)",
-    )
+    add_no_slip_option(g)
 
 
 def robot_for_goal(args: argparse.Namespace):
@@ -202,10 +188,9 @@ def robot_for_goal(args: argparse.Namespace):
     from pitchbot.goal import base_params
     from pitchbot.params import load_params
 
-    pairs = (("mu", getattr(args, "mu", None)), ("mu_static", getattr(args, "mu_static", None)))
-    extra = [f"{k}={v}" for k, v in pairs if v is not None]
+    assignments = [*args.assignments, *friction_assignments(args)]
     return load_params(
-        args.config, [*args.assignments, *extra], base=base_params(args.base), plane=args.base,
+        args.config, assignments, base=base_params(args.base), plane=args.base,
         robot=getattr(args, "robot", None),
     )  # fmt: skip
 

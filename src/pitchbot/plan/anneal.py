@@ -115,7 +115,7 @@ def plan_anneal(
     seed: int | np.random.Generator | None = 0,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     family: TorqueFamily | None = None,
     limits: Limits | None = None,
 ) -> PlanResult:
@@ -135,6 +135,9 @@ def plan_anneal(
         Randomness of the proposals and of the Metropolis test.
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
     family : TorqueFamily, optional
         The torque family searched (default: the robot's own, weights only); the seeds
         and bounds are then the family's parameter vectors (:mod:`pitchbot.families`).

@@ -327,7 +327,7 @@ class Seeds:
         return Seeds(self.weights[idx], self.values[idx], self.status[idx])
 
 
-def seeds_from_batch(batch: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
+def seeds_from_batch(batch: Any, allow_recontact: bool = False, allow_slip: bool = True) -> Seeds:
     """Seeds from a :class:`~pitchbot.BatchResult` (released throws only)."""
     ok = np.asarray(batch.released, dtype=bool) & (np.asarray(batch.v) > 0)
     if not allow_recontact:
@@ -374,6 +374,9 @@ class Evaluator:
     plane : str
     options : EngineOptions, optional
     allow_recontact, allow_slip : bool
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     Attributes
     ----------
@@ -387,7 +390,7 @@ class Evaluator:
         plane: str,
         options: EngineOptions | None = None,
         allow_recontact: bool = False,
-        allow_slip: bool = False,
+        allow_slip: bool = True,
         family: TorqueFamily | None = None,
         limits: Limits | None = None,
     ) -> None:
@@ -605,7 +608,7 @@ def verify_plan(
     gains: Gains | None = None,
     options: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     limits: Limits | None = None,
 ) -> tuple[ThrowResult, np.ndarray, np.ndarray, float, bool]:
     """Simulate weights again from scratch and judge them (and the command against ``limits``).
@@ -649,7 +652,7 @@ def family_seeds(
     seed: int | np.random.Generator | None = 0,
     options: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     limits: Limits | None = None,
     gains: Gains | None = None,
 ) -> Seeds:

@@ -331,7 +331,7 @@ def plan_exact(
     options: ExactOptions | None = None,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     family: TorqueFamily | None = None,
     limits: Limits | None = None,
 ) -> PlanResult:
@@ -355,6 +355,9 @@ def plan_exact(
     engine : EngineOptions, optional
     allow_recontact, allow_slip : bool
         Accept throws whose disk touches the link again after release / that need more friction than mu.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
     family : TorqueFamily, optional
         The torque family solved over (default: the robot's own, weights only); seeds and
         bounds are then the family's parameter vectors (:mod:`pitchbot.families`).

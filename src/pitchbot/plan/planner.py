@@ -26,7 +26,7 @@ def completed_atlas(atlas: Any) -> Any:
     return atlas.check_recontact()
 
 
-def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = False) -> Seeds:
+def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool = True) -> Seeds:
     """All usable throws of an atlas as :class:`Seeds`.
 
     Parameters
@@ -36,6 +36,9 @@ def seeds_from_atlas(atlas: Any, allow_recontact: bool = False, allow_slip: bool
         ``recontact``, ``slip`` arrays.
     allow_recontact, allow_slip : bool
         Keep throws with re-contact / slip.
+        allow_slip (default true, as the CLI without ``--no-slip``): accept throws that slide
+        (with a finite ``mu``) earlier than 1 ms before release; false asks for throws that
+        never slide before their last millisecond.
 
     An atlas searched without the re-contact check (``pitchbot search`` without
     ``--recontact``) is checked first, from its stored release states
@@ -73,7 +76,7 @@ def plan(
     exact: ExactOptions | None = None,
     engine: EngineOptions | None = None,
     allow_recontact: bool = False,
-    allow_slip: bool = False,
+    allow_slip: bool = True,
     family: TorqueFamily | None = None,
     limits: Limits | None = None,
 ) -> PlanResult:
