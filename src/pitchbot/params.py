@@ -98,6 +98,17 @@ PARAM_DOCS: dict[str, ParamDoc] = {
         "our addition: static friction coefficient (>= mu): rolling turns to sliding when "
         "the friction it needs exceeds mu_static times the normal force; equal to mu unless set",
     ),
+    "joint_damping": ParamDoc(
+        "N m s/rad",
+        "our addition: viscous friction of the joint (motor, belt, bearing), a torque "
+        "-joint_damping * dtheta on the link; 0 = the paper's ideal joint",
+    ),
+    "joint_friction": ParamDoc(
+        "N m",
+        "our addition: Coulomb friction of the joint, a torque of this size against the "
+        "link's motion; at rest the link sticks until the rest of the torque exceeds it; "
+        "0 = the paper's ideal joint",
+    ),
     "rbf_centers": ParamDoc("s", "paper, section 4.2 (c_i = 2/7, 3/7, 4/7, 5/7 s)"),
     "rbf_widths": ParamDoc("s", "paper, section 4.2 (sigma_i = 0.08 s)"),
 }
@@ -121,6 +132,8 @@ PARAM_RANGES: dict[str, Range] = {
     "t_end": Range(1e-3, 10.0, "s"),
     "mu": Range(0.0, 1e12, "", allow_inf=True),
     "mu_static": Range(0.0, 1e12, "", allow_inf=True),  # static friction of the sliding contact
+    "joint_damping": Range(0.0, 100.0, "N m s/rad"),
+    "joint_friction": Range(0.0, 1000.0, "N m"),
     "rbf_centers": Range(-10.0, 20.0, "s"),
     "rbf_widths": Range(1e-3, 10.0, "s"),
 }
@@ -146,7 +159,7 @@ def range_text(name: str) -> str:
 
 _FLOAT_NAMES = (
     "m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "theta0", "l0",
-    "torque_gain", "g", "t_end", "mu", "mu_static",
+    "torque_gain", "g", "t_end", "mu", "mu_static", "joint_damping", "joint_friction",
 )  # fmt: skip
 _OPTIONAL_NAMES = ("I1", "I2", "mu_static")
 _TUPLE_NAMES = ("rbf_centers", "rbf_widths")
@@ -197,6 +210,16 @@ class RobotParams:
         disk (inf: the disk never slides, the paper's rolling models).
     mu_static : float or None
         Static friction coefficient, >= mu (None: equal to mu).
+    joint_damping : float, N m s/rad
+        Viscous joint friction: the torque -joint_damping * dtheta acts on the link
+        (0: none, the paper's ideal joint).
+    joint_friction : float, N m
+        Coulomb joint friction: while the link turns, the torque
+        -joint_friction * sign(dtheta) acts on it; at rest (dtheta = 0) the link
+        sticks while the torque that holds it at rest (the joint torque that keeps
+        ddtheta = 0 given the contact) differs from the motor's by at most
+        joint_friction, and breaks away, in the direction of that difference, when
+        it exceeds it (0: none).
     rbf_centers, rbf_widths : tuple of float, s
         Centres c_i and widths sigma_i of the Gaussian basis functions; their
         number is the number of weights.
@@ -218,6 +241,8 @@ class RobotParams:
     hold_torque: bool = True
     mu: float = math.inf
     mu_static: float | None = None
+    joint_damping: float = 0.0
+    joint_friction: float = 0.0
     rbf_centers: tuple[float, ...] = (2 / 7, 3 / 7, 4 / 7, 5 / 7)
     rbf_widths: tuple[float, ...] = (0.08, 0.08, 0.08, 0.08)
     # names the user set explicitly (for provenance in `pitchbot params`)

@@ -620,6 +620,16 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
     tau = torque_profile(w, params, t, plane)
     ws = np.asarray(w, dtype=float)
     g = params.gravity(plane)
+    # joint losses (pitchbot.models.joint): the joint torque on the link, a stuck link (dtheta = 0
+    # with joint friction) the torque that holds it
+    s_j = np.where(dth > 0, 1.0, np.where(dth < 0, -1.0, 0.0 if params.joint_friction else 1.0))
+    if params.joint_damping or params.joint_friction:
+        for i in range(n):
+            if mode[i] in (STOPPER, FINGER_LINK, FINGERTIP):
+                state = np.zeros(core.N_STATE)
+                state[:4] = th[i], q2[i], dth[i], dq2[i]
+                state[core.J_STATE] = s_j[i]
+                tau[i] = core.joint_torque(int(mode[i]), state, float(tau[i]), P)[0]
     free0 = None  # (t, x, y, vx, vy, spin) of the disk where it last left the link
     for i in range(n):
         m = mode[i]
@@ -640,6 +650,7 @@ def _trajectory(rec: np.ndarray, w, params: RobotParams, plane: str, result: Thr
         elif m >= FINGER_LINK_SLIDING:
             state = np.zeros(core.N_STATE)
             state[:5] = rec[i, 2:7]  # theta, q2, dtheta, dq2, dpsi
+            state[core.J_STATE] = s_j[i]
             bx[i], by[i], bvx[i], bvy[i], spin[i], fn[i], ft[i], slip[i] = core.point_values(
                 raw_mode[i], t[i], state, ws, basis.table, P
             )

@@ -95,6 +95,10 @@ ddtheta, ddl, ddphi = sp.symbols("ddtheta ddl ddphi", real=True)
 psi, dpsi, ddpsi = sp.symbols("psi dpsi ddpsi", real=True)
 mu = sp.Symbol("mu", nonnegative=True)
 sigma = sp.Symbol("sigma", real=True)  # sign of the slip velocity, +1 or -1
+# joint friction (issue 11): viscous b_j (N m s/rad), Coulomb f_j (N m), joint state s_j = sign(dtheta)
+b_j = sp.Symbol("joint_damping", nonnegative=True)
+f_j = sp.Symbol("joint_friction", nonnegative=True)
+s_j = sp.Symbol("s_j", real=True)
 
 PARAM_NAMES: tuple[str, ...] = ("m1", "m2", "L", "d", "r_g1", "r", "I1", "I2", "l0", "g")
 """Keys of the parameter mapping the numeric callables take (see :func:`param_values`)."""
@@ -302,6 +306,34 @@ def derive_stopper() -> Derivation:
         return ("normal", "face_friction", "stopper_reaction"), [(F.T * _n(theta))[0, 0], f_t, along - f_t]
 
     return _derive("stopper", (theta,), (dtheta,), (ddtheta,), position, spin, forces)
+
+
+# ------------------------------------------------------------------ joint friction
+def joint_rayleigh() -> sp.Expr:
+    """Rayleigh dissipation function of the joint, W: R = b_j dtheta^2 / 2 + f_j |dtheta|.
+
+    Written with |dtheta| = s_j dtheta (s_j = sign(dtheta), constant while the link turns).
+    """
+    return b_j * dtheta**2 / 2 + f_j * s_j * dtheta
+
+
+def joint_torque() -> sp.Expr:
+    """Generalised force on theta of the command and the joint's friction, N m:
+    Q_theta = tau - dR/d dtheta = tau - b_j dtheta - f_j s_j (:mod:`pitchbot.models.joint`)."""
+    return tau - sp.diff(joint_rayleigh(), dtheta)
+
+
+def accelerations_with_joint(der) -> sp.ImmutableMatrix:
+    """The accelerations of a (rolling or sliding) derivation with the joint's friction:
+    tau replaced by :func:`joint_torque` (the Euler-Lagrange equations with the Rayleigh
+    function, d/dt dT/dq_dot - dT/dq + dV/dq + dR/dq_dot = (tau, 0, ...))."""
+    return sp.ImmutableMatrix(der.accelerations.subs(tau, joint_torque()))
+
+
+def joint_accelerations_function(der) -> Callable[..., tuple]:
+    """Numeric ``f(*q, *dq, tau, joint_damping, joint_friction, s_j, p)`` -> ddq of a rolling
+    derivation with the joint's friction (s_j = +1 or -1: the direction the link turns)."""
+    return _numeric(der.q + der.dq + (tau, b_j, f_j, s_j), list(accelerations_with_joint(der)))
 
 
 # ------------------------------------------------------------------ sliding models

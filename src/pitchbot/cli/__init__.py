@@ -109,6 +109,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pitchbot.cli.plan",
     "pitchbot.cli.goal",
     "pitchbot.cli.report",
+    "pitchbot.cli.calibrate",
 )
 
 # One-line help of command groups (the first word of nested commands).

@@ -35,6 +35,7 @@ from pitchbot.models import (
     fingertip,
     fingertip_sliding,
     free_link,
+    joint,
     stopper,
     stopper_sliding,
 )
@@ -51,6 +52,7 @@ from pitchbot.models.common import (
     P_I1,
     P_I2,
     P_INV_H,
+    P_JFRIC,
     P_L,
     P_L0,
     P_M1,
@@ -129,9 +131,14 @@ N_OPT = 7
 # the link alone) integrate the first N_ROLL entries only, exactly as before
 # sliding existed; the sliding modes integrate all N_STATE (the disk's own spin
 # dpsi, the motor's work and the friction loss, J).
-N_STATE = 7
+N_STATE = 8
+N_SLIDE = 7  # entries a sliding mode integrates
 N_ROLL = 4
-N_GUARD = 4
+# y[J_STATE]: the joint's state (pitchbot.models.joint): +1 / -1 turning CCW / CW, 0 stuck;
+# never integrated, kept across resets; used only when joint_friction > 0
+J_STATE = 7
+N_GUARD = 5  # g[4]: the joint's stick / break-away guard (1 without joint friction)
+MAX_JOINT_EVENTS = 10_000  # stick / break-away events in one throw before it counts as chatter
 # A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
 # (internal only: sequences record the mode itself).
 SLIP_NEG = 8
@@ -198,8 +205,8 @@ def default_options(
 
 @njit(cache=True, error_model="numpy", inline="always")
 def n_state(mode):
-    """Entries of y a mode integrates: N_ROLL, or N_STATE in a sliding mode."""
-    return N_STATE if mode >= FINGER_LINK_SLIDING else N_ROLL
+    """Entries of y a mode integrates: N_ROLL, or N_SLIDE in a sliding mode."""
+    return N_SLIDE if mode >= FINGER_LINK_SLIDING else N_ROLL
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -256,10 +263,73 @@ def _rhs_sliding(mode, tau, y, dy, P):
     dy[6] = P[P_MU] * sigma * fn * s  # -f_t s, with f_t = -mu sigma f_n
 
 
+@njit(cache=True, error_model="numpy")
+def mode_ddtheta(mode, y, tau, P):
+    """ddtheta, rad/s^2, of a mode (engine id, FREE_LINK included) at joint torque tau, N m."""
+    th = y[0]
+    q = y[1]
+    dth = y[2]
+    dq = y[3]
+    if mode >= FINGER_LINK_SLIDING:
+        sigma = slip_sign(mode)
+        pub = public_mode(mode)
+        if pub == FINGER_LINK_SLIDING:
+            return finger_link_sliding.accelerations(th, q, dth, dq, tau, sigma, P)[0]
+        if pub == FINGERTIP_SLIDING:
+            return fingertip_sliding.accelerations(th, q, dth, dq, tau, sigma, P)[0]
+        return stopper_sliding.accelerations(th, dth, tau, sigma, P)[0]
+    if mode == STOPPER:
+        return stopper.acceleration(th, dth, tau, P)
+    if mode == FINGER_LINK:
+        return finger_link.accelerations(th, q, dth, dq, tau, P)[0]
+    if mode == FINGERTIP:
+        return fingertip.accelerations(th, q, dth, dq, tau, P)[0]
+    return free_link.acceleration(th, dth, tau, P)
+
+
+@njit(cache=True, error_model="numpy")
+def hold_torque(mode, y, P):
+    """Joint torque, N m, that keeps ddtheta = 0 in a mode (ddtheta is affine in it)."""
+    a0 = mode_ddtheta(mode, y, 0.0, P)
+    a1 = mode_ddtheta(mode, y, 1.0, P)
+    return -a0 / (a1 - a0)
+
+
+@njit(cache=True, error_model="numpy")
+def joint_torque(mode, y, tau, P):
+    """(joint torque on the link, excess) N m, from the command tau (:mod:`pitchbot.models.joint`).
+
+    A stuck link (joint friction, y[J_STATE] = 0) gets the holding torque; excess is
+    then tau - tau_hold (the stick guard compares it with joint_friction), else 0.
+    """
+    if P[P_JFRIC] != 0.0 and y[J_STATE] == 0.0:
+        hold = hold_torque(mode, y, P)
+        return hold, tau - hold
+    return joint.moving_torque(tau, y[2], y[J_STATE], P), 0.0
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def rhs(mode, t, y, dy, w, basis, P):
-    """State derivative in a mode; y = (theta, q2, dtheta, dq2[, dpsi, work, dissipated])."""
+    """State derivative in a mode; y = (theta, q2, dtheta, dq2[, dpsi, work, dissipated]).
+
+    With joint losses the joint torque (:func:`joint_torque`) replaces the command;
+    a stuck link has dtheta = ddtheta = 0 and dy[J_STATE] holds the excess torque, N m.
+    """
     tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    if joint.has_losses(P):
+        tau, excess = joint_torque(mode, y, tau, P)
+        dy[J_STATE] = excess
+        if P[P_JFRIC] != 0.0 and y[J_STATE] == 0.0:
+            _rhs_losses(mode, tau, y, dy, P)
+            dy[0] = 0.0
+            dy[2] = 0.0
+            return
+    _rhs_losses(mode, tau, y, dy, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rhs_losses(mode, tau, y, dy, P):
+    """State derivative in a mode at joint torque tau, N m."""
     if mode >= FINGER_LINK_SLIDING:
         _rhs_sliding(mode, tau, y, dy, P)
         return
@@ -346,6 +416,12 @@ def guards(mode, y, dy, P, g):
     else:
         g[1] = y[1]
         g[2] = HALF_PI - y[1]
+    if P[P_JFRIC] == 0.0:
+        g[4] = 1.0
+    elif y[J_STATE] != 0.0:
+        g[4] = y[J_STATE] * y[2]  # the turning link stops
+    else:
+        g[4] = P[P_JFRIC] - abs(dy[J_STATE])  # the stuck link breaks away
     if mode >= FINGER_LINK_SLIDING:
         g[3] = slip_sign(mode) * slip_velocity(mode, y, P) + SLIP_TOL
     elif P[P_MU] < math.inf and can_slide(mode, y, -1.0 if ft > 0.0 else 1.0, P):
@@ -789,6 +865,21 @@ def link_gap(theta, bx, by, P):
 
 
 @njit(cache=True, error_model="numpy")
+def free_link_ddtheta(y, tau, P):
+    """ddtheta, rad/s^2, of the link freed of the disk at state y under the command tau, N m.
+
+    A stuck link (joint friction) stays stuck if its holding torque (gravity alone)
+    is within joint_friction of the command, else breaks away (pitchbot.models.joint).
+    """
+    s_j = y[J_STATE]
+    if P[P_JFRIC] != 0.0 and s_j == 0.0:
+        s_j = joint.decide(tau - hold_torque(FREE_LINK, y, P), P)
+        if s_j == 0.0:
+            return 0.0
+    return free_link.acceleration(y[0], y[2], joint.moving_torque(tau, y[2], s_j, P), P)
+
+
+@njit(cache=True, error_model="numpy")
 def separation_acceleration(mode, t, y, w, basis, P):
     """Gap acceleration, m/s^2, of the disk and the link freed from each other at a contact state.
 
@@ -801,7 +892,8 @@ def separation_acceleration(mode, t, y, w, basis, P):
     along the contact normal that gives -f_n / m2 - arm * dd, with arm the
     normal component of z x (contact point): l on the face (l0 on the stopper),
     L sin(phi) - (d/2) cos(phi) at the tip corner.  The velocity terms are the
-    same in both and cancel.
+    same in both and cancel.  With joint losses each side has its own joint
+    torque (a link stuck in contact may break away once freed of the disk).
     """
     tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
     th = y[0]
@@ -809,6 +901,9 @@ def separation_acceleration(mode, t, y, w, basis, P):
     dth = y[2]
     dq = y[3]
     free = free_link.acceleration(th, dth, tau, P)
+    if joint.has_losses(P):
+        free = free_link_ddtheta(y, tau, P)
+        tau, _ = joint_torque(mode, y, tau, P)  # the joint torque with the contact
     if mode >= FINGER_LINK_SLIDING:
         sigma = slip_sign(mode)
         pub = public_mode(mode)
@@ -1048,6 +1143,56 @@ def _gap_hermite(s, t, h, t_rel, y, f, y_new, f_new, bx, by, bvx, bvy, g, reach,
 
 
 @njit(cache=True, error_model="numpy")
+def _free_joint_event(t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
+    """Stick / break-away of the link alone within an accepted step [t, t + h] (joint friction).
+
+    Returns (h', s_j): the step shortened to the event located to the root (bisection
+    to ROOT_XTOL, with y_new, f_new the state there) and the joint state after it;
+    (h, y[J_STATE]) when there is none.  The stuck link's state does not move, so its
+    break-away is where |tau(t) - tau_hold| first exceeds joint_friction.
+    """
+    s_j = y[J_STATE]
+    if s_j != 0.0:
+        if s_j * y_new[2] >= 0.0:
+            return h, s_j
+        a = 0.0
+        b = h
+        for _ in range(200):
+            if b - a <= ROOT_XTOL * max(1.0, t + b):
+                break
+            m = 0.5 * (a + b)
+            _step(FREE_LINK, t, y, f, m, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+            if s_j * y_new[2] < 0.0:
+                b = m
+            else:
+                a = m
+        _step(FREE_LINK, t, y, f, b, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        y_new[2] = 0.0
+        y_new[J_STATE] = 0.0
+        tau = torque(t + b, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+        return b, joint.decide(tau - hold_torque(FREE_LINK, y_new, P), P)
+    hold = hold_torque(FREE_LINK, y, P)
+    tau = torque(t + h, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    if abs(tau - hold) <= P[P_JFRIC]:
+        return h, 0.0
+    a = 0.0
+    b = h
+    for _ in range(200):
+        if b - a <= ROOT_XTOL * max(1.0, t + b):
+            break
+        m = 0.5 * (a + b)
+        tau = torque(t + m, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+        if abs(tau - hold) > P[P_JFRIC]:
+            b = m
+        else:
+            a = m
+    tau = torque(t + b, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    for j in range(N_ROLL):
+        y_new[j] = y[j]
+    return b, joint.decide(tau - hold, P)
+
+
+@njit(cache=True, error_model="numpy")
 def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
     """Integrate the link alone after release and sample the link-disk gap."""
     t_end = P[P_TEND]
@@ -1067,6 +1212,11 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     y[1] = 0.0
     y[2] = dth
     y[3] = 0.0
+    # y[J_STATE] is the joint state at the release (simulate_one sets it); a link
+    # stuck in contact may break away once the disk is gone
+    if P[P_JFRIC] != 0.0 and y[J_STATE] == 0.0:
+        tau0 = torque(t_rel, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+        y[J_STATE] = joint.decide(tau0 - hold_torque(FREE_LINK, y, P), P)
     t = t_rel
     h = 1e-3
     min_gap = 1e300
@@ -1096,6 +1246,9 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 break
             continue
         factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+        s_j_next = y[J_STATE]
+        if P[P_JFRIC] != 0.0:
+            h_eff, s_j_next = _free_joint_event(t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         # Sample the gap along the step, no further apart than RECONTACT_DS of
         # relative motion (the disk's travel plus the link's sweep at its reach);
         # theta comes from the cubic Hermite interpolant of the step.
@@ -1140,6 +1293,11 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         for j in range(N_ROLL):
             y[j] = y_new[j]
             f[j] = f_new[j]
+        if s_j_next != y[J_STATE] and t_hit < 0.0:
+            y[J_STATE] = s_j_next
+            if s_j_next == 0.0:
+                y[2] = 0.0
+            rhs(FREE_LINK, t, y, f, w, basis, P)
         h = h_eff * factor
         if t_hit >= 0.0:
             break
@@ -1156,9 +1314,29 @@ def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, 
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
     out[O_RECONTACT] = 0.0
-    if P[P_G] == 0.0 and P[P_HOLD] == 0.0:
+    if P[P_G] == 0.0 and P[P_HOLD] == 0.0 and not joint.has_losses(P):
+        # the closed form assumes an undamped, frictionless joint; otherwise integrate
         return _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
     return _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+
+
+@njit(cache=True, error_model="numpy")
+def joint_reset(mode, t, y, w, basis, P, dy):
+    """Set the joint state y[J_STATE] after a reset or at rest (joint friction only).
+
+    A turning link keeps (or takes) the sign of dtheta; at dtheta = 0 the stick rule of
+    :mod:`pitchbot.models.joint` decides: stuck (0), or breaking away (+-1).
+    """
+    if P[P_JFRIC] == 0.0:
+        return
+    if y[2] > 0.0:
+        y[J_STATE] = 1.0
+    elif y[2] < 0.0:
+        y[J_STATE] = -1.0
+    else:
+        y[J_STATE] = 0.0
+        rhs(mode, t, y, dy, w, basis, P)
+        y[J_STATE] = joint.decide(dy[J_STATE], P)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1208,6 +1386,9 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     t_first_hit = -1.0
     bx = by = bvx = bvy = spin = math.nan
     th_rel = dth_rel = math.nan
+    n_joint = 0
+    y[J_STATE] = 1.0
+    joint_reset(mode, t, y, w, basis, P, dys)  # at rest: stuck until the command beats the friction
     while True:
         t_in = t
         if mode < FINGER_LINK_SLIDING:
@@ -1228,6 +1409,21 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         if event == -2:
             status = ST_STEP_FAILURE
             break
+        if event == 4:
+            # joint friction: the turning link stopped (dtheta = 0 at the root), or the
+            # stuck one breaks away; the contact mode goes on
+            n_joint += 1
+            if n_joint > MAX_JOINT_EVENTS:
+                status = ST_CHATTER
+                break
+            if y[J_STATE] != 0.0:
+                y[2] = 0.0
+            else:
+                rhs(mode, t, y, dys, w, basis, P)
+                y[J_STATE] = 1.0 if dys[J_STATE] > 0.0 else -1.0
+                continue
+            joint_reset(mode, t, y, w, basis, P, dys)
+            continue
         if event == 0:
             # A candidate release.  It is a release only if the freed disk and
             # link separate: the look-ahead of the re-contact check decides
@@ -1241,10 +1437,13 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             th_rel = y[0]
             dth_rel = y[2]
             t_rel = t
-            at_rest = rolling_of(mode) == STOPPER and t == 0.0
+            # the disk never moved: released at t = 0, or from a link stuck (joint friction) since then
+            at_rest = rolling_of(mode) == STOPPER and (t == 0.0 or (P[P_JFRIC] != 0.0 and y[2] == 0.0
+                                                                    and bvx == 0.0 and bvy == 0.0))
             t_hit = -1.0
             out[O_HIT_EARLY] = 0.0
             if check or sep <= 0.0:
+                work[27, J_STATE] = y[J_STATE]  # the link alone starts in the joint state of the release
                 nrec = _check_recontact(
                     t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec
                 )
@@ -1296,6 +1495,7 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             if nseg + 2 > MAX_SEGMENTS:
                 status = ST_CHATTER
                 break
+            joint_reset(new_mode, t, y, w, basis, P, work[29])
             n_impacts += 1
             seq[nseg] = FREE_LINK
             seq_t[nseg] = t_rel
@@ -1347,6 +1547,8 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
         if new_mode >= FINGER_LINK_SLIDING and out[O_T_SLIDE] < 0.0:
             out[O_T_SLIDE] = t
         mode = new_mode
+        if P[P_JFRIC] != 0.0 and (event == 2 or y[J_STATE] == 0.0):
+            joint_reset(mode, t, y, w, basis, P, dys)  # the impact changed dtheta, or a new mode holds the link
         seq[nseg] = public_mode(mode)
         seq_t[nseg] = t
         nseg += 1

@@ -88,7 +88,20 @@ from pitchbot.models import (
     stopper,
     stopper_sliding,
 )
-from pitchbot.models.common import P_G, P_I2, P_L, P_L0, P_M1, P_M2, P_MU, P_MU_S, P_RG1, pack_params
+from pitchbot.models.common import (
+    P_G,
+    P_I2,
+    P_JDAMP,
+    P_JFRIC,
+    P_L,
+    P_L0,
+    P_M1,
+    P_M2,
+    P_MU,
+    P_MU_S,
+    P_RG1,
+    pack_params,
+)  # fmt: skip
 from pitchbot.params import ParameterError, RobotParams, check_plane
 from pitchbot.simulate import EnergyAccount, Release, ThrowResult, release_values, slipped
 from pitchbot.torque import check_weights, torque_profile
@@ -239,15 +252,90 @@ def potential_energy(mode: int, theta: float, q2: float, P: np.ndarray) -> float
 
 
 # ---------------------------------------------------------------------------
+# joint friction (pitchbot.models.joint)
+# ---------------------------------------------------------------------------
+def _ddtheta(mode: int, y, tq: float, P: np.ndarray, sigma: float = 1.0) -> float:
+    """ddtheta, rad/s^2, of a mode (FLIGHT: the link alone) at joint torque tq, N m."""
+    mode = Mode(int(mode))
+    if mode == Mode.STOPPER_SLIDING:
+        return stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)[0]
+    if mode == Mode.FINGER_LINK_SLIDING:
+        return finger_link_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)[0]
+    if mode == Mode.FINGERTIP_SLIDING:
+        return fingertip_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)[0]
+    if mode == Mode.STOPPER:
+        return stopper.acceleration(y[0], y[2], tq, P)
+    if mode == Mode.FINGER_LINK:
+        return finger_link.accelerations(y[0], y[1], y[2], y[3], tq, P)[0]
+    if mode == Mode.FINGERTIP:
+        return fingertip.accelerations(y[0], y[1], y[2], y[3], tq, P)[0]
+    return free_link.acceleration(y[0], y[2], tq, P)
+
+
+def _hold(mode: int, y, P: np.ndarray, sigma: float = 1.0) -> float:
+    """Joint torque, N m, that keeps ddtheta = 0 (found by Brent's method, not the engine's formula)."""
+    scale = 1.0 + abs(_ddtheta(mode, y, 0.0, P, sigma))
+    lo, hi = -1.0, 1.0
+    f = lambda x: _ddtheta(mode, y, x, P, sigma)  # noqa: E731
+    for _ in range(60):
+        if f(lo) * f(hi) <= 0.0:
+            break
+        lo, hi = 2.0 * lo, 2.0 * hi
+    return brentq(f, lo, hi, xtol=1e-15 * scale, rtol=BRENT_RTOL)
+
+
+def _joint_fn(mode: int, tau: Callable[[float], float], P: np.ndarray, jdir: float, sigma: float = 1.0):
+    """Joint torque on the link tq(t, y), N m: the command less damping and Coulomb friction
+    (jdir = +1 / -1 turning, 0 stuck: the holding torque)."""
+    b = float(P[P_JDAMP])
+    fc = float(P[P_JFRIC])
+    if b == 0.0 and fc == 0.0:
+        return lambda t, y: tau(t)
+    if fc != 0.0 and jdir == 0.0:
+        return lambda t, y: _hold(mode, y, P, sigma)
+    return lambda t, y: tau(t) - b * y[2] - fc * jdir
+
+
+def _joint_decide(
+    mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0
+) -> float:
+    """Joint state at dtheta = 0: 0 stuck, or the break-away direction +-1."""
+    excess = tau(t) - _hold(mode, y, P, sigma)
+    if abs(excess) <= float(P[P_JFRIC]):
+        return 0.0
+    return 1.0 if excess > 0.0 else -1.0
+
+
+def _joint_state(mode: int, t: float, y, tau, P: np.ndarray, sigma: float = 1.0) -> float:
+    """Joint state from the sign of dtheta, or the stick rule at dtheta = 0 (1 without friction)."""
+    if float(P[P_JFRIC]) == 0.0:
+        return 1.0
+    if y[2] != 0.0:
+        return 1.0 if y[2] > 0.0 else -1.0
+    return _joint_decide(mode, t, y, tau, P, sigma)
+
+
+def _stuck(f):
+    def g(t, y):
+        out = f(t, y)
+        out[0] = 0.0
+        out[2] = 0.0
+        return out
+
+    return g
+
+
+# ---------------------------------------------------------------------------
 # one mode
 # ---------------------------------------------------------------------------
-def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float):
+def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float, jdir: float = 1.0):
     """State derivative of y = (theta, q2, dtheta, dq2, dpsi, work, dissipated) while sliding."""
     mu_k = float(P[P_MU])
+    jt = _joint_fn(mode, tau, P, jdir, sigma)
     if mode == Mode.FINGER_LINK_SLIDING:
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             a1, a2, a3, fn = finger_link_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)
             s = finger_link_sliding.slip(y[1], y[2], y[3], y[4], P)
             return [y[2], y[3], a1, a2, a3, tq * y[2], mu_k * sigma * fn * s]
@@ -255,7 +343,7 @@ def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma:
     elif mode == Mode.FINGERTIP_SLIDING:
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             a1, a2, a3, fn = fingertip_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)
             s = fingertip_sliding.slip(y[1], y[2], y[3], y[4], P)
             return [y[2], y[3], a1, a2, a3, tq * y[2], mu_k * sigma * fn * s]
@@ -263,7 +351,7 @@ def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma:
     else:
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             a1, a3, fn = stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)
             s = stopper_sliding.slip(y[2], y[4], P)
             return [y[2], 0.0, a1, 0.0, a3, tq * y[2], mu_k * sigma * fn * s]
@@ -271,14 +359,26 @@ def _sliding_rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma:
     return f
 
 
-def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool, sigma: float = 1.0):
-    """State derivative of y = (theta, q2, dtheta, dq2[, work]) in a mode (sliding: 7 entries)."""
+def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool, sigma: float = 1.0,
+         jdir: float = 1.0):
+    """State derivative of y = (theta, q2, dtheta, dq2[, work]) in a mode (sliding: 7 entries).
+
+    With joint friction and jdir = 0 the link is stuck: dtheta = ddtheta = 0.
+    """
+    f = _rhs_free(mode, tau, P, work, sigma, jdir)
+    if float(P[P_JFRIC]) != 0.0 and jdir == 0.0:
+        return _stuck(f)
+    return f
+
+
+def _rhs_free(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool, sigma: float, jdir: float):
+    jt = _joint_fn(mode, tau, P, jdir, sigma)
     if Mode(mode).sliding:
-        return _sliding_rhs(mode, tau, P, sigma)
+        return _sliding_rhs(mode, tau, P, sigma, jdir)
     if mode == Mode.STOPPER:
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             dd = stopper.acceleration(y[0], y[2], tq, P)
             return [y[2], 0.0, dd, 0.0, tq * y[2]] if work else [y[2], 0.0, dd, 0.0]
 
@@ -286,23 +386,24 @@ def _rhs(mode: int, tau: Callable[[float], float], P: np.ndarray, work: bool, si
         acc = finger_link.accelerations if mode == Mode.FINGER_LINK else fingertip.accelerations
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             a1, a2 = acc(y[0], y[1], y[2], y[3], tq, P)
             return [y[2], y[3], a1, a2, tq * y[2]] if work else [y[2], y[3], a1, a2]
 
     else:
 
         def f(t, y):
-            tq = tau(t)
+            tq = jt(t, y)
             dd = free_link.acceleration(y[0], y[2], tq, P)
             return [y[2], 0.0, dd, 0.0, tq * y[2]] if work else [y[2], 0.0, dd, 0.0]
 
     return f
 
 
-def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0):
+def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0,
+            jdir: float = 1.0):
     """(normal, friction, stopper reaction) on the disk, N (sliding: friction -mu sigma f_n)."""
-    tq = tau(t)
+    tq = _joint_fn(mode, tau, P, jdir, sigma)(t, y)
     k = -float(P[P_MU]) * sigma
     if mode == Mode.STOPPER_SLIDING:
         a1, _, fn = stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)
@@ -345,7 +446,9 @@ def slip_velocity(mode: int, y, P: np.ndarray) -> float:
     return 0.0
 
 
-def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0) -> list[Callable]:
+def _guards(
+    mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float = 1.0, jdir: float = 1.0
+) -> list[Callable]:
     """Guard functions g(t, y) of a mode in the engine's order (event when < 0).
 
     With finite mu a fourth guard: in a rolling mode mu_static f_n - |f_t| (rolling
@@ -357,17 +460,18 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
 
     def force_guard(k: int):
         def g(t, y):
-            return _forces(mode, t, y, tau, P, sigma)[k]
+            return _forces(mode, t, y, tau, P, sigma, jdir)[k]
 
         def many(ts, ys):
-            return np.array([_forces(mode, float(t), ys[:, j], tau, P, sigma)[k] for j, t in enumerate(ts)])
+            rows = enumerate(ts)
+            return np.array([_forces(mode, float(t), ys[:, j], tau, P, sigma, jdir)[k] for j, t in rows])
 
         g.many = many
         return g
 
     def friction_guard():
         def g(t, y):
-            fn, ft, _ = _forces(mode, t, y, tau, P)
+            fn, ft, _ = _forces(mode, t, y, tau, P, 1.0, jdir)
             if not _solvable(mode, y, -1.0 if ft > 0.0 else 1.0, P):
                 return 1.0  # Painleve: no sliding solution, the contact jams and rolls
             return mu_s * fn - abs(ft)
@@ -401,10 +505,35 @@ def _guards(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: floa
         gs.append(slip_guard())
     elif math.isfinite(float(P[P_MU])):
         gs.append(friction_guard())
+    if float(P[P_JFRIC]) != 0.0:
+        if len(gs) == 3:
+            gs.append(coord_guard(0.0, 1.0))
+        gs.append(joint_guard(mode, tau, P, sigma, jdir))
     for g in gs:
         g.terminal = True
         g.direction = -1
     return gs
+
+
+def joint_guard(mode: int, tau: Callable[[float], float], P: np.ndarray, sigma: float, jdir: float):
+    """The joint's guard (index 4): jdir dtheta while turning (the link stops), else
+    joint_friction - |tau - tau_hold| (the stuck link breaks away)."""
+    fc = float(P[P_JFRIC])
+    if jdir != 0.0:
+
+        def g(t, y):
+            return jdir * y[2]
+
+        g.many = lambda ts, ys: jdir * ys[2]
+    else:
+
+        def g(t, y):
+            return fc - abs(tau(t) - _hold(mode, y, P, sigma))
+
+        g.many = lambda ts, ys: np.array([g(float(ts[j]), ys[:, j]) for j in range(len(ts))])
+    g.terminal = True
+    g.direction = -1
+    return g
 
 
 @dataclass
@@ -432,6 +561,7 @@ class ReferenceSegment:
     event: int
     solution: object | None = field(default=None, repr=False)
     sigma: float = 1.0
+    jdir: float = 1.0  # joint state in the segment: +-1 turning, 0 stuck (joint friction)
 
     def state(self, t: float | np.ndarray) -> np.ndarray:
         """State at time(s) t in [t0, t1] from the dense output."""
@@ -454,6 +584,7 @@ def integrate_mode_reference(
     work: bool = False,
     guard_dt: float = GUARD_DT,
     sigma: float = 1.0,
+    jdir: float = 1.0,
 ) -> ReferenceSegment:
     """Integrate one contact mode from (t0, y0) until a guard fires or t_stop.
 
@@ -482,6 +613,9 @@ def integrate_mode_reference(
         dipping below zero and back inside a step is not missed (0: off).
     sigma : {1.0, -1.0}
         Sign of the slip velocity in a sliding mode.
+    jdir : {1.0, -1.0, 0.0}
+        Joint state with joint friction (:mod:`pitchbot.models.joint`): turning CCW, CW, or
+        stuck; its guard is index 4 (FLIGHT too: the link alone stops or breaks away).
 
     Returns
     -------
@@ -495,18 +629,21 @@ def integrate_mode_reference(
     if work and y0.size == 4:
         y0 = np.append(y0, 0.0)
     mode = Mode(int(mode))
-    fun = _rhs(mode, tau, P, work, sigma)
+    fun = _rhs(mode, tau, P, work, sigma, jdir)
     if mode == Mode.FLIGHT:
         guards: list[Callable] = []
+        if float(P[P_JFRIC]) != 0.0:
+            never = _guards(Mode.STOPPER, tau, P)[2]
+            guards = [never, never, never, never, joint_guard(mode, tau, P, sigma, jdir)]
     else:
-        guards = _guards(mode, tau, P, sigma)
+        guards = _guards(mode, tau, P, sigma, jdir)
         # entry check: a guard already negative fires at once (not the slip of a
         # sliding mode, zero on entry by construction)
         for i, g in enumerate(guards):
             if mode.sliding and i == 3:
                 continue
             if g(t0, y0) < 0.0:
-                return ReferenceSegment(mode, t0, t0, y0, y0.copy(), i, None)
+                return ReferenceSegment(mode, t0, t0, y0, y0.copy(), i, None, sigma, jdir)
     if t0 >= t_stop:
         return ReferenceSegment(mode, t0, t0, y0, y0.copy(), -1, None)
     sol = solve_ivp(
@@ -593,6 +730,54 @@ def _last_in_reach(x0: float, y0: float, vx: float, vy: float, g: float, reach: 
     return max(pos) if pos else 0.0
 
 
+def _free_link_motion(t_rel, theta, dtheta, jdir, t_stop, tau, P, rtol, atol, method):
+    """The link alone from the release to t_stop as a callable sol(t) -> (theta, 0, dtheta, 0).
+
+    With joint friction the motion is pieced together from segments between the joint's
+    stick and break-away events (:func:`joint_guard`), each located by scipy.
+    """
+    y = np.array([theta, 0.0, dtheta, 0.0])
+    if float(P[P_JFRIC]) == 0.0:
+        return integrate_mode_reference(
+            Mode.FLIGHT, t_rel, y, t_stop, tau, P, rtol=rtol, atol=atol, method=method
+        ).solution
+    if jdir == 0.0:
+        jdir = _joint_decide(Mode.FLIGHT, t_rel, y, tau, P)
+    pieces = []
+    t = t_rel
+    for _ in range(10_000):
+        seg = integrate_mode_reference(
+            Mode.FLIGHT, t, y, t_stop, tau, P, rtol=rtol, atol=atol, method=method, jdir=jdir
+        )
+        if seg.solution is not None and seg.t1 > t:
+            pieces.append((t, seg.t1, seg.solution))
+        y = np.array(seg.y1[:4], dtype=float)
+        t = seg.t1
+        if seg.event != 4 or t >= t_stop:
+            break
+        if jdir != 0.0:
+            y[2] = 0.0
+            jdir = _joint_decide(Mode.FLIGHT, t, y, tau, P)
+        else:
+            jdir = 1.0 if tau(t) - _hold(Mode.FLIGHT, y, P) > 0.0 else -1.0
+    y_last = y.copy()
+    starts = np.array([a for a, _, _ in pieces])
+
+    def sol(ts):
+        ts_arr = np.atleast_1d(np.asarray(ts, dtype=float))
+        out = np.repeat(y_last[:, None], ts_arr.size, axis=1)
+        if pieces:
+            k = np.clip(np.searchsorted(starts, ts_arr, side="right") - 1, 0, len(pieces) - 1)
+            for i in np.unique(k):
+                a, b, f = pieces[i]
+                m = (k == i) & (ts_arr <= b)
+                if np.any(m):
+                    out[:, m] = f(ts_arr[m])
+        return out[:, 0] if np.ndim(ts) == 0 else out
+
+    return sol
+
+
 def _recontact(
     t_rel: float,
     theta: float,
@@ -606,6 +791,7 @@ def _recontact(
     rtol: float,
     atol: float,
     method: str,
+    jdir: float = 1.0,
 ) -> tuple[bool, float | None, float, np.ndarray | None, bool]:
     """(hit?, its time s or None, smallest gap m after separation, link state there, early?).
 
@@ -622,11 +808,7 @@ def _recontact(
     t_stop = min(params.t_end, t_rel + s_last * (1.0 + 1e-9) + 1e-12)
     if t_stop <= t_rel:
         return False, None, math.inf, None, False
-    seg = integrate_mode_reference(
-        Mode.FLIGHT, t_rel, [theta, 0.0, dtheta, 0.0], t_stop, tau, P, rtol=max(rtol, 1e-12),
-        atol=atol, method=method,
-    )  # fmt: skip
-    sol = seg.solution
+    sol = _free_link_motion(t_rel, theta, dtheta, jdir, t_stop, tau, P, max(rtol, 1e-12), atol, method)
     # sample spacing from the fastest relative motion over the solver's points
     ts_solver = np.linspace(t_rel, t_stop, 64)
     w_max = float(np.max(np.abs(sol(ts_solver)[2])))
@@ -694,6 +876,7 @@ def separation_acceleration_fd(
     params: RobotParams,
     plane: str,
     dt: float = 1e-4,
+    jdir: float = 1.0,
 ) -> float:
     """Second derivative of the link-disk gap, m/s^2, once the disk and the link move freely.
 
@@ -708,7 +891,15 @@ def separation_acceleration_fd(
     bx, by, bvx, bvy, _ = _ball(mode, y, P)
     g = params.gravity(plane)
     th, dth = float(y[0]), float(y[2])
-    acc = free_link.acceleration(th, dth, tau(t), P)
+    tq = tau(t)
+    if float(P[P_JDAMP]) != 0.0 or float(P[P_JFRIC]) != 0.0:
+        # the freed link's own joint torque (a link stuck in contact may break away)
+        if float(P[P_JFRIC]) != 0.0 and jdir == 0.0:
+            jdir = _joint_decide(Mode.FLIGHT, t, y, tau, P)
+        tq = tq - float(P[P_JDAMP]) * dth - float(P[P_JFRIC]) * jdir
+        acc = 0.0 if (float(P[P_JFRIC]) != 0.0 and jdir == 0.0) else free_link.acceleration(th, dth, tq, P)
+    else:
+        acc = free_link.acceleration(th, dth, tq, P)
 
     def gap(s: float) -> float:
         ths = th + dth * s + 0.5 * acc * s * s
@@ -892,6 +1083,9 @@ def simulate_reference(
     t_first_hit = None
     ball = None
     sep_acc = math.nan
+    joint_friction = float(P[P_JFRIC]) != 0.0
+    jdir = _joint_state(mode, 0.0, full, tau, P)  # at rest: stuck until the command beats the friction
+    n_joint = 0
     while True:
         if mode.sliding:
             y_in = full.copy()
@@ -899,9 +1093,10 @@ def simulate_reference(
             y_in = np.append(full[:4], full[5]) if work else full[:4].copy()
         seg = integrate_mode_reference(
             mode, t, y_in, t_end, tau, P, rtol, atol, method, max_step, work and not mode.sliding,
-            sigma=sigma,
+            sigma=sigma, jdir=jdir,
         )  # fmt: skip
         seg.sigma = sigma
+        seg.jdir = jdir
         segments.append(seg)
         if mode.sliding:
             slide_time += seg.t1 - t
@@ -915,18 +1110,32 @@ def simulate_reference(
         if seg.event == -1:
             status = Status.NO_RELEASE
             break
+        if seg.event == 4:
+            # joint friction: the link stopped (dtheta = 0), or the stuck link breaks away
+            n_joint += 1
+            if n_joint > 10_000:
+                status = Status.CHATTER
+                break
+            if jdir != 0.0:
+                full[2] = 0.0
+                jdir = _joint_decide(mode, t, full, tau, P, sigma)
+            else:
+                jdir = 1.0 if tau(t) - _hold(mode, full, P, sigma) > 0.0 else -1.0
+            continue
         if seg.event == 0:
             # candidate release: a release only if the freed disk and link separate
             ball = _ball(mode, full, P)
             t_rel, y_rel, mode_rel = t, full.copy(), mode
-            sep_acc = separation_acceleration_fd(mode, t, full, tau, P, params, plane)
-            at_rest = mode.rolling == Mode.STOPPER and t == 0.0
+            sep_acc = separation_acceleration_fd(mode, t, full, tau, P, params, plane, jdir=jdir)
+            at_rest = mode.rolling == Mode.STOPPER and (
+                t == 0.0 or (joint_friction and full[2] == 0.0 and ball[2] == 0.0 and ball[3] == 0.0)
+            )
             hit, t_hit, min_gap, link, early = False, None, math.inf, None, False
             if recontact or sep_acc <= 0.0:
                 # the look-ahead: a penetration before the gap opens = no separation
                 hit, t_hit, min_gap, link, early = _recontact(
                     t, float(full[0]), float(full[2]), ball[:4], tau, P, params, plane,
-                    recontact_tol, rtol, atol, method,
+                    recontact_tol, rtol, atol, method, jdir,
                 )  # fmt: skip
             if early:
                 not_separated += 1
@@ -969,6 +1178,7 @@ def simulate_reference(
             full[:4] = new[1][:4]
             lost += e_hit - kinetic(mode, full) - potential_energy(mode, full[0], full[1], P)
             modes.append((mode, t))
+            jdir = _joint_state(mode, t, full, tau, P, sigma)
             continue
         base = mode.rolling
         t_before = kinetic(mode, full)
@@ -1033,6 +1243,8 @@ def simulate_reference(
             slide_start = float(t)
         mode = new_mode
         modes.append((mode, t))
+        if joint_friction:
+            jdir = _joint_state(mode, t, full, tau, P, sigma)
     release = None
     if released and status != Status.LEFT_AT_REST:
         bx, by, bvx, bvy, spin = ball

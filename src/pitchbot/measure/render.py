@@ -243,8 +243,16 @@ class Scene:
             dt = t - basis.centers
             return float(basis.gain * np.sum(w * np.exp(-dt * dt * basis.inv2s2)))
 
+        b_j = self.params.joint_damping
+        f_j = self.params.joint_friction
+
         def rhs(t, y):
-            return [y[1], free_link.acceleration(y[0], y[1], tau(t), P)]
+            # joint losses (pitchbot.models.joint); a link at rest is drawn at rest while the
+            # command is within the joint's friction
+            tq = tau(t)
+            if f_j and y[1] == 0.0 and abs(tq) <= f_j:  # horizontal: no holding torque
+                return [0.0, 0.0]
+            return [y[1], free_link.acceleration(y[0], y[1], tq - b_j * y[1] - f_j * np.sign(y[1]), P)]
 
         t_end = max(t_end, self.t_rel + 1e-6)
         sol = solve_ivp(

@@ -33,7 +33,9 @@ P_MU = 14
 P_NPIECES = 15  # pieces of the torque basis expansion (pitchbot.torque.poly_layout)
 P_INV_H = 16  # 1 / piece width, 1/s
 P_MU_S = 17  # static friction coefficient mu_static
-P_SIZE = 18
+P_JDAMP = 18  # viscous joint friction, N m s/rad (torque -P_JDAMP * dtheta)
+P_JFRIC = 19  # Coulomb joint friction, N m (torque -P_JFRIC * sign(dtheta); stick at rest)
+P_SIZE = 20
 
 # Contact modes (state vector y = [theta, q2, dtheta, dq2])
 STOPPER = 0  # q2 = l0 fixed, dq2 = 0
@@ -80,4 +82,6 @@ def pack_params(params: RobotParams, plane: str) -> np.ndarray:
     p[c.P_MU] = params.mu
     p[c.P_MU_S] = params.mu_static_value
     p[c.P_NPIECES], p[c.P_INV_H] = poly_layout(params)
+    p[c.P_JDAMP] = params.joint_damping
+    p[c.P_JFRIC] = params.joint_friction
     return p
