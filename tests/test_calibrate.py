@@ -225,3 +225,46 @@ def test_read_throws_csv_names_of_measure(tmp_path):
     )
     t = read_throws_csv(path, 4)
     assert t.v_se[0] == 0.001 and t.direction_se[0] == 0.1 and t.omega_se[0] == 2.0
+
+
+# ------------------------------------------------------------------ measure -> calibrate -> plan
+@pytest.mark.slow
+def test_measure_calibrate_replan_loop(tmp_path):
+    """Render throws of a hidden robot, measure them from the video, calibrate L and torque_gain,
+    re-plan a target on the calibrated robot and hit it on the hidden robot."""
+    from pitchbot.measure import (
+        MeasureOptions,
+        RenderOptions,
+        measure_video,
+        render_throw,
+        simulate_for_render,
+    )
+    from pitchbot.plan import Target, grid_seeds, plan
+
+    hidden = RobotParams(L=0.160, torque_gain=0.028)
+    W = _weights(6, 21, hidden)
+    rows = []
+    for i, w in enumerate(W):
+        result = simulate_for_render(w, hidden)
+        opt = RenderOptions(
+            fps=480.0, scale=2000.0, noise=1.0, blur=0.3, size=None, flight=0.12, pre=0.01, seed=i
+        )  # fmt: skip
+        info = render_throw(result, tmp_path / f"t{i}", opt)
+        m = measure_video(info.path, MeasureOptions(fps=480.0, calibration=info.calibration)).to_dict()
+        rows.append([*w, m["v"], m["direction_deg"], m["omega_deg_s"], m["v_se"], m["direction_se_deg"],
+                     m["omega_se_deg_s"]])  # fmt: skip
+    header = "w1,w2,w3,w4,v,direction_deg,omega_deg_s,v_se,direction_se_deg,omega_se_deg_s"
+    csv_path = tmp_path / "day.csv"
+    csv_path.write_text(header + "\n" + "\n".join(",".join(repr(float(x)) for x in r) for r in rows) + "\n")
+    assert main(["calibrate", "--throws", str(csv_path), "--fit", "L", "torque_gain", "--starts", "2",
+                 "--out", str(tmp_path / "robot.toml"), "--json"]) == 0  # fmt: skip
+    robot = load_params(tmp_path / "robot.toml")
+    print("calibrated", robot.L, robot.torque_gain)
+    target = Target(1.10, 195.0, 800.0)
+    seeds = grid_seeds(robot, step=0.25)
+    res = plan(target, seeds, params=robot)
+    assert res.within_tolerance, res.status
+    hit = pitchbot.simulate(res.weights, hidden).release
+    assert abs(hit.v - target.v) < 1e-3
+    assert abs((hit.direction_deg - target.direction_deg + 180) % 360 - 180) < 0.1
+    assert abs(hit.omega_deg_s - target.omega_deg_s) < 1.0

@@ -101,6 +101,25 @@ finger-link-sliding, and so on); the mode sequence tells the two apart.
 
 With mu = inf the friction guard is never negative and the machine is the
 paper's (plus our stopper) exactly, on the same code path.
+
+Joint friction (issue 11, :mod:`pitchbot.models.joint`): with ``joint_friction``
+> 0 every mode (the link alone after release too) carries the joint state
+s_j (+1 / -1 turning, 0 stuck) and one more guard; the contact mode stays:
+
+=========== ============================== ================ =================================
+joint       guard (event when < 0)         next             reset
+=========== ============================== ================ =================================
+turning     s_j dtheta (the link stops)    stuck, or        dtheta = 0; stuck if
+                                           turning back     |tau - tau_hold| <= joint_friction
+stuck       joint_friction - |tau -        turning          s_j = sign(tau - tau_hold)
+            tau_hold| (break-away)
+=========== ============================== ================ =================================
+
+tau_hold is the joint torque that keeps ddtheta = 0 in the mode in force.  The
+throw starts by the same rule at t = 0, and after an impact (stopper or
+re-contact) s_j follows the new dtheta.  More than 10,000 joint events in one
+throw end it with CHATTER.  A disk released from the stopper by a link stuck
+since t = 0 was never moved: LEFT_AT_REST.
 """
 
 from __future__ import annotations

@@ -683,10 +683,16 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
             source = VERTICAL_SOURCES[name]
         if name in ("I1", "I2") and getattr(params, name) is None:
             lines.append(f"# [{doc.unit}] derived: {_UNIFORM[name]} (not in the paper); recomputed on load")
+            lines.append("#   inertia model: uniform body (set a value to make it a free value)")
             lines.append(f"#   allowed: {range_text(name)}")
             lines.append(f"# {name} = {_toml_value(values[name])}")
             continue
         lines.append(f"# [{doc.unit}] {source}")
+        if name in ("I1", "I2"):
+            lines.append(
+                f"#   inertia model: free value (the {_UNIFORM[name]} would give "
+                f"{uniform_inertia(params, name):.6g}; remove the line to use it)"
+            )
         lines.append(f"#   allowed: {range_text(name)}")
         if name == "mu_static" and params.mu_static is None:
             # unset follows mu; written out it would pin a value that a later --set mu would not move

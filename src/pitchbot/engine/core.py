@@ -1548,7 +1548,8 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
             out[O_T_SLIDE] = t
         mode = new_mode
         if P[P_JFRIC] != 0.0 and (event == 2 or y[J_STATE] == 0.0):
-            joint_reset(mode, t, y, w, basis, P, dys)  # the impact changed dtheta, or a new mode holds the link
+            # the impact changed dtheta, or the new mode holds the stuck link
+            joint_reset(mode, t, y, w, basis, P, dys)
         seq[nseg] = public_mode(mode)
         seq_t[nseg] = t
         nseg += 1
