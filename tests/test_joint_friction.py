@@ -184,18 +184,33 @@ def test_friction_above_the_command_leaves_the_link_at_rest():
     assert np.all(res.trajectory.theta == params.theta0)
 
 
-def test_link_stops_mid_throw_and_sticks():
-    """A command that swings the link out and then pulls it back: the link stops (dtheta = 0 located
-    to the root), sticks while |tau| <= friction, and the engine agrees with the reference."""
-    w = np.array([0.9, -0.9, 0.0, 0.0])
+def test_link_stops_after_release_and_sticks():
+    """After release the link alone coasts against damping and Coulomb friction: it stops (dtheta = 0
+    located to the root) and sticks while |tau| <= friction; checked against scipy's own integration
+    of I theta'' = tau - b dtheta - f sign(dtheta) from the release state."""
+    from scipy.integrate import solve_ivp
+
+    w = np.array([0.3, 0.0, 0.0, 0.0])
     params = RobotParams(joint_friction=0.003, joint_damping=1e-3)
     res = pitchbot.simulate(w, params, trajectory=True)
-    ref = simulate_reference(w, params)
-    assert res.status == ref.status
-    stuck = [s for s in ref.segments if s.jdir == 0.0 and s.t1 > s.t0 and s.t0 > 0.0]
+    rel = res.release
+    assert rel is not None and rel.link_rate > 0
+    inertia = params.I1_value + params.m1 * params.r_g1**2
+
+    def rhs(t, y):
+        tau = float(torque_profile(w, params, np.array([t]))[0])
+        return [y[1], (tau - params.joint_damping * y[1] - params.joint_friction) / inertia]
+
+    def stop(t, y):
+        return y[1]
+
+    stop.terminal = True
+    sol = solve_ivp(rhs, (rel.t, 1.0), [rel.link_angle, rel.link_rate], events=stop, rtol=1e-11, atol=1e-13)
+    t_stop = float(sol.t_events[0][0])
+    theta_stop = float(sol.y_events[0][0][0])
     tr = res.trajectory
-    zero = (tr.dtheta == 0.0) & (tr.t > 0.3)
-    assert stuck, "the reference should have a stuck segment after the start"
-    assert zero.any(), "the engine should hold the link at rest mid-throw"
-    t_stick = stuck[0].t0
-    assert tr.t[zero].min() == pytest.approx(t_stick, abs=1e-6)
+    held = (tr.dtheta == 0.0) & (tr.t > rel.t)
+    assert held.any()
+    assert tr.t[held].min() == pytest.approx(t_stop, abs=0.02)  # the record is coarse after release
+    assert np.all(tr.theta[held] == pytest.approx(theta_stop, abs=1e-7))
+    assert abs(float(torque_profile(w, params, np.array([t_stop]))[0])) <= params.joint_friction

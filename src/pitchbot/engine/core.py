@@ -454,6 +454,9 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
     n = n_state(mode)
     for j in range(n):
         K[0, j] = f[j]
+    for j in range(n, N_STATE):
+        tmp[j] = y[j]  # entries not integrated (the joint state) hold through the step
+        y_new[j] = y[j]
     for s in range(1, 12):
         for j in range(n):
             acc = 0.0
@@ -492,6 +495,8 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
 def _dense_setup(mode, t, y, f, h, y_new, f_new, K, F, w, basis, P, tmp):
     """Fill F (7 x n) with the DOP853 interpolant of the last step."""
     n = n_state(mode)
+    for j in range(n, N_STATE):
+        tmp[j] = y[j]
     for s in range(13, 16):
         row = s - 13
         for j in range(n):

@@ -315,6 +315,18 @@ def _joint_state(mode: int, t: float, y, tau, P: np.ndarray, sigma: float = 1.0)
     return _joint_decide(mode, t, y, tau, P, sigma)
 
 
+def _past_breakaway(mode: int, t: float, y, tau, P: np.ndarray, sigma: float = 1.0) -> float:
+    """The first time from t (a located break-away, either side of its root) where the stuck
+    link's excess torque exceeds joint_friction: the state does not move while stuck."""
+    hold = _hold(mode, y, P, sigma)
+    fc = float(P[P_JFRIC])
+    for _ in range(100_000):
+        if abs(tau(t) - hold) > fc:
+            break
+        t = float(np.nextafter(t, math.inf))
+    return t
+
+
 def _stuck(f):
     def g(t, y):
         out = f(t, y)
@@ -405,6 +417,7 @@ def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray
     """(normal, friction, stopper reaction) on the disk, N (sliding: friction -mu sigma f_n)."""
     tq = _joint_fn(mode, tau, P, jdir, sigma)(t, y)
     k = -float(P[P_MU]) * sigma
+    stuck = float(P[P_JFRIC]) != 0.0 and jdir == 0.0  # ddtheta = 0 exactly (not the root's 1e-16)
     if mode == Mode.STOPPER_SLIDING:
         a1, _, fn = stopper_sliding.accelerations(y[0], y[2], tq, sigma, P)
         return fn, k * fn, stopper_sliding.reaction(y[0], y[2], a1, fn, sigma, P)
@@ -415,14 +428,14 @@ def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray
         fn = fingertip_sliding.accelerations(y[0], y[1], y[2], y[3], tq, sigma, P)[3]
         return fn, k * fn, 0.0
     if mode == Mode.STOPPER:
-        dd = stopper.acceleration(y[0], y[2], tq, P)
+        dd = 0.0 if stuck else stopper.acceleration(y[0], y[2], tq, P)
         return stopper.contact_forces(y[0], y[2], dd, P)
     if mode == Mode.FINGER_LINK:
         a1, a2 = finger_link.accelerations(y[0], y[1], y[2], y[3], tq, P)
-        fn, ft = finger_link.contact_forces(y[0], y[1], y[2], y[3], a1, a2, P)
+        fn, ft = finger_link.contact_forces(y[0], y[1], y[2], y[3], 0.0 if stuck else a1, a2, P)
         return fn, ft, 0.0
     a1, a2 = fingertip.accelerations(y[0], y[1], y[2], y[3], tq, P)
-    fn, ft = fingertip.contact_forces(y[0], y[1], y[2], y[3], a1, a2, P)
+    fn, ft = fingertip.contact_forces(y[0], y[1], y[2], y[3], 0.0 if stuck else a1, a2, P)
     return fn, ft, 0.0
 
 
@@ -458,9 +471,14 @@ def _guards(
     l0 = float(P[P_L0])
     mu_s = float(P[P_MU_S])
 
+    held = float(P[P_JFRIC]) != 0.0 and jdir == 0.0
+
     def force_guard(k: int):
         def g(t, y):
-            return _forces(mode, t, y, tau, P, sigma, jdir)[k]
+            value = _forces(mode, t, y, tau, P, sigma, jdir)[k]
+            # a link held at rest (joint friction) can leave a force at exactly 0 (the unloaded disk
+            # of the horizontal plane): scipy would take 0 -> 0 for a crossing; the engine's guard is < 0
+            return 1e-300 if held and value == 0.0 else value
 
         def many(ts, ys):
             rows = enumerate(ts)
@@ -759,6 +777,7 @@ def _free_link_motion(t_rel, theta, dtheta, jdir, t_stop, tau, P, rtol, atol, me
             y[2] = 0.0
             jdir = _joint_decide(Mode.FLIGHT, t, y, tau, P)
         else:
+            t = _past_breakaway(Mode.FLIGHT, t, y, tau, P)
             jdir = 1.0 if tau(t) - _hold(Mode.FLIGHT, y, P) > 0.0 else -1.0
     y_last = y.copy()
     starts = np.array([a for a, _, _ in pieces])
@@ -1120,6 +1139,7 @@ def simulate_reference(
                 full[2] = 0.0
                 jdir = _joint_decide(mode, t, full, tau, P, sigma)
             else:
+                t = _past_breakaway(mode, t, full, tau, P, sigma)
                 jdir = 1.0 if tau(t) - _hold(mode, full, P, sigma) > 0.0 else -1.0
             continue
         if seg.event == 0:
