@@ -532,7 +532,8 @@ def calibrate_throws(
     if at_bound:
         message += f"; at a bound: {', '.join(at_bound)} (widen --bounds)"
     return CalibrationResult(
-        names=names, fitted=fitted, standard_errors=dict(zip(names, map(float, ses), strict=True)), correlations=corr,
+        names=names, fitted=fitted, standard_errors=dict(zip(names, map(float, ses), strict=True)),
+        correlations=corr,
         residuals=residuals, identifiable=ok, message=message, params=robot, plane=plane,
         cost=float(0.5 * np.sum(r_best**2)), starts=records,
         bounds={n: (float(a), float(b)) for n, a, b in zip(names, lo, hi, strict=True)}, n_evaluations=n_eval,
