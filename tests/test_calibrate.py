@@ -229,8 +229,10 @@ def test_read_throws_csv_names_of_measure(tmp_path):
 
 # ------------------------------------------------------------------ measure -> calibrate -> plan
 @pytest.mark.slow
-@pytest.mark.skip(reason="written but never run yet (issue 11 session ended while the engine compiled); run it and "
-                  "remove this mark: the 1e-3 m/s / 0.1 deg / 1 deg/s hit may need more or better-resolved throws")
+@pytest.mark.skip(
+    reason="written but never run yet (issue 11 session ended while the engine compiled); run it and remove "
+    "this mark: the 1e-3 m/s / 0.1 deg / 1 deg/s hit may need more or better-resolved throws"
+)
 def test_measure_calibrate_replan_loop(tmp_path):
     """Render throws of a hidden robot, measure them from the video, calibrate L and torque_gain,
     re-plan a target on the calibrated robot and hit it on the hidden robot."""
