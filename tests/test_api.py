@@ -199,7 +199,8 @@ def test_params_repr_is_readable_and_evaluable():
     assert repr(q) == "RobotParams(L=0.17, torque_gain=0.1)"
     assert eval(repr(q), {"RobotParams": RobotParams}) == q
     text = q.describe()
-    assert "L            0.17 [m]  set" in text and "derived (uniform body)" in text
+    assert any(ln.split() == ["L", "0.17", "[m]", "set"] for ln in text.splitlines())
+    assert "derived (uniform body)" in text
 
 
 def test_replace_recomputes_derived_inertias_unless_set():

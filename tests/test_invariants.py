@@ -83,13 +83,15 @@ def _drive_steps(mode, y0, n, h, params):
     P = pack_params(params, "horizontal")
     basis = RBFBasis(params).table
     w = np.zeros(params.n_weights)
-    K = np.zeros((16, 4))
-    f = np.zeros(4)
-    y_new = np.zeros(4)
-    f_new = np.zeros(4)
-    tmp = np.zeros(4)
-    y = np.array(y0, dtype=float)
-    out = [y.copy()]
+    n_s = core.N_STATE  # the engine's state rows (the joint state rides along, not integrated)
+    K = np.zeros((16, n_s))
+    f = np.zeros(n_s)
+    y_new = np.zeros(n_s)
+    f_new = np.zeros(n_s)
+    tmp = np.zeros(n_s)
+    y = np.zeros(n_s)
+    y[: len(y0)] = y0
+    out = [y[:4].copy()]
     t = 0.0
     core.rhs(mode, t, y, f, w, basis, P)
     for _ in range(n):
@@ -97,7 +99,7 @@ def _drive_steps(mode, y0, n, h, params):
         t += h
         y[:] = y_new
         f[:] = f_new
-        out.append(y.copy())
+        out.append(y[:4].copy())
     return np.array(out), P
 
 

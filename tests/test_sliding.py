@@ -253,7 +253,7 @@ def test_tau_zero_keeps_angular_momentum_and_energy_plus_loss_in_sliding_modes(m
     def f(t, y):
         dy = np.zeros(core.N_STATE)
         core.rhs(engine_mode, t, y, dy, w, table, P)
-        return dy
+        return dy[: len(y)]  # the joint state (not integrated) is not in this y
 
     sol = solve_ivp(f, (0.0, 0.02), y0, rtol=1e-12, atol=1e-14, dense_output=True)
     ys = sol.sol(np.linspace(0.0, 0.02, 50))
