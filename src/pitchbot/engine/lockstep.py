@@ -46,6 +46,7 @@ from pitchbot.engine import core
 from pitchbot.engine.core import (
     ERR_EXP,
     GUARD_SCREEN,
+    J_STATE,
     MAX_FACTOR,
     MIN_FACTOR,
     N_GUARD,
@@ -160,6 +161,7 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
             seq_t[row, k] = 0.0
         Y[i, 0] = P[P_THETA0]
         Y[i, 1] = P[P_L0]
+        Y[i, J_STATE] = 1.0  # as core.simulate_from (joint friction never runs here: BatchSimulator)
         seq[row, 0] = STOPPER
         nseg[i] = 1
         H[i] = H_START
