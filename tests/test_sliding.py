@@ -470,7 +470,7 @@ def test_painleve_margin_is_the_same_in_both_engines_and_vanishes_at_the_paradox
         for sigma, internal in ((1.0, tip), (-1.0, tip + core.SLIP_NEG)):
             vals = []
             for phi in phis:
-                y = np.array([0.3, phi, 1.0, -2.0, 0.0, 0.0, 0.0])
+                y = np.array([0.3, phi, 1.0, -2.0, 0.0, 0.0, 0.0, 0.0])
                 a = core.slide_margin(internal, y, P)
                 b = slide_margin(Mode.FINGERTIP_SLIDING, y, sigma, P)
                 assert a == pytest.approx(b, rel=1e-12, abs=1e-15)

@@ -186,6 +186,8 @@ def plan(
     plane: str = "horizontal",
     atlas: Atlas | str | Path | None = None,
     seed: int = 0,
+    allow_recontact: bool = False,
+    allow_slip: bool = True,
     **kwargs: Any,
 ) -> PlanResult:
     """Plan the torque weights of a wanted release state (paper section 4.3, eq. 9).
@@ -207,9 +209,14 @@ def plan(
         Seeds from this atlas (default: the cached paper-grid atlas, built once).
     seed : int
         Seed of the annealing (reproducible).
+    allow_recontact : bool
+        Accept throws whose disk the link touches again after release (default false).
+    allow_slip : bool
+        Accept throws that slide (with a finite ``mu``) earlier than 1 ms before release
+        (default true, as the CLI without ``--no-slip``).
     **kwargs
         Passed to :func:`pitchbot.plan.plan` (``bounds``, ``tolerance``,
-        ``schedule``, ``exact``, ``allow_recontact``, ``allow_slip``, ``family``,
+        ``schedule``, ``exact``, ``family``,
         ``limits``, ...).  With a ``family`` (:mod:`pitchbot.families`) other than the
         robot's own, the seeds are the atlas's nearest throws projected into the family
         plus 2,000 random vectors of its box (:func:`pitchbot.plan.family_seeds`, ``seed``).
@@ -227,12 +234,12 @@ def plan(
     family = kwargs.get("family")
     params = _robot(params if family is None else family.base, plane)
     target = Target(v, direction_deg, omega_deg_s)
-    allow = (kwargs.get("allow_recontact", False), kwargs.get("allow_slip", True))
-    s = seeds(params, plane, atlas, *allow)
+    s = seeds(params, plane, atlas, allow_recontact, allow_slip)
     if family is not None and (not family.fixed_basis or repr(family) != repr(family_of(params))):
         s = family_seeds(family, plane, target, s, seed=seed, limits=kwargs.get("limits"),
-                         allow_recontact=allow[0], allow_slip=allow[1])  # fmt: skip
-    return _plan(target, s, method, params, plane, seed=seed, **kwargs)
+                         allow_recontact=allow_recontact, allow_slip=allow_slip)  # fmt: skip
+    return _plan(target, s, method, params, plane, seed=seed, allow_recontact=allow_recontact,
+                 allow_slip=allow_slip, **kwargs)  # fmt: skip
 
 
 def study_independent(

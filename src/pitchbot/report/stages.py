@@ -629,7 +629,7 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
 FRICTION_MUS: tuple[float, ...] = (0.5, 1.0, 2.0, math.inf)
 """Friction coefficients of the report's "What friction changes" (inf: the paper's rolling)."""
 NO_SLIP_MU = 1.0
-PAPER_RANGES_ROBOT: dict[str, float] = {"L": 0.16, "torque_gain": 0.10}
+PAPER_RANGES_ROBOT: dict[str, float] = {"L": 0.155, "torque_gain": 0.08}
 """The robot of ``configs/paper-ranges.toml`` (its ranges near the paper's), over the default one:
 its throws need friction ratios near 5, so the section shows what sliding does."""
 SLIDING_SAMPLE = (2000, 400)  # random throws (paper's weight ranges) on that robot: full, quick
