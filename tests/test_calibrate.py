@@ -229,13 +229,11 @@ def test_read_throws_csv_names_of_measure(tmp_path):
 
 # ------------------------------------------------------------------ measure -> calibrate -> plan
 @pytest.mark.slow
-@pytest.mark.skip(
-    reason="written but never run yet (issue 11 session ended while the engine compiled); run it and remove "
-    "this mark: the 1e-3 m/s / 0.1 deg / 1 deg/s hit may need more or better-resolved throws"
-)
 def test_measure_calibrate_replan_loop(tmp_path):
     """Render throws of a hidden robot, measure them from the video, calibrate L and torque_gain,
-    re-plan a target on the calibrated robot and hit it on the hidden robot."""
+    re-plan a target on the calibrated robot and hit it on the hidden robot (within 1e-3 m/s,
+    0.1 deg, 1 deg/s).  The target is one the calibrated robot can throw (its release for a
+    mid-range command, rounded), as a user would pick one from its own atlas."""
     from pitchbot.measure import (
         MeasureOptions,
         RenderOptions,
@@ -251,10 +249,10 @@ def test_measure_calibrate_replan_loop(tmp_path):
     for i, w in enumerate(W):
         result = simulate_for_render(w, hidden)
         opt = RenderOptions(
-            fps=480.0, scale=2000.0, noise=1.0, blur=0.3, size=None, flight=0.12, pre=0.01, seed=i
+            fps=240.0, scale=1000.0, noise=2.0, blur=0.5, size=(480, 320), flight=0.15, pre=0.03, seed=i
         )  # fmt: skip
         info = render_throw(result, tmp_path / f"t{i}", opt)
-        m = measure_video(info.path, MeasureOptions(fps=480.0, calibration=info.calibration)).to_dict()
+        m = measure_video(info.path, MeasureOptions(fps=240.0, calibration=info.calibration)).to_dict()
         rows.append([*w, m["v"], m["direction_deg"], m["omega_deg_s"], m["v_se"], m["direction_se_deg"],
                      m["omega_se_deg_s"]])  # fmt: skip
     header = "w1,w2,w3,w4,v,direction_deg,omega_deg_s,v_se,direction_se_deg,omega_se_deg_s"
@@ -263,8 +261,9 @@ def test_measure_calibrate_replan_loop(tmp_path):
     assert main(["calibrate", "--throws", str(csv_path), "--fit", "L", "torque_gain", "--starts", "2",
                  "--out", str(tmp_path / "robot.toml"), "--json"]) == 0  # fmt: skip
     robot = load_params(tmp_path / "robot.toml")
-    print("calibrated", robot.L, robot.torque_gain)
-    target = Target(1.10, 195.0, 800.0)
+    assert abs(robot.L - hidden.L) < 5e-4 and abs(robot.torque_gain / hidden.torque_gain - 1) < 0.01
+    probe = pitchbot.simulate(np.array([0.8, 0.3, 0.2, -0.2]), robot).release
+    target = Target(round(probe.v, 2), round(probe.direction_deg, 1), round(probe.omega_deg_s))
     seeds = grid_seeds(robot, step=0.25)
     res = plan(target, seeds, params=robot)
     assert res.within_tolerance, res.status
