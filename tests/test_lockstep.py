@@ -1,7 +1,10 @@
 """The lockstep batch engine (pitchbot.engine.lockstep) against the scalar engine and the reference.
 
-The lockstep engine keeps each throw's own step sizes and the scalar engine's
-order of arithmetic, so its rows must equal core.simulate_many's bit for bit:
+The lanes of a block share the time and the step size, but a lane stays only
+while the scalar step-size rule would have taken that step, and the block's
+step (torque basis once a stage, a dot product a lane) keeps the scalar
+engine's order of arithmetic, so its rows must equal core.simulate_many's bit
+for bit:
 every output column (status, release values, energies, step counts, ...),
 the mode sequence and the mode entry times.  The batches mix throws that
 leave the block at every kind of hand-off (guards crossing inside a block,
@@ -20,8 +23,10 @@ import pytest
 import pitchbot
 from pitchbot import RobotParams
 from pitchbot.engine import core, lockstep
+from pitchbot.models.common import P_GAIN, P_HOLD, P_TEND, pack_params
 from pitchbot.params import ParameterError, default_params
 from pitchbot.simulate import BatchSimulator, EngineOptions
+from pitchbot.torque import make_basis, torque
 
 
 def mixed_weights(n: int, seed: int) -> np.ndarray:
@@ -169,3 +174,95 @@ def test_cli_batch_engine_option(tmp_path, capsys):
     for command in ("simulate", "search"):
         assert main([command, "--help"]) == 0
         assert "--batch-engine" in capsys.readouterr().out
+
+
+TORQUE_ROBOTS = {
+    "uniform rbf": RobotParams(),
+    "one rbf": RobotParams(rbf_centers=(0.3,), rbf_widths=(0.1,)),
+    "rbf of own widths": RobotParams(rbf_centers=(0.2, 0.5, 0.55), rbf_widths=(0.05, 0.1, 0.07)),
+    "spline": RobotParams(torque_family="spline", spline_n=6),
+}
+
+
+@pytest.mark.parametrize("name", list(TORQUE_ROBOTS))
+def test_block_torque_is_torque_bit_for_bit(name):
+    """The basis terms once for the block and a dot product a lane give torque()'s value exactly,
+    inside [0, t_end], at its ends and outside (the command is 0 there, plus the holding torque)."""
+    params = TORQUE_ROBOTS[name]
+    table = make_basis(params).table
+    rng = np.random.default_rng(1)
+    nw = table.shape[1]
+    W = rng.uniform(-1.0, 1.0, (37, nw))
+    rows = np.arange(len(W))
+    WT = np.ascontiguousarray(W.T)
+    for plane in ("horizontal", "vertical"):
+        P = pack_params(params, plane)
+        t_end = P[P_TEND]
+        times = np.concatenate([rng.uniform(0.0, t_end, 200), [0.0, t_end, -1e-3, t_end + 1e-9, 2 * t_end]])
+        vals = np.zeros(nw)
+        tau = np.zeros(len(W))
+        for t in times:
+            lockstep._block_torque(t, rows, W, table, P, WT, vals, tau, len(W))
+            expect = [torque(t, w, table, P[P_GAIN], P[P_TEND], P[P_HOLD]) for w in W]
+            assert np.array_equal(tau, expect), (name, plane, t)
+        shared = lockstep.basis_values(0.1, table, t_end, vals)
+        assert shared == (name != "spline")  # the spline runs torque() a lane
+
+
+def test_block_step_is_core_step_bit_for_bit():
+    """One DOP853 step of a block (struct of arrays, shared t and h, torque once a stage) against
+    core._step lane by lane: the same stages, new state, derivative and error norm, exactly; lanes
+    in the stopper and the finger-link mode side by side, both planes."""
+    params = RobotParams()
+    table = make_basis(params).table
+    rng = np.random.default_rng(7)
+    nl = 19
+    W = rng.uniform(-1.0, 1.0, (nl, table.shape[1]))
+    rows = np.arange(nl)
+    mode = np.where(rng.uniform(size=nl) < 0.3, core.STOPPER, core.FINGER_LINK).astype(np.int64)
+    for plane in ("horizontal", "vertical"):
+        P = pack_params(params, plane)
+        Y = np.zeros((nl, core.N_STATE))
+        Y[:, 0] = rng.uniform(-1.0, 1.0, nl)
+        Y[:, 1] = rng.uniform(0.03, 0.15, nl)
+        Y[:, 2] = rng.uniform(-5.0, 5.0, nl)
+        Y[:, 3] = rng.uniform(-1.0, 1.0, nl) * (mode == core.FINGER_LINK)
+        Y[:, 4] = rng.uniform(-3.0, 3.0, nl)
+        Y[:, core.J_STATE] = 1.0
+        for t, h in ((0.0, 1e-3), (0.137, 0.02), (0.29, 0.013)):
+            F = np.zeros((nl, core.N_STATE))
+            for i in range(nl):
+                core.rhs(mode[i], t, Y[i], F[i], W[i], table, P)
+            KS = np.zeros((13, core.N_ROLL, nl))
+            KS[0] = F[:, : core.N_ROLL].T
+            YS = np.ascontiguousarray(Y.T)
+            YN = np.zeros((core.N_ROLL, nl))
+            FN = np.zeros((nl, core.N_STATE))
+            ERR = np.zeros((3, nl))
+            acc, ts = np.zeros((core.N_ROLL, nl)), np.zeros((core.N_ROLL, nl))
+            lockstep._block_step(t, h, nl, mode, rows, W, table, P, 1e-10, 1e-12, YS, KS, acc, ts, YN,
+                                 FN, ERR, np.ascontiguousarray(W.T), np.zeros(W.shape[1]), np.zeros(nl),
+                                 np.zeros(core.N_STATE), np.zeros(core.N_STATE))  # fmt: skip
+            for i in range(nl):
+                K = np.zeros((16, core.N_STATE))
+                y_new = np.zeros(core.N_STATE)
+                f_new = np.zeros(core.N_STATE)
+                e = core._step(mode[i], t, Y[i], F[i], h, K, y_new, f_new, W[i], table, P, 1e-10, 1e-12,
+                               np.zeros(core.N_STATE))  # fmt: skip
+                assert ERR[2, i] == e, (plane, t, i)
+                assert np.array_equal(YN[:, i], y_new[: core.N_ROLL])
+                assert np.array_equal(FN[i, : core.N_ROLL], f_new[: core.N_ROLL])
+                assert np.array_equal(KS[:, :, i], K[:13, : core.N_ROLL])
+            assert np.all(ERR[2] > 0.0) and np.all(np.isfinite(ERR[2]))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_lockstep_matches_reference_2000(plane, monkeypatch):
+    """2,000 paper-range throws a plane through the lockstep engine against the reference at the
+    reference tests' tolerances (statuses, mode sequences, release values, mode times)."""
+    from test_engine_reference import compare, paper_weights
+
+    monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
+    monkeypatch.setattr(lockstep, "MIN_BATCH", 1)
+    compare(paper_weights(2000, seed=1313), plane, processes=2)

@@ -58,7 +58,7 @@ __all__ = [
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
 ON_RECONTACT = ("continue", "flag")
-BATCH_ENGINES = ("auto", "lockstep", "scalar")
+BATCH_ENGINES = ("auto", "lockstep", "shared", "scalar")
 ENDINGS = (
     "clean",
     "after-recontact",
@@ -110,10 +110,13 @@ class EngineOptions:
         sequence shows a ``flight`` segment for each); ``"flag"``: a re-contact
         is only reported, and a disk that does not separate ends the throw
         with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
-    batch_engine : {"auto", "lockstep", "scalar"}
-        How a batch is run (the numbers are the same bit for bit, only the speed
-        differs): ``"lockstep"`` the blocked engine of
-        :mod:`pitchbot.engine.lockstep`, ``"scalar"`` one throw after another
+    batch_engine : {"auto", "lockstep", "shared", "scalar"}
+        How a batch is run: ``"lockstep"`` the blocked engine of
+        :mod:`pitchbot.engine.lockstep` with each throw's own steps (the
+        scalar engine's numbers bit for bit), ``"shared"`` the same engine with
+        steps shared by a block (faster; each throw within the integrator's
+        tolerance of the scalar one, its last digits differ), ``"scalar"`` one
+        throw after another
         (:func:`pitchbot.engine.core.simulate_many`), ``"auto"`` (default)
         the scalar engine today (lockstep for batches of at least
         ``lockstep.MIN_BATCH`` throws once ``lockstep.AUTO_USES_LOCKSTEP`` is on: it
@@ -948,7 +951,7 @@ class BatchSimulator:
             from pitchbot.engine import lockstep
 
             return lockstep.AUTO_USES_LOCKSTEP and n >= lockstep.MIN_BATCH
-        return engine == "lockstep"
+        return engine in ("lockstep", "shared")
 
     def run(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Raw engine rows for weights (N, n_weights): (W, out, seq, seq_t).
@@ -972,8 +975,10 @@ class BatchSimulator:
                     from pitchbot.engine import lockstep
 
                     self.last_stats = np.zeros((n, 2))
+                    floor = lockstep.SHARE_FLOOR if self.options.batch_engine == "shared" else 1.0
+                    stats = self.last_stats
                     lockstep.simulate_many_lockstep(
-                        W, self._table, self._P, self._opts, out, seq, seq_t, self.last_stats, lockstep.LANES
+                        W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor
                     )
                 else:
                     core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)

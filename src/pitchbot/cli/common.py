@@ -304,15 +304,16 @@ def add_recontact_option(parser: argparse.ArgumentParser) -> None:
 
 
 def add_batch_engine_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--batch-engine auto|lockstep|scalar`` (the result is ``args.batch_engine``)."""
+    """Add ``--batch-engine auto|lockstep|shared|scalar`` (the result is ``args.batch_engine``)."""
     parser.add_argument(
         "--batch-engine",
-        choices=("auto", "lockstep", "scalar"),
+        choices=("auto", "lockstep", "shared", "scalar"),
         default="auto",
-        help="how a batch of throws is integrated; the numbers are the same bit for bit, only the "
-        "speed differs: lockstep (blocks of throws stepped together, the scalar path finishing "
-        "each throw's events; not faster than scalar yet), scalar (one throw after another), "
-        "auto (the scalar engine today) (default: %(default)s)",
+        help="how a batch of throws is integrated: lockstep (blocks of throws stepped together, "
+        "each with its own step sizes, the scalar path finishing each throw's events: the scalar "
+        "numbers bit for bit), shared (the same blocks sharing one step size: faster, each throw "
+        "within the integrator's tolerance of the scalar one, its last digits differ), scalar "
+        "(one throw after another), auto (the scalar engine today) (default: %(default)s)",
     )
 
 

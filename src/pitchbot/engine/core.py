@@ -337,7 +337,16 @@ def rhs(mode, t, y, dy, w, basis, P):
     With joint losses the joint torque (:func:`joint_torque`) replaces the command;
     a stuck link has dtheta = ddtheta = 0 and dy[J_STATE] holds the excess torque, N m.
     """
-    tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    rhs_at_torque(mode, torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD]), y, dy, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def rhs_at_torque(mode, tau, y, dy, P):
+    """State derivative in a mode at the commanded torque tau, N m (the body of :func:`rhs`).
+
+    For an engine that evaluates the command once for many throws at one time
+    (:mod:`pitchbot.engine.lockstep`); ``rhs`` is this at ``torque(t, ...)``.
+    """
     if joint.has_losses(P):
         tau, excess = joint_torque(mode, y, tau, P)
         dy[J_STATE] = excess

@@ -1,43 +1,62 @@
 """The lockstep batch engine: throws advance together in blocks of lanes.
 
-A block holds up to ``LANES`` throws; each sweep gives every live lane one
-DOP853 trial step, then the lanes that need more than a plain step leave.
-The physics is not copied: the step (:func:`core._step`, the tableau of
-:mod:`pitchbot.engine.tableau`), the right-hand side, the guards, the
-friction record and the energies are :mod:`pitchbot.engine.core`'s, so new
-parameters in ``P``, new torque families in ``w``/``basis`` and changes to
-the modes reach this engine unchanged.
+A block holds up to ``LANES`` throws that share the time t and the step size
+h: each pass is one DOP853 step of the whole block (:func:`_block_step`), laid
+out as a struct of arrays (rows state entries, columns lanes) so the stage sums
+run as plain loops over the lanes, and the torque command of each stage is
+evaluated once for the block: its basis terms (:func:`basis_values`, the
+exponentials of the RBF family) at the shared stage time, then one dot
+product with each lane's weights (:func:`weighted_torque`).  The right-hand
+side is :func:`core.rhs_at_torque`, the body of :func:`core.rhs`, so the
+physics has one source; the guards, the friction record and the energies are
+:mod:`pitchbot.engine.core`'s, so new parameters in ``P``, new torque
+families in ``w``/``basis`` (a family :func:`basis_values` does not know is
+evaluated per lane with :func:`pitchbot.torque.torque`) and changes to the
+modes reach this engine unchanged.
 
 What the block does itself is only the plain part of a throw: accepted steps
 inside a rolling mode whose guards stay positive and whose normal force stays
-above the screening level of :func:`core._integrate_mode`, rejected steps,
-and the stopper -> finger-link switch at t = 0 (the stopper's entry check,
-where the first torque lifts the disk off the stopper at once).  A lane whose
-next step needs anything else (a guard crossing to locate, a screened step
-near release, the last step to the end of the command, a step-size
-underflow; sliding and fingertip modes are only entered at a located event)
-leaves the block at its last accepted state and is finished by the scalar
-path, :func:`core.simulate_from`, which redoes that step and goes on exactly
-as :func:`core.simulate_one` would: event location to the root, the release
-look-ahead, the re-contact check, impacts, and every option in ``opts``.
+above the screening level of :func:`core._integrate_mode`, and the stopper ->
+finger-link switch at t = 0 (the stopper's entry check, where the first torque
+lifts the disk off the stopper at once).  A lane leaves the block at its last
+accepted state, to be finished by the scalar path (:func:`core.simulate_from`,
+which redoes that step and goes on exactly as :func:`core.simulate_one`
+would: event location to the root, the release look-ahead, the re-contact
+check, impacts, every option in ``opts``), when
 
-Each lane keeps its own step size and time and the scalar engine's
-arithmetic, so the results are the scalar engine's bit for bit (tested):
-every status, mode sequence, release value, step count and energy.
+- its own step-size rule (the scalar one: ``min(h * factor, h_max, t_end - t)``)
+  asks for another step than the block's next one, which is the largest any
+  lane asks for (in practice h_max: after the first steps, 1e-3 s then
+  10x, most throws step at h_max until release nears);
+- its error rejects the step (the scalar path redoes it with a smaller one);
+- a guard crosses, the step is screened near release, or the step would
+  end the command at t_end.
 
-Measured (``benchmarks/engine.py``; the module's history in the closing note
-of issue 13): about 89 % (horizontal) and 69 % (vertical) of a paper-range
-throw's steps run inside blocks, but a block gains little over the scalar
-engine, because a step's cost is its 13 right-hand sides (about 70 ns each,
-two ``exp`` calls of the torque among them), which a lane with its own time
-cannot share and which numba does not vectorise; a stage-by-stage variant
-over struct-of-arrays blocks measured the same.  A block sharing one step
-size (and so one torque evaluation a stage) would be faster but would change
-the last digits of every throw; this engine is the exact frame (blocks, the
-hand-off to the scalar path, tests) such a variant can be built on.
+With ``share_floor`` = 1 (``batch_engine="lockstep"``) every lane's steps are the ones
+the scalar engine takes, with the same arithmetic in the same order (the
+basis terms are ``torque``'s own recurrence, summed in its order): the results
+are the scalar engine's bit for bit (tested) on every status, mode sequence,
+release value, step count and energy.  But the scalar rule gives each throw
+its own step sizes in its first steps (1e-3 s, then up to 10x that by its
+own error) and below h_max wherever its error asks, so few lanes stay long
+(measured: 24 % of a paper-range throw's steps in blocks, horizontal; 10 %
+vertical).  With ``share_floor`` = ``SHARE_FLOOR`` (``batch_engine="shared"``) a lane also stays
+while its own rule asks for a step no smaller than ``SHARE_FLOOR`` of the
+block's largest one, and every lane takes the smallest step the staying
+lanes ask for: no lane steps further than its own error rule allows, so the
+tolerances hold, but the step grid is no longer the scalar one and the last
+digits of each throw move (by the integrator's local error, well inside the
+reference tolerances: tested against the scalar engine and the reference).
+A robot with joint friction runs scalar (its stick state starts there:
+:class:`pitchbot.simulate.BatchSimulator`).
+
+Measured: ``benchmarks/engine.py`` (the figures and the load in the closing
+note of issue 13).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit, prange
@@ -48,7 +67,6 @@ from pitchbot.engine.core import (
     GUARD_SCREEN,
     J_STATE,
     MAX_FACTOR,
-    MIN_FACTOR,
     N_GUARD,
     N_RESUME,
     N_ROLL,
@@ -71,8 +89,11 @@ from pitchbot.engine.core import (
     SAFETY,
     mode_energy,
     rhs,
+    rhs_at_torque,
 )
-from pitchbot.models.common import FINGER_LINK, P_L0, P_TEND, P_THETA0, STOPPER
+from pitchbot.engine.tableau import E3, E5, A, B, C
+from pitchbot.models.common import FINGER_LINK, P_GAIN, P_HOLD, P_L0, P_TEND, P_THETA0, STOPPER
+from pitchbot.torque import torque
 
 __all__ = ["AUTO_USES_LOCKSTEP", "LANES", "MIN_BATCH", "simulate_many_lockstep"]
 
@@ -83,6 +104,10 @@ MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.si
 # gains nothing yet and costs a second numba compile; "lockstep" still forces it.
 AUTO_USES_LOCKSTEP = False
 H_START = 1e-3  # first step of a throw, s (as core.simulate_one)
+# share_floor of batch_engine="shared" (passed at run time: no recompile): a lane whose own
+# step-size rule asks for less than this fraction of the block's largest step leaves the
+# block; the others take the smallest step they ask for ("lockstep": 1, bit for bit).
+SHARE_FLOOR = 0.7
 
 # per-lane statistics (stats rows of simulate_many_lockstep)
 S_BLOCK_STEPS = 0  # trial steps taken in the block
@@ -90,20 +115,19 @@ S_HANDOFF_T = 1  # time the lane left the block, s (-1: finished from t = 0 by t
 
 
 @njit(cache=True, error_model="numpy")
-def _hand_off(lane, row, mode, t, h, Y, e_in, t_in, nseg, steps, fst, W, basis, P, opts, out, seq, seq_t,
-              start, rec):  # fmt: skip
-    """Finish lane ``lane`` (throw ``row``) on the scalar path from its last accepted state."""
+def _hand_off(row, mode, t, h, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq, seq_t, start, rec):
+    """Finish throw ``row`` on the scalar path from its last accepted state (t, y) in ``mode``."""
     start[R_MODE] = mode
     start[R_T] = t
     start[R_H] = h
     start[R_E_IN] = e_in
-    start[R_T_IN] = t_in
+    start[R_T_IN] = 0.0
     start[R_NSEG] = nseg
     start[R_STEPS] = steps
-    start[R_FN_MAX] = fst[lane, 0]
-    start[R_PEAK] = fst[lane, 1]
+    start[R_FN_MAX] = fst[0]
+    start[R_PEAK] = fst[1]
     for j in range(N_STATE):
-        start[R_Y + j] = Y[lane, j]
+        start[R_Y + j] = y[j]
     core.simulate_from(W[row], basis, P, opts, out[row], seq[row], seq_t[row], rec, start)
 
 
@@ -118,60 +142,231 @@ def _entry(mode, t, y, f, g, w, basis, P):
     return -1
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def basis_values(t, basis, t_end, vals):
+    """The terms psi_i(t) that :func:`pitchbot.torque.torque` sums, into ``vals``.
+
+    The same arithmetic as ``torque`` (the uniform basis's two exponentials and
+    its recurrence, or one exponential a centre), so that
+    :func:`weighted_torque` of a lane's weights equals ``torque`` bit for bit.
+    Returns False for a family it does not cover (the spline: its pieces sum the
+    weights inside the Horner scheme), where the caller evaluates ``torque`` per
+    throw.  Outside [0, t_end] every term is 0.
+    """
+    n = vals.shape[0]
+    kind = basis[2, 0]
+    if kind == 2.0:
+        return False
+    if not (0.0 <= t <= t_end):
+        for i in range(n):
+            vals[i] = 0.0
+        return True
+    if kind == 1.0:
+        k = basis[1, 0]
+        u = t - basis[0, 0]
+        e = math.exp(-k * u * u)
+        vals[0] = e
+        if n > 1:
+            ratio = math.exp(2.0 * k * (basis[0, 1] - basis[0, 0]) * u)
+            for i in range(1, n):
+                e *= ratio * basis[2, i]
+                vals[i] = e
+    else:
+        for i in range(n):
+            dt = t - basis[0, i]
+            vals[i] = math.exp(-dt * dt * basis[1, i])
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def weighted_torque(WT, vals, basis, gain, hold, tau, nl):
+    """tau[i] = gain * sum_k WT[k, i] vals[k] + hold for the lanes i < nl (``torque``'s order)."""
+    nw = vals.shape[0]
+    v0 = vals[0]
+    if basis[2, 0] == 1.0:
+        for i in range(nl):
+            tau[i] = WT[0, i] * v0
+    else:
+        for i in range(nl):
+            tau[i] = 0.0 + WT[0, i] * v0
+    for k in range(1, nw):
+        vk = vals[k]
+        for i in range(nl):
+            tau[i] += WT[k, i] * vk
+    for i in range(nl):
+        tau[i] = tau[i] * gain + hold
+
+
 @njit(cache=True, error_model="numpy")
-def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
-    """Simulate the throws ``rows`` (indices into W/out/seq/seq_t) as one lockstep block."""
-    nl = rows.shape[0]
+def _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl):
+    """Command torque of lanes 0..nl-1 at the shared time ts, N m: the basis once, a dot product a lane."""
+    if basis_values(ts, basis, P[P_TEND], vals):
+        weighted_torque(WT, vals, basis, P[P_GAIN], P[P_HOLD], tau, nl)
+    else:
+        for i in range(nl):
+            tau[i] = torque(ts, W[rows[i]], basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+
+
+@njit(cache=True, error_model="numpy")
+def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, YN, FN, ERR, WT, vals, tau,
+                yl, dyl):  # fmt: skip
+    """One DOP853 step of size h from the shared time t for lanes 0..nl-1 (struct of arrays).
+
+    The arithmetic of :func:`core._step` lane by lane (the same sums in the same
+    order: rows of ``YS``/``KS`` are state entries, columns lanes), with the
+    torque of each stage evaluated once for the block.  KS[0] holds each lane's
+    y' at (t, y) on entry; on return YN (4 x nl) holds y_new, FN (nl x N_STATE)
+    y' at (t + h, y_new) and ERR the error norms.  Only the N_ROLL rolling
+    entries are stepped (the block holds rolling modes only).
+    """
+    n = N_ROLL
+    for s in range(1, 13):
+        if s < 12:
+            for j in range(n):
+                for i in range(nl):
+                    ACC[j, i] = 0.0
+            for k in range(s):
+                a = A[s, k]
+                for j in range(n):
+                    for i in range(nl):
+                        ACC[j, i] += a * KS[k, j, i]
+            for j in range(n):
+                for i in range(nl):
+                    TS[j, i] = YS[j, i] + h * ACC[j, i]
+            ts = t + C[s] * h
+        else:
+            for j in range(n):
+                for i in range(nl):
+                    ACC[j, i] = 0.0
+            for k in range(12):
+                b = B[k]
+                for j in range(n):
+                    for i in range(nl):
+                        ACC[j, i] += b * KS[k, j, i]
+            for j in range(n):
+                for i in range(nl):
+                    YN[j, i] = YS[j, i] + h * ACC[j, i]
+                    TS[j, i] = YN[j, i]
+            ts = t + h
+        _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl)
+        for i in range(nl):
+            for j in range(n):
+                yl[j] = TS[j, i]
+            for j in range(n, N_STATE):
+                yl[j] = YS[j, i]
+            rhs_at_torque(mode[i], tau[i], yl, dyl, P)
+            for j in range(n):
+                KS[s, j, i] = dyl[j]
+            if s == 12:
+                for j in range(N_STATE):
+                    FN[i, j] = dyl[j]
+    # the error norm (core._step's)
+    for i in range(nl):
+        ERR[0, i] = 0.0
+        ERR[1, i] = 0.0
+    for j in range(n):
+        for i in range(nl):
+            ACC[0, i] = 0.0  # e5
+            ACC[1, i] = 0.0  # e3
+        for k in range(13):
+            e5k = E5[k]
+            e3k = E3[k]
+            for i in range(nl):
+                ACC[0, i] += e5k * KS[k, j, i]
+                ACC[1, i] += e3k * KS[k, j, i]
+        for i in range(nl):
+            sc = atol + rtol * max(abs(YS[j, i]), abs(YN[j, i]))
+            e5 = ACC[0, i] / sc
+            e3 = ACC[1, i] / sc
+            ERR[0, i] += e5 * e5
+            ERR[1, i] += e3 * e3
+    for i in range(nl):
+        err5 = ERR[0, i]
+        err3 = ERR[1, i]
+        if err5 == 0.0 and err3 == 0.0:
+            ERR[2, i] = 0.0
+        else:
+            denom = err5 + 0.01 * err3
+            ERR[2, i] = abs(h) * err5 / math.sqrt(denom * n)
+
+
+@njit(cache=True, error_model="numpy")
+def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
+    """Simulate the throws ``rows_in`` (indices into W/out/seq/seq_t) as one lockstep block.
+
+    The lanes share the time and the step size: each pass is one DOP853 step of
+    the whole block (:func:`_block_step`).  A lane stays while its own step-size
+    rule (core._integrate_mode's) asks for at least ``share_floor`` times the
+    largest step any lane asks for, and takes the smallest step any staying lane
+    asks for.  ``share_floor`` = 1: only the lanes whose own rule chose the
+    block's step stay, so every throw is the scalar engine's bit for bit;
+    below 1 lanes may take a smaller step than their own rule
+    (never a larger one than its own rule: the tolerances hold, the last digits
+    move).  Every other lane leaves at its last accepted state to the scalar path.
+    """
+    nl = rows_in.shape[0]
     rtol = opts[OPT_RTOL]
     atol = opts[OPT_ATOL]
     hmax = opts[OPT_HMAX]
     floor = opts[OPT_FRICTION_FLOOR]
     t_end = P[P_TEND]
+    nw = W.shape[1]
     rec = np.zeros((0, 7))
     start = np.zeros(N_RESUME)
     fresh = np.zeros(0)
-    Y = np.zeros((nl, N_STATE))
-    F = np.zeros((nl, N_STATE))
-    K = np.zeros((nl, 13, N_STATE))
-    Fnew = np.zeros((nl, N_STATE))
-    Ynew = np.zeros((nl, N_STATE))
-    tmp = np.zeros(N_STATE)
+    # per-lane state; lanes 0..n_live-1 are live (compacted after every pass)
+    rows = np.zeros(nl, dtype=np.int64)
+    YS = np.zeros((N_STATE, nl))  # state, entries x lanes
+    F = np.zeros((nl, N_STATE))  # y' at the accepted state
     G = np.zeros((nl, N_GUARD))
-    gnew = np.zeros(N_GUARD)
     fst = np.zeros((nl, 2))
     mode = np.zeros(nl, dtype=np.int64)
-    T = np.zeros(nl)
-    H = np.zeros(nl)
+    H = np.zeros(nl)  # the step size each lane's own rule asks for next
     e_in = np.zeros(nl)
-    t_in = np.zeros(nl)
-    nseg = np.zeros(nl, dtype=np.int64)
     steps = np.zeros(nl, dtype=np.int64)
-    h_acc = np.zeros(nl)  # step size at the last accepted state
-    s_acc = np.zeros(nl, dtype=np.int64)  # steps counted at the last accepted state
-    rejected = np.zeros(nl, dtype=np.bool_)
-    live = np.zeros(nl, dtype=np.int64)
+    WT = np.zeros((max(nw, 1), nl))
+    # work arrays of the block step
+    KS = np.zeros((13, N_ROLL, nl))
+    ACC = np.zeros((N_ROLL, nl))
+    TS = np.zeros((N_ROLL, nl))
+    YN = np.zeros((N_ROLL, nl))
+    FN = np.zeros((nl, N_STATE))
+    ERR = np.zeros((3, nl))
+    vals = np.zeros(max(nw, 1))
+    tau = np.zeros(nl)
+    yl = np.zeros(N_STATE)
+    dyl = np.zeros(N_STATE)
+    ynew = np.zeros(N_STATE)
+    gnew = np.zeros(N_GUARD)
+    y = np.zeros(N_STATE)
+    f = np.zeros(N_STATE)
+    g = np.zeros(N_GUARD)
+    fs = np.zeros(2)
+    stay = np.zeros(nl, dtype=np.bool_)
     n_live = 0
-    for i in range(nl):
-        row = rows[i]
+    for r in range(nl):
+        row = rows_in[r]
         o = out[row]
         for k in range(o.shape[0]):
             o[k] = 0.0
         for k in range(seq.shape[1]):
             seq[row, k] = -1
             seq_t[row, k] = 0.0
-        Y[i, 0] = P[P_THETA0]
-        Y[i, 1] = P[P_L0]
-        Y[i, J_STATE] = 1.0  # as core.simulate_from (joint friction never runs here: BatchSimulator)
+        for j in range(N_STATE):
+            y[j] = 0.0
+            f[j] = 0.0
+        y[0] = P[P_THETA0]
+        y[1] = P[P_L0]
+        y[J_STATE] = 1.0  # as core.simulate_from (joint friction never runs here: BatchSimulator)
         seq[row, 0] = STOPPER
-        nseg[i] = 1
-        H[i] = H_START
         stats[row, S_BLOCK_STEPS] = 0.0
         stats[row, S_HANDOFF_T] = 0.0
-        y = Y[i]
+        fs[0] = 0.0
+        fs[1] = 0.0
         m = STOPPER
         tk, vk = mode_energy(m, y, P)
         e0 = tk + vk
-        ev = _entry(m, 0.0, y, F[i], G[i], W[row], basis, P)
+        ev = _entry(m, 0.0, y, f, g, W[row], basis, P)
         if ev == 1:
             # the stopper's entry check at t = 0: the disk leaves the stopper at
             # once (the reset of core.simulate_one: l = l0, dl = 0) and rolls
@@ -181,87 +376,147 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
             y[1] = P[P_L0]
             y[3] = 0.0
             seq[row, 1] = FINGER_LINK
-            nseg[i] = 2
             tk, vk = mode_energy(m, y, P)
             e0 = tk + vk
-            ev = _entry(m, 0.0, y, F[i], G[i], W[row], basis, P)
+            ev = _entry(m, 0.0, y, f, g, W[row], basis, P)
             if ev >= 0:
                 # released or switched on entering the finger-link mode: the scalar path
-                fst[i, 0] = 0.0
-                fst[i, 1] = 0.0
-                _hand_off(i, row, m, 0.0, H[i], Y, e0, 0.0, 2, 0, fst, W, basis, P, opts, out, seq, seq_t,
-                          start, rec)  # fmt: skip
+                _hand_off(
+                    row, m, 0.0, H_START, y, e0, 2, 0, fs, W, basis, P, opts, out, seq, seq_t, start, rec
+                )
                 continue
         elif ev >= 0:
             stats[row, S_HANDOFF_T] = -1.0
             core.simulate_from(W[row], basis, P, opts, out[row], seq[row], seq_t[row], rec, fresh)
             continue
-        core._track_friction(m, y, F[i], P, floor, fst[i])
+        core._track_friction(m, y, f, P, floor, fs)
+        i = n_live
+        n_live += 1
+        rows[i] = row
         mode[i] = m
         e_in[i] = e0
-        h_acc[i] = H[i]
-        live[n_live] = i
-        n_live += 1
+        H[i] = H_START
+        for j in range(N_STATE):
+            YS[j, i] = y[j]
+            F[i, j] = f[j]
+        for k in range(N_GUARD):
+            G[i, k] = g[k]
+        fst[i, 0] = fs[0]
+        fst[i, 1] = fs[1]
+        for k in range(nw):
+            WT[k, i] = W[row, k]
 
+    t = 0.0
     while n_live > 0:
-        kept = 0
-        for a in range(n_live):
-            i = live[a]
+        # the block's step: the smallest any lane asks for among those asking for at least
+        # share_floor of the largest (1: the largest; bit for bit); lanes asking for less leave below
+        top = 0.0
+        for i in range(n_live):
+            top = max(top, min(H[i], hmax, t_end - t))
+        lo = share_floor * top
+        h = top
+        for i in range(n_live):
+            own = min(H[i], hmax, t_end - t)
+            if lo <= own < h:
+                h = own
+        last = h == t_end - t
+        for i in range(n_live):
+            for j in range(N_ROLL):
+                KS[0, j, i] = F[i, j]
+        _block_step(t, h, n_live, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, YN, FN, ERR, WT, vals,
+                    tau, yl, dyl)  # fmt: skip
+        t_new = t + h
+        for i in range(n_live):
             row = rows[i]
-            # the trial step (core's DOP853 step), then its verdict as core._integrate_mode gives it
-            h = min(H[i], hmax, t_end - T[i])
-            e = core._step(mode[i], T[i], Y[i], F[i], h, K[i], Ynew[i], Fnew[i], W[row], basis, P, rtol, atol,
-                           tmp)  # fmt: skip
-            steps[i] += 1
-            leave = False
-            if e < 1.0:
-                factor = MAX_FACTOR if e == 0.0 else min(MAX_FACTOR, SAFETY * e**ERR_EXP)
-                if rejected[i]:
-                    factor = min(1.0, factor)
-                last = h == t_end - T[i]
-                core.guards(mode[i], Ynew[i], Fnew[i], P, gnew)
-                screened = min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]
-                crossing = False
+            m = mode[i]
+            e = ERR[2, i]
+            own = min(H[i], hmax, t_end - t)
+            leave = last or own < lo  # its own rule takes a smaller step
+            if not leave and e >= 1.0:
+                leave = True  # rejected: the scalar path redoes this step and shrinks it
+            if not leave:
+                for j in range(N_ROLL):
+                    ynew[j] = YN[j, i]
+                for j in range(N_ROLL, N_STATE):
+                    ynew[j] = YS[j, i]
+                for j in range(N_STATE):
+                    f[j] = FN[i, j]
+                core.guards(m, ynew, f, P, gnew)
+                if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
+                    leave = True  # screened step near release: the scalar path redoes it
                 for k in range(N_GUARD):
                     if G[i, k] >= 0.0 and gnew[k] < 0.0:
-                        crossing = True
-                if screened or crossing or last:
-                    leave = True  # the scalar path redoes this step from the accepted state
-                else:
-                    rejected[i] = False
-                    T[i] = T[i] + h
-                    for j in range(N_ROLL):
-                        Y[i, j] = Ynew[i, j]
-                        F[i, j] = Fnew[i, j]
-                    for k in range(N_GUARD):
-                        G[i, k] = gnew[k]
-                    core._track_friction(mode[i], Y[i], F[i], P, floor, fst[i])
-                    H[i] = h * factor
-                    h_acc[i] = H[i]
-                    s_acc[i] = steps[i]
-            else:
-                H[i] = h * max(MIN_FACTOR, SAFETY * e**ERR_EXP)
-                rejected[i] = True
-                if H[i] < 1e-14 * max(1.0, abs(T[i])):
-                    leave = True
+                        leave = True  # a guard crossing to locate
             if leave:
-                stats[row, S_BLOCK_STEPS] = s_acc[i]
-                stats[row, S_HANDOFF_T] = T[i]
-                _hand_off(i, row, mode[i], T[i], h_acc[i], Y, e_in[i], t_in[i], nseg[i], s_acc[i], fst, W,
-                          basis, P, opts, out, seq, seq_t, start, rec)  # fmt: skip
-            else:
-                live[kept] = i
+                stats[row, S_BLOCK_STEPS] = steps[i]
+                stats[row, S_HANDOFF_T] = t
+                for j in range(N_STATE):
+                    y[j] = YS[j, i]
+                fs[0] = fst[i, 0]
+                fs[1] = fst[i, 1]
+                nseg = _nseg(seq, row)
+                _hand_off(row, m, t, H[i], y, e_in[i], nseg, steps[i], fs, W, basis, P, opts, out, seq, seq_t,
+                          start, rec)  # fmt: skip
+                stay[i] = False
+                continue
+            # accepted, as core._integrate_mode (never after a rejection: a rejecting lane left)
+            factor = MAX_FACTOR if e == 0.0 else min(MAX_FACTOR, SAFETY * e**ERR_EXP)
+            steps[i] += 1
+            for j in range(N_ROLL):
+                YS[j, i] = ynew[j]
+            for j in range(N_STATE):
+                F[i, j] = f[j]
+            for k in range(N_GUARD):
+                G[i, k] = gnew[k]
+            for k in range(2):
+                fs[k] = fst[i, k]
+            core._track_friction(m, ynew, f, P, floor, fs)
+            fst[i, 0] = fs[0]
+            fst[i, 1] = fs[1]
+            H[i] = h * factor
+            stay[i] = True
+        t = t_new
+        # compact the live lanes (stable: lanes keep their order)
+        kept = 0
+        for i in range(n_live):
+            if stay[i]:
+                if kept != i:
+                    rows[kept] = rows[i]
+                    mode[kept] = mode[i]
+                    e_in[kept] = e_in[i]
+                    H[kept] = H[i]
+                    steps[kept] = steps[i]
+                    for j in range(N_STATE):
+                        YS[j, kept] = YS[j, i]
+                        F[kept, j] = F[i, j]
+                    for k in range(N_GUARD):
+                        G[kept, k] = G[i, k]
+                    fst[kept, 0] = fst[i, 0]
+                    fst[kept, 1] = fst[i, 1]
+                    for k in range(nw):
+                        WT[k, kept] = WT[k, i]
                 kept += 1
         n_live = kept
     return 0
 
 
+@njit(cache=True, error_model="numpy")
+def _nseg(seq, row):
+    """Entries of the mode sequence of throw ``row`` so far."""
+    n = 0
+    for k in range(seq.shape[1]):
+        if seq[row, k] >= 0:
+            n = k + 1
+    return n
+
+
 @njit(parallel=True, cache=True, error_model="numpy")
-def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes):
+def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes, share_floor):
     """Simulate every row of W (N x n_weights) into out/seq/seq_t, ``lanes`` throws a block.
 
-    The same contract as :func:`core.simulate_many` (and the same results, bit for
-    bit); ``stats`` (N x 2) receives each throw's steps in the block and the time
+    The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1
+    the same results bit for bit; below 1 steps shared by the block, see
+    :func:`run_block` and the module); ``stats`` (N x 2) receives each throw's steps in the block and the time
     it left the block (``S_*`` columns).  Blocks run in parallel; a block's rows
     are scattered over the batch (k -> k * ROW_STRIDE mod N) so that blocks of an
     ordered grid cost alike.
@@ -275,5 +530,4 @@ def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes):
         rows = np.empty(hi - lo, dtype=np.int64)
         for k in range(lo, hi):
             rows[k - lo] = (k * stride) % n
-        run_block(rows, W, basis, P, opts, out, seq, seq_t, stats)
-
+        run_block(rows, W, basis, P, opts, out, seq, seq_t, stats, share_floor)
