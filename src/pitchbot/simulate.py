@@ -57,6 +57,7 @@ __all__ = [
 ]
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+_NO_START = np.zeros(0)  # core.simulate_from from t = 0 (no hand-off state)
 ON_RECONTACT = ("continue", "flag")
 BATCH_ENGINES = ("auto", "lockstep", "scalar")
 ENDINGS = (
@@ -571,7 +572,7 @@ def simulate(
     out = np.zeros(core.N_OUT)
     seq = np.full(MAX_SEGMENTS, -1, dtype=np.int64)
     seq_t = np.zeros(MAX_SEGMENTS)
-    core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)))
+    core.simulate_from(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)), _NO_START)
     result = _result_from_row(w, plane, params, out, seq, seq_t)
     result.on_recontact = options.on_recontact
     result.recontact_checked = bool(options.recontact or not _needs_check(np.array([int(result.status)]))[0])
@@ -581,7 +582,7 @@ def simulate(
         fine = replace(options, h_max=min(options.h_max, TRAJECTORY_H_MAX))
         rec = np.zeros((200_000, 7))
         out2, seq2, seq_t2 = np.zeros_like(out), np.zeros_like(seq), np.zeros_like(seq_t)
-        nrec = core.simulate_one(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec)
+        nrec = core.simulate_from(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec, _NO_START)
         result.trajectory = _trajectory(rec[:nrec], w, params, plane, result)
     return result
 

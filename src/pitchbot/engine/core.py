@@ -225,25 +225,25 @@ def default_options(
     return o
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def n_state(mode):
     """Entries of y a mode integrates: N_ROLL, or N_SLIDE in a sliding mode."""
     return N_SLIDE if mode >= FINGER_LINK_SLIDING else N_ROLL
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def public_mode(mode):
     """The mode id a sequence records (a sliding mode without its slip sign)."""
     return mode - SLIP_NEG if mode >= SLIP_NEG else mode
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def slip_sign(mode):
     """sign(s) of a sliding mode id: +1, or -1 for ids >= SLIP_NEG."""
     return -1.0 if mode >= SLIP_NEG else 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def rolling_of(mode):
     """The rolling mode of a (public or internal) mode id."""
     pub = public_mode(mode)
@@ -256,7 +256,7 @@ def rolling_of(mode):
     return pub
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _rhs_sliding(mode, tau, y, dy, P):
     sigma = slip_sign(mode)
     pub = public_mode(mode)
@@ -330,7 +330,7 @@ def joint_torque(mode, y, tau, P):
     return joint.moving_torque(tau, y[2], y[J_STATE], P), 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def rhs(mode, t, y, dy, w, basis, P):
     """State derivative in a mode; y = (theta, q2, dtheta, dq2[, dpsi, work, dissipated]).
 
@@ -349,7 +349,7 @@ def rhs(mode, t, y, dy, w, basis, P):
     _rhs_losses(mode, tau, y, dy, P)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _rhs_losses(mode, tau, y, dy, P):
     """State derivative in a mode at joint torque tau, N m."""
     if mode >= FINGER_LINK_SLIDING:
@@ -752,7 +752,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 level = floor * fstate[0]
                 if ga[0] >= level > gb[0] and level > 0.0:
                     tf = _locate(
-                        mode, t, h_eff, y, F, ta, tb, ga[0] - level, gb[0] - level, 0, level,
+                        mode, t, h_eff, y, F, ta, tb, ga[0] - level, gb[0] - level, np.int64(0), level,
                         w, basis, P, ys, dys, gtmp,
                     )  # fmt: skip
                     _dense_eval(t, h_eff, y, F, tf, ys, n)
@@ -924,7 +924,7 @@ def free_link_ddtheta(y, tau, P):
     """
     s_j = y[J_STATE]
     if P[P_JFRIC] != 0.0 and s_j == 0.0:
-        s_j = joint.decide(tau - hold_torque(FREE_LINK, y, P), P)
+        s_j = joint.decide(tau - hold_torque(np.int64(FREE_LINK), y, P), P)
         if s_j == 0.0:
             return 0.0
     return free_link.acceleration(y[0], y[2], joint.moving_torque(tau, y[2], s_j, P), P)
@@ -1172,8 +1172,8 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     first = min(max(int(t_rel * inv_h), 0), n_p - 1)
     c1 = np.empty((n_p, POLY_ROWS))
     c2 = np.empty((n_p, POLY_ROWS))
-    combine_poly(w, basis, 1, n_p, first, c1)
-    combine_poly(w, basis, 2, n_p, first, c2)
+    combine_poly(w, basis, np.int64(1), n_p, first, c1)
+    combine_poly(w, basis, np.int64(2), n_p, first, c2)
     f1r = poly_eval(t_rel, c1, n_p, inv_h)
     f2r = poly_eval(t_rel, c2, n_p, inv_h)
     v_ball = math.sqrt(bvx * bvx + bvy * bvy)
@@ -1241,7 +1241,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
         for k in range(1, m + 1):
             tk = t_rel + (t - t_rel) * k / m
             ys[0], ys[2] = _free_link_closed_form(tk, t_rel, th, dth, P, c1, c2, f1r, f2r)
-            nrec = _record(rec, nrec, tk, FREE_LINK, ys)
+            nrec = _record(rec, nrec, tk, np.int64(FREE_LINK), ys)
     out[O_MIN_GAP] = min_gap
     out[O_T_RECONTACT] = t_hit
     out[O_T_CHECKED] = t
@@ -1261,7 +1261,7 @@ def _gap_dense(s, t, h, t_rel, y, F, buf, bx, by, bvx, bvy, g, reach, P):
     rho2 = px * px + py * py
     if rho2 > reach * reach:
         return math.sqrt(rho2) - reach  # out of reach: a lower bound is enough
-    _dense_eval(t, h, y, F, t + s * h, buf, N_ROLL)
+    _dense_eval(t, h, y, F, t + s * h, buf, np.int64(N_ROLL))
     return link_gap(buf[0], px, py, P)
 
 
@@ -1284,17 +1284,17 @@ def _free_joint_event(t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
             if b - a <= ROOT_XTOL * max(1.0, t + b):
                 break
             m = 0.5 * (a + b)
-            _step(FREE_LINK, t, y, f, m, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+            _step(np.int64(FREE_LINK), t, y, f, m, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
             if s_j * y_new[2] < 0.0:
                 b = m
             else:
                 a = m
-        _step(FREE_LINK, t, y, f, b, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        _step(np.int64(FREE_LINK), t, y, f, b, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         y_new[2] = 0.0
         y_new[J_STATE] = 0.0
         tau = torque(t + b, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
-        return b, joint.decide(tau - hold_torque(FREE_LINK, y_new, P), P)
-    hold = hold_torque(FREE_LINK, y, P)
+        return b, joint.decide(tau - hold_torque(np.int64(FREE_LINK), y_new, P), P)
+    hold = hold_torque(np.int64(FREE_LINK), y, P)
     tau = torque(t + h, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
     if abs(tau - hold) <= P[P_JFRIC]:
         return h, 0.0
@@ -1341,12 +1341,12 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     # stuck in contact may break away once the disk is gone
     if P[P_JFRIC] != 0.0 and y[J_STATE] == 0.0:
         tau0 = torque(t_rel, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
-        y[J_STATE] = joint.decide(tau0 - hold_torque(FREE_LINK, y, P), P)
+        y[J_STATE] = joint.decide(tau0 - hold_torque(np.int64(FREE_LINK), y, P), P)
     t = t_rel
     h = 1e-3
     min_gap = 1e300
     t_hit = -1.0
-    rhs(FREE_LINK, t, y, f, w, basis, P)
+    rhs(np.int64(FREE_LINK), t, y, f, w, basis, P)
     separated = False
     while t < t_end:
         # can the disk still be reached?
@@ -1364,7 +1364,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
             if abs(px) > reach and px * qx > 0.0:
                 break
         h_eff = min(h, hmax, t_end - t)
-        err = _step(FREE_LINK, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        err = _step(np.int64(FREE_LINK), t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         if err >= 1.0:
             h = h_eff * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
             if h < 1e-14:
@@ -1377,7 +1377,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         # Sample the gap along the step, no further apart than RECONTACT_DS of
         # relative motion (the disk's travel plus the link's sweep at its reach);
         # theta comes from the step's dense output.
-        _dense_setup(FREE_LINK, t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
+        _dense_setup(np.int64(FREE_LINK), t, y, f, h_eff, y_new, f_new, K, F, w, basis, P, tmp)
         v_ball = math.sqrt(bvx * bvx + bvy * bvy) + g * (t + h_eff - t_rel)
         sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
         nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
@@ -1400,21 +1400,21 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                         break
                     m = 0.5 * (a + b)
                     tm = t + m * h_eff
-                    _step(FREE_LINK, t, y, f, tm - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                    _step(np.int64(FREE_LINK), t, y, f, tm - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
                     px, py = _ball_flight(tm, t_rel, bx, by, bvx, bvy, g)
                     if link_gap(y_new[0], px, py, P) < -tol:
                         b = m
                     else:
                         a = m
                 t_hit = t + b * h_eff
-                _step(FREE_LINK, t, y, f, t_hit - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+                _step(np.int64(FREE_LINK), t, y, f, t_hit - t, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
                 out[O_TH_HIT] = y_new[0]
                 out[O_DTH_HIT] = y_new[2]
                 out[O_HIT_EARLY] = 0.0 if separated else 1.0
                 h_eff = t_hit - t
                 break
             s_prev = s
-        nrec = _record(rec, nrec, t + h_eff, FREE_LINK, y_new)
+        nrec = _record(rec, nrec, t + h_eff, np.int64(FREE_LINK), y_new)
         t = t + h_eff
         for j in range(N_ROLL):
             y[j] = y_new[j]
@@ -1423,7 +1423,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
             y[J_STATE] = s_j_next
             if s_j_next == 0.0:
                 y[2] = 0.0
-            rhs(FREE_LINK, t, y, f, w, basis, P)
+            rhs(np.int64(FREE_LINK), t, y, f, w, basis, P)
         h = h_eff * factor
         if t_hit >= 0.0:
             break
@@ -1468,7 +1468,12 @@ def joint_reset(mode, t, y, w, basis, P, dy):
 @njit(cache=True, error_model="numpy")
 def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
     """Simulate one throw through the hybrid machine from t = 0; returns recorded rows
-    (see :func:`simulate_from`)."""
+    (see :func:`simulate_from`).
+
+    pitchbot's own callers use ``simulate_from(..., np.zeros(0))``, the same throw: each
+    compiled wrapper level re-optimizes the whole engine it links in (about 10 s of the
+    first compile), so the wrapper is compiled only when something calls it.
+    """
     return simulate_from(w, basis, P, opts, out, seq, seq_t, rec, np.zeros(0))
 
 
@@ -1506,13 +1511,13 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     y[0] = P[P_THETA0]
     y[1] = P[P_L0]
     t_end = P[P_TEND]
-    mode = STOPPER
+    mode = np.int64(STOPPER)
     nseg = 0
     seq[0] = mode
     seq_t[0] = 0.0
     nseg = 1
     h = 1e-3
-    nrec = _record(rec, 0, t, mode, y)
+    nrec = _record(rec, np.int64(0), t, mode, y)
     status = ST_NO_RELEASE
     total_steps = 0
     released = False
@@ -1768,4 +1773,5 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t):
     for k in prange(n):
         i = (k * stride) % n
         rec = np.zeros((0, 7))
-        simulate_one(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec)
+        # simulate_from, not simulate_one: its compile (cached) is the one pitchbot.simulate uses
+        simulate_from(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, np.zeros(0))

@@ -189,8 +189,8 @@ def run_block(rows, W, basis, P, opts, out, seq, seq_t, stats):
                 # released or switched on entering the finger-link mode: the scalar path
                 fst[i, 0] = 0.0
                 fst[i, 1] = 0.0
-                _hand_off(i, row, m, 0.0, H[i], Y, e0, 0.0, 2, 0, fst, W, basis, P, opts, out, seq, seq_t,
-                          start, rec)  # fmt: skip
+                _hand_off(i, row, m, 0.0, H[i], Y, e0, 0.0, np.int64(2), np.int64(0), fst, W, basis, P, opts,
+                          out, seq, seq_t, start, rec)  # fmt: skip
                 continue
         elif ev >= 0:
             stats[row, S_HANDOFF_T] = -1.0

@@ -48,7 +48,8 @@ def recheck_many(W, basis, P, opts, t_rel, th, dth, bx, by, bvx, bvy, t_hit):  #
         work = np.zeros((N_WORK, N_STATE))
         out = np.zeros(N_OUT)
         rec = np.zeros((0, 7))
+        nrec = np.int64(0)  # not a literal 0: one compile of the check, shared with core.simulate_from
         _check_recontact(
-            t_rel[i], th[i], dth[i], bx[i], by[i], bvx[i], bvy[i], W[i], basis, P, opts, work, out, rec, 0
+            t_rel[i], th[i], dth[i], bx[i], by[i], bvx[i], bvy[i], W[i], basis, P, opts, work, out, rec, nrec
         )
         t_hit[i] = out[O_T_RECONTACT]
