@@ -57,6 +57,7 @@ __all__ = [
 ]
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
+_NO_START = np.zeros(0)  # core.simulate_from from t = 0 (no hand-off state)
 ON_RECONTACT = ("continue", "flag")
 BATCH_ENGINES = ("auto", "lockstep", "shared", "scalar")
 ENDINGS = (
@@ -574,7 +575,7 @@ def simulate(
     out = np.zeros(core.N_OUT)
     seq = np.full(MAX_SEGMENTS, -1, dtype=np.int64)
     seq_t = np.zeros(MAX_SEGMENTS)
-    core.simulate_one(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)))
+    core.simulate_from(w, basis.table, P, options.as_array(), out, seq, seq_t, np.zeros((0, 7)), _NO_START)
     result = _result_from_row(w, plane, params, out, seq, seq_t)
     result.on_recontact = options.on_recontact
     result.recontact_checked = bool(options.recontact or not _needs_check(np.array([int(result.status)]))[0])
@@ -584,7 +585,7 @@ def simulate(
         fine = replace(options, h_max=min(options.h_max, TRAJECTORY_H_MAX))
         rec = np.zeros((200_000, 7))
         out2, seq2, seq_t2 = np.zeros_like(out), np.zeros_like(seq), np.zeros_like(seq_t)
-        nrec = core.simulate_one(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec)
+        nrec = core.simulate_from(w, basis.table, P, fine.as_array(), out2, seq2, seq_t2, rec, _NO_START)
         result.trajectory = _trajectory(rec[:nrec], w, params, plane, result)
     return result
 
@@ -975,7 +976,9 @@ class BatchSimulator:
                     from pitchbot.engine import lockstep
 
                     self.last_stats = np.zeros((n, 2))
-                    floor = lockstep.SHARE_FLOOR if self.options.batch_engine == "shared" else 1.0
+                    engine = self.options.batch_engine
+                    shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
+                    floor = lockstep.SHARE_FLOOR if shared else 1.0
                     stats = self.last_stats
                     lockstep.simulate_many_lockstep(
                         W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor

@@ -95,14 +95,22 @@ from pitchbot.engine.tableau import E3, E5, A, B, C
 from pitchbot.models.common import FINGER_LINK, P_GAIN, P_HOLD, P_L0, P_TEND, P_THETA0, STOPPER
 from pitchbot.torque import torque
 
-__all__ = ["AUTO_USES_LOCKSTEP", "LANES", "MIN_BATCH", "simulate_many_lockstep"]
+__all__ = [
+    "AUTO_SHARES_STEPS",
+    "AUTO_USES_LOCKSTEP",
+    "LANES",
+    "MIN_BATCH",
+    "SHARE_FLOOR",
+    "simulate_many_lockstep",
+]
 
 LANES = 128  # throws a block
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
-# Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more.  Off: measured
-# (benchmarks/engine.py, 100,000 throws) at 0.96-1.11x the scalar engine per CPU-second, so it
-# gains nothing yet and costs a second numba compile; "lockstep" still forces it.
+# Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
+# whether with shared steps (SHARE_FLOOR; else bit for bit).  Off: see the closing note of issue 13
+# for the measured ratios; "lockstep" and "shared" force it.
 AUTO_USES_LOCKSTEP = False
+AUTO_SHARES_STEPS = False
 H_START = 1e-3  # first step of a throw, s (as core.simulate_one)
 # share_floor of batch_engine="shared" (passed at run time: no recompile): a lane whose own
 # step-size rule asks for less than this fraction of the block's largest step leaves the
@@ -142,7 +150,7 @@ def _entry(mode, t, y, f, g, w, basis, P):
     return -1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def basis_values(t, basis, t_end, vals):
     """The terms psi_i(t) that :func:`pitchbot.torque.torque` sums, into ``vals``.
 
@@ -178,7 +186,7 @@ def basis_values(t, basis, t_end, vals):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def weighted_torque(WT, vals, basis, gain, hold, tau, nl):
     """tau[i] = gain * sum_k WT[k, i] vals[k] + hold for the lanes i < nl (``torque``'s order)."""
     nw = vals.shape[0]
@@ -381,9 +389,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             ev = _entry(m, 0.0, y, f, g, W[row], basis, P)
             if ev >= 0:
                 # released or switched on entering the finger-link mode: the scalar path
-                _hand_off(
-                    row, m, 0.0, H_START, y, e0, 2, 0, fs, W, basis, P, opts, out, seq, seq_t, start, rec
-                )
+                n2, n0 = np.int64(2), np.int64(0)
+                _hand_off(row, m, 0.0, H_START, y, e0, n2, n0, fs, W, basis, P, opts, out, seq, seq_t,
+                          start, rec)  # fmt: skip
                 continue
         elif ev >= 0:
             stats[row, S_HANDOFF_T] = -1.0
