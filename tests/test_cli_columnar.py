@@ -45,7 +45,12 @@ def test_json_lines_are_the_row_by_row_bytes(weights_file, capsys):
     assert fast == slow
     code, out, err = run(capsys, "simulate", "--weights-file", str(path), "--json")
     assert code == 0, err
-    assert out == slow and err == ""
+    assert out == slow
+    # stderr carries nothing but, at most, the once-a-process compile notice (another xdist worker may have
+    # compiled a function this process now loads or compiles for the first time)
+    from pitchbot import engine
+
+    assert [line for line in err.splitlines() if line != engine.COMPILE_MESSAGE] == []
 
 
 def test_json_lines_of_grid_weights_and_signed_zeros():

@@ -155,3 +155,24 @@ def test_configs_paper_ranges_is_the_preset():
 
     path = Path(__file__).resolve().parents[1] / "configs" / "paper-ranges.toml"
     assert load_params(path) == preset_params("paper-ranges")
+
+
+def test_params_names_the_preset_as_the_source_and_set_overrides_it(capsys):
+    """A preset's values are labelled with the preset, not "set by you"; --set on top is the user's."""
+    assert main(["params", "--robot", "paper-ranges"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    source_of = {
+        lines[i + 2].split(" = ")[0].lstrip("# "): lines[i]
+        for i in range(len(lines) - 2)
+        if lines[i].startswith("# [") and " = " in lines[i + 2]
+    }
+    assert "preset 'paper-ranges'" in source_of["L"] and "preset 'paper-ranges'" in source_of["torque_gain"]
+    assert "set by you" not in out
+    assert main(["params", "--robot", "paper-ranges", "--set", "L=0.16"]) == 0
+    out = capsys.readouterr().out
+    assert "L = 0.16" in out and out.count("set by you") == 1
+    p = preset_params("paper-ranges")
+    assert p.preset == "paper-ranges" and {"L", "torque_gain"} <= p.preset_set and not p.user_set
+    assert "preset paper-ranges" in p.describe()
+    assert p == RobotParams(L=p.L, torque_gain=p.torque_gain)  # provenance is not part of equality

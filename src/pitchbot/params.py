@@ -279,6 +279,9 @@ class RobotParams:
     spline_n: int = 8
     # names the user set explicitly (for provenance in `pitchbot params`)
     user_set: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
+    # the preset (``--robot NAME``) the robot was built from, and the names its values set
+    preset: str = field(default="", compare=False, repr=False)
+    preset_set: frozenset[str] = field(default=frozenset(), compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in _TUPLE_NAMES:
@@ -395,7 +398,7 @@ class RobotParams:
         base = _defaults()
         changed = []
         for f in dataclasses.fields(self):
-            if f.name == "user_set":
+            if f.name in ("user_set", "preset", "preset_set"):
                 continue
             value = getattr(self, f.name)
             if value != getattr(base, f.name):
@@ -419,6 +422,8 @@ class RobotParams:
                 note = "derived (uniform body)"
             elif name in self.user_set:
                 note = "set"
+            elif name in self.preset_set:
+                note = f"preset {self.preset}"
             else:
                 note = "default"
             lines.append(f"{name.ljust(width)}  {text} [{doc.unit}]  {note}")
@@ -742,7 +747,12 @@ def params_to_toml(params: RobotParams, plane: str = "horizontal") -> str:
     warnings = {w.split(" ", 1)[0]: w for w in inertia_warnings(params)}
     for name in CANONICAL_NAMES:
         doc = PARAM_DOCS[name]
-        source = "set by you" if name in params.user_set else doc.source
+        if name in params.user_set:
+            source = "set by you"
+        elif name in params.preset_set:
+            source = f"preset {params.preset!r} (pitchbot params --list-robots)"
+        else:
+            source = doc.source
         if (
             plane == "vertical"
             and name in VERTICAL_DEFAULTS

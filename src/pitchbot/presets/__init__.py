@@ -16,6 +16,7 @@ then ``--mu`` / ``--mu-static``: later wins.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import tomllib
 from dataclasses import dataclass, field
@@ -119,6 +120,10 @@ def preset_params(name: str, base: RobotParams | None = None, plane: str = "hori
         params = RobotParams.from_mapping(preset.values, base=base or default_params(plane))
         if plane == "vertical" and preset.vertical:
             params = RobotParams.from_mapping(preset.vertical, base=params)
-        return params
     except ParameterError as exc:
         raise ParameterError(f"--robot {name!r}: {exc}") from None
+    # the preset's values are the preset's, not the user's (provenance in `pitchbot params`)
+    applied = frozenset(params.user_set) - (base.user_set if base is not None else frozenset())
+    return dataclasses.replace(
+        params, user_set=params.user_set - applied, preset=name, preset_set=params.preset_set | applied
+    )

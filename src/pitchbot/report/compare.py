@@ -83,6 +83,8 @@ def parameter_rows(params: Any, params_vertical: Any) -> list[dict[str, Any]]:
             source = "not in the paper: " + source
         if name in params.user_set:
             source = "set by you (--config/--set); default: " + doc.source
+        elif name in params.preset_set:
+            source = f"preset {params.preset!r} (--robot); default: " + doc.source
         if name in VERTICAL_CHANGES and v[name] != h[name]:
             source += (
                 f"; vertical plane: {v[name]!r}, our choice for the vertical throws (pitchbot.goal.defaults)"
