@@ -15,6 +15,7 @@ and at a finite mu (sliding taken over by the scalar path).
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -43,6 +44,7 @@ def mixed_weights(n: int, seed: int) -> np.ndarray:
 
 
 def run(W: np.ndarray, params: RobotParams, plane: str, engine: str, **options):
+    """(out, seq, seq_t, lockstep stats) of a batch on one batch engine."""
     sim = BatchSimulator(params, plane, EngineOptions(batch_engine=engine, **options))
     _, out, seq, seq_t = sim.run(W)
     return out, seq, seq_t, sim.last_stats
@@ -58,6 +60,13 @@ def assert_same(a, b) -> None:
 
 
 ENGINES = ("scalar", "lockstep")
+# shared steps against the scalar engine (both at rtol 1e-10): well inside the reference tests'
+# tolerances (TOL_V 1e-7 m/s, TOL_T 1e-8 s in test_engine_reference)
+SHARED_TOL_V = 1e-8  # m/s
+SHARED_TOL_SPIN = 1e-6  # rad/s
+SHARED_TOL_T = 1e-9  # s
+SHARED_TOL_X = 1e-9  # m
+SHARED_IN_BLOCK = {"horizontal": 0.5, "vertical": 0.3}  # least fraction of the steps inside blocks
 CASES = [
     ("horizontal", math.inf),
     ("horizontal", 0.6),
@@ -87,6 +96,32 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     assert (left > 0.1).sum() > 0.5 * len(W)
     if mu < math.inf:
         assert (out[:, core.O_T_SLIDE] >= 0).sum() > 20  # sliding happened (on the scalar path)
+
+
+@pytest.mark.parametrize(("plane", "mu"), CASES)
+def test_shared_steps_agree_with_scalar(plane, mu):
+    """Steps shared by a block: the same statuses and mode sequences as the scalar engine on 2,000
+    mixed throws, release values within the integrator's local error (a lane never takes a larger
+    step than its own rule), and most of a throw's steps inside blocks."""
+    params = RobotParams(mu=mu)
+    W = mixed_weights(2000, seed=13)
+    fast = run(W, params, plane, "shared")
+    slow = run(W, params, plane, "scalar")
+    out, seq, seq_t, stats = fast
+    ref, ref_seq, ref_t, _ = slow
+    assert np.array_equal(out[:, core.O_STATUS], ref[:, core.O_STATUS])
+    assert np.array_equal(seq, ref_seq)
+    impacted = ref[:, core.O_N_IMPACTS] > 0  # hit times are ill-conditioned (see test_engine_reference)
+    rel = (ref[:, core.O_STATUS] <= core.ST_REL_FINGERTIP) & ~impacted
+    tols = {core.O_VX: SHARED_TOL_V, core.O_VY: SHARED_TOL_V, core.O_SPIN: SHARED_TOL_SPIN,
+            core.O_T_RELEASE: SHARED_TOL_T, core.O_X: SHARED_TOL_X, core.O_Y: SHARED_TOL_X}  # fmt: skip
+    for col, tol in tols.items():
+        err = np.abs(out[rel, col] - ref[rel, col]).max()
+        assert err <= tol, (col, err)
+    assert np.abs(seq_t - ref_t)[~impacted].max() <= SHARED_TOL_T
+    assert not np.array_equal(out, ref)  # the step grid really differs
+    in_block = stats[:, lockstep.S_BLOCK_STEPS].sum() / out[:, core.O_N_STEPS].sum()
+    assert in_block > SHARED_IN_BLOCK[plane], in_block
 
 
 def test_lockstep_stays_on_stopper_in_block():
@@ -143,12 +178,15 @@ def test_batch_engine_option_and_auto_threshold(monkeypatch):
         assert batch.v[77] == one.release.v and batch.omega_deg_s[77] == one.release.omega_deg_s
 
 
+@pytest.mark.parametrize("shared", [False, True])
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
-def test_lockstep_matches_reference(plane, monkeypatch):
-    """The reference (scipy, tight tolerance) on throws run through the lockstep engine."""
+def test_lockstep_matches_reference(plane, shared, monkeypatch):
+    """The reference (scipy, tight tolerance) on throws run through the lockstep engine, with each
+    throw's own steps and with shared steps."""
     from test_engine_reference import compare, paper_weights
 
     monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
+    monkeypatch.setattr(lockstep, "AUTO_SHARES_STEPS", shared)
     monkeypatch.setattr(lockstep, "MIN_BATCH", 1)  # "auto" takes the lockstep path for any batch
     compare(paper_weights(40, seed=21), plane, processes=1)
 
@@ -168,6 +206,12 @@ def test_cli_batch_engine_option(tmp_path, capsys):
         assert code == 0
     assert outputs["lockstep"] == outputs["scalar"] == outputs["auto"]
     assert outputs["scalar"].count("\n") == len(W)
+    # shared steps: the same statuses and mode sequences, the last digits of the values differ
+    assert main(["simulate", "--weights-file", str(path), "--json", "--batch-engine", "shared"]) == 0
+    shared = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    scalar = [json.loads(line) for line in outputs["scalar"].splitlines()]
+    assert [(r["status"], r["modes"]) for r in shared] == [(r["status"], r["modes"]) for r in scalar]
+    assert len({r["status"] for r in scalar}) >= 2
     assert main(["simulate", "--weights-file", str(path), "--batch-engine", "fast"]) == 2
     err = capsys.readouterr().err
     assert "--batch-engine" in err and "lockstep" in err and "Traceback" not in err and err.count("\n") == 1
@@ -259,10 +303,15 @@ def test_block_step_is_core_step_bit_for_bit():
 @pytest.mark.slow
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
 def test_lockstep_matches_reference_2000(plane, monkeypatch):
-    """2,000 paper-range throws a plane through the lockstep engine against the reference at the
-    reference tests' tolerances (statuses, mode sequences, release values, mode times)."""
+    """2,000 paper-range throws a plane through the shared-step lockstep engine against the
+    reference at the reference tests' tolerances (statuses, mode sequences, release values, mode
+    times, re-contact flags)."""
     from test_engine_reference import compare, paper_weights
 
     monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
+    monkeypatch.setattr(lockstep, "AUTO_SHARES_STEPS", True)
     monkeypatch.setattr(lockstep, "MIN_BATCH", 1)
-    compare(paper_weights(2000, seed=1313), plane, processes=2)
+    W = paper_weights(2000, seed=1313)
+    compare(W, plane, processes=2)
+    # and the bit-for-bit variant on the same throws is the scalar engine
+    assert_same(run(W, RobotParams(), plane, "lockstep"), run(W, RobotParams(), plane, "scalar"))

@@ -364,26 +364,29 @@ def _rhs_losses(mode, tau, y, dy, P):
     if mode >= FINGER_LINK_SLIDING:
         _rhs_sliding(mode, tau, y, dy, P)
         return
-    th = y[0]
-    q = y[1]
-    dth = y[2]
-    dq = y[3]
-    if mode == STOPPER:
-        ddth = stopper.acceleration(th, dth, tau, P)
-        dq = 0.0
-        ddq = 0.0
-    elif mode == FINGER_LINK:
-        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
-    elif mode == FINGERTIP:
-        ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
-    else:
-        ddth = free_link.acceleration(th, dth, tau, P)
-        dq = 0.0
-        ddq = 0.0
-    dy[0] = dth
+    dq, ddth, ddq = rolling_rates(mode, tau, y[0], y[1], y[2], y[3], P)
+    dy[0] = y[2]
     dy[1] = dq
     dy[2] = ddth
     dy[3] = ddq
+
+
+@njit(cache=True, error_model="numpy")
+def rolling_rates(mode, tau, th, q, dth, dq, P):
+    """(dq2, ddtheta, ddq2) of a rolling mode or the free link at joint torque tau, N m.
+
+    The rolling part of :func:`_rhs_losses`, on scalars: the lockstep engine calls
+    it lane by lane (a call with state arrays costs more than the physics).
+    """
+    if mode == STOPPER:
+        return 0.0, stopper.acceleration(th, dth, tau, P), 0.0
+    if mode == FINGER_LINK:
+        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+        return dq, ddth, ddq
+    if mode == FINGERTIP:
+        ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
+        return dq, ddth, ddq
+    return 0.0, free_link.acceleration(th, dth, tau, P), 0.0
 
 
 @njit(cache=True, error_model="numpy")

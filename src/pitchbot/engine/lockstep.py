@@ -90,8 +90,10 @@ from pitchbot.engine.core import (
     mode_energy,
     rhs,
     rhs_at_torque,
+    rolling_rates,
 )
 from pitchbot.engine.tableau import E3, E5, A, B, C
+from pitchbot.models import joint
 from pitchbot.models.common import FINGER_LINK, P_GAIN, P_HOLD, P_L0, P_TEND, P_THETA0, STOPPER
 from pitchbot.torque import torque
 
@@ -222,12 +224,16 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
 
     The arithmetic of :func:`core._step` lane by lane (the same sums in the same
     order: rows of ``YS``/``KS`` are state entries, columns lanes), with the
-    torque of each stage evaluated once for the block.  KS[0] holds each lane's
+    torque of each stage evaluated once for the block; the right-hand side is
+    :func:`core.rhs_at_torque` (with joint damping) or, without joint losses, its
+    rolling part :func:`core.rolling_rates` on the lane's scalars (the same
+    numbers; a call with state arrays costs more than the physics).  KS[0] holds each lane's
     y' at (t, y) on entry; on return YN (4 x nl) holds y_new, FN (nl x N_STATE)
     y' at (t + h, y_new) and ERR the error norms.  Only the N_ROLL rolling
     entries are stepped (the block holds rolling modes only).
     """
     n = N_ROLL
+    losses = joint.has_losses(P)
     for s in range(1, 13):
         if s < 12:
             for j in range(n):
@@ -257,17 +263,31 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
                     TS[j, i] = YN[j, i]
             ts = t + h
         _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl)
-        for i in range(nl):
-            for j in range(n):
-                yl[j] = TS[j, i]
-            for j in range(n, N_STATE):
-                yl[j] = YS[j, i]
-            rhs_at_torque(mode[i], tau[i], yl, dyl, P)
-            for j in range(n):
-                KS[s, j, i] = dyl[j]
+        if losses:
+            # joint damping: the whole right-hand side, a lane at a time
+            for i in range(nl):
+                for j in range(n):
+                    yl[j] = TS[j, i]
+                for j in range(n, N_STATE):
+                    yl[j] = YS[j, i]
+                rhs_at_torque(mode[i], tau[i], yl, dyl, P)
+                for j in range(n):
+                    KS[s, j, i] = dyl[j]
+                if s == 12:
+                    for j in range(N_STATE):
+                        FN[i, j] = dyl[j]
+        else:
+            # rhs_at_torque without joint losses: core.rolling_rates on the lane's scalars
+            for i in range(nl):
+                dq, ddth, ddq = rolling_rates(mode[i], tau[i], TS[0, i], TS[1, i], TS[2, i], TS[3, i], P)
+                KS[s, 0, i] = TS[2, i]
+                KS[s, 1, i] = dq
+                KS[s, 2, i] = ddth
+                KS[s, 3, i] = ddq
             if s == 12:
-                for j in range(N_STATE):
-                    FN[i, j] = dyl[j]
+                for i in range(nl):
+                    for j in range(n):
+                        FN[i, j] = KS[s, j, i]
     # the error norm (core._step's)
     for i in range(nl):
         ERR[0, i] = 0.0
