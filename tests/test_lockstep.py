@@ -89,11 +89,13 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     assert (out[:, core.O_N_SEG] >= 3).sum() > 50
     in_block = stats[:, lockstep.S_BLOCK_STEPS]
     total = out[:, core.O_N_STEPS]
-    assert in_block.sum() > 0.3 * total.sum(), (in_block.sum(), total.sum())
+    # own steps: a lane stays only while its step sizes are the block's (measured 24 % of the steps
+    # horizontal, 10 % vertical: the first steps' sizes already differ between throws)
+    assert in_block.sum() > 0.05 * total.sum(), (in_block.sum(), total.sum())
     assert np.all(in_block <= total)
     # throws left the block at different times (not all at t = 0), some from the stopper mode
     left = stats[:, lockstep.S_HANDOFF_T]
-    assert (left > 0.1).sum() > 0.5 * len(W)
+    assert (left > 0.1).sum() > 20
     if mu < math.inf:
         assert (out[:, core.O_T_SLIDE] >= 0).sum() > 20  # sliding happened (on the scalar path)
 
@@ -109,29 +111,41 @@ def test_shared_steps_agree_with_scalar(plane, mu):
     slow = run(W, params, plane, "scalar")
     out, seq, seq_t, stats = fast
     ref, ref_seq, ref_t, _ = slow
-    assert np.array_equal(out[:, core.O_STATUS], ref[:, core.O_STATUS])
-    assert np.array_equal(seq, ref_seq)
+    # a throw whose friction ratio just touches mu (peak ratio within 1e-9 of it) is on a knife
+    # edge: the last digits decide whether it slips for a moment (seen: 1 of 2,000 at mu 0.6)
+    graze = ~np.all(seq == ref_seq, axis=1) | (out[:, core.O_STATUS] != ref[:, core.O_STATUS])
+    assert graze.sum() <= 3
+    peak = np.maximum(out[graze, core.O_PEAK_RATIO], ref[graze, core.O_PEAK_RATIO])
+    assert np.all(np.abs(peak - mu) < 1e-9)
+    assert np.all((out[graze, core.O_T_SLIDE] < 0) != (ref[graze, core.O_T_SLIDE] < 0))  # one slid
+    assert np.array_equal(out[~graze, core.O_STATUS], ref[~graze, core.O_STATUS])
+    assert np.array_equal(seq[~graze], ref_seq[~graze])
     impacted = ref[:, core.O_N_IMPACTS] > 0  # hit times are ill-conditioned (see test_engine_reference)
-    rel = (ref[:, core.O_STATUS] <= core.ST_REL_FINGERTIP) & ~impacted
+    rel = (ref[:, core.O_STATUS] <= core.ST_REL_FINGERTIP) & ~impacted & ~graze
     tols = {core.O_VX: SHARED_TOL_V, core.O_VY: SHARED_TOL_V, core.O_SPIN: SHARED_TOL_SPIN,
             core.O_T_RELEASE: SHARED_TOL_T, core.O_X: SHARED_TOL_X, core.O_Y: SHARED_TOL_X}  # fmt: skip
     for col, tol in tols.items():
         err = np.abs(out[rel, col] - ref[rel, col]).max()
         assert err <= tol, (col, err)
-    assert np.abs(seq_t - ref_t)[~impacted].max() <= SHARED_TOL_T
+    assert np.abs(seq_t - ref_t)[~impacted & ~graze].max() <= SHARED_TOL_T
     assert not np.array_equal(out, ref)  # the step grid really differs
     in_block = stats[:, lockstep.S_BLOCK_STEPS].sum() / out[:, core.O_N_STEPS].sum()
     assert in_block > SHARED_IN_BLOCK[plane], in_block
+    assert (stats[:, lockstep.S_HANDOFF_T] > 0.1).mean() > 0.5
 
 
 def test_lockstep_stays_on_stopper_in_block():
     """Vertical plane, w1 = 0: gravity holds the disk on the stopper for about half a second; the
-    block steps the stopper mode until the reaction crosses zero, which the scalar path locates.
+    block (shared steps) steps the stopper mode until the reaction crosses zero, which the scalar
+    path locates.
     (In the horizontal plane the disk always leaves the stopper at t = 0.)"""
     W = np.array([[0.0, -0.542, -0.712, 0.897], [0.0, -0.968, 0.655, -0.182], [0.0, -0.705, 0.507, 0.076]])
-    fast = run(W, RobotParams(), "vertical", "lockstep")
-    assert_same(fast, run(W, RobotParams(), "vertical", "scalar"))
+    slow = run(W, RobotParams(), "vertical", "scalar")
+    assert_same(run(W, RobotParams(), "vertical", "lockstep"), slow)
+    # own steps leave the block after a step or two (the throws' step sizes differ); shared ones stay
+    fast = run(W, RobotParams(), "vertical", "shared")
     out, seq, seq_t, stats = fast
+    assert np.array_equal(seq, slow[1]) and np.array_equal(out[:, core.O_STATUS], slow[0][:, core.O_STATUS])
     assert np.all(stats[:, lockstep.S_BLOCK_STEPS] > 3)
     assert np.all(seq[:, 1] == core.FINGER_LINK) and np.all(seq_t[:, 1] > 0.4)  # left the stopper later
     left = stats[:, lockstep.S_HANDOFF_T]
@@ -167,7 +181,8 @@ def test_batch_engine_option_and_auto_threshold(monkeypatch):
     forced = {e: BatchSimulator(RobotParams(), options=EngineOptions(batch_engine=e)) for e in ENGINES}
     assert not forced["scalar"].uses_lockstep(10**6)
     assert forced["lockstep"].uses_lockstep(1)
-    with pytest.raises(ParameterError, match="batch_engine = 'simd'; allowed: auto, lockstep, scalar"):
+    allowed = "allowed: auto, lockstep, shared, scalar"
+    with pytest.raises(ParameterError, match=f"batch_engine = 'simd'; {allowed}"):
         EngineOptions(batch_engine="simd")
     # simulate_batch goes through it, and a row equals the single-throw simulate()
     W = mixed_weights(lockstep.MIN_BATCH, seed=8)

@@ -50,8 +50,14 @@ reference tolerances: tested against the scalar engine and the reference).
 A robot with joint friction runs scalar (its stick state starts there:
 :class:`pitchbot.simulate.BatchSimulator`).
 
-Measured: ``benchmarks/engine.py`` (the figures and the load in the closing
-note of issue 13).
+Measured (``benchmarks/engine.py``, figures and load in the closing note of
+issue 13; 2-core machine at load 16-19, per CPU-second): one block step costs
+about 1/9 (horizontal) and 1/7.6 (vertical) of a scalar step per throw, but a
+throw also spends its events, release look-ahead, re-contact check and the
+steps after it left the block on the scalar path, so a whole batch of
+paper-range throws runs about 2x faster shared (87 % of the steps in blocks)
+in the horizontal plane and 1.2x in the vertical (61 %), and about 1x with
+each throw's own steps.  Hence ``AUTO_USES_LOCKSTEP`` stays off.
 """
 
 from __future__ import annotations
