@@ -6,8 +6,8 @@ everything it calls, for it: before this check, ``_step``, ``rhs``, ``_record``,
 ``mode_ddtheta`` and others were compiled two or three times each.  Constants are
 passed as ``np.int64(...)`` instead.  This test reads the sources (no compile) and
 fails on a call of a package njit function with an int or bool constant argument,
-and on numba IR inlining (``inline="always"``), which copied the right-hand side
-into every caller and made the first compile take minutes.
+and on numba IR inlining (``inline="always"``) of anything holding the right-hand
+side, which copied it into every caller and made the first compile take minutes.
 """
 
 from __future__ import annotations
@@ -83,13 +83,43 @@ def test_no_literal_constant_arguments_to_jitted_functions():
     assert not bad, message + "\n".join(bad)
 
 
-def test_no_numba_ir_inlining():
-    bad = []
-    for path, tree in _jit_sources().items():
+def _inlined_and_calls() -> tuple[set[str], dict[str, set[str]]]:
+    """Names of IR-inlined functions (inline="always", or a twin made with it) and, for every
+    jitted function, the names it calls."""
+    inlined, calls = set(), {}
+    for tree in _jit_sources().values():
         for node in ast.walk(tree):
-            if isinstance(node, ast.FunctionDef):
+            if isinstance(node, ast.Assign) and isinstance(node.value, ast.Call):
+                # a twin: name = njit(..., inline="always")(f.py_func)
+                inner = node.value.func
+                if isinstance(inner, ast.Call) and _is_njit(inner):
+                    if any(k.arg == "inline" for k in inner.keywords):
+                        inlined.update(t.id for t in node.targets if isinstance(t, ast.Name))
+            if isinstance(node, ast.FunctionDef) and any(_is_njit(d) for d in node.decorator_list):
                 for dec in node.decorator_list:
                     if _is_njit(dec) and isinstance(dec, ast.Call):
                         if any(k.arg == "inline" for k in dec.keywords):
-                            bad.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}")
-    assert not bad, "numba IR inlining (inline=...) multiplies the first compile:\n" + "\n".join(bad)
+                            inlined.add(node.name)
+                names = calls.setdefault(node.name, set())
+                for c in ast.walk(node):
+                    if isinstance(c, ast.Call):
+                        f = c.func
+                        names.add(f.id if isinstance(f, ast.Name) else getattr(f, "attr", ""))
+    return inlined, calls
+
+
+def test_ir_inlining_stays_below_the_right_hand_side():
+    """numba IR inlining (inline="always") copies a function's typed IR into each caller; the
+    engine used it on everything up to rhs, so each of ~15 callers of rhs got the whole
+    right-hand side (all contact models, the torque) and the first compile took 376 s.  Now
+    the parts of the right-hand side are inlined into rhs, rhs itself is an ordinary call,
+    and its inlined twin is used in the DOP853 step alone (13 evaluations a step)."""
+    inlined, calls = _inlined_and_calls()
+    assert "_rhs_losses" in inlined and "_rhs_inline" in inlined  # the hot path stays flat
+    assert "rhs" not in inlined
+    users = sorted(f for f, names in calls.items() if "_rhs_inline" in names)
+    assert users == ["_step"], users
+    # no inlined function contains a call of rhs or of the step (a copy of the right-hand side)
+    heavy = {"rhs", "_rhs_inline", "_step", "_dense_setup", "_integrate_mode", "simulate_from"}
+    bad = sorted(f for f in inlined & set(calls) if calls[f] & heavy)
+    assert not bad, bad

@@ -48,7 +48,7 @@ POLY_ROWS = POLY_DEGREE + 1
 POLY_HEADER = 3  # rows 0-2 of the table: centres, 1/(2 sigma^2), recurrence factors
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def torque(t, w, basis, gain, t_end, hold):
     """Joint torque at time t, N m (compiled).
 
@@ -86,7 +86,7 @@ def torque(t, w, basis, gain, t_end, hold):
     return tau + hold
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _pp_sum(t, w, basis, rows, n_pieces, inv_h):
     """sum_i w_i f_i(t) from the kind-0 table, the first ``rows`` coefficients (compiled)."""
     j = int(t * inv_h)
@@ -296,7 +296,7 @@ def make_basis(params: RobotParams) -> RBFBasis | SplineBasis:
     return RBFBasis(params)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def rbf_poly_sum(t, w, basis, kind, n_pieces, inv_h):
     """sum_i w_i f_i(t) from the piecewise Taylor tables (compiled).
 
@@ -337,7 +337,7 @@ def combine_poly(w, basis, kind, n_pieces, first, out):
             out[j, m] = c
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def poly_eval(t, coef, n_pieces, inv_h):
     """Evaluate a combined piecewise table (from :func:`combine_poly`) at t (compiled)."""
     j = int(t * inv_h)

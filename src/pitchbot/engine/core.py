@@ -225,19 +225,19 @@ def default_options(
     return o
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def n_state(mode):
     """Entries of y a mode integrates: N_ROLL, or N_SLIDE in a sliding mode."""
     return N_SLIDE if mode >= FINGER_LINK_SLIDING else N_ROLL
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def public_mode(mode):
     """The mode id a sequence records (a sliding mode without its slip sign)."""
     return mode - SLIP_NEG if mode >= SLIP_NEG else mode
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def slip_sign(mode):
     """sign(s) of a sliding mode id: +1, or -1 for ids >= SLIP_NEG."""
     return -1.0 if mode >= SLIP_NEG else 1.0
@@ -256,7 +256,7 @@ def rolling_of(mode):
     return pub
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _rhs_sliding(mode, tau, y, dy, P):
     sigma = slip_sign(mode)
     pub = public_mode(mode)
@@ -349,7 +349,13 @@ def rhs(mode, t, y, dy, w, basis, P):
     _rhs_losses(mode, tau, y, dy, P)
 
 
-@njit(cache=True, error_model="numpy")
+# The right-hand side once more, IR-inlined (numba inline="always") into the DOP853 step
+# alone: its 13 evaluations a step are the engine's hot path.  Not cached (it never
+# compiles on its own) and the same Python function as rhs, so the physics has one source.
+_rhs_inline = njit(error_model="numpy", inline="always")(rhs.py_func)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _rhs_losses(mode, tau, y, dy, P):
     """State derivative in a mode at joint torque tau, N m."""
     if mode >= FINGER_LINK_SLIDING:
@@ -509,13 +515,13 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
             for k in range(s):
                 acc += A[s, k] * K[k, j]
             tmp[j] = y[j] + h * acc
-        rhs(mode, t + C[s] * h, tmp, K[s], w, basis, P)
+        _rhs_inline(mode, t + C[s] * h, tmp, K[s], w, basis, P)
     for j in range(n):
         acc = 0.0
         for k in range(12):
             acc += B[k] * K[k, j]
         y_new[j] = y[j] + h * acc
-    rhs(mode, t + h, y_new, f_new, w, basis, P)
+    _rhs_inline(mode, t + h, y_new, f_new, w, basis, P)
     for j in range(n):
         K[12, j] = f_new[j]
     err5 = 0.0

@@ -17,13 +17,13 @@ it reaches zero).  The models (:mod:`pitchbot.models.finger_link_sliding`,
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def determinant(m11, m12, m22, alpha, j1, j2, k):
     """Determinant of the friction-coupled system (units of m11 m22)."""
     return (m11 - j1 * k * alpha) * m22 - m12 * (m12 - j2 * k * alpha)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solve(m11, m12, m22, alpha, cn, j1, j2, k, r1, r2):
     """(ddtheta, ddq2, f_n) of the friction-coupled system; r1, r2 = (tau, 0) - h - G."""
     a11 = m11 - j1 * k * alpha

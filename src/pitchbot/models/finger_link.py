@@ -12,7 +12,7 @@ from numba import njit
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_R, P_RG1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def mass_matrix(l, P):
     """Mass matrix entries (M11, M12, M22), kg m^2, kg m, kg."""
     m2 = P[P_M2]
@@ -25,14 +25,14 @@ def mass_matrix(l, P):
     return m11, m12, m22
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def bias(l, dtheta, dl, P):
     """Coriolis/centrifugal terms (h1, h2), N m and N."""
     m2 = P[P_M2]
     return 2.0 * m2 * l * dl * dtheta, -m2 * l * dtheta * dtheta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def gravity(theta, l, P):
     """Gravity terms dV/dq (G1, G2), N m and N; V = g (m1 r_g1 sin th + m2 p_y)."""
     g = P[P_G]
@@ -45,7 +45,7 @@ def gravity(theta, l, P):
     return g * (P[P_M1] * P[P_RG1] * c + m2 * (l * c - a * s)), g * m2 * s
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, l, dtheta, dl, tau, P):
     """Solve M qdd + h + G = (tau, 0) for (ddtheta, ddl), rad/s^2 and m/s^2."""
     m11, m12, m22 = mass_matrix(l, P)
@@ -57,7 +57,7 @@ def accelerations(theta, l, dtheta, dl, tau, P):
     return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
     """Force of the link face on the disk: (normal f_h along n, friction along e), N."""
     m2 = P[P_M2]

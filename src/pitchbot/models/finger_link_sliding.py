@@ -28,7 +28,7 @@ from pitchbot.models import coupled, finger_link
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_MU, P_R, P_RG1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def mass_matrix(l, P):
     """Entries (M11, M12, M22) of the (theta, l) block, kg m^2, kg m, kg; M33 = I2 alone."""
     m2 = P[P_M2]
@@ -36,7 +36,7 @@ def mass_matrix(l, P):
     return P[P_I1] + P[P_M1] * P[P_RG1] ** 2 + m2 * (a * a + l * l), -m2 * a, m2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, l, dtheta, dl, tau, sigma, P):
     """(ddtheta rad/s^2, ddl m/s^2, ddpsi rad/s^2, f_n N) while sliding with sign(s) = sigma."""
     m2 = P[P_M2]
@@ -54,7 +54,7 @@ def accelerations(theta, l, dtheta, dl, tau, sigma, P):
     return ddth, ddl, r * k * fn / P[P_I2], fn
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def slip(l, dtheta, dl, spin, P):
     """Slip velocity s of the disk's contact point relative to the face, along e, m/s."""
     return dl + P[P_R] * (spin - dtheta)
@@ -76,7 +76,7 @@ def ball_state(theta, l, dtheta, dl, spin, P):
     return x, y, vx, vy, spin
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solvable(l, sigma, P):
     """Determinant of the friction-coupled 2 x 2 system of :func:`accelerations`, kg^2 m^2.
 

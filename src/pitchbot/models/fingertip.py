@@ -14,7 +14,7 @@ from numba import njit
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_L, P_M1, P_M2, P_R, P_RG1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def mass_matrix(phi, P):
     """Mass matrix entries (M11, M12, M22), kg m^2."""
     m2 = P[P_M2]
@@ -35,7 +35,7 @@ def mass_matrix(phi, P):
     return m11, m12, m22
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def bias(phi, dtheta, dphi, P):
     """Coriolis/centrifugal terms (h1, h2), N m."""
     m2 = P[P_M2]
@@ -49,7 +49,7 @@ def bias(phi, dtheta, dphi, P):
     return h1, h2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def gravity(theta, phi, P):
     """Gravity terms dV/dq (G1, G2), N m."""
     g = P[P_G]
@@ -66,7 +66,7 @@ def gravity(theta, phi, P):
     return g1, g * m2 * r * cu
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, phi, dtheta, dphi, tau, P):
     """Solve M qdd + h + G = (tau, 0) for (ddtheta, ddphi), rad/s^2."""
     m11, m12, m22 = mass_matrix(phi, P)
@@ -78,7 +78,7 @@ def accelerations(theta, phi, dtheta, dphi, tau, P):
     return (m22 * b1 - m12 * b2) / det, (m11 * b2 - m12 * b1) / det
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def contact_forces(theta, phi, dtheta, dphi, ddtheta, ddphi, P):
     """Force of the tip corner on the disk: (normal f_f along u, friction along u_perp), N."""
     m2 = P[P_M2]

@@ -28,7 +28,7 @@ from pitchbot.models import coupled, fingertip
 from pitchbot.models.common import P_D, P_G, P_I2, P_L, P_M2, P_MU, P_R
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def mass_matrix(phi, P):
     """Entries (M11, M12, M22) of the (theta, phi) block, kg m^2; M33 = I2 alone."""
     m11, m12, m22 = fingertip.mass_matrix(phi, P)
@@ -36,7 +36,7 @@ def mass_matrix(phi, P):
     return m11 - I2, m12 - I2, m22 - I2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, phi, dtheta, dphi, tau, sigma, P):
     """(ddtheta, ddphi, ddpsi rad/s^2, f_n N) while sliding with sign(s) = sigma."""
     m2 = P[P_M2]
@@ -59,7 +59,7 @@ def accelerations(theta, phi, dtheta, dphi, tau, sigma, P):
     return ddth, ddphi, -r * k * fn / P[P_I2], fn
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def slip(phi, dtheta, dphi, spin, P):
     """Slip velocity s of the disk's point at the edge relative to the edge, along u_perp, m/s."""
     return P[P_R] * (dtheta + dphi - spin)
@@ -81,7 +81,7 @@ def ball_state(theta, phi, dtheta, dphi, spin, P):
     return x, y, vx, vy, spin
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solvable(phi, sigma, P):
     """Determinant of the friction-coupled 2 x 2 system of :func:`accelerations`, kg^2 m^4.
 

@@ -36,13 +36,13 @@ from numba import njit
 from pitchbot.models.common import P_JDAMP, P_JFRIC
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def moving_torque(tau, dtheta, s_j, P):
     """Joint torque, N m, of a turning link: tau - joint_damping dtheta - joint_friction s_j."""
     return tau - P[P_JDAMP] * dtheta - P[P_JFRIC] * s_j
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def has_losses(P):
     """True when the joint has damping or friction (else the command is the joint torque)."""
     return P[P_JDAMP] != 0.0 or P[P_JFRIC] != 0.0

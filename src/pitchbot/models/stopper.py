@@ -15,7 +15,7 @@ from pitchbot.models import finger_link
 from pitchbot.models.common import P_D, P_G, P_I2, P_L0, P_M2, P_R
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def acceleration(theta, dtheta, tau, P):
     """ddtheta, rad/s^2, with the disk held at l0."""
     l0 = P[P_L0]
@@ -24,7 +24,7 @@ def acceleration(theta, dtheta, tau, P):
     return (tau - g1) / m11
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def contact_forces(theta, dtheta, ddtheta, P):
     """(normal f_h along n, face friction along e, stopper reaction along +e), N."""
     m2 = P[P_M2]

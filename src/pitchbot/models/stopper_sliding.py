@@ -25,7 +25,7 @@ from pitchbot.models import finger_link, finger_link_sliding
 from pitchbot.models.common import P_D, P_G, P_I2, P_L0, P_M2, P_MU, P_R
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, dtheta, tau, sigma, P):
     """(ddtheta, ddpsi rad/s^2, f_n N) with the disk on the stopper, sliding with sign(s) = sigma."""
     m2 = P[P_M2]
@@ -43,7 +43,7 @@ def accelerations(theta, dtheta, tau, sigma, P):
     return ddth, r * k * fn / P[P_I2], fn
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def reaction(theta, dtheta, ddtheta, fn, sigma, P):
     """Stopper reaction on the disk along +e, N (the force along the link less the face friction)."""
     m2 = P[P_M2]
@@ -55,7 +55,7 @@ def reaction(theta, dtheta, ddtheta, fn, sigma, P):
     return along + P[P_MU] * sigma * fn
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def slip(dtheta, spin, P):
     """Slip velocity s = r (dpsi - dtheta), m/s."""
     return P[P_R] * (spin - dtheta)
@@ -74,7 +74,7 @@ def ball_state(theta, dtheta, spin, P):
     return x, y, vx, vy, spin
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def solvable(sigma, P):
     """The friction-coupled inertia of :func:`accelerations`, kg m^2.
 
