@@ -59,7 +59,7 @@ __all__ = [
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
 _NO_START = np.zeros(0)  # core.simulate_from from t = 0 (no hand-off state)
 ON_RECONTACT = ("continue", "flag")
-BATCH_ENGINES = ("auto", "lockstep", "scalar")
+BATCH_ENGINES = ("auto", "lockstep", "shared", "scalar")
 ENDINGS = (
     "clean",
     "after-recontact",
@@ -111,10 +111,13 @@ class EngineOptions:
         sequence shows a ``flight`` segment for each); ``"flag"``: a re-contact
         is only reported, and a disk that does not separate ends the throw
         with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
-    batch_engine : {"auto", "lockstep", "scalar"}
-        How a batch is run (the numbers are the same bit for bit, only the speed
-        differs): ``"lockstep"`` the blocked engine of
-        :mod:`pitchbot.engine.lockstep`, ``"scalar"`` one throw after another
+    batch_engine : {"auto", "lockstep", "shared", "scalar"}
+        How a batch is run: ``"lockstep"`` the blocked engine of
+        :mod:`pitchbot.engine.lockstep` with each throw's own steps (the
+        scalar engine's numbers bit for bit), ``"shared"`` the same engine with
+        steps shared by a block (faster; each throw within the integrator's
+        tolerance of the scalar one, its last digits differ), ``"scalar"`` one
+        throw after another
         (:func:`pitchbot.engine.core.simulate_many`), ``"auto"`` (default)
         the scalar engine today (lockstep for batches of at least
         ``lockstep.MIN_BATCH`` throws once ``lockstep.AUTO_USES_LOCKSTEP`` is on: it
@@ -949,7 +952,7 @@ class BatchSimulator:
             from pitchbot.engine import lockstep
 
             return lockstep.AUTO_USES_LOCKSTEP and n >= lockstep.MIN_BATCH
-        return engine == "lockstep"
+        return engine in ("lockstep", "shared")
 
     def run(self, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Raw engine rows for weights (N, n_weights): (W, out, seq, seq_t).
@@ -973,8 +976,12 @@ class BatchSimulator:
                     from pitchbot.engine import lockstep
 
                     self.last_stats = np.zeros((n, 2))
+                    engine = self.options.batch_engine
+                    shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
+                    floor = lockstep.SHARE_FLOOR if shared else 1.0
+                    stats = self.last_stats
                     lockstep.simulate_many_lockstep(
-                        W, self._table, self._P, self._opts, out, seq, seq_t, self.last_stats, lockstep.LANES
+                        W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor
                     )
                 else:
                     core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)

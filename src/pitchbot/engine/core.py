@@ -337,7 +337,16 @@ def rhs(mode, t, y, dy, w, basis, P):
     With joint losses the joint torque (:func:`joint_torque`) replaces the command;
     a stuck link has dtheta = ddtheta = 0 and dy[J_STATE] holds the excess torque, N m.
     """
-    tau = torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
+    rhs_at_torque(mode, torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD]), y, dy, P)
+
+
+@njit(cache=True, error_model="numpy")
+def rhs_at_torque(mode, tau, y, dy, P):
+    """State derivative in a mode at the commanded torque tau, N m (the body of :func:`rhs`).
+
+    For an engine that evaluates the command once for many throws at one time
+    (:mod:`pitchbot.engine.lockstep`); ``rhs`` is this at ``torque(t, ...)``.
+    """
     if joint.has_losses(P):
         tau, excess = joint_torque(mode, y, tau, P)
         dy[J_STATE] = excess
@@ -361,26 +370,29 @@ def _rhs_losses(mode, tau, y, dy, P):
     if mode >= FINGER_LINK_SLIDING:
         _rhs_sliding(mode, tau, y, dy, P)
         return
-    th = y[0]
-    q = y[1]
-    dth = y[2]
-    dq = y[3]
-    if mode == STOPPER:
-        ddth = stopper.acceleration(th, dth, tau, P)
-        dq = 0.0
-        ddq = 0.0
-    elif mode == FINGER_LINK:
-        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
-    elif mode == FINGERTIP:
-        ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
-    else:
-        ddth = free_link.acceleration(th, dth, tau, P)
-        dq = 0.0
-        ddq = 0.0
-    dy[0] = dth
+    dq, ddth, ddq = rolling_rates(mode, tau, y[0], y[1], y[2], y[3], P)
+    dy[0] = y[2]
     dy[1] = dq
     dy[2] = ddth
     dy[3] = ddq
+
+
+@njit(cache=True, error_model="numpy")
+def rolling_rates(mode, tau, th, q, dth, dq, P):
+    """(dq2, ddtheta, ddq2) of a rolling mode or the free link at joint torque tau, N m.
+
+    The rolling part of :func:`_rhs_losses`, on scalars: the lockstep engine calls
+    it lane by lane (a call with state arrays costs more than the physics).
+    """
+    if mode == STOPPER:
+        return 0.0, stopper.acceleration(th, dth, tau, P), 0.0
+    if mode == FINGER_LINK:
+        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+        return dq, ddth, ddq
+    if mode == FINGERTIP:
+        ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)
+        return dq, ddth, ddq
+    return 0.0, free_link.acceleration(th, dth, tau, P), 0.0
 
 
 @njit(cache=True, error_model="numpy")
