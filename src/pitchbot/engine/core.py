@@ -340,7 +340,7 @@ def rhs(mode, t, y, dy, w, basis, P):
     rhs_at_torque(mode, torque(t, w, basis, P[P_GAIN], P[P_TEND], P[P_HOLD]), y, dy, P)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def rhs_at_torque(mode, tau, y, dy, P):
     """State derivative in a mode at the commanded torque tau, N m (the body of :func:`rhs`).
 
@@ -377,7 +377,7 @@ def _rhs_losses(mode, tau, y, dy, P):
     dy[3] = ddq
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def rolling_rates(mode, tau, th, q, dth, dq, P):
     """(dq2, ddtheta, ddq2) of a rolling mode or the free link at joint torque tau, N m.
 
