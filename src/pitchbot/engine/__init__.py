@@ -87,7 +87,7 @@ def drop_stale_numba_cache(root: Path | None = None) -> bool:
         return False
 
 
-COMPILE_MESSAGE = "pitchbot: compiling the engine (first run only, about a minute; longer on a busy machine)"
+COMPILE_MESSAGE = "pitchbot: compiling the engine (first run only, about two minutes; longer when busy)"
 _compile_listener = None
 
 
@@ -97,7 +97,7 @@ def announce_compiles(stream=None) -> None:
     numba caches the compiled engine on disk (``cache=True``); a compile happens
     on the first run, after an engine change, or when the cache is unusable
     (another CPU, another numba).  The first ``pitchbot simulate`` compiles for about
-    25 s of CPU time (``benchmarks/compile.py``; the wall time on a loaded machine is
+    130 s of CPU time (``benchmarks/compile.py``; the wall time on a loaded machine is
     several times that), so it is never silent.
     numba's ``numba:compile`` event fires only for a real compile, not for a
     cache load.  Installed on import of :mod:`pitchbot.engine.core`; calling it
