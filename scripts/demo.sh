@@ -3,7 +3,8 @@
 # reproduce the paper end to end into report/ (open report/report.html in any browser).
 # Extra arguments go to `pitchbot reproduce`, e.g. `bash scripts/demo.sh --quick --out quick`.
 # The first run compiles the engine (numba, cached on disk): allow several minutes more (about
-# 6-11 min measured on 2 cores); later runs take a few minutes (--quick less).
+# 130 s of CPU for the simulate entry point, benchmarks/compile.py; more on a busy machine); later
+# runs take a few minutes (--quick less).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python3 -m venv .venv
