@@ -110,6 +110,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "pitchbot.cli.goal",
     "pitchbot.cli.report",
     "pitchbot.cli.calibrate",
+    "pitchbot.cli.extremes",
 )
 
 # One-line help of command groups (the first word of nested commands).

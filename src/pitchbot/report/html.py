@@ -817,6 +817,51 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             caption=f"The paper's base point and throws 1-6 with the {_e(bp['best'])} family at the same "
             "peak torque",
         )  # fmt: skip
+        ex = bp.get("extremes")
+        if ex and ex.get("rows"):
+            pg.p(
+                "Extreme search (pitchbot.extremes) asks the question directly: for each variable and side "
+                "it maximises (minimises) the variable over the family's parameters with the other two held "
+                "at the base point within the planner tolerance and the peak torque within the same limit, "
+                f"a constrained NLP solved by SLSQP from {ex['options']['n_starts']} seeded starts per side "
+                "(atlas throws projected into the family, random ones), gradients by batched finite "
+                "differences on the engine. Every end throw is re-simulated by the scipy reference. It is "
+                "not limited to the branch continuation walks on, so its widths are at least as large."
+            )
+            vs = bp["variables"]
+            hdr = ["family", "tau_max [N m]", "mu", "no slip"]
+            for v in vs:
+                hdr += [f"{v} continuation", f"{v} minus", f"{v} plus", f"{v} extreme"]
+            hdr += ["reference ok"]
+            erows = []
+            for r in ex["rows"]:
+                row = [_e(r["family"]), r["tau_max_Nm"], r["mu"], "yes" if r["no_slip"] else "no"]
+                for v in vs:
+                    c = r[f"{v}_continuation"]
+                    row += ["-" if c is None else c, r[f"{v}_minus"], r[f"{v}_plus"], r[f"{v}_extreme"]]
+                erows.append(row + ["yes" if r["reference_ok"] else "NO"])
+            pg.table(hdr, erows, bp["tables"]["extremes"], wide=True,
+                     caption="Full widths (m/s, deg) by continuation (where the reach walks ran) and by "
+                     "extreme search, at the same peak torque")  # fmt: skip
+            pg.figure({"png": bp["tables"]["extremes_figure"]},
+                      "Full widths by extreme search (bars: minus below plus), continuation marked, the "
+                      "paper's changes dashed")  # fmt: skip
+            if ex.get("energy"):
+                pg.p(
+                    "Why not further: with the direction and spin held the release geometry is nearly fixed. "
+                    "In the horizontal plane without sliding the motor's work W equals the kinetic energy "
+                    "at release and W <= tau_max S (S the angle swept before release), so "
+                    "v <= sqrt((2 tau_max S - I2 omega^2) / (m2 + c)), c the link's effective mass at that "
+                    "geometry (its kinetic energy is c v^2 / 2)."
+                )
+                pg.table(
+                    ["family", "mu", "end", "v [m/s]", "v bound [m/s]", "work [J]", "tau_max S [J]",
+                     "W / (tau_max S)", "S [rad]", "c [kg]"],
+                    [[_e(e["family"]), e["mu"], _e(e["side"]), e["v"], e["v_bound"], e["work_J"],
+                      e["bound_J"], e["work_fraction"], e["swept_rad"], e["effective_mass_kg"]]
+                     for e in ex["energy"]],
+                    caption="Energy accounting of the v end throws against the peak-torque bound",
+                )  # fmt: skip
 
     # ----------------------------------------------------------------- vertical
     vt = R["vertical-throws"]

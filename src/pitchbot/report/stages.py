@@ -1092,7 +1092,9 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
     head = list(trows[0])
     cells = [[_cell(r[k]) for k in head] for r in trows]
     files["throws"] = write_csv(tables / "beyond_throws.csv", head, cells)
+    extremes = _beyond_extremes(cfg, work, seeds, tau, rows, variables, files)
     return {
+        "extremes": extremes,
         "quick": bool(cfg.quick),
         "tau_max_Nm": tau,
         "families": [f"{n} {k}" for n, k in BEYOND_FAMILIES],
@@ -1104,6 +1106,75 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
         "throws": trows,
         "tables": files,
     }
+
+
+#: Families of the extreme search in "Beyond the paper": (name, N, free centres, free widths, label).
+BEYOND_EXTREME_FAMILIES: tuple[tuple[str, int, bool, bool], ...] = (
+    ("rbf", 4, False, False),
+    ("rbf", 8, False, False),
+    ("rbf", 8, False, True),
+    ("spline", 8, False, False),
+)
+
+
+def _beyond_extremes(
+    cfg: Any, work: Path, seeds: Any, tau: float, reach_rows: list[dict[str, Any]], variables: Any,
+    files: dict[str, str],
+) -> dict[str, Any]:
+    """The extreme search (pitchbot.extremes) of each family of :data:`BEYOND_EXTREME_FAMILIES` at the
+    same peak torque, at mu = inf and at mu = 1 without sliding (``--quick``: the first two families at
+    mu = inf, fewer starts), beside the continuation widths where the reach walks ran."""
+    from pitchbot.extremes import ExtremeOptions, extreme_search, extremes_figure, family_label
+    from pitchbot.families import RBFFamily, SplineFamily
+
+    figures, tables, _ = _dirs(work)
+    fams = BEYOND_EXTREME_FAMILIES[:2] if cfg.quick else BEYOND_EXTREME_FAMILIES
+    frictions = BEYOND_FRICTION[:1] if cfg.quick else BEYOND_FRICTION
+    opts = ExtremeOptions(n_starts=2, max_iter=25) if cfg.quick else ExtremeOptions(n_starts=6, max_iter=50)
+    cont = {(r["family"].replace(" (paper)", ""), str(r["mu"])): r for r in reach_rows}
+    results, out_rows = [], []
+    n = len(fams) * len(frictions)
+    with StepBar("beyond the paper: extreme search by family") as bar:
+        i = 0
+        for mu, no_slip in frictions:
+            robot = cfg.params.replace(mu=mu)
+            for name, nb, fc, fw in fams:
+                fam = SplineFamily(nb, robot) if name == "spline" else RBFFamily(nb, robot, fc, fw)
+                bar.update(i, n, f"{family_label(fam)}, mu = {mu:g}")
+                r = extreme_search(fam, tau, seeds, "horizontal", variables, no_slip=no_slip, options=opts,
+                                   seed=cfg.seed)  # fmt: skip
+                results.append(r)
+                mu_key = "inf" if math.isinf(mu) else mu
+                c = cont.get((family_label(fam), str(mu_key)), {})
+                row: dict[str, Any] = {"family": r.label, "tau_max_Nm": tau, "mu": mu_key, "no_slip": no_slip}
+                for v in variables:
+                    row[f"{v}_continuation"] = c.get(f"{v}_full")
+                    row[f"{v}_minus"] = r.side(v, -1)
+                    row[f"{v}_plus"] = r.side(v, 1)
+                    row[f"{v}_extreme"] = r.full(v)
+                row["reference_ok"] = r.reference_ok
+                row["time_s"] = r.time_s
+                out_rows.append(row)
+                i += 1
+        bar.update(n, n, "done")
+    head = list(out_rows[0])
+    files["extremes"] = write_csv(tables / "beyond_extremes.csv", head,
+                                  [[_cell(r[k]) for k in head] for r in out_rows])  # fmt: skip
+    png = figures / "beyond-extremes.png"
+    conts = {r.label: {v: c for v in variables if (c := cont.get((r.label, "inf"), {}).get(f"{v}_full"))
+                       is not None} for r in results}  # fmt: skip
+    extremes_figure([r for r in results if math.isinf(r.mu)], conts, path=png)
+    files["extremes_figure"] = _rel(work, png)
+    energy = []
+    for r in results:
+        for e in r.extremes.values():
+            if e.energy and e.variable == "v":
+                keys = ("v", "v_bound", "work_J", "bound_J", "work_fraction", "swept_rad",
+                        "effective_mass_kg")
+                energy.append({"family": r.label, "mu": "inf" if math.isinf(r.mu) else r.mu, "side": e.name,
+                               **{k: e.energy[k] for k in keys}})  # fmt: skip
+    return {"rows": out_rows, "energy": energy,
+            "options": {"n_starts": opts.n_starts, "max_iter": opts.max_iter}}  # fmt: skip
 
 
 def _seeds_mu(cfg: Any, work: Path, robot: Any, no_slip: bool):
