@@ -164,3 +164,21 @@ def test_cli_refuses_bad_options_on_one_line():
         assert p.stdout == ""
         lines = [x for x in p.stderr.splitlines() if x.strip() and "compiling" not in x]
         assert len(lines) <= 2 and "Traceback" not in p.stderr, p.stderr
+
+
+def test_free_basis_rows_equal_the_batch_engine():
+    """The extreme search's own loop for free centres/widths (cached table columns) gives the batch
+    engine's rows bit for bit, finite-difference rows included."""
+    from pitchbot.extremes import _Problem
+    from pitchbot.simulate import BatchSimulator
+
+    fam = RBFFamily(4, free_centers=True, free_widths=True)
+    prob = _Problem(fam, "horizontal", None, None, False, np.array(BASE_POINT), np.array(TOLERANCE),
+                    ExtremeOptions())  # fmt: skip
+    x = fam.initial()
+    x[:4] = [0.451, 0.364, 0.628, 0.170]
+    X = np.vstack([x, x + np.diag(np.full(fam.size, 1e-6))])
+    X[1:, 4:] += 1e-3  # a non-uniform layout too
+    got = prob.rows(X)
+    want = np.array([BatchSimulator(fam.robot(r), "horizontal").run(fam.weights(r)[None])[1][0] for r in X])
+    assert np.array_equal(got, want)

@@ -207,7 +207,9 @@ class _Problem:
         self.nw = int(family.n_basis)
         self.t = np.linspace(0.0, float(family.base.t_end), int(options.n_grid))
         self._sim = BatchSimulator(self.fam.robot0, plane) if self.fam.fixed_basis else None
-        self._free: dict[tuple, Any] = {}
+        self._cols: dict[tuple, np.ndarray] = {}
+        self._P: np.ndarray | None = None
+        self._opts: np.ndarray | None = None
         self._gcache: dict[bytes, Any] = {}
         self.n_throws = 0
         self._cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]] = {}
@@ -218,23 +220,57 @@ class _Problem:
     def rows(self, X: np.ndarray) -> np.ndarray:
         """Raw engine rows (k, N_OUT) of parameter vectors (k, size)."""
         from pitchbot.engine import core
-        from pitchbot.simulate import BatchSimulator
 
         X = np.atleast_2d(X)
         self.n_throws += len(X)
         if self._sim is not None:
             return self._sim.run(self.fam.weights(X))[1]
+        from pitchbot.hybrid import MAX_SEGMENTS
+        from pitchbot.models.common import pack_params
+        from pitchbot.simulate import EngineOptions
+
+        if self._P is None:
+            self._P = pack_params(self.fam.robot0, self.plane)
+            self._opts = EngineOptions().as_array()
         out = np.zeros((len(X), core.N_OUT))
+        seq = np.full(MAX_SEGMENTS, -1, dtype=np.int64)
+        seq_t = np.zeros(MAX_SEGMENTS)
+        rec = np.zeros((0, 7))
         for i, x in enumerate(X):
-            robot = self.fam.robot(x)
-            key = (robot.rbf_centers, robot.rbf_widths)
-            sim = self._free.get(key)
-            if sim is None:
-                if len(self._free) > 256:
-                    self._free.clear()
-                sim = self._free[key] = BatchSimulator(robot, self.plane)
-            out[i] = sim.run(self.fam.weights(x)[None])[1][0]
+            seq[:] = -1
+            w = np.ascontiguousarray(self.fam.weights(x), dtype=np.float64)
+            table = self._rbf_table(self.fam.robot(x))
+            core.simulate_one(w, table, self._P, self._opts, out[i], seq, seq_t, rec)
         return out
+
+    def _rbf_table(self, robot: RobotParams) -> np.ndarray:
+        """The engine's Gaussian table of a robot (:class:`pitchbot.torque.RBFBasis`), built from cached
+        columns: a finite-difference row changes one centre or width, so one column is new."""
+        from pitchbot.torque import POLY_HEADER, POLY_ROWS, RBFBasis, _taylor_tables, poly_layout
+
+        c = np.asarray(robot.rbf_centers, dtype=np.float64)
+        s = np.asarray(robot.rbf_widths, dtype=np.float64)
+        n_pieces, inv_h = poly_layout(robot)
+        n = c.size
+        spacing = np.diff(c)
+        same = np.allclose(s, s[0], rtol=1e-13, atol=0.0)
+        if n >= 2 and same and np.allclose(spacing, spacing[0], rtol=1e-12, atol=0.0):
+            return RBFBasis(robot).table  # the uniform layout's recurrence: the torque module builds it
+        table = np.zeros((POLY_HEADER + 3 * n_pieces * POLY_ROWS, n))
+        table[0] = c
+        table[1] = 1.0 / (2.0 * s**2)
+        mids = None
+        for i in range(n):
+            key = (float(c[i]), float(s[i]), int(n_pieces), float(inv_h))
+            col = self._cols.get(key)
+            if col is None:
+                if mids is None:
+                    mids = (np.arange(n_pieces) + 0.5) / inv_h
+                if len(self._cols) > 4096:
+                    self._cols.clear()
+                col = self._cols[key] = _taylor_tables(c[i], s[i], mids).reshape(-1)
+            table[POLY_HEADER:, i] = col
+        return table
 
     def values(self, out: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(values (k, 3), valid (k,), needed friction ratio (k,)) of engine rows."""

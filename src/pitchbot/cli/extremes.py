@@ -116,7 +116,6 @@ def _run(args: argparse.Namespace) -> int:
         extremes_figure,
         width_vs_tau,
     )
-    from pitchbot.families import family_of
     from pitchbot.plan import seeds_from_atlas
     from pitchbot.plan.cache import cached_atlas
     from pitchbot.progress import StepBar, status
@@ -134,7 +133,7 @@ def _run(args: argparse.Namespace) -> int:
     tau = limits.tau_max
     if tau is None:
         status("planning the base throw with the robot's own family (its peak is the default --tau-max)")
-        tau, res = base_throw_peak(family_of(rolling), seeds, args.plane)
+        tau, res = base_throw_peak(rolling, seeds, args.plane)
         base_info = {"weights": [float(w) for w in res.weights], "achieved": [float(a) for a in res.achieved],
                      "peak_torque_Nm": tau}  # fmt: skip
     opts = ExtremeOptions(n_starts=args.starts, max_iter=args.max_iter)
