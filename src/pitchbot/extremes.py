@@ -116,6 +116,11 @@ class ExtremeOptions:
         Seeds of a family without its own atlas (:func:`pitchbot.plan.family_seeds`).
     n_polish : int
         Minimum-norm Newton steps on the held residuals after each SLSQP run.
+    eq_scale : float
+        The held residuals enter SLSQP as error / (eq_scale * tolerance).
+    n_restarts : int
+        SLSQP restarts of one start when it stops early (iteration limit, singular step): from the best
+        constrained throw of the side met so far on this start.
     n_verify : int
         Best candidates per side re-simulated (engine and reference) until one passes.
     """
@@ -130,12 +135,15 @@ class ExtremeOptions:
     n_random: int = 1000
     n_project: int = 2000
     n_polish: int = 3
+    n_restarts: int = 3
+    eq_scale: float = 1.0
     n_verify: int = 6
 
     def __post_init__(self) -> None:
         checks = (
             ("n_starts", 1, 10_000), ("max_iter", 1, 100_000), ("n_grid", 11, 100_001),
             ("n_random", 0, 1_000_000), ("n_project", 0, 1_000_000), ("n_polish", 0, 100),
+            ("n_restarts", 0, 100),
             ("n_verify", 1, 1000),
         )  # fmt: skip
         for name, lo, hi in checks:
@@ -143,7 +151,7 @@ class ExtremeOptions:
             if not (isinstance(x, (int, np.integer)) and lo <= x <= hi):
                 raise ParameterError(f"{name} = {x!r} is not allowed; allowed: an integer from {lo} to {hi}")
         for name, lo, hi in (("fd_step", 1e-12, 1e-2), ("tau_margin", 0.5, 1.0), ("ratio_margin", 0.1, 1.0),
-                             ("margin", 0.01, 1.0)):  # fmt: skip
+                             ("margin", 0.01, 1.0), ("eq_scale", 1e-3, 1e6)):  # fmt: skip
             x = getattr(self, name)
             if not (isinstance(x, (int, float)) and math.isfinite(x) and lo <= x <= hi):
                 raise ParameterError(
@@ -201,6 +209,7 @@ class _Problem:
         self.tau_rate_max = tau_rate_max
         self.base = np.asarray(base, dtype=float)
         self.tol = np.asarray(tolerance, dtype=float)
+        self.eq_scale = self.tol * float(options.eq_scale)
         self.opt = options
         self.allow_recontact = allow_recontact
         self.n = int(family.size)
@@ -609,11 +618,11 @@ def _solve(prob: _Problem, k: int, sign: int, x0: np.ndarray) -> np.ndarray:
         if 1 in held:
             i = held.index(1)
             err[i] = (err[i] + 180.0) % 360.0 - 180.0
-        return err / prob.tol[held]
+        return err / prob.eq_scale[held]
 
     def eq_jac(x: np.ndarray) -> np.ndarray:
         _vals, J, _r, _dr, _ok = prob.evaluate(x)
-        return J[held] / prob.tol[held, None]
+        return J[held] / prob.eq_scale[held, None]
 
     cons: list[dict[str, Any]] = [{"type": "eq", "fun": eq, "jac": eq_jac}]
     for deriv, limit in ((0, prob.tau_max), (1, prob.tau_rate_max)):
@@ -634,18 +643,37 @@ def _solve(prob: _Problem, k: int, sign: int, x0: np.ndarray) -> np.ndarray:
                      "jac": lambda x: -prob.evaluate(x)[3][None] / prob.mu})  # fmt: skip
     box = list(zip(prob.family.lower, prob.family.upper, strict=True))
     x = np.asarray(x0, dtype=float)
-    try:
-        with np.errstate(all="ignore"):
-            sol = minimize(obj, x, jac=obj_jac, method="SLSQP", bounds=box, constraints=cons,
-                           options={"maxiter": int(opt.max_iter), "ftol": 1e-10})  # fmt: skip
-        x = np.clip(np.asarray(sol.x, dtype=float), prob.family.lower, prob.family.upper)
-    except (ValueError, np.linalg.LinAlgError):
-        return x
+    n0 = len(prob.cand_x)
+    best = -math.inf
+    for _attempt in range(1 + opt.n_restarts):
+        try:
+            with np.errstate(all="ignore"):
+                sol = minimize(obj, x, jac=obj_jac, method="SLSQP", bounds=box, constraints=cons,
+                               options={"maxiter": int(opt.max_iter), "ftol": 1e-10})  # fmt: skip
+        except (ValueError, np.linalg.LinAlgError):
+            break
+        x_end = np.clip(np.asarray(sol.x, dtype=float), prob.family.lower, prob.family.upper)
+        # the best constrained throw of this side met since this start, the restart point when SLSQP
+        # stopped early (iteration limit, or a singular step after wandering into throws that do not release)
+        cand = [(sign * (v[k] - prob.base[k]), i) for i, v in enumerate(prob.cand_v[n0:], n0)
+                if prob.held_ok(v.copy(), k)]  # fmt: skip
+        top = max(cand) if cand else None
+        if sol.status == 0:
+            x = x_end
+            break
+        if top is not None and top[0] > best + 1e-12:
+            best = top[0]
+            x = prob.cand_x[top[1]].copy()
+        elif prob.evaluate(x_end)[4]:
+            x = x_end
+        else:
+            x = x_end
+            break
     for _ in range(opt.n_polish):  # Newton on the held residuals: lands the last iterate inside the band
-        r = eq(x)
+        r = eq(x) * opt.eq_scale  # in tolerances
         if not np.all(np.isfinite(r)) or np.max(np.abs(r)) > 50 or np.max(np.abs(r)) <= 0.05:
             break
-        J = eq_jac(x)
+        J = eq_jac(x) * opt.eq_scale
         step = -np.linalg.lstsq(J, r, rcond=None)[0]
         x = np.clip(x + step, prob.family.lower, prob.family.upper)
     prob.evaluate(x)

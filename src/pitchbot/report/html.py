@@ -846,6 +846,18 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
             pg.figure({"png": bp["tables"]["extremes_figure"]},
                       "Full widths by extreme search (bars: minus below plus), continuation marked, the "
                       "paper's changes dashed")  # fmt: skip
+            if ex.get("reachable_sets"):
+                pg.table(
+                    ["family", "throws", "occupied cells", "volume [m/s deg deg/s]"],
+                    [[_e(v["label"]), v["n_points"], v["n_cells"], v["volume"]]
+                     for v in ex["reachable_sets"]],
+                    caption="Reachable sets within the peak-torque limit: the paper family's atlas and a "
+                    "dense sample of the best richer family, each with the constrained throws of its "
+                    "extreme search (cells 0.01 m/s x 0.25 deg x 5 deg/s)",
+                )  # fmt: skip
+                pg.figure({"png": bp["tables"]["extremes_slices"]},
+                          "Slices through the base point (Fig. 7 (b)-(d)), boundaries (convex hulls) "
+                          "drawn")  # fmt: skip
             if ex.get("energy"):
                 pg.p(
                     "Why not further: with the direction and spin held the release geometry is nearly fixed. "

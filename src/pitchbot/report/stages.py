@@ -1130,7 +1130,8 @@ def _beyond_extremes(
     figures, tables, _ = _dirs(work)
     fams = BEYOND_EXTREME_FAMILIES[:2] if cfg.quick else BEYOND_EXTREME_FAMILIES
     frictions = BEYOND_FRICTION[:1] if cfg.quick else BEYOND_FRICTION
-    opts = ExtremeOptions(n_starts=2, max_iter=25) if cfg.quick else ExtremeOptions(n_starts=6, max_iter=50)
+    opts = (ExtremeOptions(n_starts=1, max_iter=25, n_random=200, n_project=300) if cfg.quick
+            else ExtremeOptions(n_starts=6, max_iter=150))  # fmt: skip
     cont = {(r["family"].replace(" (paper)", ""), str(r["mu"])): r for r in reach_rows}
     results, out_rows = [], []
     n = len(fams) * len(frictions)
@@ -1165,6 +1166,23 @@ def _beyond_extremes(
                        is not None} for r in results}  # fmt: skip
     extremes_figure([r for r in results if math.isinf(r.mu)], conts, path=png)
     files["extremes_figure"] = _rel(work, png)
+    # reachable sets at the same tau_max: the paper family's atlas and a dense sample of the best richer
+    # family, each with the constrained throws its extreme search met (the boundary along the held lines)
+    from pitchbot.extremes import dense_sample, reachable_with_extremes
+    from pitchbot.reach import reachable_figure
+
+    # (the same number of random commands of each family, scaled into the limit: volumes comparable)
+    inf = [r for r in results if math.isinf(r.mu)]
+    pair = inf[:1]
+    if len(inf) > 1:
+        pair.append(max(inf[1:], key=lambda r: sum(r.full(v) / max(inf[0].full(v), 1e-12)
+                                                   for v in variables)))  # fmt: skip
+    n_dense = 2000 if cfg.quick else 20000
+    sets = [reachable_with_extremes(dense_sample(r.family, tau, n_dense, cfg.seed), r.family, tau, r,
+                                    label=r.label) for r in pair]  # fmt: skip
+    png = figures / "beyond-extremes-reachable.png"
+    reachable_figure(sets, png)
+    files["extremes_slices"] = _rel(work, png)
     energy = []
     for r in results:
         for e in r.extremes.values():
@@ -1173,7 +1191,7 @@ def _beyond_extremes(
                         "effective_mass_kg")
                 energy.append({"family": r.label, "mu": "inf" if math.isinf(r.mu) else r.mu, "side": e.name,
                                **{k: e.energy[k] for k in keys}})  # fmt: skip
-    return {"rows": out_rows, "energy": energy,
+    return {"rows": out_rows, "energy": energy, "reachable_sets": [rs.to_dict() for rs in sets],
             "options": {"n_starts": opts.n_starts, "max_iter": opts.max_iter}}  # fmt: skip
 
 
