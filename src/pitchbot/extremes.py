@@ -137,7 +137,7 @@ class ExtremeOptions:
     n_polish: int = 3
     n_restarts: int = 3
     eq_scale: float = 1.0
-    n_verify: int = 6
+    n_verify: int = 20
 
     def __post_init__(self) -> None:
         checks = (
@@ -433,6 +433,8 @@ class Extreme:
         Peaks of the command from the refined local maxima (N m, N m/s).
     peak_bound_Nm : float
         The conservative upper bound of :meth:`TorqueFamily.peaks` (N m), for comparison.
+    rejected : list of str
+        Why each better candidate failed its checks ("reference", "held", "peak", "slides", ...).
     peak_ratio : float
         Friction ratio the throw needs (rolling), |f_t| / f_n.
     slid : bool
@@ -461,6 +463,7 @@ class Extreme:
     torque: dict[str, Any] = field(default_factory=dict)
     energy: dict[str, float] = field(default_factory=dict)
     peak_bound_Nm: float = math.nan
+    rejected: list[str] = field(default_factory=list)
 
     @property
     def name(self) -> str:
@@ -476,7 +479,7 @@ class Extreme:
             "reach": self.reach, "unit": _UNIT[self.variable], "achieved": num(self.achieved),
             "reference": num(self.reference), "reference_ok": self.reference_ok,
             "peak_torque_Nm": self.peak_torque_Nm, "peak_rate_Nm_s": self.peak_rate_Nm_s,
-            "peak_bound_Nm": self.peak_bound_Nm,
+            "peak_bound_Nm": self.peak_bound_Nm, "rejected": self.rejected,
             "peak_ratio": self.peak_ratio if math.isfinite(self.peak_ratio) else None, "slid": self.slid,
             "n_starts": self.n_starts, "n_candidates": self.n_candidates, "n_throws": self.n_throws,
             "torque": self.torque, "energy": self.energy,
@@ -695,8 +698,10 @@ def _verify(prob: _Problem, k: int, x: np.ndarray, plane: str) -> tuple[bool, di
     info: dict[str, Any] = {"peak": pk, "rate": rate, "bound": fam.peaks(x)[0],
                             "torque": command_dict(robot, w)}  # fmt: skip
     if prob.tau_max is not None and pk > prob.tau_max:
+        info["why"] = "peak"
         return False, info
     if prob.tau_rate_max is not None and rate > prob.tau_rate_max:
+        info["why"] = "rate"
         return False, info
     out = _rows_of(fam, plane, x)
     vals = np.array(release_values(out[core.O_VX], out[core.O_VY], out[core.O_SPIN]), dtype=float)
@@ -704,13 +709,19 @@ def _verify(prob: _Problem, k: int, x: np.ndarray, plane: str) -> tuple[bool, di
     info["ratio"] = float(out[core.O_PEAK_RATIO])
     slid = bool(slipped(out[core.O_T_SLIDE], out[core.O_T_RELEASE], int(out[core.O_STATUS]), robot))
     info["slid"] = slid
-    if (prob.no_slip and slid) or not prob.held_ok(vals.copy(), k):
+    if prob.no_slip and slid:
+        info["why"] = "slides"
+        return False, info
+    if not prob.held_ok(vals.copy(), k):
+        info["why"] = "held"
         return False, info
     if not prob.allow_recontact and out[core.O_RECONTACT] != 0.0:
+        info["why"] = "recontact"
         return False, info
     ref = simulate_reference(w, robot, plane)
     if ref.release is None:
         info["reference"] = np.full(3, np.nan)
+        info["why"] = "reference: no release"
         return False, info
     rv = np.array([ref.release.v, ref.release.direction_deg, ref.release.omega_deg_s])
     info["reference"] = rv
@@ -718,7 +729,10 @@ def _verify(prob: _Problem, k: int, x: np.ndarray, plane: str) -> tuple[bool, di
     want[k] = vals[k]
     err = rv - want
     err[1] = (err[1] + 180.0) % 360.0 - 180.0
-    return bool(np.all(np.abs(err) <= prob.tol)), info
+    ok = bool(np.all(np.abs(err) <= prob.tol))
+    if not ok:
+        info["why"] = "reference"
+    return ok, info
 
 
 def _rows_of(family: Any, plane: str, x: np.ndarray) -> np.ndarray:
@@ -860,23 +874,35 @@ def _best(prob: _Problem, k: int, sign: int, plane: str, n_start: int, n_throws:
     order = np.argsort(-gain)
     tried = 0
     last_v: float | None = None
+    failed: float | None = None
+    whys: list[str] = []
     for i in order:
         if gain[i] <= 0 or tried >= prob.opt.n_verify:
             break
         if last_v is not None and abs(V[i, k] - last_v) < 1e-12:
             continue
+        # after a failure back off by 0.5 % of the gain: the best throws often sit on a kink of the
+        # release (a mode switch) where the engine and the reference part; the next ones are nearby
+        if failed is not None and gain[i] > failed - 0.005 * failed:
+            continue
         last_v = V[i, k]
         tried += 1
         good, info = _verify(prob, k, X[i], plane)
+        if not good:
+            failed = float(gain[i])
+            whys.append(str(info.get("why", "?")))
         if good:
             reach = max(0.0, sign * (info["achieved"][k] - prob.base[k]))
             e = Extreme(var, sign, float(reach), X[i].copy(), info["achieved"], info["reference"], True,
                         info["peak"], info["rate"], info["ratio"], info["slid"], n_start, len(X), n_throws,
                         info["torque"])  # fmt: skip
             e.peak_bound_Nm = float(info["bound"])
+            e.rejected = whys
             return e
-    return Extreme(var, sign, 0.0, None, nan3, nan3, False, math.nan, math.nan, math.nan, False, n_start,
-                   len(X), n_throws)  # fmt: skip
+    e = Extreme(var, sign, 0.0, None, nan3, nan3, False, math.nan, math.nan, math.nan, False, n_start, len(X),
+                n_throws)  # fmt: skip
+    e.rejected = whys
+    return e
 
 
 # ----------------------------------------------------------------------------- why: the energy bound
