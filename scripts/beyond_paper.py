@@ -7,7 +7,8 @@ For each family given (``rbf:4`` is the paper's), plans the base point (1.23 m/s
 reference, and prints one row per family (minus / plus / full width, reference check).
 ``--mu 1 --no-slip`` repeats it with friction mu = 1 and only throws that do not slide.
 
-Run:  .venv/bin/python scripts/beyond_paper.py [--families rbf:4,rbf:6,rbf:8] [--mu 1 --no-slip]
+Run:  .venv/bin/python scripts/beyond_paper.py [--families rbf:4,rbf:4:fc,rbf:8:fw,spline:8]
+      [--mu 1 --no-slip]
       [--no-limit] [--plot reach.png]
 (needs the default robot's cached atlas: built on first use, about 10 minutes on a loaded machine).
 """
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from pitchbot.families import command_peaks, family_from_options
 from pitchbot.params import RobotParams
@@ -28,7 +30,9 @@ from pitchbot.studies import BASE_POINT
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--families", default="rbf:4,rbf:6,rbf:8", help="NAME:N,... (default: %(default)s)")
+    ap.add_argument("--families", default="rbf:4,rbf:6,rbf:8",
+                    help="NAME:N[:fc][:fw],... (fc free centres, fw free widths; e.g. rbf:4:fc, rbf:8:fw, "
+                    "spline:8) (default: %(default)s)")  # fmt: skip
     ap.add_argument("--mu", type=float, default=None, help="friction coefficient (default: the robot's, inf)")
     ap.add_argument("--no-slip", action="store_true", help="accept only throws that do not slide")
     ap.add_argument("--no-limit", action="store_true", help="no peak-torque limit (weight box only)")
@@ -37,7 +41,16 @@ def main() -> int:
     ap.add_argument("--variables", default="v,direction_deg", help="(default: %(default)s)")
     ap.add_argument("--plot", default=None, help="write the reach figure here (png)")
     ap.add_argument("--slices", default=None, help="write the reachable-set slices here (png)")
+    ap.add_argument("--save", default=None, metavar="JSON",
+                    help="also write the rows (one per family and tau_max) to this JSON file")  # fmt: skip
+    ap.add_argument("--replot", default=None, metavar="JSON,...",
+                    help="only draw --plot from rows saved by earlier runs' --save (comma-separated files)")
     args = ap.parse_args()
+    if args.replot:
+        saved = [row for f in args.replot.split(",") for row in json.loads(Path(f).read_text())]
+        reach_figure(saved, args.plot or "reach.png")
+        print(f"wrote {args.plot or 'reach.png'} from {len(saved)} rows")
+        return 0
     robot = RobotParams() if args.mu is None else RobotParams().replace(mu=args.mu)
     atlas, _, _ = cached_atlas(robot, "horizontal", progress=True)
     seeds = seeds_from_atlas(atlas, allow_slip=not args.no_slip)
@@ -48,9 +61,12 @@ def main() -> int:
     rows = []
     scales = [float(x) for x in args.tau_scales.split(",")]
     for spec in args.families.split(","):
-        name, n = spec.split(":")
-        fam = family_from_options(name, int(n), base=robot)
-        label = f"{name} {n}" + (" (paper)" if name == "rbf" and int(n) == 4 else "")
+        name, n, *free = spec.split(":")
+        fc, fw = "fc" in free, "fw" in free
+        fam = family_from_options(name, int(n), fc, fw, base=robot)
+        plain = name == "rbf" and int(n) == 4 and not (fc or fw)
+        label = f"{name} {n}" + (" free centres" if fc else "") + (" free widths" if fw else "")
+        label += " (paper)" if plain else ""
         for k in scales:
             fr = family_reach(fam, seeds, None if tau is None else k * tau,
                               variables=tuple(args.variables.split(",")), allow_slip=not args.no_slip,
@@ -58,6 +74,9 @@ def main() -> int:
             rows.append(fr)
             print(json.dumps(fr.row()), flush=True)
             print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)
+            print("   walk:", json.dumps({v: r.to_dict() for v, r in fr.reach.items()}), flush=True)
+            if args.save:
+                Path(args.save).write_text(json.dumps([dict(r.row(), no_slip=args.no_slip) for r in rows]))
     sets = []
     for fr in rows:
         rs = fr.reachable()

@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 
-from pitchbot.families import Limits, RBFFamily, command_peaks
+from pitchbot.families import Limits, RBFFamily, SplineFamily, command_peaks
 from pitchbot.params import RobotParams
 from pitchbot.plan import Bounds, ExactOptions, Seeds, Target, Tolerance, family_seeds, grid_seeds, plan
 from pitchbot.reach import continuation_reach, lowest_peak, plan_limited
@@ -77,6 +77,37 @@ def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
     res, good = plan_limited(target, Seeds(r.weights[None], target.as_array()[None], np.zeros(1, int)),
                              fam.robot0, bounds=bounds, limits=lim)  # fmt: skip
     assert good and command_peaks(fam.robot0, res.weights)[0] <= lim.tau_max
+
+
+@pytest.mark.parametrize(
+    "family",
+    [pytest.param(RBFFamily(4, free_centers=True), marks=pytest.mark.slow), SplineFamily(6)],
+    ids=["rbf4-free-centers", "spline6"],
+)
+def test_lowest_peak_with_free_centres_and_spline(seeds, family):
+    """The corrector works on the family's whole parameter vector (free centres move too) and the
+    limited planner reaches a target whose plain plan is over the limit."""
+    target = Target(*BASE_POINT)
+    fs = family_seeds(family, target=target, base_seeds=seeds, n_random=300, n_project=200)
+    bounds = Bounds(tuple(family.lower), tuple(family.upper))
+    r = plan(target, fs, "exact", family.robot0, bounds=bounds, family=family)
+    assert r.ok
+    x = lowest_peak(r.x, target, family.robot0, bounds=bounds, family=family)
+    assert x.shape == (family.size,)
+    one = Seeds(x[None], target.as_array()[None], np.zeros(1, int))
+    q = plan(target, one, "exact", family.robot0, bounds=bounds, family=family)
+    assert q.ok and recheck(q)
+    p0, p1 = family.peaks(r.x)[0], family.peaks(q.x)[0]
+    # measured: rbf4 free centres 0.0277 -> 0.0186 N m; spline 6 0.0178858 -> 0.0178582 N m (its plan
+    # is nearly the lowest already)
+    assert p1 < p0 - (1e-4 if not family.fixed_basis else 1e-5)
+    if not family.fixed_basis:
+        assert not np.allclose(q.x[family.n_basis :], r.x[family.n_basis :])  # the centres moved
+    lim = Limits(tau_max=0.5 * (p0 + p1))
+    res, good = plan_limited(target, Seeds(r.x[None], target.as_array()[None], np.zeros(1, int)),
+                             family.robot0, bounds=bounds, limits=lim, family=family)  # fmt: skip
+    assert good and family.peaks(res.x)[0] <= lim.tau_max
+    assert res.params == family.robot(res.x)
 
 
 @pytest.mark.slow

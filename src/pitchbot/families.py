@@ -492,9 +492,29 @@ def bspline_design(n: int, t_end: float, t: np.ndarray, deriv: int = 0) -> np.nd
     return full
 
 
+#: Recent basis tables of :func:`rbf_values` (the planners ask for the same ones thousands of times).
+_RBF_TABLES: dict[tuple, np.ndarray] = {}
+
+
 def rbf_values(centers, widths, t: np.ndarray, deriv: int = 0) -> np.ndarray:
-    """Gaussians psi_i(t) (deriv 0), psi_i' (1) or psi_i'' (2), shape (len(t), N)."""
-    t = np.atleast_1d(np.asarray(t, dtype=float))[:, None]
+    """Gaussians psi_i(t) (deriv 0), psi_i' (1) or psi_i'' (2), shape (len(t), N) (read-only; the
+    last 32 tables are kept)."""
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    key = (tuple(np.asarray(centers, dtype=float).ravel()), tuple(np.asarray(widths, dtype=float).ravel()),
+           int(deriv), t.tobytes())  # fmt: skip
+    hit = _RBF_TABLES.get(key)
+    if hit is not None:
+        return hit
+    out = _rbf_values(centers, widths, t, deriv)
+    out.setflags(write=False)
+    if len(_RBF_TABLES) >= 32:
+        _RBF_TABLES.pop(next(iter(_RBF_TABLES)))
+    _RBF_TABLES[key] = out
+    return out
+
+
+def _rbf_values(centers, widths, t: np.ndarray, deriv: int = 0) -> np.ndarray:
+    t = t[:, None]
     c = np.asarray(centers, dtype=float)
     s = np.asarray(widths, dtype=float)
     u = (t - c) / s

@@ -116,6 +116,31 @@ def _good(result: PlanResult, limits: Any) -> bool:
     return bool(result.ok and inside and _limits_ok(result, limits) and recheck(result))
 
 
+def _command_grid(
+    family: Any, x: np.ndarray, t: np.ndarray, deriv: int, fd_step: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """tau(t_j) (deriv 0, N m) or dtau/dt(t_j) (deriv 1, N m/s) of the command of parameter vector ``x``
+    and its Jacobian (n_t, size): exact in the weights (the command is linear in them), forward
+    differences of step ``fd_step`` (s) in the basis parameters (centres, widths)."""
+    from pitchbot.families import command_values
+
+    robot, w = family.split(x)
+    n = family.n_basis
+    f = command_values(robot, w, t, deriv)
+    jac = np.zeros((len(t), family.size))
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 1.0
+        jac[:, i] = command_values(robot, e, t, deriv)
+    for k in range(n, family.size):
+        xk = np.array(x, dtype=float)
+        h = fd_step if xk[k] + fd_step <= family.upper[k] else -fd_step
+        xk[k] += h
+        rk, wk = family.split(xk)
+        jac[:, k] = (command_values(rk, wk, t, deriv) - f) / h
+    return f, jac
+
+
 def lowest_peak(
     w0: np.ndarray,
     target: Target,
@@ -129,35 +154,63 @@ def lowest_peak(
     max_iter: int = 60,
     n_grid: int = 801,
     fd_step: float = 1e-6,
+    family: Any = None,
+    basis_step: float = 1e-7,
 ) -> np.ndarray:
-    """The weights of the smallest-peak command reaching ``target``, from ``w0`` (fixed-basis families).
+    """The parameter vector of the smallest-peak command reaching ``target``, from ``w0`` (any family).
 
-    Minimises s subject to -s <= tau(t_j) <= s on a grid of ``n_grid`` times over [0, t_end]
-    (linear in the weights), |dtau/dt| <= ``limits.tau_rate_max`` on the same grid when set,
-    the three release equations (scaled by the tolerances) = 0 and the weight box, by
-    scipy's SLSQP; the release Jacobian is a forward difference (one batch of the compiled
-    engine).  The answer still has to be verified (:func:`plan_limited` does).
+    Minimises s subject to -s <= tau(t_j) <= s on a grid of ``n_grid`` times over [0, t_end],
+    |dtau/dt| <= ``limits.tau_rate_max`` on the same grid when set (an exchange method: the
+    constraints are those of every ``(n_grid - 1) / 100``-th time plus the fine grid around the
+    peaks; peaks of the fine grid above s after a solve join, up to 4 solves), the three release
+    equations (scaled by the tolerances) = 0 and the parameter box, by scipy's SLSQP.  For a
+    fixed-basis family the torque constraints are linear in the weights; with free centres
+    or widths (``family``) they are linearised at each iterate (:func:`_command_grid`: exact
+    in the weights, forward differences of ``basis_step`` s in the basis parameters).  The
+    release Jacobian is a forward difference of ``fd_step`` (one batch of the compiled engine
+    through :class:`pitchbot.plan.Evaluator` with the family).  The answer still has to be
+    verified (:func:`plan_limited` does).
+
+    Parameters
+    ----------
+    w0 : ndarray
+        Start: weights (fixed basis) or the family's parameter vector.
+    target, params, plane, tolerance, allow_recontact, allow_slip : as in :func:`pitchbot.plan.plan`
+    bounds : Bounds, optional
+        Box of the parameter vector (default the paper's weight box; a free family's own box).
+    limits : Limits, optional
+        Only its ``tau_rate_max`` (N m/s) enters, as a constraint.
+    max_iter, n_grid : int
+        SLSQP iterations; torque grid points.
+    fd_step : float
+        Forward-difference step of the release Jacobian (parameter units).
+    family : TorqueFamily, optional
+        The family of ``w0`` (default the fixed-basis family of ``params``).
+    basis_step : float, s
+        Forward-difference step of the torque grid in centres/widths.
 
     Returns
     -------
     ndarray
-        The weights found (``w0`` clipped into the box if SLSQP made no progress).
+        The vector found (``w0`` clipped into the box if SLSQP made no progress).
     """
     from scipy.optimize import minimize
 
+    from pitchbot.families import family_of
     from pitchbot.plan import Evaluator
     from pitchbot.plan.exact import _scaled_residual
-    from pitchbot.torque import torque_profile
 
-    bounds = bounds or Bounds.paper(params.n_weights)
+    fam = family if family is not None else family_of(params)
+    if bounds is None:
+        own = family is None
+        bounds = Bounds.paper(params.n_weights) if own else Bounds(tuple(fam.lower), tuple(fam.upper))
     tolerance = tolerance or Tolerance()
-    n = params.n_weights
-    t = np.linspace(0.0, params.t_end, int(n_grid))
-    hold = params.hold_torque_value(plane)
-    A = np.column_stack([torque_profile(e, params, t) - hold for e in np.eye(n)])  # (n_t, n) N m
-    ev = Evaluator(params, plane, None, allow_recontact, allow_slip)
+    n = fam.size
+    t = np.linspace(0.0, fam.robot0.t_end, int(n_grid))
+    ev = Evaluator(params, plane, None, allow_recontact, allow_slip, family=None if family is None else fam)
     w_start = bounds.clip(np.asarray(w0, dtype=float))
     cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    grid: dict[tuple[bytes, int], tuple[np.ndarray, np.ndarray]] = {}
 
     def res_jac(z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         w = z[:n]
@@ -173,29 +226,69 @@ def lowest_peak(
             cache[key] = (r[0], jac)
         return cache[key]
 
-    ones = np.ones(len(A))
-    cons = [
-        {"type": "eq", "fun": lambda z: res_jac(z)[0], "jac": lambda z: res_jac(z)[1]},
-        {"type": "ineq", "fun": lambda z: z[n] - A @ z[:n], "jac": lambda z: np.column_stack([-A, ones])},
-        {"type": "ineq", "fun": lambda z: z[n] + A @ z[:n], "jac": lambda z: np.column_stack([A, ones])},
-    ]
+    def command(z: np.ndarray, deriv: int) -> tuple[np.ndarray, np.ndarray]:
+        key = (z[:n].tobytes(), deriv)
+        if key not in grid:
+            if len(grid) > 8:
+                grid.clear()
+            grid[key] = _command_grid(fam, z[:n], t, deriv, basis_step)
+        return grid[key]
+
     rate = None if limits is None else getattr(limits, "tau_rate_max", None)
+
+    def constraints(idx: np.ndarray) -> list[dict[str, Any]]:
+        ones, zero = np.ones(len(idx)), np.zeros(len(idx))
+        cons = [
+            {"type": "eq", "fun": lambda z: res_jac(z)[0], "jac": lambda z: res_jac(z)[1]},
+            {"type": "ineq", "fun": lambda z: z[n] - command(z, 0)[0][idx],
+             "jac": lambda z: np.column_stack([-command(z, 0)[1][idx], ones])},
+            {"type": "ineq", "fun": lambda z: z[n] + command(z, 0)[0][idx],
+             "jac": lambda z: np.column_stack([command(z, 0)[1][idx], ones])},
+        ]  # fmt: skip
+        if rate is not None:
+            cons.append({"type": "ineq", "fun": lambda z: rate - command(z, 1)[0][idx],
+                         "jac": lambda z: np.column_stack([-command(z, 1)[1][idx], zero])})  # fmt: skip
+            cons.append({"type": "ineq", "fun": lambda z: rate + command(z, 1)[0][idx],
+                         "jac": lambda z: np.column_stack([command(z, 1)[1][idx], zero])})  # fmt: skip
+        return cons
+
+    def near_peaks(z: np.ndarray, floor: float, deriv: int) -> np.ndarray:
+        """Fine-grid indices within ``stride`` of each local maximum of |tau| (or |dtau/dt|) above floor."""
+        a = np.abs(command(z, deriv)[0])
+        inner = np.flatnonzero((a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:])) + 1
+        tops = np.concatenate([[0], inner, [len(a) - 1]])
+        tops = tops[a[tops] >= floor]
+        return (tops[:, None] + np.arange(-stride, stride + 1)[None, :]).ravel()
+
+    # exchange method: the constraints sit on a coarse grid plus the fine grid around the peaks of
+    # |tau| (and |dtau/dt|); after each solve, peaks of the fine grid above s join and it is solved again
+    stride = max(1, (len(t) - 1) // 100)
+    z = np.append(w_start, float(np.max(np.abs(command(np.append(w_start, 0.0), 0)[0]))))
+    idx = np.union1d(np.arange(0, len(t), stride), [len(t) - 1])
+    idx = np.union1d(idx, near_peaks(z, 0.5 * z[n], 0))
     if rate is not None:
-        D = np.diff(A, axis=0) / (t[1] - t[0])
-        cons.append({"type": "ineq", "fun": lambda z: rate - D @ z[:n],
-                     "jac": lambda z: np.column_stack([-D, np.zeros(len(D))])})  # fmt: skip
-        cons.append({"type": "ineq", "fun": lambda z: rate + D @ z[:n],
-                     "jac": lambda z: np.column_stack([D, np.zeros(len(D))])})  # fmt: skip
-    z0 = np.append(w_start, float(np.max(np.abs(A @ w_start))))
+        idx = np.union1d(idx, near_peaks(z, 0.5 * rate, 1))
     box = list(zip(bounds.lo, bounds.hi, strict=True)) + [(0.0, None)]
-    try:
-        sol = minimize(
-            lambda z: z[n], z0, jac=lambda z: np.eye(n + 1)[n], method="SLSQP", bounds=box,
-            constraints=cons, options={"maxiter": int(max_iter), "ftol": 1e-12},
-        )  # fmt: skip
-    except (ValueError, np.linalg.LinAlgError):
-        return w_start
-    return bounds.clip(np.asarray(sol.x[:n], dtype=float))
+    for _round in range(4):
+        idx = idx[(idx >= 0) & (idx < len(t))]
+        try:
+            sol = minimize(
+                lambda z: z[n], z, jac=lambda z: np.eye(n + 1)[n], method="SLSQP", bounds=box,
+                constraints=constraints(idx), options={"maxiter": int(max_iter), "ftol": 1e-12},
+            )  # fmt: skip
+        except (ValueError, np.linalg.LinAlgError):
+            break
+        if not np.all(np.isfinite(sol.x)):
+            break
+        z = np.asarray(sol.x, dtype=float)
+        over = near_peaks(z, z[n] * (1 + 1e-9) + 1e-15, 0)
+        if rate is not None:
+            over = np.union1d(over, near_peaks(z, rate * (1 + 1e-9), 1))
+        new = np.setdiff1d(over[(over >= 0) & (over < len(t))], idx)
+        if new.size == 0:
+            break
+        idx = np.union1d(idx, new)
+    return bounds.clip(z[:n])
 
 
 def plan_limited(
@@ -223,7 +316,7 @@ def plan_limited(
     family : pitchbot.families.TorqueFamily, optional
         The torque family of the seeds (default: the fixed-basis family of ``params``).
     corrector : bool
-        With active limits and a fixed-basis family: when the planner fails, run
+        With active limits (any family, free centres/widths too): when the planner fails, run
         :func:`lowest_peak` from the first seed (the continuation's predictor) and verify its answer.
 
     Returns
@@ -240,10 +333,10 @@ def plan_limited(
     if r is not None and _good(r, limits):
         return r, True
     active = limits is not None and getattr(limits, "active", False)
-    fixed = family is None or getattr(family, "fixed_basis", True)
-    if corrector and active and fixed and len(seeds):
+    if corrector and active and len(seeds):
         start = seeds.weights[0] if len(seeds) <= 2 else seeds.nearest(target, 1).weights[0]
-        w = lowest_peak(start, target, params, plane, bounds, tolerance, limits, allow_recontact, allow_slip)
+        w = lowest_peak(start, target, params, plane, bounds, tolerance, limits, allow_recontact, allow_slip,
+                        family=family)  # fmt: skip
         value = np.array([[x if x is not None else 0.0 for x in target.values()]])
         one = Seeds(w[None], value, np.zeros(1, int))
         opts = ExactOptions(n_seeds=1, min_seed_distance=0.0, retry_seeds=0)
@@ -373,6 +466,7 @@ def continuation_reach(
     base_result: PlanResult | None = None,
     family: Any = None,
     progress: ProgressCallback | None = None,
+    workers: int = 1,
 ) -> dict[str, Reach]:
     """For each variable, the one-sided reaches from ``base`` by continuation (module docstring).
 
@@ -398,6 +492,9 @@ def continuation_reach(
         its parameter vectors.
     progress : callable(done, total, what), optional
         One step per side of each variable.
+    workers : int
+        Walk the sides in this many processes at once (forked; 1: in this process, in order).
+        The walks are independent, so the answer is the same.
 
     Returns
     -------
@@ -432,62 +529,99 @@ def continuation_reach(
         base_result, base_good = plan_limited(Target(*base), seeds, exact=exact, **kw)
     else:
         base_good = _good(base_result, limits)
-    out: dict[str, Reach] = {}
-    for i_var, var in enumerate(variables):
-        k = VARIABLES.index(var)
-        first, smallest, largest, cap = st[var]
-        sides = []
-        for i_side, sign in enumerate((-1, 1)):
-            done = 2 * i_var + i_side
-            tell(done, total, f"reach of {var} {'-+'[i_side]}")
-            if not base_good:
-                sides.append(SideReach(var, sign, 0.0, 0.0, "base", base_result))
-                continue
-            path_w = [_vector(base_result)]
-            path_d = [0.0]
-            path: list[tuple[float, bool]] = []
-            best = base_result
-            current, step, n_plans = 0.0, first, 0
-            failed_at: float | None = None
-            stop = "cap"
-            refine = False  # after the real failure: halve the step REFINE times more, warm starts only
-            while current < cap - 1e-12:
-                trial = min(current + step, cap)
-                t = list(base)
-                t[k] += sign * trial
-                target = Target(*t)
-                warm = _warm_seeds(path_w, path_d, trial, np.array(t))
-                r, good = plan_limited(target, warm, exact=warm_opts, **kw)
-                n_plans += 1
-                if not good and not refine and step <= smallest * (1 + 1e-9):
-                    # retries from other seeds: the atlas's nearest and every solution on the path
-                    pool = seeds + Seeds(np.array(path_w), np.tile(np.array(t), (len(path_w), 1)),
-                                         np.zeros(len(path_w), dtype=int))  # fmt: skip
-                    r, good = plan_limited(target, pool, exact=exact, **kw)
-                    n_plans += 1
-                path.append((trial, good))
-                tell(done, total, f"reach of {var} {'-+'[i_side]}: {trial:.4g} {'ok' if good else 'failed'}")
-                if good:
-                    current, best = trial, r
-                    path_w.append(_vector(r))
-                    path_d.append(trial)
-                if refine:
-                    if not good:
-                        failed_at = trial
-                    step /= 2
-                    if step < smallest / 2**REFINE * (1 - 1e-9):
-                        break
-                elif good:
-                    step = min(step * 1.6, largest)
-                elif step <= smallest * (1 + 1e-9):
-                    failed_at, stop, refine = trial, "failure", True
-                    step = smallest / 2
-                else:
-                    step = max(step / 2, smallest)
-            sides.append(SideReach(var, sign, current, failed_at, stop, best, path, n_plans))
-        out[var] = Reach(var, sides[0], sides[1], base_result)
+    jobs = [(var, sign) for var in variables for sign in (-1, 1)]
+    done: dict[tuple[str, int], SideReach] = {}
+    if not base_good:
+        done = {(var, sign): SideReach(var, sign, 0.0, 0.0, "base", base_result) for var, sign in jobs}
+    elif workers > 1 and len(jobs) > 1:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        # fork: the children inherit the compiled engine and the seeds without pickling them
+        ctx = multiprocessing.get_context("fork")
+        with ProcessPoolExecutor(max_workers=min(int(workers), len(jobs)), mp_context=ctx) as pool:
+            args = (base, base_result, seeds)
+            futs = {
+                pool.submit(_walk_side, var, sign, *args, st[var], exact, warm_opts, kw): (var, sign)
+                for var, sign in jobs
+            }
+            for fut in as_completed(futs):
+                done[futs[fut]] = fut.result()
+                var, sign = futs[fut]
+                tell(len(done), total, f"reach of {var} {'-+'[(sign + 1) // 2]}: {done[futs[fut]].reach:.4g}")
+    else:
+        for i, (var, sign) in enumerate(jobs):
+            side_name = f"reach of {var} {'-+'[(sign + 1) // 2]}"
+            tell(i, total, side_name)
+
+            def note(msg: str, _i: int = i, _name: str = side_name) -> None:
+                tell(_i, total, f"{_name}: {msg}")
+
+            done[(var, sign)] = _walk_side(var, sign, base, base_result, seeds, st[var], exact, warm_opts, kw,
+                                           note)  # fmt: skip
+    out = {var: Reach(var, done[(var, -1)], done[(var, 1)], base_result) for var in variables}
     tell(total, total, "reach done")
     return out
+
+
+def _walk_side(
+    var: str,
+    sign: int,
+    base: tuple[float, ...],
+    base_result: PlanResult,
+    seeds: Seeds,
+    steps: tuple[float, float, float, float],
+    exact: ExactOptions,
+    warm_opts: ExactOptions,
+    kw: dict[str, Any],
+    note: Any = None,
+) -> SideReach:
+    """One side of one variable's continuation (module docstring); ``kw`` as :func:`plan_limited`'s."""
+    k = VARIABLES.index(var)
+    first, smallest, largest, cap = steps
+    path_w = [_vector(base_result)]
+    path_d = [0.0]
+    path: list[tuple[float, bool]] = []
+    best = base_result
+    current, step, n_plans = 0.0, first, 0
+    failed_at: float | None = None
+    stop = "cap"
+    refine = False  # after the real failure: halve the step REFINE times more, warm starts only
+    while current < cap - 1e-12:
+        trial = min(current + step, cap)
+        t = list(base)
+        t[k] += sign * trial
+        target = Target(*t)
+        warm = _warm_seeds(path_w, path_d, trial, np.array(t))
+        r, good = plan_limited(target, warm, exact=warm_opts, **kw)
+        n_plans += 1
+        if not good and not refine and step <= smallest * (1 + 1e-9):
+            # retries from other seeds: the atlas's nearest and every solution on the path
+            pool = seeds + Seeds(np.array(path_w), np.tile(np.array(t), (len(path_w), 1)),
+                                 np.zeros(len(path_w), dtype=int))  # fmt: skip
+            r, good = plan_limited(target, pool, exact=exact, **kw)
+            n_plans += 1
+        path.append((trial, good))
+        if note is not None:
+            note(f"{trial:.4g} {'ok' if good else 'failed'}")
+        if good:
+            current, best = trial, r
+            path_w.append(_vector(r))
+            path_d.append(trial)
+        if refine:
+            if not good:
+                failed_at = trial
+            step /= 2
+            if step < smallest / 2**REFINE * (1 - 1e-9):
+                break
+        elif good:
+            step = min(step * 1.6, largest)
+        elif step <= smallest * (1 + 1e-9):
+            failed_at, stop, refine = trial, "failure", True
+            step = smallest / 2
+        else:
+            step = max(step / 2, smallest)
+    return SideReach(var, sign, current, failed_at, stop, best, path, n_plans)
 
 
 def project_seeds(
@@ -693,13 +827,20 @@ def family_reach(
     )  # fmt: skip
 
 
-def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
+def _row_of(r: Any) -> dict[str, Any]:
+    """A :meth:`FamilyReach.row` (or such a row already, e.g. read back from JSON)."""
+    return r.row() if isinstance(r, FamilyReach) else dict(r)
+
+
+def reach_figure(rows: Sequence[Any], path: Any = None) -> Any:
     """Full widths by continuation against the torque family (bars) and against tau_max (lines).
 
     Parameters
     ----------
-    rows : sequence of FamilyReach
-        From :func:`family_reach`; rows of one family at several ``tau_max`` make its line.
+    rows : sequence of FamilyReach or of their :meth:`FamilyReach.row` dicts
+        From :func:`family_reach`; rows of one family at several ``tau_max`` (N m) make its line.
+        The bars show each family at the smallest tau_max it was measured at, split into the
+        minus (blue) and plus (orange) one-sided reaches.
     path : str or Path, optional
         Also write the figure here.
 
@@ -710,22 +851,24 @@ def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
     from matplotlib.figure import Figure
 
     from pitchbot.plots import shown
+    from pitchbot.studies import PAPER_CHANGES
 
-    variables = list(rows[0].reach) if rows else []
+    rows = [_row_of(r) for r in rows]
+    variables = [v for v in VARIABLES if rows and f"{v}_full" in rows[0]]
     fig = Figure(figsize=(5.0 * max(1, len(variables)), 7.5), layout="constrained")
     axes = fig.subplots(2, max(1, len(variables)), squeeze=False)
-    labels = list(dict.fromkeys(r.label for r in rows))
+    labels = list(dict.fromkeys(r["family"] for r in rows))
+
+    def tau(r: dict[str, Any]) -> float:
+        return np.inf if r.get("tau_max_Nm") is None else float(r["tau_max_Nm"])
+
     for j, var in enumerate(variables):
         ax = axes[0, j]
-        # bars: at the smallest tau_max each family was measured at
         for i, lab in enumerate(labels):
-            mine = [r for r in rows if r.label == lab]
-            r0 = min(mine, key=lambda r: np.inf if r.tau_max is None else r.tau_max)
-            ax.bar(i, r0.reach[var].minus.reach, color="tab:blue", label="minus" if i == 0 else None)
-            ax.bar(i, r0.reach[var].plus.reach, bottom=r0.reach[var].minus.reach, color="tab:orange",
-                   label="plus" if i == 0 else None)  # fmt: skip
-        from pitchbot.studies import PAPER_CHANGES
-
+            r0 = min((r for r in rows if r["family"] == lab), key=tau)
+            lo, hi = r0[f"{var}_minus"], r0[f"{var}_plus"]
+            ax.bar(i, lo, color="tab:blue", label="minus" if i == 0 else None)
+            ax.bar(i, hi, bottom=lo, color="tab:orange", label="plus" if i == 0 else None)
         if var in PAPER_CHANGES:
             ax.axhline(PAPER_CHANGES[var], color="k", ls="--", lw=1, label="paper's change")
         ax.set_xticks(range(len(labels)), labels, rotation=20)
@@ -734,10 +877,12 @@ def reach_figure(rows: Sequence[FamilyReach], path: Any = None) -> Any:
         ax.legend(fontsize=8)
         ax = axes[1, j]
         for lab in labels:
-            mine = [r for r in rows if r.label == lab and r.tau_max is not None]
-            mine.sort(key=lambda r: r.tau_max)
+            mine = [r for r in rows if r["family"] == lab and r.get("tau_max_Nm") is not None]
+            mine.sort(key=tau)
             if mine:
-                ax.plot([r.tau_max for r in mine], [r.reach[var].full for r in mine], "o-", label=lab)
+                ax.plot([tau(r) for r in mine], [r[f"{var}_full"] for r in mine], "o-", label=lab)
+        if var in PAPER_CHANGES:
+            ax.axhline(PAPER_CHANGES[var], color="k", ls="--", lw=1, label="paper's change")
         ax.set_xlabel("tau_max [N m]")
         ax.set_ylabel(f"full width [{_UNIT[var]}]")
         ax.set_title(f"reach of {var} against the peak-torque limit")
