@@ -98,8 +98,7 @@ def test_lowest_peak_with_free_centres_and_spline(seeds, family):
     q = plan(target, one, "exact", family.robot0, bounds=bounds, family=family)
     assert q.ok and recheck(q)
     p0, p1 = family.peaks(r.x)[0], family.peaks(q.x)[0]
-    # measured: rbf4 free centres 0.0277 -> 0.0186 N m; spline 6 0.0178858 -> 0.0178582 N m (its plan
-    # is nearly the lowest already)
+    # spline 6 measured 0.0178858 -> 0.0178582 N m: its plan is nearly the lowest already
     assert p1 < p0 - (1e-4 if not family.fixed_basis else 1e-5)
     if not family.fixed_basis:
         assert not np.allclose(q.x[family.n_basis :], r.x[family.n_basis :])  # the centres moved
@@ -214,3 +213,44 @@ def test_reachable_set_volume_slices_and_limit(seeds, tmp_path):
     png = tmp_path / "slices.png"
     reachable_figure([full, lim], png)
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+# ----------------------------------------------------------------------------- issue 12's L = 0.14 m case
+@pytest.fixture(scope="module")
+def short_link():
+    """The L = 0.14 m robot, its grid seeds and a base point it reaches: the release of the default
+    robot's base-point weights thrown by the short link (the paper's base point itself is out of
+    its reach: the nearest planned throw is 0.05 m/s, -6.9 deg and -67 deg/s off)."""
+    from pitchbot.simulate import simulate
+
+    base_w = np.array([0.5044443180728289, 0.34161866530651186, 0.6030145785526639, 0.3521227977554257])
+    robot = RobotParams().replace(L=0.14)
+    rel = simulate(base_w, robot).release
+    return robot, grid_seeds(robot, step=0.25), (rel.v, rel.direction_deg, rel.omega_deg_s)
+
+
+@pytest.mark.parametrize(
+    "var, res", [("direction_deg", 0.05), pytest.param("v", 0.002, marks=pytest.mark.slow)]
+)
+def test_short_link_bisection_under_reports_and_continuation_does_not(short_link, var, res):
+    """L = 0.14 m: bisection reports the widest *symmetric* change (measured 0.9 deg for d_b, its
+    failure at -0.5 deg; 0.02 m/s for v), while one side plans much further (continuation: d_b
+    -0.486 / +2.544 deg, v -0.054 / +0.0105 m/s), and such a change plans directly from the seeds too."""
+    robot, seeds, base = short_link
+    o = independent_ranges(seeds, robot, base=base, variables=(var,), exact=FAST, resolution={var: res})[var]
+    n = continuation_reach(seeds, robot, base=base, variables=(var,), exact=FAST, steps=STEPS)[var]
+    # never smaller than bisection on the same robot, side by side
+    assert n.minus.reach >= o.half_width and n.plus.reach >= o.half_width and n.full >= o.width
+    # bisection under-reports: the continuation's full width is more than twice it
+    assert n.full > 2.0 * o.width
+    far = max((n.minus, n.plus), key=lambda s: s.reach)
+    assert far.reach > 2.0 * o.half_width
+    for side in (n.minus, n.plus):
+        r = side.result
+        assert r.ok and recheck(r) and _held(r, var)
+    # the far change, planned from the seeds alone (no path), lies well outside the reported width
+    k = ("v", "direction_deg", "omega_deg_s").index(var)
+    t = list(base)
+    t[k] += far.sign * 0.9 * far.reach
+    direct = plan(Target(*t), seeds, "exact", robot, exact=FAST)
+    assert direct.ok and recheck(direct) and abs(t[k] - base[k]) > 2.0 * o.half_width
