@@ -39,6 +39,8 @@ def main() -> int:
     ap.add_argument("--tau-scales", default="1", help="tau_max as these multiples of the paper base throw's "
                     "peak, comma-separated (several: the reach-against-tau_max plot) (default: %(default)s)")
     ap.add_argument("--variables", default="v,direction_deg", help="(default: %(default)s)")
+    ap.add_argument("--workers", type=int, default=1, help="sides walked at once, in separate processes "
+                    "(default: %(default)s)")  # fmt: skip
     ap.add_argument("--plot", default=None, help="write the reach figure here (png)")
     ap.add_argument("--slices", default=None, help="write the reachable-set slices here (png)")
     ap.add_argument("--save", default=None, metavar="JSON",
@@ -70,7 +72,7 @@ def main() -> int:
         for k in scales:
             fr = family_reach(fam, seeds, None if tau is None else k * tau,
                               variables=tuple(args.variables.split(",")), allow_slip=not args.no_slip,
-                              label=label)  # fmt: skip
+                              label=label, workers=args.workers)  # fmt: skip
             rows.append(fr)
             print(json.dumps(fr.row()), flush=True)
             print("   reference errors (m/s, deg, deg/s):", json.dumps(fr.reference_errors), flush=True)

@@ -254,3 +254,15 @@ def test_short_link_bisection_under_reports_and_continuation_does_not(short_link
     t[k] += far.sign * 0.9 * far.reach
     direct = plan(Target(*t), seeds, "exact", robot, exact=FAST)
     assert direct.ok and recheck(direct) and abs(t[k] - base[k]) > 2.0 * o.half_width
+
+
+@pytest.mark.slow
+def test_parallel_sides_give_the_same_reach(short_link):
+    """workers=2 walks the sides in spawned processes: the same reaches, paths and end throws."""
+    robot, seeds, base = short_link
+    kw = dict(base=base, variables=("v",), exact=FAST, steps=STEPS)
+    one = continuation_reach(seeds, robot, **kw)["v"]
+    two = continuation_reach(seeds, robot, workers=2, **kw)["v"]
+    for a, b in ((one.minus, two.minus), (one.plus, two.plus)):
+        assert a.reach == b.reach and a.path == b.path and a.n_plans == b.n_plans
+        np.testing.assert_array_equal(a.result.weights, b.result.weights)

@@ -493,7 +493,7 @@ def continuation_reach(
     progress : callable(done, total, what), optional
         One step per side of each variable.
     workers : int
-        Walk the sides in this many processes at once (forked; 1: in this process, in order).
+        Walk the sides in this many processes at once (spawned; 1: in this process, in order).
         The walks are independent, so the answer is the same.
 
     Returns
@@ -537,8 +537,9 @@ def continuation_reach(
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor, as_completed
 
-        # fork: the children inherit the compiled engine and the seeds without pickling them
-        ctx = multiprocessing.get_context("fork")
+        # spawn, not fork: numba's OpenMP threading layer refuses a forked child; each child loads the
+        # engine from numba's cache and gets its side's arguments pickled
+        ctx = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=min(int(workers), len(jobs)), mp_context=ctx) as pool:
             args = (base, base_result, seeds)
             futs = {
@@ -765,6 +766,7 @@ def family_reach(
     reference: bool = True,
     seed: int = 0,
     progress: ProgressCallback | None = None,
+    workers: int = 1,
 ) -> FamilyReach:
     """The continuation reach of one family, seeded from the base robot's atlas, under ``tau_max``.
 
@@ -784,6 +786,8 @@ def family_reach(
     reference : bool
         Re-simulate every end throw with the scipy reference.
     progress : callable(done, total, what), optional
+    workers : int
+        Sides walked at once in spawned processes (:func:`continuation_reach`).
     """
     import time
 
@@ -804,7 +808,7 @@ def family_reach(
     fam = None if own else family
     reach = continuation_reach(
         seeds, robot, plane, base, variables, bounds, tolerance, limits=limits, allow_slip=allow_slip,
-        family=fam, progress=progress,
+        family=fam, progress=progress, workers=workers,
     )  # fmt: skip
     first = next(iter(reach.values()))
     errors: dict[str, list[float]] = {}
