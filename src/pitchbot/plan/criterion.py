@@ -418,16 +418,19 @@ class Evaluator:
         if fam.fixed_basis:
             return self._sim.run(fam.weights(X))[1]
         out = np.zeros((len(X), core.N_OUT))
+        # rows of one basis (the basis part of the vector) run as one batch; a basis's simulator is
+        # built once (the robot and its tables cost several throws) and kept for the next calls
+        groups: dict[bytes, list[int]] = {}
         for i, x in enumerate(X):
-            robot = fam.robot(x)
-            key = (robot.rbf_centers, robot.rbf_widths)
+            groups.setdefault(np.ascontiguousarray(x[fam.n_basis :]).tobytes(), []).append(i)
+        for key, rows in groups.items():
             sim = self._free.get(key)
             if sim is None:
                 if len(self._free) > 64:
                     self._free.clear()
-                sim = self._free[key] = BatchSimulator(robot, self.plane, self.options)
-            out[i] = sim.run(fam.weights(x)[None])[1][0]
-            self._n_free += 1
+                sim = self._free[key] = BatchSimulator(fam.robot(X[rows[0]]), self.plane, self.options)
+            out[rows] = sim.run(fam.weights(X[rows]))[1]
+            self._n_free += len(rows)
         return out
 
     def __call__(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
