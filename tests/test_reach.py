@@ -266,3 +266,33 @@ def test_parallel_sides_give_the_same_reach(short_link):
     for a, b in ((one.minus, two.minus), (one.plus, two.plus)):
         assert a.reach == b.reach and a.path == b.path and a.n_plans == b.n_plans
         np.testing.assert_array_equal(a.result.weights, b.result.weights)
+
+
+def test_reach_figure_from_saved_rows(tmp_path):
+    """reach_figure draws saved rows (JSON dicts, as scripts/beyond_paper.py --save writes them): bars at
+    each family's smallest tau_max, one line per family against tau_max, sorted by tau_max."""
+    from pitchbot.reach import reach_figure
+
+    def row(fam, tau, v, d):
+        out = {"family": fam, "tau_max_Nm": tau, "v_minus": v / 4, "v_plus": 3 * v / 4, "v_full": v}
+        out.update(direction_deg_minus=d / 2, direction_deg_plus=d / 2, direction_deg_full=d)
+        return out
+
+    rows = [
+        row("rbf 4", 0.028, 0.10, 5.0),
+        row("rbf 4", 0.0186, 0.046, 1.75),
+        row("rbf 8", 0.0186, 0.06, 3.6),
+    ]
+    png = tmp_path / "reach.png"
+    fig = reach_figure(rows, png)
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    top_v, top_d = fig.axes[0], fig.axes[1]
+    low_v = fig.axes[2]
+    # bars: rbf 4 at its smallest tau_max (0.0186): minus 0.0115 then plus stacked to 0.046
+    heights = sorted(round(p.get_y() + p.get_height(), 6) for p in top_v.patches)
+    assert heights == sorted([0.0115, 0.046, 0.015, 0.06])
+    assert len(top_d.patches) == 4
+    lines = {ln.get_label(): ln for ln in low_v.get_lines()}
+    np.testing.assert_allclose(lines["rbf 4"].get_xdata(), [0.0186, 0.028])
+    np.testing.assert_allclose(lines["rbf 4"].get_ydata(), [0.046, 0.10])
+    assert len(lines["rbf 8"].get_xdata()) == 1
