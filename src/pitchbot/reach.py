@@ -156,6 +156,7 @@ def lowest_peak(
     fd_step: float = 1e-6,
     family: Any = None,
     basis_step: float = 1e-7,
+    exchange: bool = True,
 ) -> np.ndarray:
     """The parameter vector of the smallest-peak command reaching ``target``, from ``w0`` (any family).
 
@@ -188,6 +189,9 @@ def lowest_peak(
         The family of ``w0`` (default the fixed-basis family of ``params``).
     basis_step : float, s
         Forward-difference step of the torque grid in centres/widths.
+    exchange : bool
+        False: every grid time is a constraint in one solve (the first version; slower, for
+        ``benchmarks/reach.py``).
 
     Returns
     -------
@@ -268,6 +272,8 @@ def lowest_peak(
     idx = np.union1d(idx, near_peaks(z, 0.5 * z[n], 0))
     if rate is not None:
         idx = np.union1d(idx, near_peaks(z, 0.5 * rate, 1))
+    if not exchange:
+        idx = np.arange(len(t))
     box = list(zip(bounds.lo, bounds.hi, strict=True)) + [(0.0, None)]
     for _round in range(4):
         idx = idx[(idx >= 0) & (idx < len(t))]
@@ -716,6 +722,10 @@ class FamilyReach:
         Every end throw re-simulated by the scipy reference lies within the planner tolerance.
     reference_errors : dict name -> errors (m/s, deg, deg/s)
     time_s : float
+        Wall-clock time of :func:`family_reach`, s.
+    cpu_s : float or None
+        CPU time of this process, s (the walk workers of ``workers`` > 1 not counted):
+        on a loaded machine the fairer measure of the work.
     """
 
     label: str
@@ -728,6 +738,7 @@ class FamilyReach:
     reference_errors: dict[str, list[float]]
     time_s: float
     seeds: Any = None
+    cpu_s: float | None = None
 
     def reachable(self, cell: Sequence[float] = REACH_CELL) -> ReachableSet:
         """The family's reachable set under ``tau_max``: its seeds (dense sample) and the end throws."""
@@ -748,6 +759,7 @@ class FamilyReach:
             out[f"{var}_full"] = r.full
         out["reference_ok"] = self.reference_ok
         out["time_s"] = self.time_s
+        out["cpu_s"] = self.cpu_s
         return out
 
 
@@ -795,7 +807,7 @@ def family_reach(
     from pitchbot.plan import family_seeds
     from pitchbot.studies import BASE_POINT
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     base = tuple(base or BASE_POINT)
     robot = family.robot0
     own = family.fixed_basis and robot == family.base
@@ -827,7 +839,7 @@ def family_reach(
     return FamilyReach(
         label or f"{family.name} {family.n_basis}", family, tau_max, float(robot.mu), reach,
         command_peaks(first.base.params, first.base.weights)[0], ok_all, errors, time.perf_counter() - t0,
-        seeds,
+        seeds, time.process_time() - c0,
     )  # fmt: skip
 
 
