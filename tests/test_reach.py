@@ -67,6 +67,9 @@ def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
     r = plan(target, fs, "exact", fam.robot0, bounds=bounds)
     assert r.ok
     w = lowest_peak(r.weights, target, fam.robot0, bounds=bounds)
+    # the exchange method's optimum is the whole grid's (every one of the 801 times a constraint)
+    w_all = lowest_peak(r.weights, target, fam.robot0, bounds=bounds, exchange=False)
+    assert command_peaks(fam.robot0, w)[0] == pytest.approx(command_peaks(fam.robot0, w_all)[0], abs=2e-6)
     one = Seeds(w[None], target.as_array()[None], np.zeros(1, int))
     q = plan(target, one, "exact", fam.robot0, bounds=bounds)
     assert q.ok and recheck(q)
