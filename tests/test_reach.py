@@ -12,7 +12,7 @@ import json
 import numpy as np
 import pytest
 
-from pitchbot.families import Limits, RBFFamily, command_peaks
+from pitchbot.families import Limits, RBFFamily, SplineFamily, command_peaks
 from pitchbot.params import RobotParams
 from pitchbot.plan import Bounds, ExactOptions, Seeds, Target, Tolerance, family_seeds, grid_seeds, plan
 from pitchbot.reach import continuation_reach, lowest_peak, plan_limited
@@ -67,6 +67,9 @@ def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
     r = plan(target, fs, "exact", fam.robot0, bounds=bounds)
     assert r.ok
     w = lowest_peak(r.weights, target, fam.robot0, bounds=bounds)
+    # the exchange method's optimum is the whole grid's (every one of the 801 times a constraint)
+    w_all = lowest_peak(r.weights, target, fam.robot0, bounds=bounds, exchange=False)
+    assert command_peaks(fam.robot0, w)[0] == pytest.approx(command_peaks(fam.robot0, w_all)[0], abs=2e-6)
     one = Seeds(w[None], target.as_array()[None], np.zeros(1, int))
     q = plan(target, one, "exact", fam.robot0, bounds=bounds)
     assert q.ok and recheck(q)
@@ -77,6 +80,36 @@ def test_lowest_peak_lowers_the_peak_and_keeps_the_target(seeds):
     res, good = plan_limited(target, Seeds(r.weights[None], target.as_array()[None], np.zeros(1, int)),
                              fam.robot0, bounds=bounds, limits=lim)  # fmt: skip
     assert good and command_peaks(fam.robot0, res.weights)[0] <= lim.tau_max
+
+
+@pytest.mark.parametrize(
+    "family",
+    [pytest.param(RBFFamily(4, free_centers=True), marks=pytest.mark.slow), SplineFamily(6)],
+    ids=["rbf4-free-centers", "spline6"],
+)
+def test_lowest_peak_with_free_centres_and_spline(seeds, family):
+    """The corrector works on the family's whole parameter vector (free centres move too) and the
+    limited planner reaches a target whose plain plan is over the limit."""
+    target = Target(*BASE_POINT)
+    fs = family_seeds(family, target=target, base_seeds=seeds, n_random=300, n_project=200)
+    bounds = Bounds(tuple(family.lower), tuple(family.upper))
+    r = plan(target, fs, "exact", family.robot0, bounds=bounds, family=family)
+    assert r.ok
+    x = lowest_peak(r.x, target, family.robot0, bounds=bounds, family=family)
+    assert x.shape == (family.size,)
+    one = Seeds(x[None], target.as_array()[None], np.zeros(1, int))
+    q = plan(target, one, "exact", family.robot0, bounds=bounds, family=family)
+    assert q.ok and recheck(q)
+    p0, p1 = family.peaks(r.x)[0], family.peaks(q.x)[0]
+    # spline 6 measured 0.0178858 -> 0.0178582 N m: its plan is nearly the lowest already
+    assert p1 < p0 - (1e-4 if not family.fixed_basis else 1e-5)
+    if not family.fixed_basis:
+        assert not np.allclose(q.x[family.n_basis :], r.x[family.n_basis :])  # the centres moved
+    lim = Limits(tau_max=0.5 * (p0 + p1))
+    res, good = plan_limited(target, Seeds(r.x[None], target.as_array()[None], np.zeros(1, int)),
+                             family.robot0, bounds=bounds, limits=lim, family=family)  # fmt: skip
+    assert good and family.peaks(res.x)[0] <= lim.tau_max
+    assert res.params == family.robot(res.x)
 
 
 @pytest.mark.slow
@@ -183,3 +216,86 @@ def test_reachable_set_volume_slices_and_limit(seeds, tmp_path):
     png = tmp_path / "slices.png"
     reachable_figure([full, lim], png)
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+# ----------------------------------------------------------------------------- issue 12's L = 0.14 m case
+@pytest.fixture(scope="module")
+def short_link():
+    """The L = 0.14 m robot, its grid seeds and a base point it reaches: the release of the default
+    robot's base-point weights thrown by the short link (the paper's base point itself is out of
+    its reach: the nearest planned throw is 0.05 m/s, -6.9 deg and -67 deg/s off)."""
+    from pitchbot.simulate import simulate
+
+    base_w = np.array([0.5044443180728289, 0.34161866530651186, 0.6030145785526639, 0.3521227977554257])
+    robot = RobotParams().replace(L=0.14)
+    rel = simulate(base_w, robot).release
+    return robot, grid_seeds(robot, step=0.25), (rel.v, rel.direction_deg, rel.omega_deg_s)
+
+
+@pytest.mark.parametrize(
+    "var, res", [("direction_deg", 0.05), pytest.param("v", 0.002, marks=pytest.mark.slow)]
+)
+def test_short_link_bisection_under_reports_and_continuation_does_not(short_link, var, res):
+    """L = 0.14 m: bisection reports the widest *symmetric* change (measured 0.9 deg for d_b, its
+    failure at -0.5 deg; 0.02 m/s for v), while one side plans much further (continuation: d_b
+    -0.486 / +2.544 deg, v -0.054 / +0.0105 m/s), and such a change plans directly from the seeds too."""
+    robot, seeds, base = short_link
+    o = independent_ranges(seeds, robot, base=base, variables=(var,), exact=FAST, resolution={var: res})[var]
+    n = continuation_reach(seeds, robot, base=base, variables=(var,), exact=FAST, steps=STEPS)[var]
+    # never smaller than bisection on the same robot, side by side
+    assert n.minus.reach >= o.half_width and n.plus.reach >= o.half_width and n.full >= o.width
+    # bisection under-reports: the continuation's full width is more than twice it
+    assert n.full > 2.0 * o.width
+    far = max((n.minus, n.plus), key=lambda s: s.reach)
+    assert far.reach > 2.0 * o.half_width
+    for side in (n.minus, n.plus):
+        r = side.result
+        assert r.ok and recheck(r) and _held(r, var)
+    # the far change, planned from the seeds alone (no path), lies well outside the reported width
+    k = ("v", "direction_deg", "omega_deg_s").index(var)
+    t = list(base)
+    t[k] += far.sign * 0.9 * far.reach
+    direct = plan(Target(*t), seeds, "exact", robot, exact=FAST)
+    assert direct.ok and recheck(direct) and abs(t[k] - base[k]) > 2.0 * o.half_width
+
+
+@pytest.mark.slow
+def test_parallel_sides_give_the_same_reach(short_link):
+    """workers=2 walks the sides in spawned processes: the same reaches, paths and end throws."""
+    robot, seeds, base = short_link
+    kw = dict(base=base, variables=("v",), exact=FAST, steps=STEPS)
+    one = continuation_reach(seeds, robot, **kw)["v"]
+    two = continuation_reach(seeds, robot, workers=2, **kw)["v"]
+    for a, b in ((one.minus, two.minus), (one.plus, two.plus)):
+        assert a.reach == b.reach and a.path == b.path and a.n_plans == b.n_plans
+        np.testing.assert_array_equal(a.result.weights, b.result.weights)
+
+
+def test_reach_figure_from_saved_rows(tmp_path):
+    """reach_figure draws saved rows (JSON dicts, as scripts/beyond_paper.py --save writes them): bars at
+    each family's smallest tau_max, one line per family against tau_max, sorted by tau_max."""
+    from pitchbot.reach import reach_figure
+
+    def row(fam, tau, v, d):
+        out = {"family": fam, "tau_max_Nm": tau, "v_minus": v / 4, "v_plus": 3 * v / 4, "v_full": v}
+        out.update(direction_deg_minus=d / 2, direction_deg_plus=d / 2, direction_deg_full=d)
+        return out
+
+    rows = [
+        row("rbf 4", 0.028, 0.10, 5.0),
+        row("rbf 4", 0.0186, 0.046, 1.75),
+        row("rbf 8", 0.0186, 0.06, 3.6),
+    ]
+    png = tmp_path / "reach.png"
+    fig = reach_figure(rows, png)
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    top_v, top_d = fig.axes[0], fig.axes[1]
+    low_v = fig.axes[2]
+    # bars: rbf 4 at its smallest tau_max (0.0186): minus 0.0115 then plus stacked to 0.046
+    heights = sorted(round(p.get_y() + p.get_height(), 6) for p in top_v.patches)
+    assert heights == sorted([0.0115, 0.046, 0.015, 0.06])
+    assert len(top_d.patches) == 4
+    lines = {ln.get_label(): ln for ln in low_v.get_lines()}
+    np.testing.assert_allclose(lines["rbf 4"].get_xdata(), [0.0186, 0.028])
+    np.testing.assert_allclose(lines["rbf 4"].get_ydata(), [0.046, 0.10])
+    assert len(lines["rbf 8"].get_xdata()) == 1
