@@ -1033,8 +1033,8 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
     rows: list[dict[str, Any]] = []
     files: dict[str, str] = {}
     best = BEYOND_FAMILIES[1]
+    results: list[Any] = []
     if cfg.beyond_reach and not cfg.quick:
-        results = []
         with StepBar("beyond the paper: reach by family") as bar:
             n = len(BEYOND_FAMILIES) * len(BEYOND_FRICTION)
             i = 0
@@ -1092,7 +1092,7 @@ def stage_beyond(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[
     head = list(trows[0])
     cells = [[_cell(r[k]) for k in head] for r in trows]
     files["throws"] = write_csv(tables / "beyond_throws.csv", head, cells)
-    extremes = _beyond_extremes(cfg, work, seeds, tau, rows, variables, files)
+    extremes = _beyond_extremes(cfg, work, seeds, tau, rows, variables, files, results)
     return {
         "extremes": extremes,
         "quick": bool(cfg.quick),
@@ -1119,13 +1119,17 @@ BEYOND_EXTREME_FAMILIES: tuple[tuple[str, int, bool, bool], ...] = (
 
 def _beyond_extremes(
     cfg: Any, work: Path, seeds: Any, tau: float, reach_rows: list[dict[str, Any]], variables: Any,
-    files: dict[str, str],
+    files: dict[str, str], reaches: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """The extreme search (pitchbot.extremes) of each family of :data:`BEYOND_EXTREME_FAMILIES` at the
     same peak torque, at mu = inf and at mu = 1 without sliding (``--quick``: the first two families at
-    mu = inf, fewer starts), beside the continuation widths where the reach walks ran."""
+    mu = inf, fewer starts), beside the continuation widths where the reach walks ran (their end throws
+    are extra starts of the same family's search)."""
+    import numpy as np
+
     from pitchbot.extremes import ExtremeOptions, extreme_search, extremes_figure, family_label
     from pitchbot.families import RBFFamily, SplineFamily
+    from pitchbot.reach import _vector
 
     figures, tables, _ = _dirs(work)
     fams = BEYOND_EXTREME_FAMILIES[:2] if cfg.quick else BEYOND_EXTREME_FAMILIES
@@ -1142,8 +1146,12 @@ def _beyond_extremes(
             for name, nb, fc, fw in fams:
                 fam = SplineFamily(nb, robot) if name == "spline" else RBFFamily(nb, robot, fc, fw)
                 bar.update(i, n, f"{family_label(fam)}, mu = {mu:g}")
+                ends = [_vector(side.result) for m, ns, fr in reaches
+                        if m == mu and ns == no_slip and fr.label.replace(" (paper)", "") == family_label(fam)
+                        for rr in fr.reach.values() for side in (rr.minus, rr.plus)
+                        if side.result is not None and side.reach > 0]  # fmt: skip
                 r = extreme_search(fam, tau, seeds, "horizontal", variables, no_slip=no_slip, options=opts,
-                                   seed=cfg.seed)  # fmt: skip
+                                   seed=cfg.seed, starts=np.array(ends) if ends else None)  # fmt: skip
                 results.append(r)
                 mu_key = "inf" if math.isinf(mu) else mu
                 c = cont.get((family_label(fam), str(mu_key)), {})
