@@ -29,7 +29,7 @@ from pitchbot.reach import continuation_reach
 from pitchbot.simulate import simulate
 from pitchbot.studies import BASE_POINT
 
-FAST = ExtremeOptions(n_starts=3, max_iter=120, n_random=100, n_project=200, n_verify=3)
+FAST = ExtremeOptions(n_starts=2, max_iter=100, n_random=100, n_project=200, n_verify=3, n_restarts=1)
 
 
 @pytest.fixture(scope="module")
@@ -123,7 +123,7 @@ def test_free_width_spline_and_no_slip_run(seeds, base_peak):
     """A free-width RBF family and a spline at mu = 1 with no slip: constraints hold on what is found."""
     fam = RBFFamily(4, free_widths=True)
     assert family_label(fam) == "rbf 4 free widths"
-    opts = ExtremeOptions(n_starts=2, max_iter=30, n_random=50, n_project=100, n_verify=2)
+    opts = ExtremeOptions(n_starts=1, max_iter=20, n_random=50, n_project=100, n_verify=2, n_restarts=0)
     res = extreme_search(fam, base_peak, seeds, variables=("direction_deg",), sides=(1,), options=opts)
     e = res.extremes[("direction_deg", 1)]
     if e.x is not None:
