@@ -82,6 +82,7 @@ __all__ = [
     "recheck",
     "study_independent",
     "study_two_variable",
+    "two_variable_seeds",
 ]
 
 BASE_POINT: tuple[float, float, float] = (1.23, 195.0, 868.4)
@@ -581,6 +582,8 @@ class TwoVariableStudy:
     throws: list[StudyThrow]
     method: str
     chosen: dict[str, tuple[float, float]] = field(default_factory=dict)
+    family: dict[str, Any] | None = None
+    limits: dict[str, Any] | None = None
 
     def table(self) -> str:
         """Target, achieved and error of each throw as a text table (Table 2's simulation column)."""
@@ -614,6 +617,8 @@ class TwoVariableStudy:
             "method": self.method,
             "chosen": {k: list(v) for k, v in self.chosen.items()},
             "throws": [t.to_dict() for t in self.throws],
+            "family": self.family,
+            "limits": self.limits,
         }
 
 
@@ -631,16 +636,23 @@ def study_two_variable(
     allow_recontact: bool = False,
     allow_slip: bool = True,
     progress: ProgressCallback | None = None,
+    family: Any = None,
+    limits: Any = None,
 ) -> TwoVariableStudy:
     """Plan throws A-E (v, d_b set; spin free): Figs. 8, 15, 16 and Table 2's simulation column.
 
     Parameters
     ----------
     seeds : Seeds
+        Of the family when ``family`` is given (e.g. :func:`two_variable_seeds`).
     throws : dict name -> (v m/s, d_b deg), optional
         Default :data:`TWO_VARIABLE_THROWS`.
+    family, limits : optional
+        Torque family and peak torque (N m) / rate (N m/s) limits, as in :func:`study_independent`.
     other parameters : as in :func:`study_independent` (``progress``: one step per throw)
     """
+    if family is not None:
+        params = family.robot0
     params = params or RobotParams()
     chosen = dict(throws or TWO_VARIABLE_THROWS)
     items = [(name, Target(v, d, None), None) for name, (v, d) in chosen.items()]
@@ -648,8 +660,44 @@ def study_two_variable(
         bounds=bounds, tolerance=tolerance, schedule=schedule, exact=exact,
         allow_recontact=allow_recontact, allow_slip=allow_slip,
     )  # fmt: skip
+    if family is not None:
+        kw["family"] = family
+    if limits is not None:
+        kw["limits"] = limits
     planned = _plan_all(items, seeds, method, params, plane, seed, kw, progress)
-    return TwoVariableStudy(planned, method, chosen)
+    return TwoVariableStudy(
+        planned, method, chosen,
+        family=None if family is None else family.to_dict(),
+        limits=None if limits is None else limits.to_dict(),
+    )  # fmt: skip
+
+
+def two_variable_seeds(
+    family: Any,
+    base_seeds: Seeds | None,
+    plane: str = "horizontal",
+    throws: dict[str, tuple[float, float]] | None = None,
+    n_project: int = 1000,
+    n_random: int = 2000,
+    seed: int = 0,
+    allow_recontact: bool = False,
+    allow_slip: bool = True,
+    limits: Any = None,
+) -> Seeds:
+    """Seeds of a torque family for throws A-E: for each throw the ``n_project`` base-atlas throws
+    nearest its (v, d_b) projected into the family, plus ``n_random`` random vectors of the family's
+    box (``seed``), simulated, valid ones kept (:func:`pitchbot.plan.family_seeds`)."""
+    from pitchbot.plan import family_seeds
+
+    chosen = dict(throws or TWO_VARIABLE_THROWS)
+    common = dict(allow_recontact=allow_recontact, allow_slip=allow_slip, limits=limits)
+    out = family_seeds(family, plane, None, None, n_random=n_random, n_project=0, seed=seed, **common)
+    if base_seeds is not None:
+        for v, d in chosen.values():
+            out = out + family_seeds(
+                family, plane, Target(v, d, None), base_seeds, n_random=0, n_project=n_project, **common
+            )
+    return out
 
 
 # ----------------------------------------------------------------------------- text tables

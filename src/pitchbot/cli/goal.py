@@ -24,10 +24,12 @@ from pitchbot.cli.common import (
     Command,
     _param_list,
     add_cluster_options,
+    add_family_options,
     add_friction_options,
     add_no_slip_option,
     add_robot_name_option,
     check_output_path,
+    family_from_args,
     friction_assignments,
     print_json,
 )
@@ -297,10 +299,51 @@ def format_plan(plan) -> str:
 
 
 # ----------------------------------------------------------------------------- plan-goal
+def _family_table(args: argparse.Namespace, params, fam, limits):
+    """The flight table of a family other than the robot's own (cached, keyed by the family)."""
+    from pitchbot.goal.flights import family_flight_table
+
+    base_atlas, base_key = None, None
+    if args.atlas or (params.torque_family == "rbf" and params.n_weights == 4):
+        base_atlas = _atlas(args, params, args.plane)
+        if args.atlas:
+            st = Path(args.atlas).stat()
+            base_key = {"file": str(Path(args.atlas).resolve()), "size": st.st_size, "mtime": st.st_mtime}
+    table = family_flight_table(
+        fam, args.plane, base_atlas, seed=0, limits=limits, base_key=base_key, progress=True,
+        allow_slip=not args.no_slip,
+    )  # fmt: skip
+    if not table.valid.any():
+        raise ParameterError(
+            f"no throw of the {fam.name} family releases the disk validly"
+            + (" within the torque limits" if limits is not None else "")
+            + "; allowed: a family or limits that some throw meets"
+        )
+    return table
+
+
+def _plan_with_family(args: argparse.Namespace, params, box, options):
+    """plan_goal with the family options: today's path without them, else the family's table."""
+    from pitchbot.families import family_of
+    from pitchbot.goal import plan_goal
+
+    fam, limits, robot = family_from_args(args, params)
+    limits = limits if limits.active else None
+    own = fam.fixed_basis and repr(fam) == repr(family_of(params)) and robot == params
+    if own and limits is None:
+        return plan_goal(box, params, args.plane, _atlas(args, params, args.plane), args.pick, options)
+    if own:  # the robot's own command under limits: its atlas, the limits as constraints
+        atlas = _atlas(args, params, args.plane)
+        return plan_goal(box, params, args.plane, atlas, args.pick, options, family=fam, limits=limits)
+    table = _family_table(args, params, fam, limits)
+    return plan_goal(box, params, args.plane, table, args.pick, options, family=fam, limits=limits)
+
+
 def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
     _box_arguments(parser, goal=True)
     _planner_arguments(parser)
     _robot_arguments(parser)
+    add_family_options(parser)
     add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -326,7 +369,7 @@ def _plan_goal_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _plan_goal_run(args: argparse.Namespace) -> int:
-    from pitchbot.goal import export_goal_plan, plan_goal
+    from pitchbot.goal import export_goal_plan
 
     params = robot_for_goal(args)
     _check_gravity(params, args.plane)
@@ -338,8 +381,7 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
         check_output_path(args.plot, PLOT_FORMATS, "--plot")
     if args.export:
         check_output_folder(args.export, "--export")
-    atlas = _atlas(args, params, args.plane)
-    plan = plan_goal(box, params, args.plane, atlas, args.pick, options)
+    plan = _plan_with_family(args, params, box, options)
     if args.plot:
         from pitchbot.goal.plots import plot_goal_plan
 
@@ -437,7 +479,13 @@ COMMANDS = [
         "(paper section 6).",
         epilog=_BOX_NOTE + "\n" + _NOTE + "\nexamples:\n  pitchbot plan-goal --goal -0.7 -0.1\n"
         "  pitchbot plan-goal --goal -1.3 -0.3 --pick safest --json\n"
-        "  pitchbot plan-goal --goal -0.7 -0.1 --plot v.png --export out/\n",
+        "  pitchbot plan-goal --goal -0.7 -0.1 --plot v.png --export out/\n"
+        "  pitchbot plan-goal --goal -0.7 -0.1 --family spline --n-basis 8 --tau-max 0.4\n\n"
+        "torque families: with --family/--n-basis/--free-centers/--free-widths the planner searches that "
+        "family's parameters; its flight table (the atlas's valid throws projected into the family, at most "
+        "20,000, plus 2,000 random vectors of the family's box, seed 0) is simulated once and cached as "
+        "goal-family-<plane>-<hash>.npz, keyed by the family, the limits and the robot. "
+        "--tau-max/--tau-rate-max are constraints (commands above them are invalid throws, never clipped).\n",
     ),
     Command(
         "study vertical",

@@ -57,7 +57,11 @@ _ANNEAL_NOTE = (
     "geometric cooling from T0 = 0.2 J_start to 1e-4; Gaussian neighbour step starting at 0.02 "
     "(weight units), adapted every 50 steps (x1.5 above 40%% acceptance, /1.5 below 15%%, within "
     "[1e-7, 0.02]), reflected into the weight bounds; Metropolis acceptance; the best throw visited is "
-    "the answer; J is recorded at every iteration; same --seed, same result. "
+    "the answer; J is recorded at every iteration; same --seed, same result. That is the schedule of the "
+    "paper's family (four fixed Gaussians); for any other family (--family/--n-basis/--free-*) each "
+    "parameter's step is scaled by the half-width of its box, the iterations run as 4 legs (3 from the "
+    "nearest distinct seeds, the last from the best throw so far, each cooled afresh), and the search "
+    "stops at the first throw within tolerance. "
     "exact (default, beyond the paper): bounded damped Gauss-Newton on the three release equations, "
     "residuals scaled by the tolerances, from --seeds nearest atlas throws (default 8, at least 0.15 "
     "apart), each answer re-simulated; solutions closer than 0.02 in weights are one; the one with the "
@@ -244,6 +248,41 @@ def _family_seeds(args: argparse.Namespace, base, fam, limits, target):
     return seeds, where, f"{len(seeds)} seeds"
 
 
+def _family_atlas(path: str, fam) -> bool:  # noqa: ANN001
+    """True when the atlas at ``path`` was searched over this very family (its ``family`` metadata,
+    from ``pitchbot search --free-centers ...`` or ``--tau-max``) with the family's robot."""
+    from pitchbot.search.atlas import read_meta
+
+    try:
+        made = read_meta(path).get("family")
+    except (ParameterError, OSError):
+        return False
+    if not isinstance(made, dict):
+        return False
+    same = {k: made.get(k) for k in fam.to_dict()} == fam.to_dict()
+    return same and _atlas_robot(path) == fam.robot0
+
+
+def _family_atlas_seeds(args: argparse.Namespace, fam):  # noqa: ANN001
+    """(Seeds, path, note) of an atlas searched over the family: rows are its parameter vectors."""
+    import dataclasses
+
+    from pitchbot.plan import seeds_from_atlas
+    from pitchbot.search.atlas import load_atlas
+    from pitchbot.search.family import family_vectors
+
+    atlas = load_atlas(args.atlas, params=fam.robot0, plane=args.plane)
+    X, _ = family_vectors(args.atlas, atlas.weights)
+    if not fam.fixed_basis:  # rows of free-basis atlases are checked at search time (one robot a row)
+        atlas = dataclasses.replace(atlas, weights=X)
+    seeds = seeds_from_atlas(atlas, args.allow_recontact, not args.no_slip)
+    if len(seeds) == 0:
+        raise ParameterError(
+            f"atlas {args.atlas!r} has no usable released throws; allowed: an atlas with some"
+        )
+    return seeds, str(args.atlas), f"searched over the family, {len(seeds)} seeds"
+
+
 def _plan_run(args: argparse.Namespace) -> int:
     from pitchbot.families import family_of
     from pitchbot.plan import Bounds, Target, export_command, plan
@@ -284,6 +323,8 @@ def _plan_run(args: argparse.Namespace) -> int:
         check_output_folder(args.export, "--export")
     if own:
         seeds, atlas_path, note = _load_seeds(args, params, args.plane)
+    elif args.atlas and _family_atlas(args.atlas, fam):
+        seeds, atlas_path, note = _family_atlas_seeds(args, fam)
     else:
         seeds, atlas_path, note = _family_seeds(args, params, fam, limits, target)
     result = plan(
@@ -343,8 +384,7 @@ def _plan_run(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- studies
 def _study_arguments(parser: argparse.ArgumentParser, independent: bool) -> None:
     _planner_arguments(parser, studies=True)
-    if independent:
-        add_family_options(parser)
+    add_family_options(parser)
     add_robot_options(parser, friction=True)
     add_cluster_options(parser)
     g = parser.add_argument_group("study")
@@ -479,12 +519,29 @@ def _two_variable_run(args: argparse.Namespace) -> int:
     from pitchbot.progress import StepBar
     from pitchbot.studies import study_two_variable
 
-    params, bounds, tol, schedule, exact, seeds = _study_setup(args, "; spin free")
+    params0 = robot_from_args(args)
+    family, limits, robot = family_from_args(args, params0)
+    own = family.fixed_basis and robot == params0
+    limits = limits if limits.active else None
+    params, bounds, tol, schedule, exact, seeds = _study_setup(
+        args, "; spin free" + ("" if own else f"; family {family.name}, {family.n_basis} basis functions")
+    )
+    if not own:
+        from pitchbot.plan import Bounds
+        from pitchbot.progress import status
+        from pitchbot.studies import two_variable_seeds
+
+        bounds = Bounds.parse(args.bounds, family.size) if args.bounds else None
+        status(f"seeds for the {family.name} family: atlas throws near A-E projected, random ones")
+        seeds = two_variable_seeds(
+            family, seeds, args.plane, seed=args.seed, limits=limits,
+            allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
+        )  # fmt: skip
     with StepBar("study two-variable") as bar:
         study = study_two_variable(
             seeds, params, args.plane, args.method, seed=args.seed, bounds=bounds, tolerance=tol,
             schedule=schedule, exact=exact, allow_recontact=args.allow_recontact, allow_slip=not args.no_slip,
-            progress=bar.update,
+            progress=bar.update, family=None if own else family, limits=limits,
         )  # fmt: skip
     from pitchbot.plan.plots import plot_two_variable
 

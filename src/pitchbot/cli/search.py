@@ -49,6 +49,17 @@ release position x, y [m] and velocity vx, vy [m/s], final mode, slip and recont
 status_name, final_mode_name: the status and final mode as names (categoricals in pandas); its
 metadata holds the robot parameters, torque family, spec, plane, version and date.
 
+Torque families: --family/--n-basis change the robot's basis (a grid of its weights). With
+--free-centers/--free-widths every row is a robot of its own and the box has more parameters than
+a grid holds: --samples N --seed S samples the family's whole box (weights from --grid's ranges or
+the family's, centres 0..t_end s, widths 0.02..0.3 t_end s); without --samples a grid (the weights at
+the --grid steps, 11 levels per basis parameter) is run when it has at most --max-throws cells and
+refused with its cell count above.
+Such an atlas adds the columns c1..cN / sigma1..sigmaN [s] and is searched with the re-contact
+check on (not resumable: one pass in this process). --tau-max/--tau-rate-max are marked, not
+clipped: columns peak_torque_Nm [N m], peak_rate_Nm_s [N m/s] and within_limits, and metadata
+family and limits; `pitchbot plan --atlas FILE` with the same family options seeds from it.
+
 Finished chunks are kept in FILE.parts/ (or --parts) while the search runs: after Ctrl-C, a crash
 or a kill, run the same command again to resume; the atlas is identical to an uninterrupted run,
 on any back end (in-process, a local Dask cluster or a remote one; only the recorded back end and
@@ -60,6 +71,9 @@ examples:
   pitchbot search --grid paper-fine --refine-near 1.0,190,700 --out fine2.parquet
   pitchbot search --grid 0:1,-1:1*3 --samples 1000000 --sampler sobol --seed 1 --out sobol.parquet
   pitchbot search --plane vertical --out vertical.parquet
+  pitchbot search --tau-max 0.02 --out limited.parquet      # peaks and within_limits marked
+  pitchbot search --free-centers --samples 20000 --seed 1 --out free.parquet
+  pitchbot plan --v 1.23 --direction 195 --omega 868.4 --free-centers --atlas free.parquet
   pitchbot search --grid paper --scheduler local --workers 2 --out paper.parquet
   pitchbot search --grid 0:1:0.01,-1:1:0.01*3 --scheduler tcp://10.0.0.1:8786 \\
       --parts /shared/fine.parts --layout dataset --out /shared/fine.atlas
@@ -169,7 +183,7 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
         "one Dask task",
     )
     add_robot_options(parser, friction=True)
-    add_family_options(parser, free=False, limits=False)
+    add_family_options(parser)
     add_cluster_options(parser, parts=True)
     contact = parser.add_argument_group("contact")
     add_recontact_option(contact)
@@ -186,13 +200,81 @@ def _search_arguments(parser: argparse.ArgumentParser) -> None:
     add_batch_engine_option(parser.add_argument_group("engine"))
 
 
+#: Rough speed of a free-basis family search (one robot a row, one core), throws/s.
+FAMILY_THROWS_PER_S = 500
+
+
+def _family_search_run(args: argparse.Namespace, fam, limits) -> int:  # noqa: ANN001
+    """``search --free-centers/--free-widths``: a sample (or a small grid) of the family's whole box."""
+    import numpy as np
+
+    from pitchbot.search.family import BASIS_LEVELS, FamilyGrid, grid_cells, search_family
+    from pitchbot.search.grids import Axis, SampleSpec, parse_spec
+    from pitchbot.simulate import EngineOptions
+
+    if args.refine_near is not None or args.grid == "paper-fine" or args.layout != "file":
+        raise ParameterError(
+            "--free-centers/--free-widths search a sample of the family's box; allowed: without "
+            "--refine-near, paper-fine and --layout dataset"
+        )
+    n = fam.n_basis
+    if args.grid == "paper":
+        pairs = zip(fam.lower[:n], fam.upper[:n], strict=True)
+        w_axes = tuple(Axis(float(a), float(b), 0.1) for a, b in pairs)
+    else:
+        w_axes = parse_spec(args.grid, sampling=args.samples is not None)
+        if len(w_axes) != n:
+            raise ParameterError(
+                f"grid {args.grid!r} has {len(w_axes)} weights but the family has {n}; allowed: "
+                f"exactly {n} axes"
+            )
+    basis = [Axis(float(a), float(b)) for a, b in zip(fam.lower[n:], fam.upper[n:], strict=True)]
+    if args.samples is None:
+        levels = [a.n if a.step else 1 for a in w_axes]
+        cells = grid_cells(fam, levels)
+        if cells > args.max_throws:
+            raise ParameterError(
+                f"a grid of the {fam.size} parameters of this family ({n} weights at the --grid steps, "
+                f"{fam.size - n} basis parameters at {BASIS_LEVELS} levels) has {cells:,} cells, above "
+                f"--max-throws {args.max_throws:,}; allowed: --samples N --seed S (a seeded sample of the "
+                "family's box), a coarser --grid or a larger --max-throws"
+            )
+        spec = FamilyGrid(fam, [a.values() if a.step else np.array([a.lo]) for a in w_axes])
+    else:
+        spec = SampleSpec(tuple(Axis(a.lo, a.hi) for a in w_axes) + tuple(basis), int(args.samples),
+                          args.sampler, int(args.seed), name="family")  # fmt: skip
+    n_throws = spec.n_points
+    check_budget(f"search of {n_throws:,} throws", n_throws, args.max_throws, "--max-throws",
+                 "throws", rate=FAMILY_THROWS_PER_S)  # fmt: skip
+    check_output_path(args.out, ("parquet",), "--out")
+    t0 = time.perf_counter()
+    out = search_family(
+        fam, spec, args.plane, args.out, limits if limits.active else None,
+        EngineOptions(on_recontact=args.on_recontact, batch_engine=args.batch_engine), not args.quiet,
+    )  # fmt: skip
+    dt = time.perf_counter() - t0
+    print(f"atlas      {out}")
+    marked = f"; limits {limits.to_dict()} marked (column within_limits)" if limits.active else ""
+    rate = n_throws / max(dt, 1e-9)
+    print(f"throws     {n_throws:,} in {dt:.1f} s ({rate:,.0f} throws/s); family {fam!r}{marked}")
+    print(f"see        pitchbot atlas info {out}")
+    return 0
+
+
 def _search_run(args: argparse.Namespace) -> int:
     from pitchbot.cli.common import family_from_args
     from pitchbot.search.grids import make_search_spec
     from pitchbot.search.run import SearchInterrupted, run_search
     from pitchbot.simulate import EngineOptions
 
-    _, _, params = family_from_args(args, robot_from_args(args))  # --family/--n-basis: the robot's basis
+    fam, limits, params = family_from_args(args, robot_from_args(args))  # the robot's basis
+    if not fam.fixed_basis:
+        return _family_search_run(args, fam, limits)
+    if limits.active and args.layout != "file":
+        raise ParameterError(
+            "--tau-max/--tau-rate-max with --layout dataset; allowed: --layout file (the limits are "
+            "marked in the one atlas file)"
+        )
     refine_near = None if args.refine_near is None else _triple(args.refine_near)
     spec = make_search_spec(
         grid=args.grid,
@@ -231,6 +313,10 @@ def _search_run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 130
+    if limits.active:
+        from pitchbot.search.family import mark_limits
+
+        mark_limits(out, fam, limits)
     dt = time.perf_counter() - t0
     from pitchbot.search.atlas import read_meta
 
@@ -244,6 +330,8 @@ def _search_run(args: argparse.Namespace) -> int:
     refine = meta["spec"].get("refine")
     if refine:
         print(f"refinement {refine['result']['n_points']:,} throws: {refine['rule']}")
+    if limits.active:
+        print(f"limits     {limits.to_dict()} marked (columns peak_torque_Nm, peak_rate_Nm_s, within_limits)")
     if meta.get("recontact") == "unchecked":
         print("recontact  not checked (released rows labelled unchecked; --recontact checks every row)")
     print(f"see        pitchbot atlas info {out}")

@@ -12,7 +12,7 @@ The flight and the box test themselves are in :mod:`pitchbot.flight`.
 """
 
 from pitchbot.goal.defaults import VERTICAL_CHANGES, base_params, vertical_defaults
-from pitchbot.goal.flights import FlightTable, cache_dir, cached_atlas, flight_table
+from pitchbot.goal.flights import FlightTable, cache_dir, cached_atlas, family_flight_table, flight_table
 from pitchbot.goal.planner import (
     PICKS,
     VERIFY,
@@ -40,6 +40,7 @@ __all__ = [
     "cache_dir",
     "cached_atlas",
     "export_goal_plan",
+    "family_flight_table",
     "flight_table",
     "plan_goal",
     "random_goals",

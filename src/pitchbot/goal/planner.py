@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from pitchbot.families import Limits, TorqueFamily, command_dict, family_of
 from pitchbot.flight import GoalBox, Landing, check_flight_numeric, landing, landing_batch
 from pitchbot.goal.flights import FlightTable, flight_table
 from pitchbot.params import ParameterError, RobotParams, check_plane
@@ -132,7 +133,11 @@ class GoalCandidate:
     check : Landing or None
         The independent check (reference simulator + numerical flight), if run.
     seed_weights : (n_weights,) array
-        The atlas throw it started from.
+        The atlas throw it started from (its family parameter vector with a family).
+    x : (family size,) array or None
+        The torque family's parameter vector (weights, then free centres/widths s).
+    robot : RobotParams or None
+        The robot of the command (its basis); None: the plan's robot.
     """
 
     weights: np.ndarray
@@ -140,6 +145,8 @@ class GoalCandidate:
     landing: Landing
     check: Landing | None = None
     seed_weights: np.ndarray | None = None
+    x: np.ndarray | None = None
+    robot: RobotParams | None = None
 
     @property
     def entered(self) -> bool:
@@ -158,6 +165,8 @@ class GoalCandidate:
             "landing": self.landing.to_dict(),
             "check": None if self.check is None else self.check.to_dict(),
             "seed_weights": None if self.seed_weights is None else [float(x) for x in self.seed_weights],
+            "x": None if self.x is None else [float(v) for v in self.x],
+            "torque": None if self.robot is None else command_dict(self.robot, self.weights),
         }
 
 
@@ -182,6 +191,10 @@ class GoalPlan:
     n_throws : int
         Throws simulated by the planner.
     time_s : float
+    family : TorqueFamily or None
+        The torque family planned over (None: the robot's own command, weights only).
+    limits : Limits or None
+        Peak torque / rate limits the plan was held within.
     """
 
     goal: GoalBox
@@ -194,6 +207,8 @@ class GoalPlan:
     candidates: list[GoalCandidate] = field(default_factory=list)
     n_throws: int = 0
     time_s: float = 0.0
+    family: TorqueFamily | None = None
+    limits: Limits | None = None
 
     @property
     def ok(self) -> bool:
@@ -241,6 +256,9 @@ class GoalPlan:
             "n_throws": self.n_throws,
             "time_s": self.time_s,
             "params": self.params.to_dict(),
+            "family": (self.family or family_of(self.params)).to_dict(),
+            "limits": None if self.limits is None else self.limits.to_dict(),
+            "torque": None if ch is None else command_dict(ch.robot or self.params, ch.weights),
         }
 
 
@@ -248,17 +266,51 @@ class GoalPlan:
 class _Residual:
     """Landing residuals (m) of weight vectors, by the fast engine and the closed form."""
 
-    def __init__(self, box: GoalBox, params: RobotParams, plane: str, engine: EngineOptions | None):
+    def __init__(
+        self,
+        box: GoalBox,
+        params: RobotParams,
+        plane: str,
+        engine: EngineOptions | None,
+        family: TorqueFamily | None = None,
+        limits: Limits | None = None,
+    ):
         self.box, self.params, self.plane, self.engine = box, params, plane, engine
         self.g = params.gravity(plane)
         self.n_throws = 0
         self.aim_x = box.x  # m: where the centre should come down through the rim level
         self.no_slip = False  # refuse throws that slide before their last millisecond
+        self.family = family  # None: the rows are weights of ``params``
+        self.limits = limits if limits is not None and limits.active else None
+        self._ev = None
+        if family is not None and not family.fixed_basis:
+            from pitchbot.plan.criterion import Evaluator
+
+            self._ev = Evaluator(family.robot0, plane, engine, True, True, family=family)
 
     def __call__(self, W: np.ndarray) -> np.ndarray:
         W = np.atleast_2d(W)
+        R = self._residuals(W)
+        if self.limits is not None:  # a command over a limit is invalid: a constraint, never clipped
+            fam = self.family or family_of(self.params)
+            R[~fam.feasible(W, self.limits)] = _INVALID
+        return R
+
+    def _residuals(self, W: np.ndarray) -> np.ndarray:
         aim = GoalBox(self.aim_x, self.box.y, self.box.width, self.box.wall_height, self.box.wall_thickness)
         self.n_throws += len(W)
+        if self._ev is not None:  # free centres/widths: one robot per row
+            from pitchbot.engine import core
+            from pitchbot.plan.criterion import slipped
+
+            out = self._ev.outputs(W)
+            st = out[:, core.O_STATUS].astype(int)
+            ok = (st >= 0) & (st <= 2) & (out[:, core.O_RECONTACT] == 0.0)
+            if self.no_slip:
+                ok &= ~slipped(out[:, core.O_T_SLIDE], out[:, core.O_T_RELEASE], st, self.params)
+            return residuals_of(
+                out[:, core.O_X], out[:, core.O_Y], out[:, core.O_VX], out[:, core.O_VY], ok, aim, self.g
+            )
         if len(W) <= 8:  # one throw at a time: no thread start-up of the batch engine
             rows = np.full((len(W), 4), np.nan)
             valid = np.zeros(len(W), dtype=bool)
@@ -446,17 +498,26 @@ def refine_balanced(
     plane: str,
     engine: EngineOptions | None,
     rounds: int = 3,
+    family: TorqueFamily | None = None,
 ) -> tuple[np.ndarray, ThrowResult, Landing]:
     """Refine on the box centre, then move the aim to even out the two rim margins.
 
     A disk that comes down at a slant passes close to the near rim before its centre
     reaches the rim level, so the centre of the opening is not the safest aim: after
     each solve the aim moves by half the difference of the margins (kept inside the
-    opening) and the throw is solved again from the last solution.
+    opening) and the throw is solved again from the last solution.  With ``family`` the
+    vectors are the family's parameter vectors (weights, then free centres/widths).
     """
+
+    def judge(x: np.ndarray) -> tuple[ThrowResult, Landing]:
+        if family is None:
+            return evaluate_throw(x, box, params, plane, engine)
+        robot, w = family.split(x)
+        return evaluate_throw(w, box, robot, plane, engine)
+
     fun.aim_x = box.x
     w = refine_exact(w0, fun, lo, hi, options.max_nfev)
-    throw, land = evaluate_throw(w, box, params, plane, engine)
+    throw, land = judge(w)
     half = 0.5 * box.width - params.r
     for _ in range(rounds):
         if not (math.isfinite(land.x) and land.reason in ("entered", "hit-left", "hit-right", "outside")):
@@ -466,7 +527,7 @@ def refine_balanced(
             break
         fun.aim_x = float(np.clip(fun.aim_x - 0.5 * (left - right), box.x - half, box.x + half))
         w2 = refine_exact(w, fun, lo, hi, options.max_nfev)
-        throw2, land2 = evaluate_throw(w2, box, params, plane, engine)
+        throw2, land2 = judge(w2)
         if land2.entered >= land.entered and land2.min_margin > land.min_margin:
             w, throw, land = w2, throw2, land2
         else:
@@ -549,6 +610,8 @@ def plan_goal(
     pick: str = "fastest",
     options: GoalOptions | None = None,
     engine: EngineOptions | None = None,
+    family: TorqueFamily | None = None,
+    limits: Limits | None = None,
 ) -> GoalPlan:
     """Plan a throw into the goal box.
 
@@ -563,6 +626,15 @@ def plan_goal(
     pick : {"fastest", "slowest", "safest"}
     options : GoalOptions, optional
     engine : EngineOptions, optional
+    family : TorqueFamily, optional
+        Plan over this torque family (:mod:`pitchbot.families`; default: the robot's own
+        command, weights only).  The atlas rows are then the family's parameter vectors
+        (:func:`pitchbot.goal.flights.family_flight_table`), ``options.bounds`` bound the
+        weights only (the basis parameters keep the family's box), and each candidate
+        carries its robot (``robot``, the basis of its command) and vector (``x``).
+    limits : Limits, optional
+        Peak torque (N m) and rate (N m/s) limits: a command over one is an invalid
+        throw for the annealing and the refinement (a constraint, never a clipped torque).
 
     Returns
     -------
@@ -585,14 +657,34 @@ def plan_goal(
     if atlas is None:
         raise ParameterError("plan_goal needs an atlas; allowed: an Atlas, BatchResult or FlightTable")
     table = atlas if isinstance(atlas, FlightTable) else flight_table(atlas, allow_slip=not options.no_slip)
-    if table.weights.shape[1] != params.n_weights:
-        raise ParameterError(
-            f"the atlas has {table.weights.shape[1]} weights but the robot's torque family has "
-            f"{params.n_weights}; allowed: an atlas made with these parameters"
-        )
-    lo, hi = options.weight_bounds(params.n_weights)
-    fun = _Residual(box, params, plane, engine)
+    limits = limits if limits is not None and limits.active else None
+    fam = family
+    if fam is not None:
+        params = fam.robot0
+        if table.weights.shape[1] != fam.size:
+            raise ParameterError(
+                f"the atlas has {table.weights.shape[1]} columns but the {fam.name} family has {fam.size} "
+                "parameters; allowed: a flight table of the family (pitchbot.goal.family_flight_table)"
+            )
+        wlo, whi = options.weight_bounds(fam.n_basis) if options.bounds else (None, None)
+        if wlo is None:
+            lo, hi = fam.lower.copy(), fam.upper.copy()
+        else:
+            lo, hi = (np.array(b) for b in fam.bounds_with(wlo, whi))
+    else:
+        if table.weights.shape[1] != params.n_weights:
+            raise ParameterError(
+                f"the atlas has {table.weights.shape[1]} weights but the robot's torque family has "
+                f"{params.n_weights}; allowed: an atlas made with these parameters"
+            )
+        lo, hi = options.weight_bounds(params.n_weights)
+    fun = _Residual(box, params, plane, engine, fam, limits)
     fun.no_slip = options.no_slip
+    if limits is not None:  # seeds only from throws within the limits
+        keep = (fam or family_of(params)).feasible(table.weights, limits)
+        table = FlightTable(
+            table.weights, table.t_release, table.x, table.y, table.vx, table.vy, table.valid & keep
+        )
     rows = select_seeds(table, box, params, plane, options.n_seeds)
     candidates: list[GoalCandidate] = []
     if rows.size:
@@ -600,13 +692,19 @@ def plan_goal(
         rng = np.random.default_rng(options.seed)
         Wa, _ = anneal_landing(W0, fun, lo, hi, options, rng)
         for k in range(len(Wa)):
-            w, throw, land = refine_balanced(Wa[k], fun, lo, hi, options, box, params, plane, engine)
-            candidates.append(GoalCandidate(w, throw, land, None, W0[k].copy()))
+            w, throw, land = refine_balanced(
+                Wa[k], fun, lo, hi, options, box, params, plane, engine, family=fam
+            )
+            if fam is None:
+                candidates.append(GoalCandidate(w, throw, land, None, W0[k].copy()))
+            else:
+                robot, weights = fam.split(w)
+                candidates.append(GoalCandidate(weights, throw, land, None, W0[k].copy(), w.copy(), robot))
     # merge duplicates (keep the better-centred one)
     candidates.sort(key=lambda c: (not c.entered, -c.landing.min_margin))
     distinct: list[GoalCandidate] = []
     for c in candidates:
-        if all(np.linalg.norm(c.weights - d.weights) >= options.distinct for d in distinct):
+        if all(np.linalg.norm(_vec(c) - _vec(d)) >= options.distinct for d in distinct):
             distinct.append(c)
     entered = sorted((c for c in distinct if c.entered), key=lambda c: _score(c, pick))
     misses = sorted((c for c in distinct if not c.entered), key=lambda c: -c.landing.min_margin)
@@ -614,14 +712,14 @@ def plan_goal(
     status = "unreachable"
     if options.verify == "all":
         for c in entered:
-            c.check = verify_throw(c.weights, box, params, plane)
+            c.check = verify_throw(c.weights, box, c.robot if c.robot is not None else params, plane)
     if entered:
         if options.verify == "none":
             chosen, status = entered[0], "ok"
         else:
             for c in entered:
                 if c.check is None:
-                    c.check = verify_throw(c.weights, box, params, plane)
+                    c.check = verify_throw(c.weights, box, c.robot if c.robot is not None else params, plane)
                 if c.check.entered:
                     chosen, status = c, "ok"
                     break
@@ -655,9 +753,17 @@ def plan_goal(
         ordered = [chosen] + others + misses
     else:
         ordered = entered + misses
+    if chosen is not None and chosen.robot is not None:
+        params = chosen.robot  # the robot of the picked command (its basis, with free centres/widths)
     return GoalPlan(
-        box, params, plane, pick, status, msg, chosen, ordered, fun.n_throws, time.perf_counter() - t_start
-    )
+        box, params, plane, pick, status, msg, chosen, ordered, fun.n_throws, time.perf_counter() - t_start,
+        family=fam, limits=limits,
+    )  # fmt: skip
+
+
+def _vec(c: GoalCandidate) -> np.ndarray:
+    """The vector two candidates are told apart by: the family vector, else the weights."""
+    return c.weights if c.x is None else c.x
 
 
 # ----------------------------------------------------------------------------- export
@@ -710,6 +816,13 @@ def export_goal_plan(plan: GoalPlan, out_dir: str | Path, rate_hz: float = 1000.
         "torque_gain_Nm": p.torque_gain,
         "hold_torque_Nm": p.hold_torque_value(plan.plane),
     }
+    if p.torque_family == "spline":
+        doc["basis"] = {
+            "family": "spline",
+            "n_coefficients": p.spline_n,
+            "torque_gain_Nm": p.torque_gain,
+            "hold_torque_Nm": p.hold_torque_value(plan.plane),
+        }
     json_path = out / "plan.json"
     atomic_write_text(json_path, json.dumps(json_safe(doc), indent=2, allow_nan=False) + "\n")
     return {"csv": csv_path, "json": json_path}

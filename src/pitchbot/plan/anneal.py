@@ -24,6 +24,25 @@ choice (:class:`AnnealSchedule`, defaults in brackets):
   the best so far (``best_history``).
 
 Same seed, same numbers: all randomness comes from ``numpy.random.default_rng(seed)``.
+
+Other torque families (beyond the paper)
+----------------------------------------
+The schedule above is the paper-family default (four fixed Gaussians), kept bit for bit.
+For every other family (``step_scale``, ``restarts``, ``stop_at_tolerance`` left at None,
+"auto") the annealing changes in three ways, because a family's parameters live on
+different scales (spline coefficients in [-2, 2], centres and widths in seconds) and one
+chain from one seed often stalls in a branch that cannot reach the target:
+
+* **per-parameter steps** (``step_scale="bounds"``): parameter i moves by
+  sigma_k s_i z_i with s_i = (hi_i - lo_i) / 2, the half-width of its box (1 for a
+  weight in [-1, 1], 2 for a spline coefficient, t_end / 2 for a centre);
+* **restarts** (``restarts`` = R [4]): the N iterations are split into R legs of N / R
+  (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds at
+  least 0.15 s-scaled units apart, each with its own cooling from 0.2 J of its start and
+  the step reset to ``step``; the last leg starts from the best throw found so far
+  (a polishing leg, cooled from 0.2 of its J);
+* **stop at tolerance** (``stop_at_tolerance``): the search ends as soon as the best
+  throw is within the planner tolerance.
 """
 
 from __future__ import annotations
@@ -74,7 +93,28 @@ class AnnealSchedule:
         Factor of one adaptation.
     stop_J : float
         Stop early when the best J falls below this (0: never).
+    step_scale : {"weights", "bounds"} or None
+        "weights": one step for every parameter (the paper's); "bounds": parameter i's step
+        times the half-width of its box; None: "weights" for the paper's family (fixed rbf,
+        4 Gaussians), "bounds" for any other.
+    restarts : int or None
+        Legs of the search (module docstring); None: 1 for the paper's family, 4 otherwise.
+    stop_at_tolerance : bool or None
+        End when the best throw is within tolerance; None: False for the paper's family,
+        True otherwise.
     """
+
+    def resolved(self, family: TorqueFamily) -> AnnealSchedule:
+        """The schedule with every None ("auto") setting decided for ``family``."""
+        from dataclasses import replace
+
+        paper = is_paper_family(family)
+        return replace(
+            self,
+            step_scale=self.step_scale or ("weights" if paper else "bounds"),
+            restarts=self.restarts or (1 if paper else min(DEFAULT_RESTARTS, self.iterations)),
+            stop_at_tolerance=(not paper) if self.stop_at_tolerance is None else self.stop_at_tolerance,
+        )
 
     iterations: int = 3000
     t0_fraction: float = 0.2
@@ -84,8 +124,19 @@ class AnnealSchedule:
     adapt_every: int = 50
     adapt_factor: float = 1.5
     stop_J: float = 0.0
+    step_scale: str | None = None
+    restarts: int | None = None
+    stop_at_tolerance: bool | None = None
 
     def __post_init__(self) -> None:
+        if self.step_scale not in (None, "weights", "bounds"):
+            raise ParameterError(
+                f"step_scale {self.step_scale!r} is not allowed; allowed: None (auto), weights, bounds"
+            )
+        if self.restarts is not None and not 1 <= self.restarts <= self.iterations:
+            raise ParameterError(
+                f"restarts = {self.restarts!r}; allowed: an integer from 1 to iterations ({self.iterations})"
+            )
         if self.iterations < 1:
             raise ParameterError(f"iterations = {self.iterations!r}; allowed: an integer >= 1")
         if not (self.t0_fraction > 0 and self.t_final > 0 and self.step > self.step_min > 0):
@@ -94,6 +145,17 @@ class AnnealSchedule:
             )
         if self.adapt_every < 1 or self.adapt_factor <= 1:
             raise ParameterError("annealing schedule: allowed adapt_every >= 1 and adapt_factor > 1")
+
+
+#: Legs of the annealing for a family other than the paper's (AnnealSchedule.restarts).
+DEFAULT_RESTARTS = 4
+#: Smallest distance between two restart seeds, in box half-widths.
+RESTART_DISTANCE = 0.15
+
+
+def is_paper_family(family: TorqueFamily) -> bool:
+    """True for the paper's family: fixed-basis Gaussians, four of them (the paper's schedule)."""
+    return family.name == "rbf" and family.fixed_basis and family.n_basis == 4
 
 
 def _reflect(w: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -167,10 +229,17 @@ def plan_anneal(
             "allowed: seeds of the family (pitchbot.plan.family_seeds)"
         )
 
-    near = seeds.nearest(target, 1 if ev.limits is None else 64, gains)
+    sched = schedule.resolved(fam)
+    n_legs = int(sched.restarts or 1)
+    scales = np.ones(fam.size)
+    if sched.step_scale == "bounds":
+        scales = np.maximum(0.5 * (hi - lo), 1e-12)
+    # the starts: the nearest valid seed (inside the limits, when there are limits), and for more
+    # legs the next nearest valid ones, at least RESTART_DISTANCE box half-widths apart
+    k_near = 1 if ev.limits is None and n_legs == 1 else max(64, 16 * n_legs)
+    near = seeds.nearest(target, k_near, gains)
     if len(near) == 0:
         raise ParameterError("no seeds to start from; allowed: an atlas with released throws")
-    # the nearest seed that is valid (inside the limits, when there are limits)
     cand = bounds.clip(near.weights)
     cv, cok, _ = ev(cand)
     if not cok.any():
@@ -180,41 +249,66 @@ def plan_anneal(
             + "; try another atlas"
             + (" or wider limits" if ev.limits is not None else "")
         )
-    i0 = int(np.argmax(cok))
+    starts: list[int] = []
+    for i in np.flatnonzero(cok):
+        if len(starts) >= max(n_legs - 1, 1):
+            break
+        if starts and np.min(np.linalg.norm((cand[starts] - cand[i]) / scales, axis=1)) < RESTART_DISTANCE:
+            continue
+        starts.append(int(i))
+    i0 = starts[0]
     start = Seeds(near.weights[i0 : i0 + 1], near.values[i0 : i0 + 1], near.status[i0 : i0 + 1])
     w = cand[i0]
     J = float(criterion(cv[i0], target, gains))
     best_w, best_J = w.copy(), J
-    T0 = schedule.t0_fraction * max(J, 10 * schedule.t_final)
-    ratio = schedule.t_final / T0
-    sigma = schedule.step
     n = schedule.iterations
     history = np.empty(n + 1)
     best_history = np.empty(n + 1)
     history[0] = best_history[0] = J
-    accepted = 0
+    tol_arr = tolerance.as_array()
+    legs = [n // n_legs] * (n_legs - 1)
+    legs.append(n - sum(legs))
     k = 0
-    for k in range(1, n + 1):
-        T = T0 * ratio ** (k / n)
-        w_new = _reflect(w + sigma * rng.standard_normal(w.size), lo, hi)
-        u = rng.random()  # drawn every iteration, so the stream does not depend on outcomes
-        v_new, ok_new, _ = ev(w_new[None])
-        J_new = float(criterion(v_new[0], target, gains)) if ok_new[0] else math.inf
-        if J_new <= J or (math.isfinite(J_new) and u < math.exp(-(J_new - J) / T)):
-            w, J = w_new, J_new
-            accepted += 1
-            if J < best_J:
-                best_w, best_J = w.copy(), J
-        history[k] = J
-        best_history[k] = best_J
-        if k % schedule.adapt_every == 0:
-            rate = accepted / schedule.adapt_every
-            if rate > 0.4:
-                sigma = min(sigma * schedule.adapt_factor, schedule.step)
-            elif rate < 0.15:
-                sigma = max(sigma / schedule.adapt_factor, schedule.step_min)
-            accepted = 0
-        if best_J < schedule.stop_J:
+    done = False
+    for leg, n_leg in enumerate(legs):
+        if leg > 0:  # restart: the next seed, or for the last leg (and when seeds run out) the best so far
+            if leg < n_legs - 1 and leg < len(starts):
+                w, J = cand[starts[leg]].copy(), float(criterion(cv[starts[leg]], target, gains))
+            else:
+                w, J = best_w.copy(), best_J
+        T0 = schedule.t0_fraction * max(J, 10 * schedule.t_final)
+        ratio = schedule.t_final / T0
+        sigma = schedule.step
+        accepted = 0
+        for j in range(1, n_leg + 1):
+            k += 1
+            T = T0 * ratio ** (j / n_leg)
+            w_new = _reflect(w + sigma * scales * rng.standard_normal(w.size), lo, hi)
+            u = rng.random()  # drawn every iteration, so the stream does not depend on outcomes
+            v_new, ok_new, _ = ev(w_new[None])
+            J_new = float(criterion(v_new[0], target, gains)) if ok_new[0] else math.inf
+            if J_new <= J or (math.isfinite(J_new) and u < math.exp(-(J_new - J) / T)):
+                w, J = w_new, J_new
+                accepted += 1
+                if J < best_J:
+                    best_w, best_J = w.copy(), J
+                    if sched.stop_at_tolerance and np.all(
+                        np.abs(release_errors(v_new[0], target)) <= tol_arr
+                    ):
+                        done = True
+            history[k] = J
+            best_history[k] = best_J
+            if j % schedule.adapt_every == 0:
+                rate = accepted / schedule.adapt_every
+                if rate > 0.4:
+                    sigma = min(sigma * schedule.adapt_factor, schedule.step)
+                elif rate < 0.15:
+                    sigma = max(sigma / schedule.adapt_factor, schedule.step_min)
+                accepted = 0
+            if best_J < schedule.stop_J or done:
+                done = True
+                break
+        if done:
             break
     history, best_history = history[: k + 1], best_history[: k + 1]
 

@@ -430,6 +430,10 @@ class Evaluator:
             self._n_free += 1
         return out
 
+    def outputs(self, W: np.ndarray) -> np.ndarray:
+        """The engine's output rows (N, ``core.N_OUT``) of parameter vectors (N, size), no validity rule."""
+        return self._run(np.atleast_2d(np.asarray(W, dtype=float)))
+
     def __call__(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """values (N, 3), valid (N,) bool, status (N,) int for parameter vectors (N, size).
 
@@ -642,6 +646,47 @@ def verify_plan(
     return throw, achieved, errors, J, ok
 
 
+def project_weights(family: TorqueFamily, W: np.ndarray) -> np.ndarray | None:
+    """Weights of the base robot's own command (``family.base``) projected into ``family``.
+
+    The family's weights are fitted by least squares to each command's torque on 1,001 times
+    over [0, t_end] (the basis at the family's default, :meth:`~TorqueFamily.initial`); a
+    base-family command of the same N maps exactly.  Returns (k, family.size) parameter
+    vectors clipped into the family's box, or None when ``W`` does not fit the base robot.
+    """
+    from pitchbot.torque import torque_profile
+
+    W = np.atleast_2d(np.asarray(W, dtype=float))
+    base_robot = family.base
+    if base_robot.torque_gain == 0 or base_robot.n_weights != W.shape[1]:
+        return None
+    t = np.linspace(0.0, base_robot.t_end, 1001)
+    x0 = family.initial()
+    robot0 = family.robot(x0)
+    B = np.column_stack([torque_profile(e, robot0, t) for e in np.eye(family.n_basis)])
+    G = np.column_stack([torque_profile(e, base_robot, t) for e in np.eye(base_robot.n_weights)])
+    fit = np.linalg.lstsq(B, G, rcond=None)[0]  # (n_family, n_base): weights of each base function
+    Xp = np.tile(x0, (len(W), 1))
+    Xp[:, : family.n_basis] = W @ fit.T
+    return np.clip(Xp, family.lower, family.upper)
+
+
+def scale_into_limits(family: TorqueFamily, X: np.ndarray, limits: Limits) -> np.ndarray:
+    """The vectors of ``X`` whose command exceeds ``limits``, weights scaled by one factor each to
+    0.999 of the limit (the basis kept): a start inside the constraint, (k', size)."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    pk = family.peaks_many(X)
+    f = np.ones(len(X))
+    if limits.tau_max is not None:
+        f = np.minimum(f, 0.999 * limits.tau_max / np.maximum(pk[:, 0], 1e-300))
+    if limits.tau_rate_max is not None:
+        f = np.minimum(f, 0.999 * limits.tau_rate_max / np.maximum(pk[:, 1], 1e-300))
+    over = f < 1.0
+    Xs = X[over].copy()
+    Xs[:, : family.n_basis] *= f[over, None]
+    return np.clip(Xs, family.lower, family.upper)
+
+
 def family_seeds(
     family: TorqueFamily,
     plane: str = "horizontal",
@@ -674,38 +719,18 @@ def family_seeds(
     Seeds
         Parameter vectors of the family (k, family.size) with their release values.
     """
-    from pitchbot.torque import torque_profile
-
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     parts = []
     if base_seeds is not None and len(base_seeds) and n_project > 0:
         near = base_seeds.nearest(target, n_project, gains) if target is not None else base_seeds
-        base_robot = family.base
-        t = np.linspace(0.0, base_robot.t_end, 1001)
-        x0 = family.initial()
-        robot0 = family.robot(x0)
-        B = np.column_stack([torque_profile(e, robot0, t) for e in np.eye(family.n_basis)])
-        G = np.column_stack([torque_profile(e, base_robot, t) for e in np.eye(base_robot.n_weights)])
-        if base_robot.torque_gain != 0 and base_robot.n_weights == near.weights.shape[1]:
-            fit = np.linalg.lstsq(B, G, rcond=None)[0]  # (n_family, n_base): weights of each base function
-            Wp = near.weights @ fit.T
-            Xp = np.tile(x0, (len(Wp), 1))
-            Xp[:, : family.n_basis] = Wp
-            Xp = np.clip(Xp, family.lower, family.upper)
+        Xp = project_weights(family, near.weights)
+        if Xp is not None:
             parts.append(Xp)
             if limits is not None and limits.active:
                 # projected seeds above the limits, scaled down into them (a start for the constrained solve)
-                pk = family.peaks_many(Xp)
-                f = np.ones(len(Xp))
-                if limits.tau_max is not None:
-                    f = np.minimum(f, 0.999 * limits.tau_max / np.maximum(pk[:, 0], 1e-300))
-                if limits.tau_rate_max is not None:
-                    f = np.minimum(f, 0.999 * limits.tau_rate_max / np.maximum(pk[:, 1], 1e-300))
-                over = f < 1.0
-                if over.any():
-                    Xs = Xp[over].copy()
-                    Xs[:, : family.n_basis] *= f[over, None]
-                    parts.append(np.clip(Xs, family.lower, family.upper))
+                Xs = scale_into_limits(family, Xp, limits)
+                if len(Xs):
+                    parts.append(Xs)
     if n_random > 0:
         parts.append(family.sample(rng, n_random))
     if not parts:
