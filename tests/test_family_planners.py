@@ -194,7 +194,7 @@ def test_search_free_centers_sample_limits_and_plan_from_it(tmp_path, capsys):
     robot, w = f.split(X[0])
     assert simulate(w, robot).status.value == int(t["status"][0])
     # the same seeded sample again is the same atlas
-    assert main([*argv[:-2], "--out", str(tmp_path / "again.parquet"), "--quiet"]) == 0
+    assert main([*argv[:-3], "--out", str(tmp_path / "again.parquet"), "--quiet"]) == 0
     capsys.readouterr()
     assert pq.read_table(tmp_path / "again.parquet").to_pandas()["v"].equals(t["v"])
     # plan seeds from it (the family's atlas): spin free target

@@ -406,6 +406,7 @@ def _plan_goal_run(args: argparse.Namespace) -> int:
 def _study_arguments(parser: argparse.ArgumentParser) -> None:
     _planner_arguments(parser)
     _robot_arguments(parser)
+    add_family_options(parser)
     add_cluster_options(parser)
     out = parser.add_argument_group("output")
     out.add_argument(
@@ -427,18 +428,24 @@ def _study_run(args: argparse.Namespace) -> int:
     options = _options(args)
     if args.out is not None:
         check_output_folder(args.out, "--out")
-    atlas = _atlas(args, params, args.plane)
+    from pitchbot.families import family_of
+
+    fam, limits, robot = family_from_args(args, params)
+    limits = limits if limits.active else None
+    own = fam.fixed_basis and repr(fam) == repr(family_of(params)) and robot == params
+    atlas = _atlas(args, params, args.plane) if own else _family_table(args, params, fam, limits)
+    kw = {} if own and limits is None else {"family": fam, "limits": limits}
     from pitchbot.progress import StepBar
 
     with StepBar("study vertical") as bar:
         if args.out is None:
             study = run_vertical_study(
-                params, atlas, None, args.plane, args.pick, options, progress=bar.update
+                params, atlas, None, args.plane, args.pick, options, progress=bar.update, **kw
             )
         else:  # a new folder, moved into place complete (nothing is left on failure)
             with output_folder(args.out, "--out") as tmp:
                 study = run_vertical_study(
-                    params, atlas, tmp, args.plane, args.pick, options, progress=bar.update
+                    params, atlas, tmp, args.plane, args.pick, options, progress=bar.update, **kw
                 )
             study.files = {
                 k: [Path(args.out) / Path(f).relative_to(tmp) for f in v] for k, v in study.files.items()

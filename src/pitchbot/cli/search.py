@@ -234,10 +234,8 @@ def _family_search_run(args: argparse.Namespace, fam, limits) -> int:  # noqa: A
         cells = grid_cells(fam, levels)
         if cells > args.max_throws:
             raise ParameterError(
-                f"a grid of the {fam.size} parameters of this family ({n} weights at the --grid steps, "
-                f"{fam.size - n} basis parameters at {BASIS_LEVELS} levels) has {cells:,} cells, above "
-                f"--max-throws {args.max_throws:,}; allowed: --samples N --seed S (a seeded sample of the "
-                "family's box), a coarser --grid or a larger --max-throws"
+                f"a grid of the family's {fam.size} parameters has {cells:,} cells (basis at {BASIS_LEVELS} "
+                f"levels), above --max-throws {args.max_throws:,}; allowed: --samples N --seed S"
             )
         spec = FamilyGrid(fam, [a.values() if a.step else np.array([a.lo]) for a in w_axes])
     else:

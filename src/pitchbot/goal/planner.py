@@ -258,7 +258,9 @@ class GoalPlan:
             "params": self.params.to_dict(),
             "family": (self.family or family_of(self.params)).to_dict(),
             "limits": None if self.limits is None else self.limits.to_dict(),
-            "torque": None if ch is None else command_dict(ch.robot or self.params, ch.weights),
+            "torque": None
+            if ch is None
+            else command_dict(ch.robot if ch.robot is not None else self.params, ch.weights),
         }
 
 

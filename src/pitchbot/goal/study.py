@@ -66,6 +66,8 @@ def run_vertical_study(
     fmt: str = "png",
     goals: dict[str, tuple[float, float]] | None = None,
     progress: ProgressCallback | None = None,
+    family: Any = None,
+    limits: Any = None,
 ) -> VerticalStudy:
     """Plan (and, with ``out_dir``, draw and export) throws V1 and V2.
 
@@ -83,6 +85,9 @@ def run_vertical_study(
         Other goals by name, (x, y) m.
     progress : callable(done, total, what), optional
         Told of each step: one per goal planned, the reachable region, and the figures.
+    family, limits : optional
+        Torque family and peak torque / rate limits, as in :func:`pitchbot.goal.plan_goal`
+        (``atlas`` is then the family's table, :func:`pitchbot.goal.family_flight_table`).
     """
     from pitchbot.goal.flights import FlightTable, flight_table
     from pitchbot.goal.region import reachable_region
@@ -96,7 +101,7 @@ def run_vertical_study(
     for k, (name, (x, y)) in enumerate(goals.items()):
         tell(k, n_steps, f"planning {name}")
         box = GoalBox(x, y, **DEFAULT_BOX)
-        plans[name] = plan_goal(box, params, plane, table, pick, options)
+        plans[name] = plan_goal(box, params, plane, table, pick, options, family=family, limits=limits)
     tell(len(goals), n_steps, "reachable region")
     region = reachable_region(table, params, plane)
     if out_dir is not None:
