@@ -12,7 +12,7 @@ from scratch (inside the planners).
 Families (``--families``, comma-separated): ``rbf`` (the paper's four fixed
 Gaussians, seeded by the atlas), ``rbfN`` (N fixed Gaussians), ``rbfN-free-centers``,
 ``rbfN-free-widths``, ``rbfN-free`` (both), ``splineN`` (clamped cubic B-spline of N
-coefficients).  Families other than ``rbf`` are seeded as ``pitchbot plan --family``
+coefficients, within +-2), ``splineN-bB`` (the same within +-B, ``--spline-bound B``).  Families other than ``rbf`` are seeded as ``pitchbot plan --family``
 does: the 200 atlas throws nearest the target projected into the family (simulated for
 each target, counted in the plan's time) plus 2,000 random vectors of the family's box
 (simulated once per family, time printed separately).  ``--tau-max`` plans under a peak
@@ -63,14 +63,15 @@ def parse_family(spec: str, base: RobotParams) -> TorqueFamily | None:
     """``rbf`` -> None (the robot's own command, atlas seeds); see the module docstring."""
     if spec == "rbf":
         return None
-    m = re.fullmatch(r"(rbf|spline)(\d+)(-free-centers|-free-widths|-free)?", spec)
-    if m is None:
+    m = re.fullmatch(r"(rbf|spline)(\d+)(-free-centers|-free-widths|-free|-b[0-9.]+)?", spec)
+    if m is None or (m.group(1) == "rbf" and (m.group(3) or "").startswith("-b")):
         raise SystemExit(
-            f"family {spec!r}: allowed rbf, rbfN, rbfN-free-centers, rbfN-free-widths, rbfN-free, splineN"
+            f"family {spec!r}: allowed rbf, rbfN, rbfN-free-centers, rbfN-free-widths, rbfN-free, splineN, "
+            "splineN-bB"
         )
     kind, n, free = m.group(1), int(m.group(2)), m.group(3) or ""
     if kind == "spline":
-        return SplineFamily(n, base)
+        return SplineFamily(n, base, float(free[2:]) if free.startswith("-b") else None)
     return RBFFamily(
         n,
         base,
@@ -104,7 +105,8 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=3000, help="annealing iterations (default 3000)")
     ap.add_argument("--methods", default="exact,anneal")
     ap.add_argument(
-        "--families", default="rbf,rbf4-free-centers,rbf6,spline8", help="see the module docstring"
+        "--families", default="rbf,rbf4-free-centers,rbf6,spline8,spline8-b4,spline16",
+        help="see the module docstring",
     )
     ap.add_argument("--tau-max", type=float, default=None, help="peak torque limit, N m (default none)")
     args = ap.parse_args()

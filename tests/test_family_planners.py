@@ -271,3 +271,19 @@ def test_two_variable_study_over_a_spline(hseeds):
     for t in st.throws:
         assert t.result.ok and t.result.params.torque_family == "spline" and t.verified
     assert st.to_dict()["family"]["family"] == "spline"
+
+
+# ----------------------------------------------------------------------------- spline bound
+def test_a_slow_throw_needs_spline_coefficients_beyond_two(hseeds, capsys):
+    """Why spline8 misses some paper-family targets: its knots are 0.2 s apart, so the paper's 0.08 s
+    pulses need coefficients beyond the default box of +-2; with --spline-bound 4 the target plans."""
+    target = Target(0.163509873277934, 145.3529891131592, 49.23137909741945)
+    narrow, wide = SplineFamily(8), SplineFamily(8, bound=4.0)
+    r2 = plan(target, family_seeds(narrow, target=target, base_seeds=hseeds, n_random=300), family=narrow)
+    assert not r2.ok and np.isclose(np.max(np.abs(r2.x)), 2.0)  # stopped at the box
+    r4 = plan(target, family_seeds(wide, target=target, base_seeds=hseeds, n_random=300), family=wide)
+    assert r4.ok and np.max(np.abs(r4.x)) > 2.0
+    assert wide.to_dict()["bound"] == 4.0 and "bound" not in narrow.to_dict()
+    assert main(["plan", "--v", "1", "--family", "rbf", "--spline-bound", "3"]) == 2
+    assert main(["plan", "--v", "1", "--family", "spline", "--spline-bound", "0"]) == 2
+    capsys.readouterr()

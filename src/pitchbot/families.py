@@ -79,6 +79,8 @@ N_BASIS_MAX = int(RBF_COUNT.hi)
 WIDTH_BOUNDS = (0.02, 0.3)
 #: Coefficient bound of the spline family (weight units).
 SPLINE_BOUND = 2.0
+#: Largest coefficient bound a spline family may be given (``--spline-bound``).
+SPLINE_BOUND_MAX = 100.0
 #: Grid points per smallest width (RBF peaks): spacing sigma_min / PEAK_GRID.
 PEAK_GRID = 40
 
@@ -377,22 +379,37 @@ class SplineFamily(TorqueFamily):
     n_basis : int
         Number of coefficients (4 to 32; default 8).
     base : RobotParams, optional
+    bound : float, optional
+        Coefficient bound B (weight units): c_1 in [0, B], c_2..c_N in [-B, B]
+        (default :data:`SPLINE_BOUND`, 2; up to :data:`SPLINE_BOUND_MAX`).
     """
 
     name = "spline"
 
-    def __init__(self, n_basis: int = 8, base: RobotParams | None = None) -> None:
+    def __init__(self, n_basis: int = 8, base: RobotParams | None = None, bound: float | None = None) -> None:
         n = int(n_basis)
         if not SPLINE_COUNT.lo <= n <= SPLINE_COUNT.hi:
             raise ParameterError(f"--n-basis {n} is not allowed for spline; allowed: {SPLINE_COUNT.text}")
+        b = SPLINE_BOUND if bound is None else float(bound)
+        if not (math.isfinite(b) and 0.0 < b <= SPLINE_BOUND_MAX):
+            raise ParameterError(
+                f"--spline-bound {bound!r} is not allowed; allowed: a number > 0 and <= {SPLINE_BOUND_MAX:g}"
+            )
         super().__init__(base, n)
+        self.bound = b
         self.robot0 = self.base.replace(torque_family="spline", spline_n=n)
         self.names = tuple(f"c{i + 1}" for i in range(n))
         self.units = ("-",) * n
-        self.lower = np.full(n, -SPLINE_BOUND)
+        self.lower = np.full(n, -b)
         self.lower[0] = 0.0
-        self.upper = np.full(n, SPLINE_BOUND)
+        self.upper = np.full(n, b)
         self.fixed_basis = True
+
+    def to_dict(self) -> dict[str, Any]:
+        d = super().to_dict()
+        if self.bound != SPLINE_BOUND:  # the default bound is left out (the dicts of before)
+            d["bound"] = self.bound
+        return d
 
     def robot(self, x: np.ndarray) -> RobotParams:
         return self.robot0
@@ -419,8 +436,10 @@ def family_from_options(
     free_centers: bool = False,
     free_widths: bool = False,
     base: RobotParams | None = None,
+    spline_bound: float | None = None,
 ) -> TorqueFamily:
-    """A family from the command-line options ``--family --n-basis --free-centers --free-widths``.
+    """A family from the command-line options ``--family --n-basis --free-centers --free-widths
+    --spline-bound``.
 
     Raises
     ------
@@ -438,7 +457,9 @@ def family_from_options(
                 "(the spline's knots are uniform)"
             )
         n = base.spline_n if n_basis is None and base.torque_family == "spline" else (n_basis or 8)
-        return SplineFamily(n, base)
+        return SplineFamily(n, base, spline_bound)
+    if spline_bound is not None:
+        raise ParameterError("--spline-bound is not allowed with --family rbf; allowed: with --family spline")
     return RBFFamily(n_basis, base, free_centers, free_widths)
 
 

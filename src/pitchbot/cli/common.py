@@ -22,6 +22,7 @@ WORKERS = Range(1, 4096, "workers", integer=True)
 #: Limits of the torque-family options (stated in --help).
 N_BASIS = Range(1, 32, "basis functions", integer=True)
 TAU_MAX = Range(0.0, 1e4, "N m", lo_open=True)
+SPLINE_BOUND_RANGE = Range(0.0, 100.0, "weight units", lo_open=True)
 TAU_RATE_MAX = Range(0.0, 1e7, "N m/s", lo_open=True)
 SCHEDULER_TIMEOUT = Range(0.1, 3600.0, "s")
 
@@ -359,6 +360,15 @@ def add_family_options(parser: argparse.ArgumentParser, free: bool = True, limit
         "(i+1) t_end/(N+3) s, widths 0.56 t_end/(N+3) s), spline 4 to 32 (default: rbf the robot's 4, "
         "spline 8)",
     )
+    g.add_argument(
+        "--spline-bound",
+        type=SPLINE_BOUND_RANGE.arg(),
+        default=None,
+        metavar="B",
+        help="spline: bound on the coefficients (weight units, N m per torque_gain): c_1 in [0, B], "
+        "c_2..c_N in [-B, B], > 0 and <= 100 (default: 2; a spline of few coefficients may need more to "
+        "make the paper's short pulses)",
+    )
     if free:
         g.add_argument(
             "--free-centers",
@@ -408,11 +418,12 @@ def family_from_args(args: argparse.Namespace, params: RobotParams) -> tuple[Any
     n = getattr(args, "n_basis", None)
     fc = bool(getattr(args, "free_centers", False))
     fw = bool(getattr(args, "free_widths", False))
+    sb = getattr(args, "spline_bound", None)
     limits = Limits(getattr(args, "tau_max", None), getattr(args, "tau_rate_max", None))
-    if name is None and n is None and not fc and not fw:
+    if name is None and n is None and not fc and not fw and sb is None:
         fam = family_of(params)
     else:
-        fam = family_from_options(name or params.torque_family, n, fc, fw, params)
+        fam = family_from_options(name or params.torque_family, n, fc, fw, params, sb)
     return fam, limits, fam.robot0
 
 
