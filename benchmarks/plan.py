@@ -12,8 +12,9 @@ from scratch (inside the planners).
 Families (``--families``, comma-separated): ``rbf`` (the paper's four fixed
 Gaussians, seeded by the atlas), ``rbfN`` (N fixed Gaussians), ``rbfN-free-centers``,
 ``rbfN-free-widths``, ``rbfN-free`` (both), ``splineN`` (clamped cubic B-spline of N
-coefficients, within +-2), ``splineN-bB`` (the same within +-B, ``--spline-bound B``).  Families other than ``rbf`` are seeded as ``pitchbot plan --family``
-does: the 200 atlas throws nearest the target projected into the family (simulated for
+coefficients, within +-2), ``splineN-bB`` (the same within +-B, ``--spline-bound B``).
+Families other than ``rbf`` are seeded as ``pitchbot plan --family`` does: the 200 atlas
+throws nearest the target projected into the family (simulated for
 each target, counted in the plan's time) plus 2,000 random vectors of the family's box
 (simulated once per family, time printed separately).  ``--tau-max`` plans under a peak
 torque limit (N m).
