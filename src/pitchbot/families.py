@@ -382,6 +382,16 @@ class SplineFamily(TorqueFamily):
     bound : float, optional
         Coefficient bound B (weight units): c_1 in [0, B], c_2..c_N in [-B, B]
         (default :data:`SPLINE_BOUND`, 2; up to :data:`SPLINE_BOUND_MAX`).
+
+    Notes
+    -----
+    With few coefficients the knots are far apart (N = 8: 0.2 s on t_end = 1 s), and the
+    paper's 0.08 s pulses are made only by large coefficients of alternating sign: of 12
+    targets thrown by perturbed paper-family commands, spline8 misses 4 within +-2 (no
+    projected atlas seed near them is valid: they re-contact; the solver stops at the box or
+    at the re-contact boundary, and a local random seed search next to the target did not
+    help).  Two of them plan with ``bound=4``, one only with re-contact allowed; all plan with
+    N = 12 or 16 within +-2.
     """
 
     name = "spline"

@@ -37,12 +37,19 @@ chain from one seed often stalls in a branch that cannot reach the target:
   sigma_k s_i z_i with s_i = (hi_i - lo_i) / 2, the half-width of its box (1 for a
   weight in [-1, 1], 2 for a spline coefficient, t_end / 2 for a centre);
 * **restarts** (``restarts`` = R [4]): the N iterations are split into R legs of N / R
-  (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds at
-  least 0.15 s-scaled units apart, each with its own cooling from 0.2 J of its start and
-  the step reset to ``step``; the last leg starts from the best throw found so far
-  (a polishing leg, cooled from 0.2 of its J);
+  (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds
+  (at least 0.15 in parameters divided by s_i apart), each with its own cooling from
+  0.2 J of its start and the step reset to ``step``; the last leg starts from the best
+  throw found so far (a polishing leg, cooled from 0.2 of its J);
 * **stop at tolerance** (``stop_at_tolerance``): the search ends as soon as the best
   throw is within the planner tolerance.
+
+Measured (12 benchmark targets, 3000 iterations, load 8-9): rbf6 17 % -> 25 % within
+tolerance and median time 1.9 -> 0.8 s; spline8 0 % -> 0 % (median J 1.36 -> 0.79; four of
+its twelve targets lie outside what spline8 reaches in its +-2 box without re-contact, see
+:class:`pitchbot.families.SplineFamily`).  Tried and not kept: one leg with the scaled
+steps, faster step adaptation (every 20), 2 legs, a longer polishing leg (1/2 or 3/4 of N):
+none did better on these targets.
 """
 
 from __future__ import annotations
