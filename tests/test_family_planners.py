@@ -193,6 +193,10 @@ def test_search_free_centers_sample_limits_and_plan_from_it(tmp_path, capsys):
     f = RBFFamily(4, free_centers=True)
     robot, w = f.split(X[0])
     assert simulate(w, robot).status.value == int(t["status"][0])
+    # atlas info tells the family and the limits
+    assert main(["atlas", "info", str(out)]) == 0
+    info = capsys.readouterr().out
+    assert "family       rbf (w1, w2, w3, w4, c1, c2, c3, c4)" in info and "tau_max_Nm" in info
     # the same seeded sample again is the same atlas
     assert main([*argv[:-3], "--out", str(tmp_path / "again.parquet"), "--quiet"]) == 0
     capsys.readouterr()

@@ -432,6 +432,11 @@ def _info_run(args: argparse.Namespace) -> int:
     ]
     if m["refine"]:
         lines.append(f"refinement   {m['refine']}")
+    if m.get("family"):
+        f = m["family"]
+        lines.append(f"family       {f.get('family')} ({', '.join(f.get('parameters', []))})")
+    if m.get("limits"):
+        lines.append(f"limits       {m['limits']} (columns peak_torque_Nm, peak_rate_Nm_s, within_limits)")
     lines += [
         f"throws       {info['n_throws']:,} ({info['n_released']:,} released)",
         "status       " + ", ".join(f"{k} {v:,}" for k, v in info["status_counts"].items()),

@@ -36,16 +36,18 @@ chain from one seed often stalls in a branch that cannot reach the target:
 * **per-parameter steps** (``step_scale="bounds"``): parameter i moves by
   sigma_k s_i z_i with s_i = (hi_i - lo_i) / 2, the half-width of its box (1 for a
   weight in [-1, 1], 2 for a spline coefficient, t_end / 2 for a centre);
-* **restarts** (``restarts`` = R [4]): the N iterations are split into R legs of N / R
-  (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds
+* **restarts** (``restarts`` = R [4 for a fixed basis, 1 with free centres/widths]): the
+  N iterations are split into R legs of N / R (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds
   (at least 0.15 in parameters divided by s_i apart), each with its own cooling from
   0.2 J of its start and the step reset to ``step``; the last leg starts from the best
   throw found so far (a polishing leg, cooled from 0.2 of its J);
 * **stop at tolerance** (``stop_at_tolerance``): the search ends as soon as the best
   throw is within the planner tolerance.
 
-Measured (12 benchmark targets, 3000 iterations, load 8-9): rbf6 17 % -> 25 % within
-tolerance and median time 1.9 -> 0.8 s; spline8 0 % -> 0 % (median J 1.36 -> 0.79; four of
+Measured (12 benchmark targets, 3000 iterations, load 8-22; differences of one or two
+targets): rbf6 17 % -> 25 % within tolerance and median time 1.9 -> 0.8 s; rbf4 with free
+centres 25 % with one leg, 8 % with four (so free-basis families keep one leg: each leg of
+a longer vector needs the iterations); spline8 0 % -> 0 % (median J 1.36 -> 0.79; four of
 its twelve targets lie outside what spline8 reaches in its +-2 box without re-contact, see
 :class:`pitchbot.families.SplineFamily`).  Tried and not kept: one leg with the scaled
 steps, faster step adaptation (every 20), 2 legs, a longer polishing leg (1/2 or 3/4 of N):
@@ -105,7 +107,8 @@ class AnnealSchedule:
         times the half-width of its box; None: "weights" for the paper's family (fixed rbf,
         4 Gaussians), "bounds" for any other.
     restarts : int or None
-        Legs of the search (module docstring); None: 1 for the paper's family, 4 otherwise.
+        Legs of the search (module docstring); None: 1 for the paper's family and for families
+        with free centres/widths, 4 for the other fixed-basis families.
     stop_at_tolerance : bool or None
         End when the best throw is within tolerance; None: False for the paper's family,
         True otherwise.
@@ -119,7 +122,8 @@ class AnnealSchedule:
         return replace(
             self,
             step_scale=self.step_scale or ("weights" if paper else "bounds"),
-            restarts=self.restarts or (1 if paper else min(DEFAULT_RESTARTS, self.iterations)),
+            restarts=self.restarts
+            or (1 if paper or not family.fixed_basis else min(DEFAULT_RESTARTS, self.iterations)),
             stop_at_tolerance=(not paper) if self.stop_at_tolerance is None else self.stop_at_tolerance,
         )
 

@@ -863,5 +863,7 @@ def atlas_info(atlas: Atlas, at: tuple[float, float, float] | None = None) -> di
             "recontact": meta.get("recontact", "checked"),
             "version": meta.get("version"),
             "date": meta.get("date"),
+            "family": meta.get("family"),
+            "limits": meta.get("limits"),
         },
     }

@@ -184,7 +184,9 @@ def search_family(
             "torque_gain_Nm": robot0.torque_gain,
             "t_end_s": robot0.t_end,
         },
-        "spec": spec.to_dict(),
+        "spec": {"label": f"{family.name} family {spec.to_dict().get('kind', 'sample')}",
+                 "first": {**spec.to_dict(), "spec": getattr(spec, "text", lambda: "family box")()},
+                 "refine": None},  # fmt: skip
         "engine_options": dataclasses.asdict(options),
         "recontact": "checked",
         "version": __version__,
