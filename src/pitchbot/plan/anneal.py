@@ -37,10 +37,11 @@ chain from one seed often stalls in a branch that cannot reach the target:
   sigma_k s_i z_i with s_i = (hi_i - lo_i) / 2, the half-width of its box (1 for a
   weight in [-1, 1], 2 for a spline coefficient, t_end / 2 for a centre);
 * **restarts** (``restarts`` = R [4 for a fixed basis, 1 with free centres/widths]): the
-  N iterations are split into R legs of N / R (the remainder to the last); legs 1 .. R-1 start from the R - 1 nearest valid seeds
-  (at least 0.15 in parameters divided by s_i apart), each with its own cooling from
-  0.2 J of its start and the step reset to ``step``; the last leg starts from the best
-  throw found so far (a polishing leg, cooled from 0.2 of its J);
+  N iterations are split into R legs of N / R (the remainder to the last); legs 1 .. R-1
+  start from the R - 1 nearest valid seeds (at least 0.15 apart in parameters divided by
+  s_i), each with its own cooling from 0.2 J of its start and the step reset to ``step``;
+  the last leg starts from the best throw found so far (a polishing leg, cooled from 0.2
+  of its J);
 * **stop at tolerance** (``stop_at_tolerance``): the search ends as soon as the best
   throw is within the planner tolerance.
 
