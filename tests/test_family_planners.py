@@ -233,6 +233,8 @@ def test_anneal_schedule_is_the_papers_for_rbf4_and_richer_otherwise():
     other = AnnealSchedule(iterations=100).resolved(SplineFamily(8))
     assert (other.step_scale, other.restarts, other.stop_at_tolerance) == ("bounds", 4, True)
     assert AnnealSchedule(iterations=2).resolved(SplineFamily(8)).restarts == 2
+    free = AnnealSchedule().resolved(RBFFamily(4, free_centers=True))
+    assert (free.step_scale, free.restarts, free.stop_at_tolerance) == ("bounds", 1, True)
     from pitchbot.params import ParameterError
 
     with pytest.raises(ParameterError):
