@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -50,6 +51,10 @@ def main() -> int:
     args = ap.parse_args()
     if args.replot:
         saved = [row for f in args.replot.split(",") for row in json.loads(Path(f).read_text())]
+        for row in saved:  # rows with friction are another line of the figure
+            mu = float(row.get("mu", math.inf))
+            if math.isfinite(mu) and f"mu = {mu:g}" not in row["family"]:
+                row["family"] += f", mu = {mu:g}" + (" no slip" if row.get("no_slip") else "")
         reach_figure(saved, args.plot or "reach.png")
         print(f"wrote {args.plot or 'reach.png'} from {len(saved)} rows")
         return 0
@@ -69,6 +74,8 @@ def main() -> int:
         plain = name == "rbf" and int(n) == 4 and not (fc or fw)
         label = f"{name} {n}" + (" free centres" if fc else "") + (" free widths" if fw else "")
         label += " (paper)" if plain else ""
+        if math.isfinite(robot.mu):
+            label += f", mu = {robot.mu:g}" + (" no slip" if args.no_slip else "")
         for k in scales:
             fr = family_reach(fam, seeds, None if tau is None else k * tau,
                               variables=tuple(args.variables.split(",")), allow_slip=not args.no_slip,

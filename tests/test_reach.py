@@ -273,7 +273,7 @@ def test_parallel_sides_give_the_same_reach(short_link):
 
 def test_reach_figure_from_saved_rows(tmp_path):
     """reach_figure draws saved rows (JSON dicts, as scripts/beyond_paper.py --save writes them): bars at
-    each family's smallest tau_max, one line per family against tau_max, sorted by tau_max."""
+    the tau_max most rows share, one line per family against tau_max, sorted by tau_max."""
     from pitchbot.reach import reach_figure
 
     def row(fam, tau, v, d):
@@ -291,7 +291,7 @@ def test_reach_figure_from_saved_rows(tmp_path):
     assert png.read_bytes()[:4] == b"\x89PNG"
     top_v, top_d = fig.axes[0], fig.axes[1]
     low_v = fig.axes[2]
-    # bars: rbf 4 at its smallest tau_max (0.0186): minus 0.0115 then plus stacked to 0.046
+    # bars at the common tau_max (0.0186): rbf 4 minus 0.0115 then plus stacked to 0.046
     heights = sorted(round(p.get_y() + p.get_height(), 6) for p in top_v.patches)
     assert heights == sorted([0.0115, 0.046, 0.015, 0.06])
     assert len(top_d.patches) == 4

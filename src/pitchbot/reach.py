@@ -855,8 +855,8 @@ def reach_figure(rows: Sequence[Any], path: Any = None) -> Any:
     ----------
     rows : sequence of FamilyReach or of their :meth:`FamilyReach.row` dicts
         From :func:`family_reach`; rows of one family at several ``tau_max`` (N m) make its line.
-        The bars show each family at the smallest tau_max it was measured at, split into the
-        minus (blue) and plus (orange) one-sided reaches.
+        The bars compare the families at one tau_max, the one most rows share (each family's row
+        nearest it), split into the minus (blue) and plus (orange) one-sided reaches.
     path : str or Path, optional
         Also write the figure here.
 
@@ -878,10 +878,12 @@ def reach_figure(rows: Sequence[Any], path: Any = None) -> Any:
     def tau(r: dict[str, Any]) -> float:
         return np.inf if r.get("tau_max_Nm") is None else float(r["tau_max_Nm"])
 
+    taus = [round(tau(r), 12) for r in rows]
+    common = max(set(taus), key=taus.count) if taus else np.inf
     for j, var in enumerate(variables):
         ax = axes[0, j]
         for i, lab in enumerate(labels):
-            r0 = min((r for r in rows if r["family"] == lab), key=tau)
+            r0 = min((r for r in rows if r["family"] == lab), key=lambda r: abs(tau(r) - common))
             lo, hi = r0[f"{var}_minus"], r0[f"{var}_plus"]
             ax.bar(i, lo, color="tab:blue", label="minus" if i == 0 else None)
             ax.bar(i, hi, bottom=lo, color="tab:orange", label="plus" if i == 0 else None)
@@ -889,7 +891,8 @@ def reach_figure(rows: Sequence[Any], path: Any = None) -> Any:
             ax.axhline(PAPER_CHANGES[var], color="k", ls="--", lw=1, label="paper's change")
         ax.set_xticks(range(len(labels)), labels, rotation=20)
         ax.set_ylabel(f"full width [{_UNIT[var]}]")
-        ax.set_title(f"reach of {var} by family")
+        at = f", tau_max {common:.4g} N m" if np.isfinite(common) else ""
+        ax.set_title(f"reach of {var} by family{at}", fontsize=10)
         ax.legend(fontsize=8)
         ax = axes[1, j]
         for lab in labels:
