@@ -805,7 +805,8 @@ def write_html(path: Path, cfg: Any, records: dict[str, Any], manifest: dict[str
                 "<code>pitchbot reproduce --beyond-reach</code> adds them, and "
                 "<code>scripts/beyond_paper.py</code> runs them on their own. Measured on the default "
                 "robot at the paper base throw's peak torque (mu = inf): the paper's 4 RBFs reach full "
-                "widths of 0.046 m/s and 1.75 deg, 8 RBFs 0.069 m/s and 3.34 deg (0.063 m/s and 3.04 deg "
+                "widths of 0.046 m/s and 1.75 deg, 4 RBFs with free centres 0.071 m/s and 3.64 deg, 8 RBFs "
+                "0.069 m/s and 3.34 deg (0.063 m/s and 3.04 deg "
                 "at mu = 1 without sliding), a 6-coefficient spline 0.046 m/s and 2.33 deg (the paper: "
                 "0.26 m/s and 9.8 deg)."
             )
