@@ -727,3 +727,59 @@ def test_correlation_words() -> None:
         "n/a",
         "n/a",
     ]
+
+
+# ----------------------------------------------------------------------------- the derivation cache
+def test_derivation_stage_is_cached_by_its_sources(tmp_path: Path, monkeypatch) -> None:
+    """A cold cache derives and keeps the stage's files; a warm one copies them, derives nothing;
+    a damaged entry derives again; another key (a changed source) is another entry."""
+    from pitchbot.report import stages
+
+    monkeypatch.setenv("PITCHBOT_CACHE", str(tmp_path / "cache"))
+    calls: list[Path] = []
+
+    def fake_derive(work: Path) -> dict:
+        calls.append(work)
+        (work / "derivation").mkdir(parents=True, exist_ok=True)
+        (work / "derivation" / "derivation.tex").write_text(f"tex {len(calls)}")
+        (work / "tables").mkdir(parents=True, exist_ok=True)
+        for name in ("paper_equation_checks.csv", "appendix_a.csv"):
+            (work / "tables" / name).write_text(f"{name} {len(calls)}")
+        (work / "figures").mkdir(parents=True, exist_ok=True)
+        (work / "figures" / "eq-stopper.png").write_bytes(b"png %d" % len(calls))
+        return {"blocks": [{"key": "stopper", "n": len(calls)}], "text": "t"}
+
+    monkeypatch.setattr(stages, "_derive_stage", fake_derive)
+    a = stages.stage_derivation(None, tmp_path / "a", {})
+    assert len(calls) == 1 and a["blocks"][0]["n"] == 1
+    entry = stages._derivation_cache_dir()
+    assert (entry / "result.json").is_file() and not list(entry.parent.glob(".derivation-*tmp*"))
+    b = stages.stage_derivation(None, tmp_path / "b", {})
+    assert len(calls) == 1 and b == a  # a hit: nothing derived, the same numbers
+    for rel in ("derivation/derivation.tex", "tables/appendix_a.csv", "figures/eq-stopper.png"):
+        assert (tmp_path / "b" / rel).read_bytes() == (tmp_path / "a" / rel).read_bytes()
+    (entry / "tables" / "appendix_a.csv").unlink()  # damaged: derive again
+    c = stages.stage_derivation(None, tmp_path / "c", {})
+    assert len(calls) == 2 and c["blocks"][0]["n"] == 2
+    assert (entry / "tables" / "appendix_a.csv").read_text() == "appendix_a.csv 2"  # stored again
+    monkeypatch.setenv("PITCHBOT_NO_DERIVATION_CACHE", "1")
+    stages.stage_derivation(None, tmp_path / "d", {})
+    assert len(calls) == 3
+    key = stages.derivation_cache_key()
+    monkeypatch.setattr(stages, "_DERIVATION_SOURCES", stages._DERIVATION_SOURCES[:-1])
+    assert stages.derivation_cache_key() != key and len(key) == 16
+
+
+@pytest.mark.slow
+def test_cached_derivation_is_the_derived_one(quick_report: Path, tmp_path: Path) -> None:
+    """The session's quick report filled the cache; the stage copied from it gives the files and
+    numbers of the report (which derived on a cold cache, or copied the same entry)."""
+    from pitchbot.report.stages import _derivation_cache_dir, stage_derivation
+
+    assert (_derivation_cache_dir() / "result.json").is_file()
+    result = json.loads(json.dumps(stage_derivation(None, tmp_path, {})))
+    numbers = json.loads((quick_report / "numbers.json").read_text())["stages"]["derivation"]
+    assert result == numbers
+    for p in [*(quick_report / "derivation").iterdir(), *(quick_report / "figures").glob("eq-*")]:
+        rel = p.relative_to(quick_report)
+        assert (tmp_path / rel).read_bytes() == p.read_bytes(), rel

@@ -130,9 +130,107 @@ def _align_lines(tex: str) -> list[tuple[str, str]]:
     return out
 
 
+#: Files of the derivation stage, relative to the report folder (what its cache entry holds).
+_DERIVATION_FILES = ("derivation", "tables/paper_equation_checks.csv", "tables/appendix_a.csv")
+#: Sources the derivation stage's output depends on (package-relative), in its cache key.
+_DERIVATION_SOURCES = ("symbolic.py", "params.py", "report/stages.py", "report/plots.py")
+
+
+def derivation_cache_key() -> str:
+    """16 hex digits of SHA-256 over everything the derivation stage's output depends on.
+
+    The sources of :mod:`pitchbot.symbolic`, :mod:`pitchbot.params` (the symbols' values),
+    this module and :mod:`pitchbot.report.plots` (the drawing of the equations), and the
+    versions of pitchbot, sympy and matplotlib: a change of any of them derives again.
+    """
+    import hashlib
+    from importlib.metadata import version
+
+    import pitchbot
+
+    root = Path(pitchbot.__file__).resolve().parent
+    h = hashlib.sha256()
+    for rel in _DERIVATION_SOURCES:
+        h.update(rel.encode())
+        h.update((root / rel).read_bytes())
+    for dist in ("sympy", "matplotlib"):
+        h.update(f"{dist}={version(dist)}".encode())
+    h.update(f"pitchbot={pitchbot.__version__}".encode())
+    return h.hexdigest()[:16]
+
+
+def _derivation_cache_dir() -> Path:
+    from pitchbot.plan.cache import cache_dir
+
+    return cache_dir() / f"derivation-{derivation_cache_key()}"
+
+
 def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Symbolic derivation of the three rolling and three sliding modes, Appendix A and the
-    paper-equation checks."""
+    paper-equation checks.
+
+    The sympy derivation and the drawing of its equations take about a minute; their output
+    (files and numbers) is kept in the cache folder (``$PITCHBOT_CACHE`` or ``~/.cache/pitchbot``)
+    under ``derivation-<key>`` (:func:`derivation_cache_key`: the sources and library versions
+    it depends on) and copied from there while the key is the same.  A cold cache, or
+    ``PITCHBOT_NO_DERIVATION_CACHE=1``, derives.
+    """
+    import json
+    import os
+    import shutil
+
+    cached = _derivation_cache_dir()
+    use_cache = not os.environ.get("PITCHBOT_NO_DERIVATION_CACHE")
+    if use_cache:
+        try:
+            result = json.loads((cached / "result.json").read_text(encoding="utf-8"))
+            for rel in _DERIVATION_FILES:
+                src, dst = cached / rel, work / rel
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                if src.is_dir():
+                    shutil.copytree(src, dst, dirs_exist_ok=True)
+                else:
+                    shutil.copy2(src, dst)
+            for fig in (cached / "figures").glob("eq-*"):
+                (work / "figures").mkdir(parents=True, exist_ok=True)
+                shutil.copy2(fig, work / "figures" / fig.name)
+            return result
+        except (OSError, ValueError):  # no entry, or a damaged one (removed): derive
+            if cached.exists():
+                shutil.rmtree(cached, ignore_errors=True)
+    result = _derive_stage(work)
+    if use_cache:
+        _store_derivation(work, result, cached)
+    return result
+
+
+def _store_derivation(work: Path, result: dict[str, Any], cached: Path) -> None:
+    """Keep the derivation stage's files and numbers under ``cached`` (written whole, then renamed)."""
+    import json
+    import os
+    import shutil
+
+    tmp = cached.with_name(f".{cached.name}.tmp-{os.getpid()}")
+    try:
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        for rel in _DERIVATION_FILES:
+            src, dst = work / rel, tmp / rel
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            if src.is_dir():
+                shutil.copytree(src, dst)
+            else:
+                shutil.copy2(src, dst)
+        (tmp / "figures").mkdir()
+        for fig in (work / "figures").glob("eq-*"):
+            shutil.copy2(fig, tmp / "figures" / fig.name)
+        (tmp / "result.json").write_text(json.dumps(result), encoding="utf-8")
+        os.replace(tmp, cached)
+    except OSError:  # a read-only or full cache folder: the report is still complete
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _derive_stage(work: Path) -> dict[str, Any]:
     import sympy as sp
 
     from pitchbot import symbolic
