@@ -783,3 +783,68 @@ def test_cached_derivation_is_the_derived_one(quick_report: Path, tmp_path: Path
     for p in [*(quick_report / "derivation").iterdir(), *(quick_report / "figures").glob("eq-*")]:
         rel = p.relative_to(quick_report)
         assert (tmp_path / rel).read_bytes() == p.read_bytes(), rel
+
+
+# ----------------------------------------------------------------------------- the worker beside the stages
+def _aside_stage(cfg, work, prev) -> dict:
+    """A background stage (module level: it is pickled to the worker)."""
+    (work / "aside.txt").write_text("aside")
+    return {"pid": os.getpid(), "before": sorted(prev)}
+
+
+def _label_figure(label: str):
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(2, 1))
+    fig.text(0.1, 0.5, label)
+    return fig
+
+
+def _drawing_stage(cfg, work, prev) -> dict:
+    from pitchbot.report.background import draw
+
+    (work / "figures").mkdir(exist_ok=True)
+    draw(_label_figure, ("drawn",), [work / "figures" / "f.png", work / "figures" / "f.svg"], dpi=50)
+    return {"n": len(prev)}
+
+
+def test_pipeline_draws_and_runs_background_stages_in_a_worker(tmp_path: Path, no_html) -> None:
+    """Figures drawn by the worker, a background stage run there, the numbers and files the same
+    as everything in one process; the stage order of the report is kept."""
+    stages = [
+        Stage("one", "drawing", _drawing_stage),
+        Stage("aside", "aside", _aside_stage, background=True),
+        Stage("two", "after", _drawing_stage),
+    ]
+    m1 = reproduce(tmp_path / "a", ReportConfig(quick=True), progress=None, stages=stages)
+    m2 = reproduce(tmp_path / "b", ReportConfig(quick=True), progress=None, stages=stages, background=False)
+    a = json.loads((tmp_path / "a" / "numbers.json").read_text())["stages"]
+    b = json.loads((tmp_path / "b" / "numbers.json").read_text())["stages"]
+    assert list(m1["stage_time_s"]) == ["one", "aside", "two"] == list(m2["stage_time_s"])
+    assert a["aside"]["pid"] != os.getpid() and b["aside"]["pid"] == os.getpid()
+    assert a["aside"]["before"] == ["one"] and a["two"] == b["two"] == {"n": 1}
+    for name in ("figures/f.png", "aside.txt"):  # (an SVG holds its date: not compared)
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+    assert b"drawn" in (tmp_path / "a" / "figures" / "f.svg").read_bytes()
+    assert m1["background_busy_s"] > 0 and m2["background_busy_s"] == 0
+
+
+def _failing_figure(label: str):
+    raise RuntimeError(f"cannot draw {label}")
+
+
+def _failing_drawing_stage(cfg, work, prev) -> dict:
+    from pitchbot.report.background import draw
+
+    draw(_failing_figure, ("x",), [work / "x.png"])
+    return {}
+
+
+def test_pipeline_a_failed_drawing_fails_the_run_and_keeps_no_marker(tmp_path: Path, no_html) -> None:
+    out = tmp_path / "rep"
+    stages = [Stage("one", "drawing", _drawing_stage), Stage("bad", "bad", _failing_drawing_stage)]
+    with pytest.raises(RuntimeError, match="cannot draw x"):
+        reproduce(out, ReportConfig(quick=True), progress=None, stages=stages)
+    markers = partial_dir_for(out) / MARKER_DIR
+    assert (markers / "one.json").is_file() and not (markers / "bad.json").exists()
+    assert not out.exists()

@@ -343,6 +343,7 @@ def reproduce(
     progress: Callable[[str], None] | None = _print_err,
     on_stage: Callable[[StageRecord], None] | None = None,
     stages: Sequence[Any] | None = None,
+    background: bool = True,
 ) -> dict[str, Any]:
     """Reproduce the paper into the report folder ``out`` (module docstring).
 
@@ -359,6 +360,11 @@ def reproduce(
         Called after each stage, finished now or reused.
     stages : sequence of Stage, optional
         The stages to run (default :data:`pitchbot.report.stages.STAGES`; tests pass small ones).
+    background : bool
+        Draw figures and run the independent stages (derivation, animation) in a second
+        process beside the stages (:mod:`pitchbot.report.background`; default True;
+        ``PITCHBOT_REPORT_WORKERS=0`` or False: all in this process).  The numbers and files
+        are the same either way.
 
     Returns
     -------
@@ -388,28 +394,117 @@ def reproduce(
             say(f"resuming in {work} (finished stages are reused)")
         digest = cfg.digest()
         records: dict[str, StageRecord] = {}
+        bg = _background_worker() if background else None
+        try:
+            _run_stages(stages, cfg, work, digest, records, say, on_stage, bg)
+        except BaseException:
+            if bg is not None:
+                bg.close(cancel=True)
+            raise
+        busy = 0.0 if bg is None else bg.busy_s
+        if bg is not None:
+            bg.close()
+        records = {s.name: records[s.name] for s in stages}
         n = len(stages)
+        say(f"[{n}/{n}] writing report.html ...")
+        manifest = _finish(out, work, cfg, records, started, time.perf_counter() - t_start, resumed, busy)
+    say(f"report written to {out / 'report.html'} ({manifest['run_time_s']:.1f} s this run)")
+    return manifest
+
+
+def _background_worker() -> Any:
+    """The worker process of figures and independent stages (:mod:`pitchbot.report.background`),
+    or None when ``PITCHBOT_REPORT_WORKERS=0`` asks for everything in this process."""
+    from pitchbot.report.background import Background
+
+    workers = os.environ.get("PITCHBOT_REPORT_WORKERS", "1").strip()
+    if workers not in ("0", "1", "2"):
+        raise ParameterError(f"PITCHBOT_REPORT_WORKERS = {workers!r}; allowed: 0, 1 or 2")
+    return Background(int(workers)) if workers != "0" else None
+
+
+def _run_stages(
+    stages: Sequence[Any],
+    cfg: ReportConfig,
+    work: Path,
+    digest: str,
+    records: dict[str, StageRecord],
+    say: Callable[[str], None],
+    on_stage: Callable[[StageRecord], None] | None,
+    bg: Any,
+) -> None:
+    """Run (or reuse) every stage into ``records``.
+
+    With a worker ``bg``, a stage's figures are drawn there while the next stage computes, and
+    its marker is written once they are on disk; a ``background`` stage runs there whole and is
+    collected at the end.
+    """
+    from pitchbot.report import background
+
+    n = len(stages)
+    waiting: list[tuple[Path, StageRecord, list[Any]]] = []  # stages whose figures are being drawn
+    aside: list[tuple[int, Any, Path, Any]] = []  # background stages running in the worker
+
+    def write_marker(marker: Path, rec: StageRecord) -> None:
+        atomic_write_text(marker, _dump({"digest": digest, "elapsed_s": rec.elapsed_s, "result": rec.result}))
+
+    def settle(wait: bool) -> None:
+        for item in list(waiting):
+            marker, rec, figs = item
+            if wait or all(f.done() for f in figs):
+                for f in figs:
+                    background.result(f)  # a failed drawing fails the run here
+                write_marker(marker, rec)
+                waiting.remove(item)
+        for item in list(aside):
+            k, stage, marker, fut = item
+            if wait or fut.done():
+                out, elapsed = fut.result()
+                rec = StageRecord(stage.name, stage.title, json_safe(out), elapsed, False)
+                write_marker(marker, rec)
+                records[stage.name] = rec
+                aside.remove(item)
+                say(f"[{k}/{n}] {stage.title}: done beside the other stages in {elapsed:.1f} s")
+                if on_stage is not None:
+                    on_stage(rec)
+
+    aside_names = {s.name for s in stages if getattr(s, "background", False)}
+
+    def earlier() -> dict[str, dict[str, Any]]:
+        # a background stage's numbers are for the page only: no stage reads them, in either mode
+        return {s: r.result for s, r in records.items() if s not in aside_names}
+
+    with background.active(bg):
         for k, stage in enumerate(stages, start=1):
             marker = work / MARKER_DIR / f"{stage.name}.json"
             doc = _load_marker(marker, digest)
             if doc is not None:
                 rec = StageRecord(stage.name, stage.title, doc["result"], float(doc["elapsed_s"]), True)
                 say(f"[{k}/{n}] {stage.title}: reused ({rec.elapsed_s:.1f} s when it ran)")
+            elif bg is not None and getattr(stage, "background", False):
+                aside.append((k, stage, marker, bg.submit(stage.run, cfg, work, earlier())))
+                say(f"[{k}/{n}] {stage.title}: runs beside the next stages ...")
+                continue
             else:
                 say(f"[{k}/{n}] {stage.title} ...")
                 t0 = time.perf_counter()
-                result = json_safe(stage.run(cfg, work, {s: r.result for s, r in records.items()}))
+                with background.pending() as figs:
+                    result = json_safe(stage.run(cfg, work, earlier()))
                 elapsed = time.perf_counter() - t0
-                atomic_write_text(marker, _dump({"digest": digest, "elapsed_s": elapsed, "result": result}))
                 rec = StageRecord(stage.name, stage.title, result, elapsed, False)
-                say(f"[{k}/{n}] {stage.title}: done in {elapsed:.1f} s")
+                if figs:
+                    waiting.append((marker, rec, figs))
+                else:
+                    write_marker(marker, rec)
+                extra = f" ({len(figs)} figures drawn beside)" if figs else ""
+                say(f"[{k}/{n}] {stage.title}: done in {elapsed:.1f} s{extra}")
             records[stage.name] = rec
             if on_stage is not None:
                 on_stage(rec)
-        say(f"[{n}/{n}] writing report.html ...")
-        manifest = _finish(out, work, cfg, records, started, time.perf_counter() - t_start, resumed)
-    say(f"report written to {out / 'report.html'} ({manifest['run_time_s']:.1f} s this run)")
-    return manifest
+            settle(wait=False)
+        if waiting or aside:
+            say(f"[{n}/{n}] waiting for the work beside the stages ...")
+        settle(wait=True)
 
 
 def _environment() -> dict[str, str]:
@@ -439,6 +534,7 @@ def _finish(
     started: str,
     run_time: float,
     resumed: bool,
+    background_s: float = 0.0,
 ) -> dict[str, Any]:
     from pitchbot import __version__
     from pitchbot.params import params_to_toml
@@ -461,6 +557,7 @@ def _finish(
         "resumed": resumed,
         "stage_time_s": {k: r.elapsed_s for k, r in records.items()},
         "stage_reused": {k: r.reused for k, r in records.items()},
+        "background_busy_s": background_s,
         "settings": cfg.key(),
         "sources": cfg.sources,
         "digest": cfg.digest(),

@@ -37,17 +37,24 @@ from pathlib import Path
 from typing import Any
 
 from pitchbot.progress import StepBar
+from pitchbot.report.background import call, draw
 
 __all__ = ["STAGES", "Stage", "write_csv"]
 
 
 @dataclass(frozen=True)
 class Stage:
-    """One step of the pipeline: a name (marker file), a title (progress line) and the work."""
+    """One step of the pipeline: a name (marker file), a title (progress line) and the work.
+
+    ``background``: no later stage reads its numbers, so the pipeline may run it in its worker
+    process (:mod:`pitchbot.report.background`) while the next stages compute; ``run`` must then
+    be a module-level function.
+    """
 
     name: str
     title: str
     run: Callable[[Any, Path, dict[str, dict[str, Any]]], dict[str, Any]]
+    background: bool = False
 
 
 def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
@@ -303,7 +310,7 @@ def _derive_stage(work: Path) -> dict[str, Any]:
 # ============================================================================ search
 def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
     from pitchbot.search import atlas_info, load_atlas, make_search_spec, run_search
-    from pitchbot.search.plots import plot_atlas
+    from pitchbot.search.plots import ATLAS_DPI, atlas_figure
 
     params = cfg.params if plane == "horizontal" else cfg.vertical
     _, tables, _ = _dirs(work)
@@ -322,8 +329,8 @@ def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
         title = (
             f"Fig. 20: global search, vertical plane ({int(info['n_released']):,} released of {len(atlas):,})"
         )
-    for p in paths:
-        plot_atlas(atlas, p, seed=cfg.seed, title=title)
+    kw = {"seed": cfg.seed, "title": title}
+    draw(atlas_figure, (atlas,), paths, kw, dpi=ATLAS_DPI, bbox_inches="tight")
     rows = [
         ["throws", info["n_throws"], ""],
         ["released", info["n_released"], ""],
@@ -519,13 +526,12 @@ def _per_throw_figures(
     study: Any, work: Path, prefix: str, title: str, svg: bool
 ) -> dict[str, dict[str, str]]:
     """One plan figure per throw (PNG, and SVG unless ``svg`` is False: ``--quick`` saves the time)."""
-    from pitchbot.plan.plots import plot_plan
+    from pitchbot.plan.plots import plan_figure
 
     out = {}
     for t in study.throws:
         paths, rel = _both(work, f"{prefix}-{t.name}", svg)
-        for p in paths:
-            plot_plan(t.result, p, title=f"{title} {t.name}", dpi=100)
+        draw(plan_figure, (t.result, f"{title} {t.name}"), paths, dpi=100)
         out[t.name] = rel
     return out
 
@@ -602,7 +608,7 @@ def _study_csv(path: Path, rows: list[dict[str, Any]]) -> str:
 
 def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws A-E (Table 2's simulation column, Figs. 8, 15, 16)."""
-    from pitchbot.plan.plots import plot_two_variable
+    from pitchbot.plan.plots import two_variable_figure
     from pitchbot.studies import TWO_VARIABLE_THROWS, study_two_variable
 
     _, tables, throws = _dirs(work)
@@ -620,8 +626,7 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
         _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig = _both(work, "fig08-two-variable")
-    for p in paths:
-        plot_two_variable(study, p, seeds)
+    draw(two_variable_figure, (study, seeds), paths, dpi=150)
     per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
     table = _study_csv(tables / "table2_simulation.csv", rows)
     return {
@@ -638,7 +643,7 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
 
 def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Base point and throws 1-6 (Table 3, Figs. 9, 17-19) and the independent-control ranges."""
-    from pitchbot.plan.plots import plot_independent
+    from pitchbot.plan.plots import independent_figure
     from pitchbot.report import plots
     from pitchbot.studies import BASE_POINT, PAPER_CHANGES, SPIN_CHANGE, study_independent
 
@@ -672,10 +677,9 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
         _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig9 = _both(work, "fig09-independent")
-    for p in paths:
-        plot_independent(study, p)
+    draw(independent_figure, (study,), paths, dpi=150)
     paths, fig17 = _both(work, "fig17-19-one-variable")
-    plots.plot_variable_pairs(study, paths)
+    call(plots.plot_variable_pairs, study, paths)
     per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
     table = _study_csv(tables / "table3_simulation.csv", rows)
     ranges = {k: r.to_dict() for k, r in (study.ranges or {}).items()}
@@ -928,7 +932,7 @@ def stage_calibration(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> 
 def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws V1 and V2 into a box in the vertical plane (Figs. 22-23)."""
     from pitchbot.goal import GoalOptions, export_goal_plan, run_vertical_study
-    from pitchbot.goal.plots import plot_goal_plan
+    from pitchbot.goal.plots import goal_plan_figure
     from pitchbot.goal.study import VERTICAL_GOALS
     from pitchbot.search import load_atlas
 
@@ -948,8 +952,7 @@ def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
     for k, (name, plan) in enumerate(study.plans.items()):
         fig_no = 22 + k
         paths, rel = _both(work, f"fig{fig_no}-{name.lower()}")
-        for p in paths:
-            plot_goal_plan(plan, p, title=f"Fig. {fig_no}: throw {name}")
+        draw(goal_plan_figure, (plan, f"Fig. {fig_no}: throw {name}"), paths, dpi=110)
         figs[name] = rel
         export = {}
         if plan.chosen is not None:
@@ -1026,7 +1029,7 @@ def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
 # ============================================================================ animation
 def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """GIF of the base throw (the planned base point of the three-variable study)."""
-    from pitchbot.plots import plot_throw
+    from pitchbot.plots import throw_figure
     from pitchbot.report import plots
     from pitchbot.simulate import simulate
 
@@ -1046,8 +1049,7 @@ def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> di
         mp4=mp4,
     )
     paths, rel = _both(work, "base-throw")
-    for p in paths:
-        plot_throw(throw, p)
+    draw(throw_figure, (throw,), paths, dpi=150)
     r = throw.release
     return {
         "gif": _rel(work, path),
@@ -1215,7 +1217,7 @@ def _seeds_mu(cfg: Any, work: Path, robot: Any, no_slip: bool):
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("derivation", "symbolic derivation and Appendix A", stage_derivation),
+    Stage("derivation", "symbolic derivation and Appendix A", stage_derivation, background=True),
     Stage("search-horizontal", "global search, horizontal plane (Fig. 7)", stage_search_horizontal),
     Stage("search-vertical", "global search, vertical plane (Fig. 20)", stage_search_vertical),
     Stage("two-variable", "two-variable study, throws A-E (Table 2, Figs. 8, 15, 16)", stage_two_variable),
@@ -1224,11 +1226,12 @@ STAGES: tuple[Stage, ...] = (
         "three-variable study, throws 1-6 and ranges (Table 3, Figs. 9, 17-19)",
         stage_three_variable,
     ),
+    # the animation needs only the base throw: it is drawn beside the stages after it
+    Stage("animation", "animation of the base throw", stage_animation, background=True),
     Stage("friction", "what friction changes (mu = 0.5, 1, 2, inf; ranges without slip)", stage_friction),
     Stage("calibration", "calibrating the unknowns (stored calibrate --paper run)", stage_calibration),
     Stage("beyond", "beyond the paper: richer torque families at the same peak torque", stage_beyond),
     Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
-    Stage("animation", "animation of the base throw", stage_animation),
     Stage("comparison", "comparison with the paper's numbers", stage_comparison),
 )
 """The pipeline, in order."""

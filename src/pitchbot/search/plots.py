@@ -16,7 +16,7 @@ import numpy as np
 from pitchbot.outputs import save_figure
 from pitchbot.plots import MODE_COLORS, PLOT_FORMATS
 
-__all__ = ["plot_atlas"]
+__all__ = ["ATLAS_DPI", "atlas_figure", "plot_atlas"]
 
 _LABELS = {
     "v": "velocity v [m/s]",
@@ -55,6 +55,33 @@ def plot_atlas(
     -------
     Path
     """
+    out = Path(out)
+    ext = out.suffix.lower().lstrip(".")
+    if ext not in PLOT_FORMATS:
+        raise ValueError(
+            f"plot file {str(out)!r}: unknown format {ext!r}; allowed: {', '.join(PLOT_FORMATS)}"
+        )
+    fig = atlas_figure(atlas, max_points=max_points, seed=seed, mark=mark, title=title)
+    save_figure(fig, out, dpi=ATLAS_DPI, bbox_inches="tight")
+    return out
+
+
+#: Resolution of :func:`plot_atlas`'s raster output, dots per inch.
+ATLAS_DPI = 110
+
+
+def atlas_figure(
+    atlas,
+    max_points: int = 200_000,
+    seed: int = 0,
+    mark: tuple[float, float, float] | None = (1.23, 195.0, 868.4),
+    title: str | None = None,
+):
+    """Fig. 7 (or Fig. 20) on a bare :class:`matplotlib.figure.Figure`, to save in any number of
+    formats (``save_figure(fig, path, dpi=ATLAS_DPI, bbox_inches="tight")``, as :func:`plot_atlas`).
+
+    Parameters are those of :func:`plot_atlas` (v in m/s, d_b in deg, omega in deg/s).
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -63,12 +90,6 @@ def plot_atlas(
 
     if atlas.meta.get("plane") == "vertical" and mark == (1.23, 195.0, 868.4):
         mark = None  # the base point is a horizontal-plane throw
-    out = Path(out)
-    ext = out.suffix.lower().lstrip(".")
-    if ext not in PLOT_FORMATS:
-        raise ValueError(
-            f"plot file {str(out)!r}: unknown format {ext!r}; allowed: {', '.join(PLOT_FORMATS)}"
-        )
     from pitchbot.search.atlas import V_MOVING
 
     released = atlas.released & np.isfinite(atlas.v)
@@ -137,5 +158,4 @@ def plot_atlas(
             f"{len(atlas):,} throws{shown}{rest}"
         )
     fig.suptitle(title)
-    save_figure(fig, out, dpi=110, bbox_inches="tight")
-    return out
+    return fig
