@@ -35,6 +35,12 @@ Only a report pitchbot wrote is replaced: its .pitchbot-manifest.json lists ever
 its SHA-256. Any other file in DIR (or a listed file changed since) stops the run before any work,
 with one line naming it; nothing in DIR is touched.
 
+Two processes: the figures are drawn, and the derivation and the animation run, in one worker
+process beside the stages (the numbers and files are the same; PITCHBOT_REPORT_WORKERS=0 runs
+everything in this process). The sympy derivation is kept in the cache folder ($PITCHBOT_CACHE, by
+default ~/.cache/pitchbot, as derivation-KEY; the key covers the sources and library versions it
+depends on), so only the first run derives (about a minute); PITCHBOT_NO_DERIVATION_CACHE=1 derives.
+
 Robots: the horizontal stages use the built-in robot, then --config, then --set; the vertical
 stages start from the vertical-plane defaults (theta0 = 0, torque_gain = 0.25 N m, hold torque on;
 see pitchbot.goal.defaults), then the same --config and --set (a config file written by `pitchbot

@@ -10,17 +10,18 @@ modules; nothing here changes how a number is computed.
 
 =================  ===========================================================
 derivation         sympy derivation, Appendix A, the paper's equations checked
+                   (cached in the cache folder; in the worker, beside the searches)
 search-horizontal  global search on the air table: atlas, Fig. 7
 search-vertical    global search in the vertical plane: atlas, Fig. 20
 two-variable       throws A-E: Table 2 (simulation), Figs. 8, 15, 16
 three-variable     base point and throws 1-6: Table 3, Fig. 9, Figs. 17-19,
                    and the independent-control ranges
+animation          GIF and MP4 of the base throw (in the worker, beside the next stages)
 friction           the planned throws at mu = 0.5, 1, 2, inf; ranges without slip
 calibration        calibrating the unknowns: the stored ``calibrate --paper`` table
 beyond             beyond the paper: richer torque families at the same peak
                    torque (continuation reach, with and without slip; throws 1-6)
 vertical-throws    throws V1 and V2 into a box: Figs. 22-23
-animation          GIF of the base throw
 comparison         every number the paper's text gives, against ours;
                    the parameters the paper left out
 =================  ===========================================================
