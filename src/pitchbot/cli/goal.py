@@ -422,9 +422,9 @@ def _study_run(args: argparse.Namespace) -> int:
 
 
 def _study_note() -> str:
-    from pitchbot.flight import DEFAULT_BOX
+    from pitchbot.params import GOAL_BOX_DEFAULTS  # = pitchbot.flight.DEFAULT_BOX, without numpy
 
-    return _STUDY_BOX_NOTE.format(**DEFAULT_BOX) + "\n" + _NOTE
+    return _STUDY_BOX_NOTE.format(**GOAL_BOX_DEFAULTS) + "\n" + _NOTE
 
 
 COMMANDS = [
