@@ -42,9 +42,9 @@ def load() -> str:
     return ", ".join(f"{x:.1f}" for x in os.getloadavg())
 
 
-def run_report(kind: str, out: Path, cache: Path) -> tuple[float, dict, str, str]:
+def run_report(kind: str, out: Path, cache: Path, workers: str = "1") -> tuple[float, dict, str, str]:
     """(wall s, report.json, load before, load after) of one ``pitchbot reproduce`` run."""
-    env = dict(os.environ, PITCHBOT_CACHE=str(cache), MPLBACKEND="Agg")
+    env = dict(os.environ, PITCHBOT_CACHE=str(cache), MPLBACKEND="Agg", PITCHBOT_REPORT_WORKERS=workers)
     env["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + env.get("PYTHONPATH", "")
     cmd = [sys.executable, "-m", "pitchbot", "reproduce", "--out", str(out)]
     if kind == "quick":
@@ -85,6 +85,9 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=None, metavar="DIR",
                     help="PITCHBOT_CACHE of the runs (default: a new empty folder)")  # fmt: skip
     ap.add_argument("--sample", type=int, default=10, help="throws of the scipy reference (default 10)")
+    ap.add_argument("--one-process", action="store_true",
+                    help="also run each kind once more with PITCHBOT_REPORT_WORKERS=0 (no worker process), "
+                    "on the warm cache")  # fmt: skip
     args = ap.parse_args()
     kinds = ([] if args.no_quick else ["quick"]) + (["default"] if args.default else [])
     with tempfile.TemporaryDirectory(prefix="pitchbot-bench-report-") as d:
@@ -97,6 +100,11 @@ def main() -> None:
                 flag = "--quick " if kind == "quick" else ""
                 print(f"running reproduce {flag}({label}), load {load()} ...", flush=True)
                 wall, doc, before, after = run_report(kind, tmp / f"{kind}-{run}", cache)
+                results.append((kind, label, wall, doc, before, after))
+            if args.one_process:
+                label = f"{kind}, one process"
+                print(f"running reproduce ({label}), load {load()} ...", flush=True)
+                wall, doc, before, after = run_report(kind, tmp / f"{kind}-one", cache, workers="0")
                 results.append((kind, label, wall, doc, before, after))
         engine, ref = engine_scale(args.sample)
         scale_load = load()
@@ -113,6 +121,8 @@ def main() -> None:
     print(f"{'run_time_s (report.json)':<{width}}" + "".join(
         f"{doc['run_time_s']:>22.1f}" for *_, doc, _, _ in results))  # fmt: skip
     print(f"{'wall, whole command':<{width}}" + "".join(f"{w:>22.1f}" for _, _, w, *_ in results))
+    print(f"{'worker process busy':<{width}}" + "".join(
+        f"{doc.get('background_busy_s', 0.0):>22.1f}" for *_, doc, _, _ in results))  # fmt: skip
     print(f"{'target (quiet machine)':<{width}}" + "".join(f"{TARGETS[k]:>22.0f}" for k, *_ in results))
     print(f"{'load before':<{width}}" + "".join(f"{b:>22}" for *_, b, _ in results))
     print(f"{'load after':<{width}}" + "".join(f"{a:>22}" for *_, a in results))

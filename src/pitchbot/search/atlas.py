@@ -183,7 +183,11 @@ def _dictionary(enum: type) -> pa.Array:
 
 def name_column(codes: np.ndarray, enum: type) -> pa.DictionaryArray:
     """Integer codes as a dictionary-encoded column of their labels (codes index the dictionary)."""
-    return pa.DictionaryArray.from_arrays(pa.array(np.asarray(codes, dtype=np.int8)), _dictionary(enum))
+    from pitchbot.columns import arrow_array, arrow_strings
+
+    by_code = {int(m): m.label for m in enum}  # type: ignore[attr-defined]
+    labels = arrow_strings([by_code.get(k, f"code-{k}") for k in range(max(by_code) + 1)])
+    return pa.DictionaryArray.from_arrays(arrow_array(np.asarray(codes, dtype=np.int8)), labels)
 
 
 def with_names(table: pa.Table) -> pa.Table:
@@ -214,6 +218,9 @@ def atlas_schema(n_weights: int, meta: dict[str, Any] | None = None) -> pa.Schem
     return schema
 
 
+_NUMPY_TYPES = {pa.float64(): np.float64, pa.int8(): np.int8, pa.bool_(): np.bool_}
+
+
 def batch_table(batch: Any, stage: int = 0) -> pa.Table:
     """A :class:`pitchbot.BatchResult` as atlas rows (no metadata)."""
     n_w = batch.weights.shape[1]
@@ -224,7 +231,13 @@ def batch_table(batch: Any, stage: int = 0) -> pa.Table:
         else:
             value = getattr(batch, _BATCH_ATTRIBUTE.get(name, name))
             cols[name] = np.full(len(batch), np.nan) if value is None else np.asarray(value)
-    arrays: dict[str, Any] = {n: pa.array(cols[n]) for n in cols}
+    # from buffers, not pa.array: pa.array of a numpy array imports pandas (seconds under load)
+    from pitchbot.columns import arrow_array
+
+    types = {**dict.fromkeys(weight_names(n_w), pa.float64()), **{n: t for n, (t, _) in COLUMNS.items()}}
+    arrays: dict[str, Any] = {
+        n: arrow_array(np.asarray(cols[n], dtype=_NUMPY_TYPES[types[n]])) for n in cols
+    }
     for name, (code, enum) in NAME_COLUMNS.items():
         arrays[name] = name_column(cols[code], enum)
     return pa.Table.from_pydict(arrays, schema=atlas_schema(n_w))
