@@ -387,3 +387,22 @@ def test_range_table_says_which_sides_failed():
     assert "fails (both sides)" in _range_table({"v": r})
     r = RangeResult("v", 0.01, 0.02, 0.26, 0.012, "+", 3, None, None)
     assert "fails (the + side)" in _range_table({"v": r})
+
+
+def test_search_and_columnar_outputs_import_nothing_heavy(tmp_path):
+    """A search and ``simulate --weights-file --out .parquet`` import no pandas, plotting, sympy,
+    dask or rich (pa.array of a numpy array, Array.to_numpy and pq.read_table import pandas:
+    the atlas rows are built from buffers)."""
+    (tmp_path / "w.csv").write_text("0.451,0.364,0.628,0.170\n0.5,0.3,0.8,-1.0\n")
+    code = (
+        "import sys; from pitchbot.cli import main; "
+        f"a = main(['search', '--grid', '0,0,0,0', '--out', {str(tmp_path / 'a.parquet')!r}, '--quiet']); "
+        f"b = main(['simulate', '--weights-file', {str(tmp_path / 'w.csv')!r}, '--out', "
+        f"{str(tmp_path / 'o.parquet')!r}]); "
+        "heavy = [m for m in ('pandas', 'matplotlib', 'sympy', 'pitchbot.symbolic', 'dask', 'distributed', "
+        "'rich') if m in sys.modules]; print('HEAVY', heavy, a, b)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=_env(),
+                          timeout=600)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "HEAVY [] 0 0" in proc.stdout, proc.stdout

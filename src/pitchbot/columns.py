@@ -178,6 +178,24 @@ def arrow_array(values: np.ndarray, valid: np.ndarray | None = None) -> pa.Array
     return pa.Array.from_buffers(pa.from_numpy_dtype(a.dtype), n, [mask, pa.py_buffer(a)])
 
 
+def numpy_codes(column: Any) -> np.ndarray:
+    """An Arrow integer column without nulls (Array or ChunkedArray) as a numpy array, read from
+    its buffers: ``Array.to_numpy`` imports pandas whenever pandas is installed."""
+    import pyarrow as pa
+
+    chunks = column.chunks if isinstance(column, pa.ChunkedArray) else [column]
+    parts = []
+    for c in chunks:
+        if c.null_count or not pa.types.is_integer(c.type):
+            parts.append(np.asarray(c.to_numpy(zero_copy_only=False)))
+            continue
+        dtype = np.dtype(f"{'i' if pa.types.is_signed_integer(c.type) else 'u'}{c.type.bit_width // 8}")
+        parts.append(np.frombuffer(c.buffers()[1], dtype=dtype, count=c.offset + len(c))[c.offset :])
+    if not parts:
+        return np.zeros(0, dtype=np.int8)
+    return parts[0].copy() if len(parts) == 1 else np.concatenate(parts)
+
+
 def arrow_strings(texts: list[str]) -> pa.Array:
     """A list of str as an Arrow string array (from buffers, see :func:`arrow_array`)."""
     import pyarrow as pa

@@ -195,7 +195,9 @@ def with_names(table: pa.Table) -> pa.Table:
     for name, (code, enum) in NAME_COLUMNS.items():
         if name in table.column_names:
             table = table.drop_columns([name])
-        col = name_column(table.column(code).to_numpy(zero_copy_only=False), enum)
+        from pitchbot.columns import numpy_codes
+
+        col = name_column(numpy_codes(table.column(code)), enum)
         table = table.append_column(pa.field(name, col.type), col)
     return table
 
@@ -679,10 +681,10 @@ def load_atlas(
     try:
         if path.is_dir():
             n_w = int(meta["torque_family"]["n_weights"])
-            pieces = [pq.read_table(f).replace_schema_metadata(None) for f in dataset_files(path)]
+            pieces = [pq.ParquetFile(f).read().replace_schema_metadata(None) for f in dataset_files(path)]
             table = pa.concat_tables(pieces) if pieces else atlas_schema(n_w).empty_table()
-        else:
-            table = pq.read_table(path)
+        else:  # ParquetFile, not pq.read_table (pyarrow.dataset, which imports pandas)
+            table = pq.ParquetFile(path).read()
     except (pa.ArrowException, OSError) as exc:
         raise ParameterError(f"atlas {str(path)!r} cannot be read: {str(exc).splitlines()[0][:80]}") from None
     try:

@@ -143,7 +143,8 @@ class PartStore:
 
     def read_table(self, name: str, columns: list[str] | None = None) -> pa.Table:
         with self.fs.open(self.path(name), "rb") as fh:
-            return pq.read_table(fh, columns=columns)
+            # ParquetFile, not pq.read_table: that goes through pyarrow.dataset, which imports pandas
+            return pq.ParquetFile(fh).read(columns=columns)
 
     def remove_quietly(self, name: str, full: bool = False) -> None:
         """Delete a file, ignoring a missing one."""
