@@ -246,3 +246,24 @@ def test_a_compile_of_pitchbot_code_is_announced_once(capsys):
     assert err.count(engine.COMPILE_MESSAGE) == 1
     assert probe(3) == 6  # compiled already: nothing
     assert capsys.readouterr().err == ""
+
+
+def test_numpy_codes_reads_integer_columns_from_their_buffers() -> None:
+    """Chunks, slices (offsets), unsigned and wider types, nulls (the fallback), no chunks."""
+    import numpy as np
+    import pyarrow as pa
+
+    from pitchbot.columns import arrow_array, numpy_codes
+
+    a = arrow_array(np.array([1, -2, 3, 4, 5], dtype=np.int8))
+    b = arrow_array(np.array([7, 8], dtype=np.int8))
+    chunked = pa.chunked_array([a.slice(1, 3), b])
+    got = numpy_codes(chunked)
+    assert got.dtype == np.int8 and got.tolist() == [-2, 3, 4, 7, 8]
+    assert numpy_codes(arrow_array(np.array([1, 2**40], dtype=np.int64))).tolist() == [1, 2**40]
+    assert numpy_codes(arrow_array(np.array([200, 3], dtype=np.uint8))).tolist() == [200, 3]
+    with_null = pa.array([1, None, 3], pa.int8())
+    assert np.array_equal(numpy_codes(with_null), np.array([1, np.nan, 3]), equal_nan=True)
+    assert numpy_codes(pa.chunked_array([], pa.int8())).size == 0
+    got[0] = 99  # a copy: the Arrow buffer is not written
+    assert numpy_codes(chunked)[0] == -2
