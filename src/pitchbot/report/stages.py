@@ -10,17 +10,18 @@ modules; nothing here changes how a number is computed.
 
 =================  ===========================================================
 derivation         sympy derivation, Appendix A, the paper's equations checked
+                   (cached in the cache folder; in the worker, beside the searches)
 search-horizontal  global search on the air table: atlas, Fig. 7
 search-vertical    global search in the vertical plane: atlas, Fig. 20
 two-variable       throws A-E: Table 2 (simulation), Figs. 8, 15, 16
 three-variable     base point and throws 1-6: Table 3, Fig. 9, Figs. 17-19,
                    and the independent-control ranges
+animation          GIF and MP4 of the base throw (in the worker, beside the next stages)
 friction           the planned throws at mu = 0.5, 1, 2, inf; ranges without slip
 calibration        calibrating the unknowns: the stored ``calibrate --paper`` table
 beyond             beyond the paper: richer torque families at the same peak
                    torque (continuation reach, with and without slip; throws 1-6)
 vertical-throws    throws V1 and V2 into a box: Figs. 22-23
-animation          GIF of the base throw
 comparison         every number the paper's text gives, against ours;
                    the parameters the paper left out
 =================  ===========================================================
@@ -37,17 +38,24 @@ from pathlib import Path
 from typing import Any
 
 from pitchbot.progress import StepBar
+from pitchbot.report.background import call, draw
 
 __all__ = ["STAGES", "Stage", "write_csv"]
 
 
 @dataclass(frozen=True)
 class Stage:
-    """One step of the pipeline: a name (marker file), a title (progress line) and the work."""
+    """One step of the pipeline: a name (marker file), a title (progress line) and the work.
+
+    ``background``: no later stage reads its numbers, so the pipeline may run it in its worker
+    process (:mod:`pitchbot.report.background`) while the next stages compute; ``run`` must then
+    be a module-level function.
+    """
 
     name: str
     title: str
     run: Callable[[Any, Path, dict[str, dict[str, Any]]], dict[str, Any]]
+    background: bool = False
 
 
 def write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
@@ -130,9 +138,107 @@ def _align_lines(tex: str) -> list[tuple[str, str]]:
     return out
 
 
+#: Files of the derivation stage, relative to the report folder (what its cache entry holds).
+_DERIVATION_FILES = ("derivation", "tables/paper_equation_checks.csv", "tables/appendix_a.csv")
+#: Sources the derivation stage's output depends on (package-relative), in its cache key.
+_DERIVATION_SOURCES = ("symbolic.py", "params.py", "report/stages.py", "report/plots.py")
+
+
+def derivation_cache_key() -> str:
+    """16 hex digits of SHA-256 over everything the derivation stage's output depends on.
+
+    The sources of :mod:`pitchbot.symbolic`, :mod:`pitchbot.params` (the symbols' values),
+    this module and :mod:`pitchbot.report.plots` (the drawing of the equations), and the
+    versions of pitchbot, sympy and matplotlib: a change of any of them derives again.
+    """
+    import hashlib
+    from importlib.metadata import version
+
+    import pitchbot
+
+    root = Path(pitchbot.__file__).resolve().parent
+    h = hashlib.sha256()
+    for rel in _DERIVATION_SOURCES:
+        h.update(rel.encode())
+        h.update((root / rel).read_bytes())
+    for dist in ("sympy", "matplotlib"):
+        h.update(f"{dist}={version(dist)}".encode())
+    h.update(f"pitchbot={pitchbot.__version__}".encode())
+    return h.hexdigest()[:16]
+
+
+def _derivation_cache_dir() -> Path:
+    from pitchbot.plan.cache import cache_dir
+
+    return cache_dir() / f"derivation-{derivation_cache_key()}"
+
+
 def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Symbolic derivation of the three rolling and three sliding modes, Appendix A and the
-    paper-equation checks."""
+    paper-equation checks.
+
+    The sympy derivation and the drawing of its equations take about a minute; their output
+    (files and numbers) is kept in the cache folder (``$PITCHBOT_CACHE`` or ``~/.cache/pitchbot``)
+    under ``derivation-<key>`` (:func:`derivation_cache_key`: the sources and library versions
+    it depends on) and copied from there while the key is the same.  A cold cache, or
+    ``PITCHBOT_NO_DERIVATION_CACHE=1``, derives.
+    """
+    import json
+    import os
+    import shutil
+
+    cached = _derivation_cache_dir()
+    use_cache = not os.environ.get("PITCHBOT_NO_DERIVATION_CACHE")
+    if use_cache:
+        try:
+            result = json.loads((cached / "result.json").read_text(encoding="utf-8"))
+            for rel in _DERIVATION_FILES:
+                src, dst = cached / rel, work / rel
+                dst.parent.mkdir(parents=True, exist_ok=True)
+                if src.is_dir():
+                    shutil.copytree(src, dst, dirs_exist_ok=True)
+                else:
+                    shutil.copy2(src, dst)
+            for fig in (cached / "figures").glob("eq-*"):
+                (work / "figures").mkdir(parents=True, exist_ok=True)
+                shutil.copy2(fig, work / "figures" / fig.name)
+            return result
+        except (OSError, ValueError):  # no entry, or a damaged one (removed): derive
+            if cached.exists():
+                shutil.rmtree(cached, ignore_errors=True)
+    result = _derive_stage(work)
+    if use_cache:
+        _store_derivation(work, result, cached)
+    return result
+
+
+def _store_derivation(work: Path, result: dict[str, Any], cached: Path) -> None:
+    """Keep the derivation stage's files and numbers under ``cached`` (written whole, then renamed)."""
+    import json
+    import os
+    import shutil
+
+    tmp = cached.with_name(f".{cached.name}.tmp-{os.getpid()}")
+    try:
+        shutil.rmtree(tmp, ignore_errors=True)
+        tmp.mkdir(parents=True)
+        for rel in _DERIVATION_FILES:
+            src, dst = work / rel, tmp / rel
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            if src.is_dir():
+                shutil.copytree(src, dst)
+            else:
+                shutil.copy2(src, dst)
+        (tmp / "figures").mkdir()
+        for fig in (work / "figures").glob("eq-*"):
+            shutil.copy2(fig, tmp / "figures" / fig.name)
+        (tmp / "result.json").write_text(json.dumps(result), encoding="utf-8")
+        os.replace(tmp, cached)
+    except OSError:  # a read-only or full cache folder: the report is still complete
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _derive_stage(work: Path) -> dict[str, Any]:
     import sympy as sp
 
     from pitchbot import symbolic
@@ -205,7 +311,7 @@ def stage_derivation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> d
 # ============================================================================ search
 def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
     from pitchbot.search import atlas_info, load_atlas, make_search_spec, run_search
-    from pitchbot.search.plots import plot_atlas
+    from pitchbot.search.plots import ATLAS_DPI, atlas_figure
 
     params = cfg.params if plane == "horizontal" else cfg.vertical
     _, tables, _ = _dirs(work)
@@ -224,8 +330,8 @@ def _search(cfg: Any, work: Path, plane: str) -> dict[str, Any]:
         title = (
             f"Fig. 20: global search, vertical plane ({int(info['n_released']):,} released of {len(atlas):,})"
         )
-    for p in paths:
-        plot_atlas(atlas, p, seed=cfg.seed, title=title)
+    kw = {"seed": cfg.seed, "title": title}
+    draw(atlas_figure, (atlas,), paths, kw, dpi=ATLAS_DPI, bbox_inches="tight")
     rows = [
         ["throws", info["n_throws"], ""],
         ["released", info["n_released"], ""],
@@ -421,13 +527,12 @@ def _per_throw_figures(
     study: Any, work: Path, prefix: str, title: str, svg: bool
 ) -> dict[str, dict[str, str]]:
     """One plan figure per throw (PNG, and SVG unless ``svg`` is False: ``--quick`` saves the time)."""
-    from pitchbot.plan.plots import plot_plan
+    from pitchbot.plan.plots import plan_figure
 
     out = {}
     for t in study.throws:
         paths, rel = _both(work, f"{prefix}-{t.name}", svg)
-        for p in paths:
-            plot_plan(t.result, p, title=f"{title} {t.name}", dpi=100)
+        draw(plan_figure, (t.result, f"{title} {t.name}"), paths, dpi=100)
         out[t.name] = rel
     return out
 
@@ -504,7 +609,7 @@ def _study_csv(path: Path, rows: list[dict[str, Any]]) -> str:
 
 def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws A-E (Table 2's simulation column, Figs. 8, 15, 16)."""
-    from pitchbot.plan.plots import plot_two_variable
+    from pitchbot.plan.plots import two_variable_figure
     from pitchbot.studies import TWO_VARIABLE_THROWS, study_two_variable
 
     _, tables, throws = _dirs(work)
@@ -522,8 +627,7 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
         _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig = _both(work, "fig08-two-variable")
-    for p in paths:
-        plot_two_variable(study, p, seeds)
+    draw(two_variable_figure, (study, seeds), paths, dpi=150)
     per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
     table = _study_csv(tables / "table2_simulation.csv", rows)
     return {
@@ -540,7 +644,7 @@ def stage_two_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) ->
 
 def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Base point and throws 1-6 (Table 3, Figs. 9, 17-19) and the independent-control ranges."""
-    from pitchbot.plan.plots import plot_independent
+    from pitchbot.plan.plots import independent_figure
     from pitchbot.report import plots
     from pitchbot.studies import BASE_POINT, PAPER_CHANGES, SPIN_CHANGE, study_independent
 
@@ -574,10 +678,9 @@ def stage_three_variable(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) 
         _throw_row(t, work, throws / f"throw-{t.name}", o) for t, o in zip(study.throws, others, strict=True)
     ]
     paths, fig9 = _both(work, "fig09-independent")
-    for p in paths:
-        plot_independent(study, p)
+    draw(independent_figure, (study,), paths, dpi=150)
     paths, fig17 = _both(work, "fig17-19-one-variable")
-    plots.plot_variable_pairs(study, paths)
+    call(plots.plot_variable_pairs, study, paths)
     per = _per_throw_figures(study, work, "throw", "throw", svg=not cfg.quick)
     table = _study_csv(tables / "table3_simulation.csv", rows)
     ranges = {k: r.to_dict() for k, r in (study.ranges or {}).items()}
@@ -830,7 +933,7 @@ def stage_calibration(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> 
 def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """Throws V1 and V2 into a box in the vertical plane (Figs. 22-23)."""
     from pitchbot.goal import GoalOptions, export_goal_plan, run_vertical_study
-    from pitchbot.goal.plots import plot_goal_plan
+    from pitchbot.goal.plots import goal_plan_figure
     from pitchbot.goal.study import VERTICAL_GOALS
     from pitchbot.search import load_atlas
 
@@ -850,8 +953,7 @@ def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
     for k, (name, plan) in enumerate(study.plans.items()):
         fig_no = 22 + k
         paths, rel = _both(work, f"fig{fig_no}-{name.lower()}")
-        for p in paths:
-            plot_goal_plan(plan, p, title=f"Fig. {fig_no}: throw {name}")
+        draw(goal_plan_figure, (plan, f"Fig. {fig_no}: throw {name}"), paths, dpi=110)
         figs[name] = rel
         export = {}
         if plan.chosen is not None:
@@ -928,7 +1030,7 @@ def stage_vertical(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dic
 # ============================================================================ animation
 def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """GIF of the base throw (the planned base point of the three-variable study)."""
-    from pitchbot.plots import plot_throw
+    from pitchbot.plots import throw_figure
     from pitchbot.report import plots
     from pitchbot.simulate import simulate
 
@@ -948,8 +1050,7 @@ def stage_animation(cfg: Any, work: Path, prev: dict[str, dict[str, Any]]) -> di
         mp4=mp4,
     )
     paths, rel = _both(work, "base-throw")
-    for p in paths:
-        plot_throw(throw, p)
+    draw(throw_figure, (throw,), paths, dpi=150)
     r = throw.release
     return {
         "gif": _rel(work, path),
@@ -1214,7 +1315,7 @@ def _seeds_mu(cfg: Any, work: Path, robot: Any, no_slip: bool):
 
 
 STAGES: tuple[Stage, ...] = (
-    Stage("derivation", "symbolic derivation and Appendix A", stage_derivation),
+    Stage("derivation", "symbolic derivation and Appendix A", stage_derivation, background=True),
     Stage("search-horizontal", "global search, horizontal plane (Fig. 7)", stage_search_horizontal),
     Stage("search-vertical", "global search, vertical plane (Fig. 20)", stage_search_vertical),
     Stage("two-variable", "two-variable study, throws A-E (Table 2, Figs. 8, 15, 16)", stage_two_variable),
@@ -1223,11 +1324,12 @@ STAGES: tuple[Stage, ...] = (
         "three-variable study, throws 1-6 and ranges (Table 3, Figs. 9, 17-19)",
         stage_three_variable,
     ),
+    # the animation needs only the base throw: it is drawn beside the stages after it
+    Stage("animation", "animation of the base throw", stage_animation, background=True),
     Stage("friction", "what friction changes (mu = 0.5, 1, 2, inf; ranges without slip)", stage_friction),
     Stage("calibration", "calibrating the unknowns (stored calibrate --paper run)", stage_calibration),
     Stage("beyond", "beyond the paper: richer torque families at the same peak torque", stage_beyond),
     Stage("vertical-throws", "vertical throws V1, V2 (Figs. 22-23)", stage_vertical),
-    Stage("animation", "animation of the base throw", stage_animation),
     Stage("comparison", "comparison with the paper's numbers", stage_comparison),
 )
 """The pipeline, in order."""
