@@ -848,3 +848,37 @@ def test_pipeline_a_failed_drawing_fails_the_run_and_keeps_no_marker(tmp_path: P
     markers = partial_dir_for(out) / MARKER_DIR
     assert (markers / "one.json").is_file() and not (markers / "bad.json").exists()
     assert not out.exists()
+
+
+def test_background_worker_ends_when_its_parent_is_killed(tmp_path: Path) -> None:
+    """A SIGKILLed reproduce must not leave its spawned worker waiting for ever."""
+    script = (
+        "import os, sys, time\n"
+        "from pitchbot.report.background import Background\n"
+        "bg = Background()\n"
+        "print(bg.submit(os.getpid).result()[0], flush=True)\n"
+        "time.sleep(600)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    try:
+        worker = int(proc.stdout.readline())
+        os.kill(worker, 0)  # the worker is alive while its parent is
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    def gone() -> bool:  # a zombie waiting for its new parent to reap it counts as gone
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            return True
+        status = Path(f"/proc/{worker}/status")
+        return status.exists() and "\nState:\tZ" in status.read_text()
+
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        if gone():
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        raise AssertionError(f"worker {worker} outlived its killed parent by 30 s")

@@ -20,6 +20,7 @@ functions run on the same arguments.
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future
@@ -52,8 +53,14 @@ class Background:
             import multiprocessing
             from concurrent.futures import ProcessPoolExecutor
 
-            # spawn, not fork: the parent may hold numba's worker threads
-            self._pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+            # spawn, not fork: the parent may hold numba's worker threads; the worker ends itself
+            # when the parent dies (a SIGKILLed reproduce leaves no process behind)
+            self._pool = ProcessPoolExecutor(
+                self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
+                initializer=_watch_parent,
+                initargs=(os.getpid(),),
+            )
         fut = self._pool.submit(_timed, fn, args, kwargs)
         fut.add_done_callback(self._count)
         return fut
@@ -70,6 +77,22 @@ class Background:
                     proc.terminate()
             self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
             self._pool = None
+
+
+def _watch_parent(parent: int, every_s: float = 0.5) -> None:
+    """In the worker: a daemon thread that ends the process once ``parent`` (a pid) is gone.
+
+    A killed parent (SIGKILL, no clean-up) would otherwise leave the worker waiting on its call
+    queue for ever; a dead parent's child is re-parented, so ``os.getppid()`` changes.
+    """
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every_s)
+        os._exit(0)
+
+    threading.Thread(target=watch, name="pitchbot-parent-watch", daemon=True).start()
 
 
 def _timed(fn: Callable[..., Any], args: tuple, kwargs: dict) -> tuple[Any, float]:
