@@ -318,15 +318,21 @@ def test_block_step_is_core_step_bit_for_bit():
 @pytest.mark.slow
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
 def test_lockstep_matches_reference_2000(plane, monkeypatch):
-    """2,000 paper-range throws a plane through the shared-step lockstep engine against the
-    reference at the reference tests' tolerances (statuses, mode sequences, release values, mode
-    times, re-contact flags)."""
+    """Paper-range throws through the shared-step lockstep engine against the reference at the
+    reference tests' tolerances (statuses, mode sequences, release values, mode times, re-contact
+    flags): the first 1,000 of a 2,000-throw set a plane in the suite (the reference is the cost:
+    all 2,000 took 279 s of the suite's 784 s, both planes), all 2,000 with
+    ``PITCHBOT_LOCKSTEP_REFERENCE_N=2000`` (passed on the whole set when it was written)."""
+    import os
+
     from test_engine_reference import compare, paper_weights
+
+    n = int(os.environ.get("PITCHBOT_LOCKSTEP_REFERENCE_N", "1000"))
 
     monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
     monkeypatch.setattr(lockstep, "AUTO_SHARES_STEPS", True)
     monkeypatch.setattr(lockstep, "MIN_BATCH", 1)
-    W = paper_weights(2000, seed=1313)
+    W = paper_weights(2000, seed=1313)[:n]
     compare(W, plane, processes=2)
     # and the bit-for-bit variant on the same throws is the scalar engine
     assert_same(run(W, RobotParams(), plane, "lockstep"), run(W, RobotParams(), plane, "scalar"))
