@@ -73,9 +73,11 @@ def _arguments(parser: argparse.ArgumentParser) -> None:
         "--beyond-reach",
         action="store_true",
         help="also run the continuation reach walks of the 'Beyond the paper' section (the paper's "
-        "torque family and an 8-RBF family at the same peak torque, mu = inf and mu = 1 without slip): "
-        "tens of minutes on two cores; without it the section plans throws 1-6 with the richer family "
-        "only (scripts/beyond_paper.py runs the walks on their own)",
+        "torque family and an 8-RBF family at the same peak torque, mu = inf and mu = 1 without slip) "
+        "and its whole extreme search (four families, both frictions, 6 starts): tens of minutes or "
+        "more on two cores; without it the section plans throws 1-6 with the richer family and runs the "
+        "extreme search of rbf 4 and rbf 8 at mu = inf with one start (scripts/beyond_paper.py and "
+        "scripts/extremes_families.py run the long parts on their own)",
     )
     g.add_argument(
         "--seed",

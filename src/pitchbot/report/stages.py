@@ -1223,9 +1223,9 @@ def _beyond_extremes(
     files: dict[str, str], reaches: Sequence[Any] = (),
 ) -> dict[str, Any]:
     """The extreme search (pitchbot.extremes) of each family of :data:`BEYOND_EXTREME_FAMILIES` at the
-    same peak torque, at mu = inf and at mu = 1 without sliding (``--quick``: the first two families at
-    mu = inf, fewer starts), beside the continuation widths where the reach walks ran (their end throws
-    are extra starts of the same family's search)."""
+    same peak torque, at mu = inf and at mu = 1 without sliding with ``--beyond-reach`` (otherwise, and
+    always with ``--quick``: the first two families at mu = inf, one start), beside the continuation
+    widths where the reach walks ran (their end throws are extra starts of the same family's search)."""
     import numpy as np
 
     from pitchbot.extremes import ExtremeOptions, extreme_search, extremes_figure, family_label
@@ -1233,10 +1233,13 @@ def _beyond_extremes(
     from pitchbot.reach import _vector
 
     figures, tables, _ = _dirs(work)
-    fams = BEYOND_EXTREME_FAMILIES[:2] if cfg.quick else BEYOND_EXTREME_FAMILIES
-    frictions = BEYOND_FRICTION[:1] if cfg.quick else BEYOND_FRICTION
-    opts = (ExtremeOptions(n_starts=1, max_iter=25, n_random=200, n_project=300) if cfg.quick
-            else ExtremeOptions(n_starts=6, max_iter=150))  # fmt: skip
+    # the whole search (every family, both frictions, 6 starts) takes far longer than the rest of the
+    # report, so like the reach walks it runs only with --beyond-reach; otherwise the --quick settings
+    full = bool(getattr(cfg, "beyond_reach", False)) and not cfg.quick
+    fams = BEYOND_EXTREME_FAMILIES if full else BEYOND_EXTREME_FAMILIES[:2]
+    frictions = BEYOND_FRICTION if full else BEYOND_FRICTION[:1]
+    opts = (ExtremeOptions(n_starts=6, max_iter=150) if full
+            else ExtremeOptions(n_starts=1, max_iter=25, n_random=200, n_project=300))  # fmt: skip
     cont = {(r["family"].replace(" (paper)", ""), str(r["mu"])): r for r in reach_rows}
     results, out_rows = [], []
     n = len(fams) * len(frictions)
@@ -1286,7 +1289,7 @@ def _beyond_extremes(
     if len(inf) > 1:
         pair.append(max(inf[1:], key=lambda r: sum(r.full(v) / max(inf[0].full(v), 1e-12)
                                                    for v in variables)))  # fmt: skip
-    n_dense = 2000 if cfg.quick else 20000
+    n_dense = 20000 if full else 2000
     sets = [reachable_with_extremes(dense_sample(r.family, tau, n_dense, cfg.seed), r.family, tau, r,
                                     label=r.label) for r in pair]  # fmt: skip
     png = figures / "beyond-extremes-reachable.png"
