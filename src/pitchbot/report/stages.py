@@ -1235,7 +1235,7 @@ def _beyond_extremes(
     figures, tables, _ = _dirs(work)
     # the whole search (every family, both frictions, 6 starts) takes far longer than the rest of the
     # report, so like the reach walks it runs only with --beyond-reach; otherwise the --quick settings
-    full = bool(getattr(cfg, "beyond_reach", False)) and not cfg.quick
+    full = cfg.beyond_reach and not cfg.quick  # the same rule as the reach walks above
     fams = BEYOND_EXTREME_FAMILIES if full else BEYOND_EXTREME_FAMILIES[:2]
     frictions = BEYOND_FRICTION if full else BEYOND_FRICTION[:1]
     opts = (ExtremeOptions(n_starts=6, max_iter=150) if full
