@@ -30,6 +30,7 @@ __all__ = [
     "check_weights",
     "poly_layout",
     "rbf_poly_sum",
+    "combine_pieces",
     "combine_poly",
     "poly_eval",
     "torque",
@@ -327,8 +328,14 @@ def combine_poly(w, basis, kind, n_pieces, first, out):
     ``out[j, m]`` becomes sum_i w_i * coefficient m of f_i on piece j, so that
     :func:`poly_eval` evaluates sum_i w_i f_i(t) with one Horner scheme.
     """
+    combine_pieces(w, basis, kind, n_pieces, first, n_pieces, out)
+
+
+@njit(cache=True, error_model="numpy")
+def combine_pieces(w, basis, kind, n_pieces, first, stop, out):
+    """:func:`combine_poly` over pieces ``first..stop-1`` only (of ``n_pieces``)."""
     n = w.shape[0]
-    for j in range(first, n_pieces):
+    for j in range(first, stop):
         base = POLY_HEADER + (kind * n_pieces + j) * POLY_ROWS
         for m in range(POLY_ROWS):
             c = 0.0

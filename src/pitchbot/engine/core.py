@@ -28,6 +28,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from pitchbot.engine.borrow import borrow, keep_alive
 from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
 from pitchbot.models import (
     finger_link,
@@ -67,7 +68,7 @@ from pitchbot.models.common import (
     STOPPER,
     STOPPER_SLIDING,
 )
-from pitchbot.torque import POLY_ROWS, combine_poly, poly_eval, torque
+from pitchbot.torque import POLY_ROWS, combine_pieces, poly_eval, torque
 
 # ---- outcome codes (mirror pitchbot.hybrid.Status) -------------------------
 ST_REL_STOPPER = 0
@@ -1174,6 +1175,22 @@ def _free_link_closed_form(t, t_rel, th, dth, P, c1, c2, f1r, f2r):
 
 
 @njit(cache=True, error_model="numpy")
+def _fill_pieces(w, basis, c1, c2, first, upto, t, n_p, inv_h):
+    """Fill the combined F1, F2 tables (:func:`pitchbot.torque.combine_poly`) up to the piece of t.
+
+    Pieces ``first..upto-1`` are filled; returns the new ``upto`` (pieces up to and
+    including the one :func:`pitchbot.torque.poly_eval` reads at t).  Each piece is
+    combined once, with the arithmetic of ``combine_poly``.
+    """
+    need = min(max(int(t * inv_h), first), n_p - 1) + 1
+    if need > upto:
+        combine_pieces(w, basis, np.int64(1), n_p, upto, need, c1)
+        combine_pieces(w, basis, np.int64(2), n_p, upto, need, c2)
+        return need
+    return upto
+
+
+@njit(cache=True, error_model="numpy")
 def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec):
     """Re-contact check in the horizontal plane on the closed-form link motion.
 
@@ -1190,8 +1207,9 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     first = min(max(int(t_rel * inv_h), 0), n_p - 1)
     c1 = np.empty((n_p, POLY_ROWS))
     c2 = np.empty((n_p, POLY_ROWS))
-    combine_poly(w, basis, np.int64(1), n_p, first, c1)
-    combine_poly(w, basis, np.int64(2), n_p, first, c2)
+    # the combined tables are filled piece by piece as the check moves on (it seldom
+    # runs long: the disk leaves the link's reach): pieces first..upto-1 are filled
+    upto = _fill_pieces(w, basis, c1, c2, first, first, t_rel, n_p, inv_h)
     f1r = poly_eval(t_rel, c1, n_p, inv_h)
     f2r = poly_eval(t_rel, c2, n_p, inv_h)
     v_ball = math.sqrt(bvx * bvx + bvy * bvy)
@@ -1218,6 +1236,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             if gap < min_gap:
                 min_gap = gap
         else:
+            upto = _fill_pieces(w, basis, c1, c2, first, upto, t, n_p, inv_h)
             thk, dthk = _free_link_closed_form(t, t_rel, th, dth, P, c1, c2, f1r, f2r)
             gap = link_gap(thk, px, py, P)
             if gap > tol:
@@ -1256,6 +1275,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     if rec.shape[0] > 0:
         # a coarse record of the link after release, for plots
         m = 50
+        upto = _fill_pieces(w, basis, c1, c2, first, upto, t, n_p, inv_h)
         for k in range(1, m + 1):
             tk = t_rel + (t - t_rel) * k / m
             ys[0], ys[2] = _free_link_closed_form(tk, t_rel, th, dth, P, c1, c2, f1r, f2r)
@@ -1513,6 +1533,15 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     state, up to the root finder's tolerance at a sliding-to-rolling switch).
     """
     resumed = start.shape[0] >= N_RESUME
+    # ownerless views below this call: no reference counting in the hot path (pitchbot.engine.borrow)
+    w = borrow(w)
+    basis = borrow(basis)
+    P = borrow(P)
+    opts = borrow(opts)
+    out = borrow(out)
+    seq = borrow(seq)
+    seq_t = borrow(seq_t)
+    rec = borrow(rec)
     for i in range(out.shape[0]):
         out[i] = 0.0
     if not resumed:
@@ -1522,9 +1551,12 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
     out[O_T_SLIDE] = -1.0
-    work = np.zeros((N_WORK, N_STATE))
-    fstate = np.zeros(2)
-    y = np.zeros(N_STATE)
+    work_owner = np.zeros((N_WORK, N_STATE))
+    fstate_owner = np.zeros(2)
+    y_owner = np.zeros(N_STATE)
+    work = borrow(work_owner)
+    fstate = borrow(fstate_owner)
+    y = borrow(y_owner)
     t = 0.0
     y[0] = P[P_THETA0]
     y[1] = P[P_L0]
@@ -1777,6 +1809,8 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
         out[O_VX] = math.nan
         out[O_VY] = math.nan
         out[O_SPIN] = math.nan
+    # the owners of the borrowed work arrays live to here (numba frees an array after its last use)
+    keep_alive((work_owner, fstate_owner, y_owner))
     return nrec
 
 

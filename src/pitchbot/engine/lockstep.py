@@ -68,6 +68,7 @@ import numpy as np
 from numba import njit, prange
 
 from pitchbot.engine import core
+from pitchbot.engine.borrow import borrow, keep_alive
 from pitchbot.engine.core import (
     ERR_EXP,
     GUARD_SCREEN,
@@ -339,44 +340,84 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     move).  Every other lane leaves at its last accepted state to the scalar path.
     """
     nl = rows_in.shape[0]
+    rows_in = borrow(rows_in)
+    W = borrow(W)
+    basis = borrow(basis)
+    P = borrow(P)
+    opts = borrow(opts)
+    out = borrow(out)
+    seq = borrow(seq)
+    seq_t = borrow(seq_t)
+    stats = borrow(stats)
     rtol = opts[OPT_RTOL]
     atol = opts[OPT_ATOL]
     hmax = opts[OPT_HMAX]
     floor = opts[OPT_FRICTION_FLOOR]
     t_end = P[P_TEND]
     nw = W.shape[1]
-    rec = np.zeros((0, 7))
-    start = np.zeros(N_RESUME)
-    fresh = np.zeros(0)
+    rec_o = np.zeros((0, 7))
+    start_o = np.zeros(N_RESUME)
+    fresh_o = np.zeros(0)
     # per-lane state; lanes 0..n_live-1 are live (compacted after every pass)
-    rows = np.zeros(nl, dtype=np.int64)
-    YS = np.zeros((N_STATE, nl))  # state, entries x lanes
-    F = np.zeros((nl, N_STATE))  # y' at the accepted state
-    G = np.zeros((nl, N_GUARD))
-    fst = np.zeros((nl, 2))
-    mode = np.zeros(nl, dtype=np.int64)
-    H = np.zeros(nl)  # the step size each lane's own rule asks for next
-    e_in = np.zeros(nl)
-    steps = np.zeros(nl, dtype=np.int64)
-    WT = np.zeros((max(nw, 1), nl))
+    rows_o = np.zeros(nl, dtype=np.int64)
+    YS_o = np.zeros((N_STATE, nl))  # state, entries x lanes
+    F_o = np.zeros((nl, N_STATE))  # y' at the accepted state
+    G_o = np.zeros((nl, N_GUARD))
+    fst_o = np.zeros((nl, 2))
+    mode_o = np.zeros(nl, dtype=np.int64)
+    H_o = np.zeros(nl)  # the step size each lane's own rule asks for next
+    e_in_o = np.zeros(nl)
+    steps_o = np.zeros(nl, dtype=np.int64)
+    WT_o = np.zeros((max(nw, 1), nl))
     # work arrays of the block step
-    KS = np.zeros((13, N_ROLL, nl))
-    ACC = np.zeros((N_ROLL, nl))
-    TS = np.zeros((N_ROLL, nl))
-    YN = np.zeros((N_ROLL, nl))
-    FN = np.zeros((nl, N_STATE))
-    ERR = np.zeros((3, nl))
-    vals = np.zeros(max(nw, 1))
-    tau = np.zeros(nl)
-    yl = np.zeros(N_STATE)
-    dyl = np.zeros(N_STATE)
-    ynew = np.zeros(N_STATE)
-    gnew = np.zeros(N_GUARD)
-    y = np.zeros(N_STATE)
-    f = np.zeros(N_STATE)
-    g = np.zeros(N_GUARD)
-    fs = np.zeros(2)
-    stay = np.zeros(nl, dtype=np.bool_)
+    KS_o = np.zeros((13, N_ROLL, nl))
+    ACC_o = np.zeros((N_ROLL, nl))
+    TS_o = np.zeros((N_ROLL, nl))
+    YN_o = np.zeros((N_ROLL, nl))
+    FN_o = np.zeros((nl, N_STATE))
+    ERR_o = np.zeros((3, nl))
+    vals_o = np.zeros(max(nw, 1))
+    tau_o = np.zeros(nl)
+    yl_o = np.zeros(N_STATE)
+    dyl_o = np.zeros(N_STATE)
+    ynew_o = np.zeros(N_STATE)
+    gnew_o = np.zeros(N_GUARD)
+    y_o = np.zeros(N_STATE)
+    f_o = np.zeros(N_STATE)
+    g_o = np.zeros(N_GUARD)
+    fs_o = np.zeros(2)
+    stay_o = np.zeros(nl, dtype=np.bool_)
+    # ownerless views: no reference counting in the block's calls (pitchbot.engine.borrow)
+    rec = borrow(rec_o)
+    start = borrow(start_o)
+    fresh = borrow(fresh_o)
+    rows = borrow(rows_o)
+    YS = borrow(YS_o)
+    F = borrow(F_o)
+    G = borrow(G_o)
+    fst = borrow(fst_o)
+    mode = borrow(mode_o)
+    H = borrow(H_o)
+    e_in = borrow(e_in_o)
+    steps = borrow(steps_o)
+    WT = borrow(WT_o)
+    KS = borrow(KS_o)
+    ACC = borrow(ACC_o)
+    TS = borrow(TS_o)
+    YN = borrow(YN_o)
+    FN = borrow(FN_o)
+    ERR = borrow(ERR_o)
+    vals = borrow(vals_o)
+    tau = borrow(tau_o)
+    yl = borrow(yl_o)
+    dyl = borrow(dyl_o)
+    ynew = borrow(ynew_o)
+    gnew = borrow(gnew_o)
+    y = borrow(y_o)
+    f = borrow(f_o)
+    g = borrow(g_o)
+    fs = borrow(fs_o)
+    stay = borrow(stay_o)
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
@@ -531,6 +572,12 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                         WT[k, kept] = WT[k, i]
                 kept += 1
         n_live = kept
+    # the owners of the borrowed views live to here (numba frees an array after its last use)
+    keep_alive((
+        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, e_in_o, steps_o, WT_o, KS_o,
+        ACC_o, TS_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o,
+        stay_o,
+    ))
     return 0
 
 
