@@ -174,8 +174,7 @@ def test_lockstep_other_robot_and_odd_block_sizes():
 
 def test_batch_engine_option_and_auto_threshold(monkeypatch):
     sim = BatchSimulator(RobotParams())
-    assert not lockstep.AUTO_USES_LOCKSTEP and not sim.uses_lockstep(10**6)  # auto = scalar today
-    monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
+    assert lockstep.AUTO_USES_LOCKSTEP and sim.uses_lockstep(10**6)  # auto = lockstep for big batches
     assert not sim.uses_lockstep(lockstep.MIN_BATCH - 1)
     assert sim.uses_lockstep(lockstep.MIN_BATCH)
     forced = {e: BatchSimulator(RobotParams(), options=EngineOptions(batch_engine=e)) for e in ENGINES}

@@ -113,15 +113,15 @@ class EngineOptions:
         with :attr:`~pitchbot.hybrid.Status.NO_CLEAN_RELEASE`.
     batch_engine : {"auto", "lockstep", "shared", "scalar"}
         How a batch is run: ``"lockstep"`` the blocked engine of
-        :mod:`pitchbot.engine.lockstep` with each throw's own steps (the
-        scalar engine's numbers bit for bit), ``"shared"`` the same engine with
-        steps shared by a block (faster; each throw within the integrator's
-        tolerance of the scalar one, its last digits differ), ``"scalar"`` one
-        throw after another
+        :mod:`pitchbot.engine.lockstep` (throws that take the same step at the
+        same time are stepped together; the scalar path finishes each throw
+        from its first event; the scalar engine's numbers bit for bit, since
+        both take the steps of the dyadic step grid, :func:`pitchbot.engine.core.grid_step`),
+        ``"shared"`` the same (it used to share one step size in a block at the cost of
+        the last digits; on the grid the steps a lane could share differ by 2x, more
+        than ``lockstep.SHARE_FLOOR`` allows), ``"scalar"`` one throw after another
         (:func:`pitchbot.engine.core.simulate_many`), ``"auto"`` (default)
-        the scalar engine today (lockstep for batches of at least
-        ``lockstep.MIN_BATCH`` throws once ``lockstep.AUTO_USES_LOCKSTEP`` is on: it
-        is not faster yet, see the module).
+        lockstep for batches of at least ``lockstep.MIN_BATCH`` throws, else scalar.
     """
 
     rtol: float = 1e-10

@@ -310,11 +310,11 @@ def add_batch_engine_option(parser: argparse.ArgumentParser) -> None:
         "--batch-engine",
         choices=("auto", "lockstep", "shared", "scalar"),
         default="auto",
-        help="how a batch of throws is integrated: lockstep (blocks of throws stepped together, "
-        "each with its own step sizes, the scalar path finishing each throw's events: the scalar "
-        "numbers bit for bit), shared (the same blocks sharing one step size: faster, each throw "
-        "within the integrator's tolerance of the scalar one, its last digits differ), scalar "
-        "(one throw after another), auto (the scalar engine today) (default: %(default)s)",
+        help="how a batch of throws is integrated: lockstep (throws that take the same step at the same "
+        "time are stepped together, the scalar path finishing each throw from its first event; the "
+        "scalar numbers bit for bit), shared (the same, kept for scripts that name it), scalar (one "
+        "throw after another), auto (lockstep for batches of 512 throws or more, else scalar) "
+        "(default: %(default)s)",
     )
 
 

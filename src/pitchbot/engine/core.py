@@ -177,6 +177,11 @@ HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
 ROW_STRIDE = 1_000_003  # a prime: the batch driver's row order (see simulate_many)
 RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
+# The step sizes of the contact modes are h_max / 2**k (k < GRID_DEPTH), taken between the
+# points of that step's grid (multiples of it): see grid_step.  GRID_TOL: a time this close
+# (relative) to a grid point counts as on it.
+GRID_DEPTH = 60
+GRID_TOL = 1e-9
 
 
 def default_options(
@@ -557,6 +562,39 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
 
 
 @njit(cache=True, error_model="numpy")
+def grid_step(t, h, hmax, t_stop):
+    """The step (h_eff, t_new), s, that the engine takes from t when its error rule asks for h.
+
+    Steps are dyadic: q = h_max / 2**k, the largest such q <= min(h, h_max), and
+    a step ends on the grid of q (a multiple of q, computed as one product, so
+    every throw that reaches a grid point has the very same t there); from a time
+    off that grid (after an event) the step goes to the next point of it (a
+    shorter step; one that would be shorter than q / 1000 goes on to the point
+    after).  The step ends at t_stop at the latest.  So throws that ask for the
+    same q at the same time take the same steps: the lockstep engine
+    (:mod:`pitchbot.engine.lockstep`) keeps them in one block and its results
+    equal this engine's bit for bit.  The price: a step up to 2x shorter than the
+    error allows where it is below h_max (most steps sit at h_max).
+    """
+    q = hmax
+    hw = min(h, hmax)
+    for _ in range(GRID_DEPTH):
+        if q <= hw:
+            break
+        q *= 0.5
+    r = t / q
+    m = math.floor(r + 0.5)
+    if abs(r - m) > GRID_TOL * max(1.0, m):
+        m = math.floor(r)  # off the grid of q: to its next point
+        if (m + 1.0) * q - t < 1e-3 * q:
+            m += 1.0
+    t_new = (m + 1.0) * q
+    if t_new >= t_stop:
+        t_new = t_stop
+    return t_new - t, t_new
+
+
+@njit(cache=True, error_model="numpy")
 def _dense_setup(mode, t, y, f, h, y_new, f_new, K, F, w, basis, P, tmp):
     """Fill F (7 x n) with the DOP853 interpolant of the last step."""
     n = n_state(mode)
@@ -673,9 +711,12 @@ def _record(rec, nrec, t, mode, y):
 
 
 @njit(cache=True, error_model="numpy")
-def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec):
+def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec, grid):
     """Integrate one contact mode until a guard fires or t_stop.
 
+    ``grid``: take the steps of :func:`grid_step` (a mode entered at t = 0, where the
+    lockstep engine runs throws side by side); else steps of the size the error
+    rule asks for.
     Returns (event, t, h, nrec, nsteps): event = index of the guard that
     fired (0..2), -1 when t_stop was reached, -2 on step-size underflow.
     On return y holds the state at t.
@@ -712,8 +753,12 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
     while True:
         if t >= t_stop:
             return -1, t, h, nrec, nsteps
-        h_eff = min(h, hmax, t_stop - t)
-        last = h_eff == t_stop - t
+        if grid:
+            h_eff, t_next = grid_step(t, h, hmax, t_stop)
+        else:
+            h_eff = min(h, hmax, t_stop - t)
+            t_next = t_stop if h_eff == t_stop - t else t + h_eff
+        last = t_next == t_stop
         err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         nsteps += 1
         if err < 1.0:
@@ -724,7 +769,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             if step_rejected:
                 factor = min(1.0, factor)
             step_rejected = False
-            t_new = t_stop if last else t + h_eff
+            t_new = t_next
             guards(mode, y_new, f_new, P, g_new)
             fired = -1
             t_fire = t_new
@@ -1386,6 +1431,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     t_hit = -1.0
     rhs(np.int64(FREE_LINK), t, y, f, w, basis, P)
     separated = False
+    gap_prev = 0.0  # the gap at the last sample, m (0 at the release)
     while t < t_end:
         # can the disk still be reached?
         px, py = _ball_flight(t, t_rel, bx, by, bvx, bvy, g)
@@ -1420,9 +1466,13 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         sweep = abs(y_new[0] - y[0]) * reach + v_ball * h_eff
         nsub = min(1 + int(sweep / RECONTACT_DS), 1000)
         s_prev = 0.0
-        for k in range(1, nsub + 1):
-            s = k / nsub
+        s = 0.0
+        while s < 1.0:
+            # the next sample no further than max(gap, RECONTACT_DS) of relative motion on
+            # (the gap cannot close faster): samples crowd near the link, thin out away from it
+            s = min(1.0, s + max(1.0, gap_prev / RECONTACT_DS) / nsub)
             gap = _gap_dense(s, t, h_eff, t_rel, y, F, buf, bx, by, bvx, bvy, g, reach, P)
+            gap_prev = gap
             if gap > tol:
                 separated = True
             if separated and gap < min_gap:
@@ -1606,7 +1656,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
             e_in = start[R_E_IN]
             resumed = False
         event, t, h, nrec, nsteps = _integrate_mode(
-            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec
+            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0
         )
         total_steps += nsteps
         if mode < FINGER_LINK_SLIDING:

@@ -1,10 +1,10 @@
 """The lockstep batch engine: throws advance together in blocks of lanes.
 
-A block holds up to ``LANES`` throws that share the time t and the step size
-h: each pass is one DOP853 step of the whole block (:func:`_block_step`), laid
+A block holds up to ``LANES`` throws; each pass is one DOP853 step of the
+group of its lanes that share the time t and the step size h (:func:`_block_step`), laid
 out as a struct of arrays (rows state entries, columns lanes) so the stage sums
 run as plain loops over the lanes, and the torque command of each stage is
-evaluated once for the block: its basis terms (:func:`basis_values`, the
+evaluated once for the group: its basis terms (:func:`basis_values`, the
 exponentials of the RBF family) at the shared stage time, then one dot
 product with each lane's weights (:func:`weighted_torque`).  The right-hand
 side is :func:`core.rhs_at_torque`, the body of :func:`core.rhs`, so the
@@ -15,49 +15,44 @@ evaluated per lane with :func:`pitchbot.torque.torque`) and changes to the
 modes reach this engine unchanged.
 
 What the block does itself is only the plain part of a throw: accepted steps
-inside a rolling mode whose guards stay positive and whose normal force stays
-above the screening level of :func:`core._integrate_mode`, and the stopper ->
-finger-link switch at t = 0 (the stopper's entry check, where the first torque
-lifts the disk off the stopper at once).  A lane leaves the block at its last
-accepted state, to be finished by the scalar path (:func:`core.simulate_from`,
-which redoes that step and goes on exactly as :func:`core.simulate_one`
-would: event location to the root, the release look-ahead, the re-contact
-check, impacts, every option in ``opts``), when
+inside a rolling mode entered at t = 0 whose guards stay positive and whose
+normal force stays above the screening level of :func:`core._integrate_mode`,
+and the stopper -> finger-link switch at t = 0 (the stopper's entry check,
+where the first torque lifts the disk off the stopper at once).
 
-- its own step-size rule (the scalar one: ``min(h * factor, h_max, t_end - t)``)
-  asks for another step than the block's next one, which is the largest any
-  lane asks for (in practice h_max: after the first steps, 1e-3 s then
-  10x, most throws step at h_max until release nears);
+Every lane takes the steps its own error rule asks for, on the engine's dyadic
+step grid (:func:`core.grid_step`: steps h_max / 2**k from multiples of
+themselves), so throws meet: each pass steps the group of lanes at the earliest
+lane time that ask for the step most of them ask for (a lane asking for a
+smaller step goes in a later pass and catches up with the others at a grid
+point; the block's lanes keep their own times).  With the scalar engine on the
+same grid and the same arithmetic in the same order (the basis terms are
+``torque``'s own recurrence, summed in its order), every throw is the scalar
+engine's bit for bit (tested) on every status, mode sequence, release value,
+step count and energy.  A lane leaves the block at its last accepted state, to
+be finished by the scalar path (:func:`core.simulate_from`, which redoes that
+step and goes on exactly as :func:`core.simulate_one` would: event location to
+the root, the release look-ahead, the re-contact check, impacts, every option
+in ``opts``), when
+
 - its error rejects the step (the scalar path redoes it with a smaller one);
 - a guard crosses, the step is screened near release, or the step would
   end the command at t_end.
 
-With ``share_floor`` = 1 (``batch_engine="lockstep"``) every lane's steps are the ones
-the scalar engine takes, with the same arithmetic in the same order (the
-basis terms are ``torque``'s own recurrence, summed in its order): the results
-are the scalar engine's bit for bit (tested) on every status, mode sequence,
-release value, step count and energy.  But the scalar rule gives each throw
-its own step sizes in its first steps (1e-3 s, then up to 10x that by its
-own error) and below h_max wherever its error asks, so few lanes stay long
-(measured: 24 % of a paper-range throw's steps in blocks, horizontal; 10 %
-vertical).  With ``share_floor`` = ``SHARE_FLOOR`` (``batch_engine="shared"``) a lane also stays
-while its own rule asks for a step no smaller than ``SHARE_FLOOR`` of the
-block's largest one, and every lane takes the smallest step the staying
-lanes ask for: no lane steps further than its own error rule allows, so the
-tolerances hold, but the step grid is no longer the scalar one and the last
-digits of each throw move (by the integrator's local error, well inside the
-reference tolerances: tested against the scalar engine and the reference).
-A robot with joint friction runs scalar (its stick state starts there:
-:class:`pitchbot.simulate.BatchSimulator`).
+``share_floor`` (``batch_engine="shared"``: ``SHARE_FLOOR``) lets a lane whose
+own step is at most 1/share_floor larger than a group's join it and take the
+group's shorter step; the grid's steps differ by 2x, so at ``SHARE_FLOOR`` = 0.7
+no lane does and "shared" is "lockstep" (it used to share steps off the grid at
+the cost of the last digits).  A robot with joint friction runs scalar (its
+stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 
-Measured (``benchmarks/engine.py``, figures and load in the closing note of
-issue 13; 2-core machine at load 16-19, per CPU-second): one block step costs
-about 1/9 (horizontal) and 1/7.6 (vertical) of a scalar step per throw, but a
-throw also spends its events, release look-ahead, re-contact check and the
-steps after it left the block on the scalar path, so a whole batch of
-paper-range throws runs about 2x faster shared (87 % of the steps in blocks)
-in the horizontal plane and 1.2x in the vertical (61 %), and about 1x with
-each throw's own steps.  Hence ``AUTO_USES_LOCKSTEP`` stays off.
+Measured (``benchmarks/engine.py``; figures and load in the closing note of
+issue 13): the blocks keep 89 % of a paper-range throw's steps in the
+horizontal plane (24 % before the grid) and 61 % in the vertical (12 %); a
+block step costs about 1/9 of a scalar step a throw, but a throw's events,
+release look-ahead and re-contact check stay on the scalar path, so a batch
+runs about 1.6x (horizontal) and 1.1x (vertical) the scalar engine's
+throughput, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
@@ -116,9 +111,8 @@ __all__ = [
 LANES = 128  # throws a block
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
-# whether with shared steps (SHARE_FLOOR; else bit for bit).  Off: see the closing note of issue 13
-# for the measured ratios; "lockstep" and "shared" force it.
-AUTO_USES_LOCKSTEP = False
+# with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
+AUTO_USES_LOCKSTEP = True
 AUTO_SHARES_STEPS = False
 H_START = 1e-3  # first step of a throw, s (as core.simulate_one)
 # share_floor of batch_engine="shared" (passed at run time: no recompile): a lane whose own
@@ -329,15 +323,16 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
 def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     """Simulate the throws ``rows_in`` (indices into W/out/seq/seq_t) as one lockstep block.
 
-    The lanes share the time and the step size: each pass is one DOP853 step of
-    the whole block (:func:`_block_step`).  A lane stays while its own step-size
-    rule (core._integrate_mode's) asks for at least ``share_floor`` times the
-    largest step any lane asks for, and takes the smallest step any staying lane
-    asks for.  ``share_floor`` = 1: only the lanes whose own rule chose the
-    block's step stay, so every throw is the scalar engine's bit for bit;
-    below 1 lanes may take a smaller step than their own rule
-    (never a larger one than its own rule: the tolerances hold, the last digits
-    move).  Every other lane leaves at its last accepted state to the scalar path.
+    Each lane keeps its own time and takes the steps of its own step-size rule
+    (core._integrate_mode's, on the grid of :func:`core.grid_step`); each pass is
+    one DOP853 step (:func:`_block_step`) of the group of lanes at the earliest
+    lane time asking for the step most of them ask for, gathered into contiguous
+    columns.  ``share_floor`` = 1: only lanes asking for exactly that step join,
+    so every throw is the scalar engine's bit for bit; below 1 a lane asking for
+    a step at most 1/share_floor larger joins too and takes the shorter one (on
+    the grid that needs share_floor <= 0.5).  A lane leaves at its last accepted
+    state to the scalar path (rejected step, guard crossing, screened step, the
+    end of the command).
     """
     nl = rows_in.shape[0]
     rows_in = borrow(rows_in)
@@ -366,6 +361,15 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     fst_o = np.zeros((nl, 2))
     mode_o = np.zeros(nl, dtype=np.int64)
     H_o = np.zeros(nl)  # the step size each lane's own rule asks for next
+    OWN_o = np.zeros(nl)  # the step that rule takes from the lane's time (core.grid_step), s
+    OWN_T_o = np.zeros(nl)  # and the grid point it ends on, s
+    LT_o = np.zeros(nl)  # the lane's time, s
+    # the group a pass steps (lanes gidx[0..ng-1]), gathered
+    gidx_o = np.zeros(nl, dtype=np.int64)
+    grows_o = np.zeros(nl, dtype=np.int64)
+    gmode_o = np.zeros(nl, dtype=np.int64)
+    gYS_o = np.zeros((N_STATE, nl))
+    gWT_o = np.zeros((max(nw, 1), nl))
     e_in_o = np.zeros(nl)
     steps_o = np.zeros(nl, dtype=np.int64)
     WT_o = np.zeros((max(nw, 1), nl))
@@ -398,6 +402,14 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     fst = borrow(fst_o)
     mode = borrow(mode_o)
     H = borrow(H_o)
+    OWN = borrow(OWN_o)
+    OWN_T = borrow(OWN_T_o)
+    LT = borrow(LT_o)
+    gidx = borrow(gidx_o)
+    grows = borrow(grows_o)
+    gmode = borrow(gmode_o)
+    gYS = borrow(gYS_o)
+    gWT = borrow(gWT_o)
     e_in = borrow(e_in_o)
     steps = borrow(steps_o)
     WT = borrow(WT_o)
@@ -481,41 +493,63 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         for k in range(nw):
             WT[k, i] = W[row, k]
 
-    t = 0.0
     while n_live > 0:
-        # the block's step: the smallest any lane asks for among those asking for at least
-        # share_floor of the largest (1: the largest; bit for bit); lanes asking for less leave below
-        top = 0.0
+        # The group this pass steps: the lanes at the earliest lane time t (laggards catch up
+        # with the others at the points of the step grid, core.grid_step) whose own rule asks
+        # for the step most of them ask for (share_floor < 1: also those asking for a step at
+        # most 1/share_floor larger; they take the group's step); the rest wait for a later pass.
+        t = LT[0]
+        for i in range(1, n_live):
+            t = min(t, LT[i])
         for i in range(n_live):
-            top = max(top, min(H[i], hmax, t_end - t))
-        lo = share_floor * top
-        h = top
+            if LT[i] == t:
+                OWN[i], OWN_T[i] = core.grid_step(t, H[i], hmax, t_end)
+        h = -1.0
+        t_new = t
+        best = 0
         for i in range(n_live):
-            own = min(H[i], hmax, t_end - t)
-            if lo <= own < h:
-                h = own
-        last = h == t_end - t
+            if LT[i] != t or OWN[i] == h:
+                continue
+            count = 0
+            for k in range(n_live):
+                if LT[k] == t and OWN[k] == OWN[i]:
+                    count += 1
+            if count > best or (count == best and OWN[i] > h):
+                best = count
+                h = OWN[i]
+                t_new = OWN_T[i]
+        last = t_new == t_end
+        ng = 0
         for i in range(n_live):
-            for j in range(N_ROLL):
-                KS[0, j, i] = F[i, j]
-        _block_step(t, h, n_live, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, YN, FN, ERR, WT, vals,
+            stay[i] = True
+            if LT[i] == t and h <= OWN[i] and share_floor * OWN[i] <= h:
+                gidx[ng] = i
+                grows[ng] = rows[i]
+                gmode[ng] = mode[i]
+                for j in range(N_STATE):
+                    gYS[j, ng] = YS[j, i]
+                for j in range(N_ROLL):
+                    KS[0, j, ng] = F[i, j]
+                for k in range(nw):
+                    gWT[k, ng] = WT[k, i]
+                ng += 1
+        _block_step(t, h, ng, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR, gWT, vals,
                     tau, yl, dyl)  # fmt: skip
-        t_new = t + h
-        for i in range(n_live):
+        for ii in range(ng):
+            i = gidx[ii]
             row = rows[i]
             m = mode[i]
-            e = ERR[2, i]
-            own = min(H[i], hmax, t_end - t)
-            leave = last or own < lo  # its own rule takes a smaller step
+            e = ERR[2, ii]
+            leave = last
             if not leave and e >= 1.0:
                 leave = True  # rejected: the scalar path redoes this step and shrinks it
             if not leave:
                 for j in range(N_ROLL):
-                    ynew[j] = YN[j, i]
+                    ynew[j] = YN[j, ii]
                 for j in range(N_ROLL, N_STATE):
                     ynew[j] = YS[j, i]
                 for j in range(N_STATE):
-                    f[j] = FN[i, j]
+                    f[j] = FN[ii, j]
                 core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path redoes it
@@ -549,8 +583,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             fst[i, 0] = fs[0]
             fst[i, 1] = fs[1]
             H[i] = h * factor
-            stay[i] = True
-        t = t_new
+            LT[i] = t_new
         # compact the live lanes (stable: lanes keep their order)
         kept = 0
         for i in range(n_live):
@@ -560,6 +593,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     mode[kept] = mode[i]
                     e_in[kept] = e_in[i]
                     H[kept] = H[i]
+                    LT[kept] = LT[i]
                     steps[kept] = steps[i]
                     for j in range(N_STATE):
                         YS[j, kept] = YS[j, i]
@@ -574,9 +608,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         n_live = kept
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
-        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, e_in_o, steps_o, WT_o, KS_o,
-        ACC_o, TS_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o,
-        stay_o,
+        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, OWN_o, e_in_o, steps_o, WT_o,
+        KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, YN_o, FN_o, ERR_o, vals_o,
+        tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
     ))
     return 0
 
