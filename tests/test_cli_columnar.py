@@ -74,6 +74,55 @@ def test_json_lines_write_non_finite_numbers_as_strings():
     assert json.loads(lines[1])["flags"]["peak_friction_ratio"] is None  # JSON has no NaN: null
 
 
+def test_json_lines_bytes_on_every_status_sliding_and_impacts():
+    """The column-wise lines against the row-by-row writer on batches that have it all: every status
+    (released or not, NaN release values), sliding rows (slide_time, slide_start, slip), re-contact
+    impacts, tiny energies (orjson's positional range ends at 1e-4) and +-inf."""
+    from pitchbot.hybrid import Status
+    from pitchbot.params import RobotParams
+
+    rng = np.random.default_rng(17)
+    W = np.column_stack([rng.uniform(0, 1, 300), rng.uniform(-1, 1, (300, 3))])
+    batches = [
+        pitchbot.simulate_batch(W, params=RobotParams(mu=0.6)),
+        pitchbot.simulate_batch(W[:150], plane="vertical"),
+        pitchbot.simulate_batch(W[:150], options=pitchbot.EngineOptions(on_recontact="flag")),
+    ]
+    sliding, vertical, flagged = batches
+    assert sliding.slip.any() and (sliding.slide_start >= 0).any() and (sliding.slide_start < 0).any()
+    assert (vertical.impacts > 0).any() and flagged.recontact.any()
+    b = batches[0]
+    for k, s in enumerate(Status):  # every status, on rows whose numbers say otherwise
+        b.status[k] = int(s)
+    b.work[20], b.dissipated[21], b.v[22], b.x[23] = 3.5e-7, -2e-5, 1e-4, 7e15
+    b.impact_loss[24], b.kinetic_release[25] = -np.inf, np.nan
+    for batch in batches:
+        assert fast_json_matches(batch)
+        fast = "".join(json_lines(batch, chunk=64))
+        assert fast == "".join(_line_slow(batch, i) for i in range(len(batch)))
+    assert {json.loads(line)["status"] for line in fast.splitlines()} >= {"released-fingertip"}
+
+
+def test_json_numbers_are_repr_over_every_magnitude():
+    """orjson's numbers, and the values taken by repr instead, equal json.dumps's on random doubles of
+    every exponent, subnormals, integers, the 1e-4 and 1e15 edges and signed zeros."""
+    from pitchbot.columns import _row_texts
+
+    rng = np.random.default_rng(23)
+    bits = rng.integers(0, 2**63 - 1, 200_000, dtype=np.int64) * rng.choice([1, -1], 200_000)
+    x = bits.view(np.float64)
+    x = x[np.isfinite(x)]
+    edges = np.array([1e-4, np.nextafter(1e-4, 0), 1e15, np.nextafter(1e15, 0), 1e16, 5e-324, 0.0, -0.0,
+                      1.0, -3.0, 2.0**53, 0.1, 1 / 3, 123456.789, np.inf, -np.inf, np.nan])  # fmt: skip
+    sample = np.concatenate([x, edges, rng.uniform(-1, 1, 20_000) * 10.0 ** rng.integers(-8, 18, 20_000),
+                             np.round(rng.uniform(-1e6, 1e6, 5_000))])  # fmt: skip
+    got = _row_texts(sample[:, None])
+    want = [to_json(float(v), compact=True) for v in sample.tolist()]
+    assert got == want
+    block = sample[: 3 * (sample.size // 3)].reshape(-1, 3)  # rows of several numbers
+    assert _row_texts(block) == [",".join(want[3 * i : 3 * i + 3]) for i in range(block.shape[0])]
+
+
 def test_fast_json_notices_a_field_it_does_not_write(monkeypatch):
     """If ThrowResult.to_dict gains a key (another issue's field), the check sends json_lines to the
     row-by-row path, so the bytes stay those of the single runs."""

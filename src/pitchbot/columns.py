@@ -310,26 +310,144 @@ def write_batch(batch: BatchResult, path: str | Path) -> Path:
 
 
 # ----------------------------------------------------------------------------- JSON lines
-def _json_floats(a: np.ndarray) -> list[str]:
-    """JSON text of each float as ``json.dumps`` writes it; NaN as null, +-inf as "inf"/"-inf"."""
-    a = np.asarray(a, dtype=np.float64)
-    # columns with few distinct values (grid weights, mode entry times 0.0): format each value
-    # once; not with a -0.0, which np.unique takes for 0.0 but JSON writes as "-0.0"
-    if a.size > 64 and not np.any(np.signbit(a) & (a == 0.0)):
-        uniq, inverse = np.unique(a, return_inverse=True)
-        if uniq.size * 4 <= a.size:
-            texts = _json_floats(uniq)
-            return [texts[i] for i in inverse.reshape(-1).tolist()]
-    out = list(map(float.__repr__, a.tolist()))
-    bad = np.flatnonzero(~np.isfinite(a))
-    for i in bad.tolist():
-        x = float(a[i])
-        out[i] = "null" if math.isnan(x) else ('"inf"' if x > 0 else '"-inf"')
-    return out
+# The lines are built from the columns, never a row at a time:
+#
+# - Numbers are formatted by orjson, a whole column (or block of columns) per call.  It writes the
+#   shortest text that reads back as the same float, as repr (and so json.dumps) does, at about
+#   30 ns a value against repr's 300-600 ns for full-precision values.  It differs from repr only
+#   outside the positional range 1e-4 <= |x| < 1e15 (0.00001 against 1e-05) and for inf (null;
+#   NaN is null in both): :func:`_plain` picks those values out and they take repr (or "inf",
+#   "-inf", as :func:`pitchbot.cli.common.to_json` writes them).
+# - Columns of few values (status, mode sequence, flags, ending) are looked up in a table of
+#   their JSON texts; neighbouring ones share one lookup; a column with one value in the whole
+#   chunk (no sliding: slide_time 0.0, slide_start null) becomes part of the line's template.
+# - A chunk of lines is one ``%`` of the line template, repeated, over the columns' texts.
 
 
-def _json_lists(cols: list[list[str]]) -> list[str]:
-    return ["[" + ",".join(t) + "]" for t in zip(*cols, strict=True)]
+def _plain(a: np.ndarray) -> np.ndarray:
+    """True where orjson writes the value as :func:`_float_json` does: 0, 1e-4 <= |x| < 1e15 and NaN
+    (null)."""
+    mag = np.abs(a)
+    return ((mag >= 1e-4) & (mag < 1e15)) | (a == 0.0) | np.isnan(a)
+
+
+def _float_json(x: float) -> str:
+    """One float as :func:`pitchbot.cli.common.to_json` writes it (NaN null, +-inf strings)."""
+    if math.isfinite(x):
+        return repr(x)
+    return "null" if math.isnan(x) else ('"inf"' if x > 0 else '"-inf"')
+
+
+def _row_texts(M: np.ndarray) -> list[str]:
+    """Each row of a 2-D float array as JSON numbers joined by ``,`` (as ``json.dumps`` writes them).
+
+    Parameters
+    ----------
+    M : (n, m) array of float
+
+    Returns
+    -------
+    list of str
+        n strings, e.g. ``"0.451,0.364,0.628,0.17"`` for a row of weights.
+    """
+    import orjson
+
+    M = np.ascontiguousarray(M, dtype=np.float64)
+    n, m = M.shape
+    if n == 0:
+        return []
+    if m == 0:
+        return [""] * n
+    text = orjson.dumps(M, option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")
+    rows = text[2:-2].split("],[")  # "[[a,b],[c,d]]" -> ["a,b", "c,d"]
+    odd = ~_plain(M)
+    if m == 1:
+        idx = np.flatnonzero(odd[:, 0])
+        for i, x in zip(idx.tolist(), M[idx, 0].tolist(), strict=True):
+            rows[i] = _float_json(x)
+    else:
+        for i in np.flatnonzero(odd.any(axis=1)).tolist():
+            rows[i] = ",".join(map(_float_json, M[i].tolist()))
+    return rows
+
+
+def _number_column(a: np.ndarray) -> str | list[str]:
+    """A float column's JSON texts, or one text if every value is the same (bit for bit)."""
+    a = np.ascontiguousarray(a, dtype=np.float64)
+    bits = a.view(np.int64)
+    if a.size and np.all(bits == bits[0]):
+        return _float_json(float(a[0]))
+    return _row_texts(a[:, None])
+
+
+def _lookup(texts: list[str], codes: np.ndarray) -> str | list[str]:
+    """``[texts[c] for c in codes]`` (by numpy indexing of an object array); one text if all alike."""
+    codes = np.asarray(codes, dtype=np.intp)
+    if codes.size and np.all(codes == codes[0]):
+        return texts[int(codes[0])]
+    table = np.empty(len(texts), dtype=object)
+    table[:] = texts
+    return table[codes].tolist()
+
+
+def _combined(keys: list[np.ndarray], text: Any) -> str | list[str]:
+    """One text a row for columns of few distinct values: ``text(*values)`` once per distinct row.
+
+    Parameters
+    ----------
+    keys : list of (n,) integer arrays
+    text : callable
+        Takes one value of each key (Python ints), returns the row's text.
+    """
+    key = np.zeros(len(keys[0]), dtype=np.int64)
+    bases, sizes = [], []
+    for k in keys:  # mixed radix over each key's range (small counts and codes): one key a row
+        k = np.asarray(k, dtype=np.int64)
+        lo, hi = (int(k.min()), int(k.max())) if k.size else (0, 0)
+        bases.append(lo)
+        sizes.append(hi - lo + 1)
+        key = key * (hi - lo + 1) + (k - lo)
+    total = math.prod(sizes)
+    if total >= 2**62:  # pragma: no cover - counts far beyond any throw's: a row unique, no radix key
+        stacked = np.column_stack([np.asarray(k, dtype=np.int64) for k in keys])
+        uniq_rows, inverse = np.unique(stacked, axis=0, return_inverse=True)
+        return _lookup([text(*r) for r in uniq_rows.tolist()], inverse.reshape(-1))
+    if total <= 4 * key.size + 1024:  # distinct keys by a table lookup, no sort
+        present = np.zeros(total, dtype=bool)
+        present[key] = True
+        uniq = np.flatnonzero(present)
+        inverse = (np.cumsum(present) - 1)[key]
+    else:
+        uniq, inverse = np.unique(key, return_inverse=True)
+    texts = []
+    for code in uniq.tolist():
+        row = []
+        for lo, size in zip(reversed(bases), reversed(sizes), strict=True):
+            code, r = divmod(code, size)
+            row.append(lo + r)
+        texts.append(text(*reversed(row)))
+    return _lookup(texts, inverse.reshape(-1))
+
+
+def _fill(parts: list[str | list[str]], n: int) -> str:
+    """n rows of text: each row the concatenation of ``parts`` (a str: the same in every row; a list:
+    one str a row), joined once (the pieces laid out row by row with strided slice assignments)."""
+    merged: list[str | list[str]] = []
+    for p in parts:  # neighbouring constants become one piece
+        if isinstance(p, str) and merged and isinstance(merged[-1], str):
+            merged[-1] += p
+        else:
+            merged.append(p)
+    m = len(merged)
+    flat: list[str] = [""] * (n * m)
+    for j, p in enumerate(merged):
+        if isinstance(p, str):
+            flat[j::m] = [p] * n
+        elif len(p) != n:
+            raise ValueError(f"a column of {len(p)} texts for {n} rows")
+        else:
+            flat[j::m] = p
+    return "".join(flat)
 
 
 def _sequences_json(batch: BatchResult) -> tuple[np.ndarray, list[str]]:
@@ -339,80 +457,99 @@ def _sequences_json(batch: BatchResult) -> tuple[np.ndarray, list[str]]:
     return codes, texts
 
 
-def _lines_fast(batch: BatchResult, lo: int, hi: int, seq: tuple[np.ndarray, list[str]]) -> list[str]:
-    from pitchbot.hybrid import Status
-
-    status = np.asarray(batch.status[lo:hi], dtype=np.int64)
-    n = hi - lo
-    s_json = {int(s): (json.dumps(s.label), json.dumps(s.message)) for s in Status}
-    st = [s_json[s] for s in status.tolist()]
-    # mode sequences and entry times, grouped by sequence length
-    codes, lab_json = seq
-    modes = [lab_json[c] for c in codes[lo:hi].tolist()]
-    nm = np.asarray(batch.n_modes[lo:hi], dtype=np.int64)
-    times = [""] * n
-    mt = np.asarray(batch.mode_times[lo:hi])
-    for k in np.unique(nm).tolist():
+def _mode_times_json(mt: np.ndarray, nm: np.ndarray) -> list[str]:
+    """Each row's first ``nm[i]`` mode entry times, s, as JSON numbers joined by ``,``."""
+    counts = np.unique(nm).tolist()
+    if len(counts) == 1:
+        return _row_texts(mt[:, : max(int(counts[0]), 0)])
+    out = [""] * mt.shape[0]
+    for k in counts:
         rows = np.flatnonzero(nm == k)
-        parts = [_json_floats(mt[rows, j]) for j in range(k)]
-        for i, text in zip(rows.tolist(), _json_lists(parts) if k else ["[]"] * rows.size, strict=True):
-            times[i] = text
-    released = status <= int(Status.RELEASED_FINGERTIP)
-    rel = ["null"] * n
-    idx = np.flatnonzero(released)
-    if idx.size:
-        names = ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "vx", "vy")
-        sub = {name: _json_floats(np.asarray(getattr(batch, name)[lo:hi])[idx]) for name in names}
-        texts = [
-            f'{{"t":{t},"v":{v},"direction_deg":{d},"omega_deg_s":{o},"position":[{x},{y}],'
-            f'"velocity":[{vx},{vy}]}}'
-            for t, v, d, o, x, y, vx, vy in zip(
-                sub["t_release"], sub["v"], sub["direction_deg"], sub["omega_deg_s"],
-                sub["x"], sub["y"], sub["vx"], sub["vy"], strict=True,
-            )  # fmt: skip
-        ]
-        for i, text in zip(idx.tolist(), texts, strict=True):
-            rel[i] = text
-    slip = ["true" if b else "false" for b in np.asarray(batch.slip[lo:hi]).tolist()]
-    rec = ["true" if b else "false" for b in np.asarray(batch.recontact[lo:hi]).tolist()]
-    impacts = list(map(str, np.asarray(batch.impacts[lo:hi]).tolist()))
-    nonsep = list(map(str, np.asarray(batch.not_separated[lo:hi]).tolist()))
-    peak = _json_floats(np.asarray(batch.peak_friction_ratio[lo:hi]))
-    from pitchbot.simulate import ENDINGS
+        for i, text in zip(rows.tolist(), _row_texts(mt[rows, : max(int(k), 0)]), strict=True):
+            out[i] = text
+    return out
 
-    ending_json = [json.dumps(e) for e in ENDINGS]
-    ending = [ending_json[e] for e in np.asarray(batch.ending[lo:hi]).tolist()]
-    tail = f'"on_recontact":{json.dumps(batch.on_recontact)},'
-    W = np.asarray(batch.weights[lo:hi])
-    weights = _json_lists([_json_floats(W[:, k]) for k in range(W.shape[1])])
-    plane = json.dumps(batch.plane)
+
+def _release_json(batch: BatchResult, rows: Any, released: np.ndarray) -> str | list[str]:
+    """Each row's ``"release"`` value: ``null``, or the object of :meth:`Release.to_dict`."""
+    n = released.size
+    idx = np.flatnonzero(released)
+    if idx.size == 0:
+        return "null"
+    whole = idx.size == n
+
+    def col(*names: str) -> str | list[str]:
+        block = np.column_stack([np.asarray(getattr(batch, k), dtype=np.float64)[rows] for k in names])
+        block = block if whole else block[idx]
+        return _number_column(block[:, 0]) if len(names) == 1 else _row_texts(block)
+
+    parts = ['{"t":', col("t_release"), ',"v":', col("v"), ',"direction_deg":', col("direction_deg"),
+             ',"omega_deg_s":', col("omega_deg_s"), ',"position":[', col("x", "y"), '],"velocity":[',
+             col("vx", "vy"), "]}\n"]  # fmt: skip
+    texts = _fill(parts, idx.size).split("\n")[:-1]  # a JSON text holds no raw newline
+    if whole:
+        return texts
+    out = ["null"] * n
+    for i, text in zip(idx.tolist(), texts, strict=True):
+        out[i] = text
+    return out
+
+
+def _lines_fast(batch: BatchResult, rows: slice | np.ndarray, seq: tuple[np.ndarray, list[str]]) -> str:
+    """The JSON lines of some rows (a slice or an index array), as one string, column by column."""
+    from pitchbot.hybrid import Status
+    from pitchbot.simulate import ENDINGS, throw_ending
+
+    def take(name: str) -> np.ndarray:
+        return np.asarray(getattr(batch, name))[rows]
+
+    status = take("status").astype(np.int64)
+    n = status.size
+    if n == 0:
+        return ""
+    codes, seq_json = seq
+    dumps = json.dumps
+    impacts, nonsep = take("impacts"), take("not_separated")
+    ending = throw_ending(status, take("recontact"), impacts, nonsep, take("recontact_checked"))
+
+    def head(s: int, m: int) -> str:
+        st = Status(s)
+        return f'{{"status":{dumps(st.label)},"message":{dumps(st.message)},"modes":{seq_json[m]}'
+
+    def flags(slip: int, rec: int, impacts: int, nonsep: int) -> str:
+        t = ("false", "true")
+        return f'"slip":{t[slip]},"recontact":{t[rec]},"impacts":{impacts},"not_separated":{nonsep}'
+
+    parts: list[str | list[str]] = [
+        _combined([status, codes[rows]], head),
+        ',"mode_times":[',
+        _mode_times_json(take("mode_times"), take("n_modes")),
+        '],"release":',
+        _release_json(batch, rows, status <= int(Status.RELEASED_FINGERTIP)),
+        ',"flags":{',
+        _combined([take("slip"), take("recontact"), impacts, nonsep], flags),
+        ',"peak_friction_ratio":',
+        _number_column(take("peak_friction_ratio")),
+        '},"ending":',
+        _lookup([dumps(e) for e in ENDINGS], ending),
+        f',"on_recontact":{dumps(batch.on_recontact)},"weights":[',
+        _row_texts(take("weights")),
+        f'],"plane":{dumps(batch.plane)}',
+    ]
     # sliding and the energy account (ThrowResult.to_dict's keys after "plane")
     if batch.slide_time is not None:
-        start = np.asarray(batch.slide_start[lo:hi], dtype=float)
-        start_json = _json_floats(start)
-        tails = [
-            f',"slide_time_s":{a},"slide_start_s":{b if x >= 0 else "null"}'
-            for a, b, x in zip(_json_floats(np.asarray(batch.slide_time[lo:hi])), start_json, start.tolist(),
-                               strict=True)
-        ]  # fmt: skip
+        start = take("slide_start").astype(np.float64)
+        start_json = _number_column(np.where(start >= 0.0, start, np.nan))  # never slid: null
+        parts += [',"slide_time_s":', _number_column(take("slide_time")), ',"slide_start_s":', start_json]
     else:
-        tails = [',"slide_time_s":0.0,"slide_start_s":null'] * n
+        parts.append(',"slide_time_s":0.0,"slide_start_s":null')
     if batch.work is not None:
         keys = ("work", "kinetic_release", "potential_change", "dissipated", "impact_loss")
-        cols = [_json_floats(np.asarray(getattr(batch, k)[lo:hi])) for k in keys]
-        tails = [
-            t + f',"energy":{{"work_J":{a},"kinetic_release_J":{b},"potential_change_J":{c},'
-            f'"dissipated_J":{d},"impact_loss_J":{e}}}'
-            for t, a, b, c, d, e in zip(tails, *cols, strict=True)
-        ]
-    return [
-        f'{{"status":{s[0]},"message":{s[1]},"modes":{m},"mode_times":{t},"release":{r},'
-        f'"flags":{{"slip":{sl},"recontact":{rc},"impacts":{im},"not_separated":{ns},'
-        f'"peak_friction_ratio":{p}}},"ending":{e},{tail}"weights":{w},"plane":{plane}{tl}}}\n'
-        for s, m, t, r, sl, rc, im, ns, p, e, w, tl in zip(
-            st, modes, times, rel, slip, rec, impacts, nonsep, peak, ending, weights, tails, strict=True
-        )
-    ]
+        for k, key in enumerate(keys):
+            parts += [(',"energy":{"' if k == 0 else ',"') + key + '_J":', _number_column(take(key))]
+        parts.append("}")
+    parts.append("}\n")
+    return _fill(parts, n)
 
 
 def _line_slow(batch: BatchResult, i: int) -> str:
@@ -431,10 +568,8 @@ def fast_json_matches(batch: BatchResult, seq: tuple[np.ndarray, list[str]] | No
     seq = seq or _sequences_json(batch)
     key = np.asarray(batch.status, dtype=np.int64) * 100_000 + seq[0]
     _, first = np.unique(key, return_index=True)
-    for i in first.tolist()[:64]:
-        if _lines_fast(batch, i, i + 1, seq)[0] != _line_slow(batch, i):
-            return False
-    return True
+    rows = np.sort(first)[:64]
+    return _lines_fast(batch, rows, seq) == "".join(_line_slow(batch, i) for i in rows.tolist())
 
 
 def json_lines(batch: BatchResult, chunk: int = 20_000) -> Iterator[str]:
@@ -455,6 +590,6 @@ def json_lines(batch: BatchResult, chunk: int = 20_000) -> Iterator[str]:
     for lo in range(0, n, chunk):
         hi = min(n, lo + chunk)
         if fast:
-            yield "".join(_lines_fast(batch, lo, hi, seq))
+            yield _lines_fast(batch, slice(lo, hi), seq)
         else:  # pragma: no cover - only when to_dict gained a field this module does not write
             yield "".join(_line_slow(batch, i) for i in range(lo, hi))
