@@ -200,12 +200,13 @@ def arrow_strings(texts: list[str]) -> pa.Array:
     """A list of str as an Arrow string array (from buffers, see :func:`arrow_array`)."""
     import pyarrow as pa
 
-    encoded = [t.encode("utf-8") for t in texts]
-    offsets = np.zeros(len(encoded) + 1, dtype=np.int32)
-    np.cumsum([len(b) for b in encoded], out=offsets[1:])
-    return pa.Array.from_buffers(
-        pa.string(), len(encoded), [None, pa.py_buffer(offsets), pa.py_buffer(b"".join(encoded))]
-    )
+    data = "".join(texts).encode("utf-8")
+    lengths = np.fromiter(map(len, texts), dtype=np.int64, count=len(texts))
+    if len(data) != int(lengths.sum()):  # not all ASCII: lengths in bytes, text by text
+        lengths = np.fromiter((len(t.encode("utf-8")) for t in texts), dtype=np.int64, count=len(texts))
+    offsets = np.zeros(len(texts) + 1, dtype=np.int32)
+    np.cumsum(lengths, out=offsets[1:])
+    return pa.Array.from_buffers(pa.string(), len(texts), [None, pa.py_buffer(offsets), pa.py_buffer(data)])
 
 
 def to_arrow(batch: BatchResult) -> pa.Table:
@@ -266,9 +267,44 @@ def _csv_table(table: pa.Table) -> pa.Table:
         if pa.types.is_dictionary(col.type):
             col = col.cast(pa.string())
         elif pa.types.is_list(col.type) or pa.types.is_fixed_size_list(col.type):
-            col = arrow_strings([";".join(map(repr, v or ())) for v in col.to_pylist()])
+            texts = _float_list_texts(col, ";")
+            if texts is None:  # not plain float lists: Python's repr of each item
+                texts = [";".join(map(repr, v or ())) for v in col.to_pylist()]
+            col = arrow_strings(texts)
         out.append(col)
     return pa.Table.from_arrays(out, names=table.column_names)
+
+
+def _float_list_texts(col: Any, sep: str) -> list[str] | None:
+    """Each entry of an Arrow list column of float64 (no nulls) as ``repr`` of its items joined by
+    ``sep``, formatted a block of equal-length rows at a time (:func:`_row_texts`); None for other
+    list columns."""
+    import pyarrow as pa
+
+    if col.null_count or not pa.types.is_float64(col.type.value_type):
+        return None
+    if pa.types.is_fixed_size_list(col.type):
+        flat = col.flatten()
+        width = col.type.list_size
+        offsets = np.arange(len(col) + 1, dtype=np.int64) * width
+    else:
+        flat = col.flatten()  # the values of this (sliced) array, from its first offset
+        offsets = numpy_codes(col.offsets).astype(np.int64)
+        offsets -= offsets[0]
+    if flat.null_count:
+        return None
+    values = np.frombuffer(flat.buffers()[1], dtype=np.float64, count=flat.offset + len(flat))[flat.offset :]
+    counts = np.diff(offsets)
+    out = [""] * len(col)
+    for k in np.unique(counts).tolist():
+        rows = np.flatnonzero(counts == k)
+        block = values[offsets[rows][:, None] + np.arange(k)] if k else np.zeros((rows.size, 0))
+        texts = _row_texts(block, special=repr)
+        if sep != ",":
+            texts = "\n".join(texts).replace(",", sep).split("\n") if texts else []
+        for i, text in zip(rows.tolist(), texts, strict=True):
+            out[i] = text
+    return out
 
 
 def write_batch(batch: BatchResult, path: str | Path) -> Path:
@@ -338,12 +374,15 @@ def _float_json(x: float) -> str:
     return "null" if math.isnan(x) else ('"inf"' if x > 0 else '"-inf"')
 
 
-def _row_texts(M: np.ndarray) -> list[str]:
+def _row_texts(M: np.ndarray, special: Any = None) -> list[str]:
     """Each row of a 2-D float array as JSON numbers joined by ``,`` (as ``json.dumps`` writes them).
 
     Parameters
     ----------
     M : (n, m) array of float
+    special : callable, optional
+        Text of a value orjson does not write as wanted (outside :func:`_plain`, and NaN when
+        given): default :func:`_float_json` (JSON: NaN null, inf "inf"); ``repr`` for Python's text.
 
     Returns
     -------
@@ -361,13 +400,17 @@ def _row_texts(M: np.ndarray) -> list[str]:
     text = orjson.dumps(M, option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")
     rows = text[2:-2].split("],[")  # "[[a,b],[c,d]]" -> ["a,b", "c,d"]
     odd = ~_plain(M)
+    if special is None:
+        special = _float_json
+    else:
+        odd |= np.isnan(M)
     if m == 1:
         idx = np.flatnonzero(odd[:, 0])
         for i, x in zip(idx.tolist(), M[idx, 0].tolist(), strict=True):
-            rows[i] = _float_json(x)
+            rows[i] = special(x)
     else:
         for i in np.flatnonzero(odd.any(axis=1)).tolist():
-            rows[i] = ",".join(map(_float_json, M[i].tolist()))
+            rows[i] = ",".join(map(special, M[i].tolist()))
     return rows
 
 
