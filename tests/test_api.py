@@ -78,10 +78,9 @@ def test_import_is_light_and_simulate_needs_no_scipy_submodule():
     mods = _imports_after("import pitchbot")
     assert not {"numba", "scipy", "pyarrow", "matplotlib", "pandas", "cv2"} & mods
     mods = _imports_after("import pitchbot; pitchbot.simulate([0.451, 0.364, 0.628, 0.170])")
-    # numba itself imports the scipy package (a version check) and scipy.linalg.cython_blas (its
-    # BLAS bindings); pitchbot's engine reads the DOP853 tableau without scipy.integrate
-    pitchbot_scipy = {"scipy.integrate", "scipy.optimize", "scipy.special", "scipy.spatial", "scipy.stats"}
-    assert not pitchbot_scipy & mods, pitchbot_scipy & mods
+    # numba's own scipy imports (a version check, its BLAS probe) run with scipy hidden
+    # (pitchbot.startup); pitchbot's engine reads the DOP853 tableau without scipy.integrate
+    assert not {m for m in mods if m.split(".")[0] == "scipy"}
     assert not {"pyarrow", "matplotlib", "pandas", "cv2", "sympy"} & mods
 
 

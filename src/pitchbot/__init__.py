@@ -70,6 +70,9 @@ _EXPORTS: dict[str, str] = {
 # the callable subpackages: the name is the package itself
 _PACKAGES = frozenset({"search", "plan", "measure"})
 
+# modules that load the engine: numba is imported first without scipy (pitchbot.startup)
+_ENGINE_MODULES = frozenset({"pitchbot.simulate", "pitchbot.api", "pitchbot.search", "pitchbot.plan"})
+
 __all__ = [
     "Atlas",
     "BatchResult",
@@ -132,6 +135,10 @@ class _Package(types.ModuleType):
         module = _EXPORTS.get(name)
         if module is None:
             raise AttributeError(f"module 'pitchbot' has no attribute {name!r}")
+        if module in _ENGINE_MODULES:
+            from pitchbot.startup import load_numba_without_scipy
+
+            load_numba_without_scipy()
         imported = importlib.import_module(module)
         value = imported if name in _PACKAGES else getattr(imported, name)
         types.ModuleType.__setattr__(self, name, value)

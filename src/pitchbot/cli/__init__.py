@@ -130,8 +130,34 @@ def all_commands() -> list[Command]:
     return commands
 
 
-def build_parser(commands: Sequence[Command] | None = None) -> argparse.ArgumentParser:
-    """The argparse parser of all commands (nested names become sub-parsers)."""
+def chosen_command(argv: Sequence[str], commands: Sequence[Command]) -> str | None:
+    """The name of the command ``argv`` runs (its leading words), or None (``--help``, a group, a typo)."""
+    names = {cmd.name for cmd in commands}
+    words: list[str] = []
+    for arg in argv:
+        if arg.startswith("-"):
+            break
+        words.append(arg)
+        if " ".join(words) in names:
+            return " ".join(words)
+    return None
+
+
+def build_parser(
+    commands: Sequence[Command] | None = None, argv: Sequence[str] | None = None
+) -> argparse.ArgumentParser:
+    """The argparse parser of all commands (nested names become sub-parsers).
+
+    Parameters
+    ----------
+    commands : sequence of Command, optional
+        Default: :func:`all_commands`.
+    argv : sequence of str, optional
+        The arguments to be parsed: only the command they name gets its options (its
+        ``add_arguments`` runs, with whatever it imports); the others are listed with their help
+        line.  So ``pitchbot --help`` and ``pitchbot simulate --help`` import no numpy.  Default:
+        every command gets its options.
+    """
     from pitchbot import __version__
 
     parser = Parser(
@@ -143,7 +169,9 @@ def build_parser(commands: Sequence[Command] | None = None) -> argparse.Argument
     parser.add_argument("--version", action="version", version=f"pitchbot {__version__}")
     top = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     groups: dict[tuple[str, ...], Any] = {(): top}
-    for cmd in all_commands() if commands is None else commands:
+    commands = all_commands() if commands is None else commands
+    only = None if argv is None else chosen_command(argv, commands)
+    for cmd in commands:
         words = tuple(cmd.name.split())
         if not words:
             raise ValueError("a Command needs a name")
@@ -165,7 +193,8 @@ def build_parser(commands: Sequence[Command] | None = None) -> argparse.Argument
             epilog=cmd.epilog or None,
             formatter_class=_Formatter,
         )
-        cmd.add_arguments(sub)
+        if argv is None or cmd.name == only:
+            cmd.add_arguments(sub)
         sub.set_defaults(_run=cmd.run, _name=cmd.name)
     return parser
 
@@ -192,7 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         Arguments after the program name (default: ``sys.argv[1:]``).
     """
     try:
-        parser = build_parser()
+        argv = sys.argv[1:] if argv is None else list(argv)
+        parser = build_parser(argv=argv)  # only the chosen command's options (and imports)
         try:
             args = parser.parse_args(argv)
         except SystemExit as exc:  # --help, --version, usage errors: argparse has printed them

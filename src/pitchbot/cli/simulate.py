@@ -380,6 +380,9 @@ def _plan_file_run(args: argparse.Namespace) -> int:
 
 
 def _simulate_run(args: argparse.Namespace) -> int:
+    from pitchbot.startup import load_numba_without_scipy
+
+    load_numba_without_scipy()  # numba's scipy imports are 0.15-0.65 s of start-up, and not needed
     if args.plan is not None:
         return _plan_file_run(args)
     params = robot_from_args(args)
