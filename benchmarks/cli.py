@@ -8,10 +8,12 @@ separate processes (``python -m pitchbot``), the best of ``--repeat`` runs of:
 - ``simulate --weights-file F --out F.parquet``, ``--out F.jsonl`` and ``--json > F.jsonl``;
 - ``--help`` (the parser only);
 
-and, in this process, the steps around the engine for the same N rows, old way against new:
-the CSV reader (row by row with the csv module, as before, against the numpy fast path), the
-``--json`` lines (``row(i).to_dict()`` and ``json.dumps`` per row, as before, against the
-column-wise lines), the Parquet file and the plain table.
+and, in this process, the steps around the engine for the same N rows: the CSV reader (row by
+row with the csv module against the numpy fast path), the ``--json`` lines (``row(i).to_dict()``
+and ``json.dumps`` per row against the column-wise lines), the ``--out`` files and the plain
+table, each also with the ``--before`` tree's code; then ``pitchbot simulate`` whole in this
+process (warm) for ``--out .parquet``, ``--json`` and ``--out .csv``, split into the engine
+(``simulate_batch``) and everything else.
 
 Throughput "net of start-up" is N / (wall time - start-up time).  With ``--before SRC`` the
 same commands run on another checkout's ``src`` folder (e.g. ``/work/main/src``, the code
@@ -20,7 +22,7 @@ into that checkout); its first call compiles (about a minute, not timed).  The s
 reference (solve_ivp DOP853, one process) runs on a sample for the ratio.  Timings depend
 on the load, printed alongside.
 
-    python benchmarks/cli.py [--n 50000] [--repeat 2] [--before /work/main/src]
+    python benchmarks/cli.py [--n 50000] [--repeat 2] [--before /work/main/src [--before-cache DIR]]
 """
 
 from __future__ import annotations
@@ -81,23 +83,54 @@ def measure(label: str, src: Path, tmp: Path, n: int, repeat: int, cache: Path |
     return rows
 
 
-def in_process(tmp: Path, n: int) -> list[tuple[str, float, float]]:
-    """(step, old s, new s) of the work around the engine, on the rows of ``tmp / "w.csv"``."""
+def _load_module(path: Path, name: str):
+    """A module of another checkout (e.g. the ``--before`` tree's pitchbot/columns.py), under its own
+    name; its ``pitchbot.*`` imports resolve to this checkout's package."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def in_process(tmp: Path, n: int, before: Path | None, repeat: int) -> list[tuple[str, float, float, float]]:
+    """(step, row-by-row s, before s, this s) of the work around the engine, on ``tmp / "w.csv"``.
+
+    "row-by-row" is the old way (the csv module; ``row(i).to_dict()`` and ``json.dumps`` a row),
+    "before" the ``--before`` tree's code for the same step (NaN without it), each the best of
+    ``repeat`` runs.  The last rows time ``pitchbot simulate`` whole in this process
+    (``cli.main``, warm: imports done, engine loaded) and split it into the engine and the rest.
+    """
+    import contextlib
+    import io
+
     sys.path.insert(0, str(ROOT / "src"))
     from pitchbot import simulate_batch
+    from pitchbot.cli import main
     from pitchbot.cli.common import _read_weights_checked, read_weights_csv, to_json
     from pitchbot.cli.simulate import format_batch_table
     from pitchbot.columns import json_lines, write_batch
 
+    old_cols = old_sim = None
+    if before is not None:
+        old_cols = _load_module(before / "pitchbot" / "columns.py", "before_columns")
+        old_sim = _load_module(before / "pitchbot" / "cli" / "simulate.py", "before_cli_simulate")
     path = tmp / "w.csv"
     text = path.read_text()
+    nan = float("nan")
 
     def timed(fn) -> float:
-        t0 = time.perf_counter()
-        fn()
-        return time.perf_counter() - t0
+        if fn is None:
+            return nan
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+        return min(times)
 
-    rows = [("read the CSV", timed(lambda: _read_weights_checked(text, str(path), 4)),
+    rows = [("read the CSV", timed(lambda: _read_weights_checked(text, str(path), 4)), nan,
              timed(lambda: read_weights_csv(str(path), 4)))]  # fmt: skip
     batch = simulate_batch(read_weights_csv(str(path), 4))
     t_engine = timed(lambda: simulate_batch(read_weights_csv(str(path), 4)))
@@ -106,11 +139,34 @@ def in_process(tmp: Path, n: int) -> list[tuple[str, float, float]]:
         for i in range(len(batch)):
             to_json(batch.row(i).to_dict(include_params=False), compact=True)
 
-    rows.append(("--json lines", timed(old_json), timed(lambda: "".join(json_lines(batch)))))
-    t_parquet = timed(lambda: write_batch(batch, tmp / "x.parquet"))
-    rows.append(("--out .parquet (write)", float("nan"), t_parquet))
-    rows.append(("plain table", float("nan"), timed(lambda: "".join(format_batch_table(batch)))))
-    rows.append(("(the engine, for scale)", float("nan"), t_engine))
+    def maybe(module, fn):
+        return None if module is None else (lambda: fn(module))
+
+    old_lines = maybe(old_cols, lambda m: "".join(m.json_lines(batch)))
+    rows.append(
+        ("--json lines", timed(old_json), timed(old_lines), timed(lambda: "".join(json_lines(batch))))
+    )
+    for ext in ("parquet", "jsonl", "csv"):
+        out = tmp / f"x.{ext}"
+        old_write = maybe(old_cols, lambda m, out=out: m.write_batch(batch, out))
+        rows.append(
+            (f"--out .{ext} (write)", nan, timed(old_write), timed(lambda out=out: write_batch(batch, out)))
+        )
+    rows.append(("plain table", nan, timed(maybe(old_sim, lambda m: "".join(m.format_batch_table(batch)))),
+                 timed(lambda: "".join(format_batch_table(batch)))))  # fmt: skip
+    rows.append(("the engine (simulate_batch)", nan, nan, t_engine))
+
+    def whole(*extra: str) -> float:
+        argv = ["simulate", "--weights-file", str(path), *extra]
+        with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink), \
+                contextlib.redirect_stderr(io.StringIO()):  # fmt: skip
+            return timed(lambda: main(argv))
+
+    for label, extra in (("--out .parquet", ["--out", str(tmp / "y.parquet")]), ("--json", ["--json"]),
+                         ("--out .csv", ["--out", str(tmp / "y.csv")])):  # fmt: skip
+        t = whole(*extra)
+        rows.append((f"simulate {label}: whole", nan, nan, t))
+        rows.append((f"simulate {label}: not the engine", nan, nan, t - t_engine))
     return rows
 
 
@@ -120,6 +176,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=2, help="timed runs of each command; the best counts")
     ap.add_argument("--before", type=Path, default=None, metavar="SRC",
                     help="also time the pitchbot in this src folder (e.g. /work/main/src)")  # fmt: skip
+    ap.add_argument("--before-cache", type=Path, default=None, metavar="DIR",
+                    help="numba cache folder of the --before code (default: a temporary one, compiled "
+                    "afresh each run); kept between runs, its compile is paid once")  # fmt: skip
     ap.add_argument("--sample", type=int, default=20, help="throws run on the scipy reference (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     ap.add_argument("--steps-only", action="store_true", help="only the in-process steps (no subprocesses)")
@@ -132,9 +191,10 @@ def main() -> None:
         (tmp / "one.csv").write_text("0.451,0.364,0.628,0.170\n")
         rows = [] if args.steps_only else measure("this", ROOT / "src", tmp, args.n, args.repeat, None)
         if args.before is not None and not args.steps_only:
-            rows += measure("before", args.before.resolve(), tmp, args.n, args.repeat, tmp / "numba-before")
-        steps = in_process(tmp, args.n)
+            cache = args.before_cache or tmp / "numba-before"
+            rows += measure("before", args.before.resolve(), tmp, args.n, args.repeat, cache)
         steps_load = load()
+        steps = in_process(tmp, args.n, None if args.before is None else args.before.resolve(), args.repeat)
     sys.path.insert(0, str(ROOT / "src"))
     from pitchbot import RobotParams
     from pitchbot.engine.reference import reference_batch
@@ -149,12 +209,15 @@ def main() -> None:
         x = "" if rate is None else f"{rate / ref:,.0f}"
         print(f"{label:<8}{what:<32}{t:>10.2f}{r:>14}{x:>9}  {ld}")
     print(f"{'scipy':<8}{'reference, 1 process':<32}{args.sample / ref:>10.2f}{ref:>14,.0f}{1:>9}  {load()}")
-    print(f"\nin one process, {args.n} rows (load {steps_load}):")
-    print(f"{'step':<28}{'old [s]':>9}{'new [s]':>9}{'old/new':>9}")
-    for what, old, new in steps:
-        ratio = "" if old != old else f"{old / new:.1f}x"  # NaN: no old way to compare
-        old_s = "" if old != old else f"{old:.3f}"
-        print(f"{what:<28}{old_s:>9}{new:>9.3f}{ratio:>9}")
+    print(f"\nin one process, {args.n} rows, best of {args.repeat} (load {steps_load}, then {load()}):")
+    print(f"{'step':<42}{'row-by-row':>11}{'before':>9}{'this':>9}{'before/this':>12}")
+
+    def cell(x: float, width: int) -> str:
+        return f"{'':>{width}}" if x != x else f"{x:>{width}.3f}"  # NaN: not measured
+
+    for what, slow, old, new in steps:
+        ratio = "" if old != old else f"{old / new:.1f}x"
+        print(f"{what:<42}{cell(slow, 11)}{cell(old, 9)}{cell(new, 9)}{ratio:>12}")
 
 
 if __name__ == "__main__":
