@@ -148,13 +148,19 @@ def format_batch_table(batch: BatchResult, chunk: int = 20_000):
         name.rjust(w) if right else name.ljust(w) for (name, _, right), w in zip(cols, widths, strict=True)
     ).rstrip()
     yield header + "\n" + "  ".join("-" * w for w in widths) + "\n"
-    padded = [
-        [v.rjust(w) for v in values] if right else [v.ljust(w) for v in values]
-        for (_, values, right), w in zip(cols, widths, strict=True)
-    ]
+    # one %-template a row, the padding in it: a left-aligned last column is not padded (the rows
+    # carry no trailing blanks; no cell is empty)
+    specs = [f"%{w}s" if right else f"%-{w}s" for (_, _, right), w in zip(cols, widths, strict=True)]
+    if not cols[-1][2]:
+        specs[-1] = "%s"
+    template = "  ".join(specs) + "\n"
+    m = len(cols)
     for lo in range(0, n, chunk):
-        rows = zip(*(p[lo : lo + chunk] for p in padded), strict=True)
-        yield "".join("  ".join(r).rstrip() + "\n" for r in rows)
+        k = min(chunk, n - lo)
+        flat: list[str] = [""] * (k * m)
+        for j, (_, values, _) in enumerate(cols):
+            flat[j::m] = values[lo : lo + k]
+        yield (template * k) % tuple(flat)
 
 
 # ----------------------------------------------------------------------------- params
