@@ -11,9 +11,10 @@ separate processes (``python -m pitchbot``), the best of ``--repeat`` runs of:
 and, in this process, the steps around the engine for the same N rows: the CSV reader (row by
 row with the csv module against the numpy fast path), the ``--json`` lines (``row(i).to_dict()``
 and ``json.dumps`` per row against the column-wise lines), the ``--out`` files and the plain
-table, each also with the ``--before`` tree's code; then ``pitchbot simulate`` whole in this
-process (warm) for ``--out .parquet``, ``--json`` and ``--out .csv``, split into the engine
-(``simulate_batch``) and everything else.
+table, each also with the ``--before`` tree's code.  Each tree also times, in
+one warm process of its own, every command without the engine (``BatchSimulator.run`` answering
+from a stored run of the same rows) and the engine alone: the split "engine against the rest"
+that does not depend on the engine's run-to-run noise.
 
 Throughput "net of start-up" is N / (wall time - start-up time).  With ``--before SRC`` the
 same commands run on another checkout's ``src`` folder (e.g. ``/work/main/src``, the code
@@ -28,6 +29,7 @@ on the load, printed alongside.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -80,7 +82,49 @@ def measure(label: str, src: Path, tmp: Path, n: int, repeat: int, cache: Path |
         for ext in ("parquet", "jsonl", "csv"):
             t = best(repeat, [*py, "--weights-file", str(big), "--out", str(tmp / f"o.{ext}")], env)
             rows.append((label, f"--out F.{ext} ({n} rows)", t, n / max(t - t_start, 1e-9), load()))
+    # the same commands without the engine (a stored run), and the engine: in one warm process
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--rest-of", str(big), "--repeat", str(repeat)]
+    proc = subprocess.run([*cmd, "--tmp", str(tmp)], env=env, capture_output=True, text=True, check=True)
+    for what, t in json.loads(proc.stdout.splitlines()[-1]).items():
+        rows.append((label, what, t, None, load()))
     return rows
+
+
+def rest_of_simulate(path: Path, tmp: Path, repeat: int) -> dict[str, float]:
+    """In this process (run with the code to time on PYTHONPATH): ``pitchbot simulate`` of the rows
+    of ``path`` without the engine, s (best of ``repeat``), for each output, with
+    ``BatchSimulator.run`` answering from a stored run; and the engine itself (that run)."""
+    import contextlib
+    import io
+
+    from pitchbot.cli import main
+    from pitchbot.cli.common import read_weights_csv
+    from pitchbot.simulate import BatchSimulator, RobotParams
+
+    W = read_weights_csv(str(path), 4)
+    sim = BatchSimulator(RobotParams())
+    sim.run(W[:10])  # loads the engine
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        stored = sim.run(W)
+        times.append(time.perf_counter() - t0)
+    out = {"the engine (BatchSimulator.run)": min(times)}
+    BatchSimulator.run = lambda self, weights: stored  # the stored engine rows, same weights
+    cases = {
+        "--json": ["--json"],
+        **{f"--out .{e}": ["--out", str(tmp / f"r.{e}")] for e in ("parquet", "jsonl", "csv")},
+    }
+    for label, extra in cases.items():
+        times = []
+        for _ in range(repeat):
+            with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink), \
+                    contextlib.redirect_stderr(io.StringIO()):  # fmt: skip
+                t0 = time.perf_counter()
+                main(["simulate", "--weights-file", str(path), *extra])
+                times.append(time.perf_counter() - t0)
+        out[f"{label}: all but the engine"] = min(times)
+    return out
 
 
 def _load_module(path: Path, name: str):
@@ -99,15 +143,10 @@ def in_process(tmp: Path, n: int, before: Path | None, repeat: int) -> list[tupl
 
     "row-by-row" is the old way (the csv module; ``row(i).to_dict()`` and ``json.dumps`` a row),
     "before" the ``--before`` tree's code for the same step (NaN without it), each the best of
-    ``repeat`` runs.  The last rows time ``pitchbot simulate`` whole in this process
-    (``cli.main``, warm: imports done, engine loaded) and split it into the engine and the rest.
+    ``repeat`` runs.
     """
-    import contextlib
-    import io
-
     sys.path.insert(0, str(ROOT / "src"))
     from pitchbot import simulate_batch
-    from pitchbot.cli import main
     from pitchbot.cli.common import _read_weights_checked, read_weights_csv, to_json
     from pitchbot.cli.simulate import format_batch_table
     from pitchbot.columns import json_lines, write_batch
@@ -156,17 +195,6 @@ def in_process(tmp: Path, n: int, before: Path | None, repeat: int) -> list[tupl
                  timed(lambda: "".join(format_batch_table(batch)))))  # fmt: skip
     rows.append(("the engine (simulate_batch)", nan, nan, t_engine))
 
-    def whole(*extra: str) -> float:
-        argv = ["simulate", "--weights-file", str(path), *extra]
-        with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink), \
-                contextlib.redirect_stderr(io.StringIO()):  # fmt: skip
-            return timed(lambda: main(argv))
-
-    for label, extra in (("--out .parquet", ["--out", str(tmp / "y.parquet")]), ("--json", ["--json"]),
-                         ("--out .csv", ["--out", str(tmp / "y.csv")])):  # fmt: skip
-        t = whole(*extra)
-        rows.append((f"simulate {label}: whole", nan, nan, t))
-        rows.append((f"simulate {label}: not the engine", nan, nan, t - t_engine))
     return rows
 
 
@@ -182,7 +210,12 @@ def main() -> None:
     ap.add_argument("--sample", type=int, default=20, help="throws run on the scipy reference (default 20)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     ap.add_argument("--steps-only", action="store_true", help="only the in-process steps (no subprocesses)")
+    ap.add_argument("--rest-of", type=Path, default=None, help=argparse.SUPPRESS)  # a subprocess's work
+    ap.add_argument("--tmp", type=Path, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.rest_of is not None:
+        print(json.dumps(rest_of_simulate(args.rest_of, args.tmp, args.repeat)))
+        return
     rng = np.random.default_rng(args.seed)
     W = np.column_stack([rng.uniform(0, 1, args.n), rng.uniform(-1, 1, (args.n, 3))])
     with tempfile.TemporaryDirectory(prefix="pitchbot-bench-cli-") as d:
@@ -202,13 +235,13 @@ def main() -> None:
     t0 = time.perf_counter()
     reference_batch(W[: args.sample], RobotParams(), "horizontal", processes=1)
     ref = args.sample / (time.perf_counter() - t0)
-    head = f"{'code':<8}{'command':<32}{'wall [s]':>10}{'net throws/s':>14}{'x scipy':>9}"
+    head = f"{'code':<8}{'command':<40}{'wall [s]':>10}{'net throws/s':>14}{'x scipy':>9}"
     print(head + "  load (1, 5, 15 min)")
     for label, what, t, rate, ld in rows:
         r = "" if rate is None else f"{rate:,.0f}"
         x = "" if rate is None else f"{rate / ref:,.0f}"
-        print(f"{label:<8}{what:<32}{t:>10.2f}{r:>14}{x:>9}  {ld}")
-    print(f"{'scipy':<8}{'reference, 1 process':<32}{args.sample / ref:>10.2f}{ref:>14,.0f}{1:>9}  {load()}")
+        print(f"{label:<8}{what:<40}{t:>10.2f}{r:>14}{x:>9}  {ld}")
+    print(f"{'scipy':<8}{'reference, 1 process':<40}{args.sample / ref:>10.2f}{ref:>14,.0f}{1:>9}  {load()}")
     print(f"\nin one process, {args.n} rows, best of {args.repeat} (load {steps_load}, then {load()}):")
     print(f"{'step':<42}{'row-by-row':>11}{'before':>9}{'this':>9}{'before/this':>12}")
 
