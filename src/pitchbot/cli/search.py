@@ -260,6 +260,9 @@ def _family_search_run(args: argparse.Namespace, fam, limits) -> int:  # noqa: A
 
 
 def _search_run(args: argparse.Namespace) -> int:
+    from pitchbot.startup import load_numba_without_scipy
+
+    load_numba_without_scipy()  # numba's scipy.linalg import is 0.15-0.65 s of start-up (pitchbot.startup)
     from pitchbot.cli.common import family_from_args
     from pitchbot.search.grids import make_search_spec
     from pitchbot.search.run import SearchInterrupted, run_search
