@@ -357,7 +357,8 @@ def write_batch(batch: BatchResult, path: str | Path) -> Path:
 # - Columns of few values (status, mode sequence, flags, ending) are looked up in a table of
 #   their JSON texts; neighbouring ones share one lookup; a column with one value in the whole
 #   chunk (no sliding: slide_time 0.0, slide_start null) becomes part of the line's template.
-# - A chunk of lines is one ``%`` of the line template, repeated, over the columns' texts.
+# - A chunk of lines is one ``str.join`` of its pieces, laid out row by row with one strided
+#   slice assignment a column (:func:`_fill`).
 
 
 def _plain(a: np.ndarray) -> np.ndarray:
