@@ -398,8 +398,10 @@ def _row_texts(M: np.ndarray, special: Any = None) -> list[str]:
         return []
     if m == 0:
         return [""] * n
-    text = orjson.dumps(M, option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")
-    rows = text[2:-2].split("],[")  # "[[a,b],[c,d]]" -> ["a,b", "c,d"]
+    if m == 1:  # one column: "[a,b,c]" -> ["a", "b", "c"] (shorter text, a one-character split)
+        rows = orjson.dumps(M[:, 0], option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")[1:-1].split(",")
+    else:  # "[[a,b],[c,d]]" -> ["a,b", "c,d"]
+        rows = orjson.dumps(M, option=orjson.OPT_SERIALIZE_NUMPY).decode("ascii")[2:-2].split("],[")
     odd = ~_plain(M)
     if special is None:
         special = _float_json
