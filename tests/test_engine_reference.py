@@ -2,8 +2,9 @@
 
 Both walk the same hybrid table with independent integrators and root
 finders; they must agree on status and mode sequence, and on the release
-values to the issue's accuracy.  The 1,000-throws-a-plane comparison takes
-about 40-100 s on 2 cores (marked slow); a 40-throw version runs always.
+values to the issue's accuracy.  A 40-throw version runs here; the scalar engine's large
+comparison, 2,000 paper-range throws a plane, shares its reference run with the lockstep
+engine's in test_lockstep.test_engines_match_reference_2000 (marked slow).
 """
 
 from __future__ import annotations
@@ -42,6 +43,15 @@ def compare(
     """Run both engines on W and assert agreement; returns the largest errors."""
     ref = reference_batch(W, params=params, plane=plane, processes=processes, **ref_kwargs)
     fast = pitchbot.simulate_batch(W, params=params, plane=plane)
+    return check_against_reference(ref, fast, plane, params, **ref_kwargs)
+
+
+def check_against_reference(
+    ref: dict[str, np.ndarray], fast, plane: str, params: RobotParams | None = None, **ref_kwargs
+) -> dict[str, float]:
+    """Assert that a BatchResult ``fast`` agrees with ``reference_batch``'s ``ref`` on the same weights
+    (run with the same params, plane and ``ref_kwargs``); returns the largest errors."""
+    W = fast.weights
     bad = np.nonzero(ref["status"] != fast.status)[0]
     assert bad.size == 0, (
         f"status differs for rows {bad[:10]}: ref {ref['status'][bad[:10]]}, fast {fast.status[bad[:10]]}"
@@ -112,12 +122,6 @@ def compare(
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
 def test_engine_matches_reference_quick(plane):
     compare(paper_weights(40, seed=11), plane, processes=1)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
-def test_engine_matches_reference_1000(plane):
-    compare(paper_weights(1000, seed=2024), plane, processes=2)
 
 
 @pytest.mark.slow

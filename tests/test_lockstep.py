@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -24,7 +25,7 @@ import pytest
 import pitchbot
 from pitchbot import RobotParams
 from pitchbot.engine import core, lockstep
-from pitchbot.models.common import P_GAIN, P_HOLD, P_TEND, pack_params
+from pitchbot.models.common import FINGER_LINK, FINGERTIP, P_GAIN, P_HOLD, P_TEND, pack_params
 from pitchbot.params import ParameterError, default_params
 from pitchbot.simulate import BatchSimulator, EngineOptions
 from pitchbot.torque import make_basis, torque
@@ -193,19 +194,6 @@ def test_batch_engine_option_and_auto_threshold(monkeypatch):
         assert batch.v[77] == one.release.v and batch.omega_deg_s[77] == one.release.omega_deg_s
 
 
-@pytest.mark.parametrize("shared", [False, True])
-@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
-def test_lockstep_matches_reference(plane, shared, monkeypatch):
-    """The reference (scipy, tight tolerance) on throws run through the lockstep engine, with each
-    throw's own steps and with shared steps."""
-    from test_engine_reference import compare, paper_weights
-
-    monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
-    monkeypatch.setattr(lockstep, "AUTO_SHARES_STEPS", shared)
-    monkeypatch.setattr(lockstep, "MIN_BATCH", 1)  # "auto" takes the lockstep path for any batch
-    compare(paper_weights(40, seed=21), plane, processes=1)
-
-
 def test_cli_batch_engine_option(tmp_path, capsys):
     """simulate --weights-file --batch-engine lockstep|scalar|auto: the same bytes; --help names it;
     a bad value is one line and exit 2."""
@@ -315,24 +303,73 @@ def test_block_step_is_core_step_bit_for_bit():
             assert np.all(ERR[2] > 0.0) and np.all(np.isfinite(ERR[2]))
 
 
+REFERENCE_N = 2000  # throws a plane: the issue's "at least 2,000 throws per plane"
+REFERENCE_SEED = 1313
+
+
+def _cores() -> int:
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+def _kinds(out: np.ndarray, seq: np.ndarray, seq_t: np.ndarray, stats: np.ndarray, h_max: float) -> dict:
+    """How many throws of a batch show each kind of event the engines must agree on."""
+    status = out[:, core.O_STATUS].astype(int)
+    # a lane that left the block mid-throw at most one step before a mode change or release the scalar
+    # path then located to the root (the block's step crossed that guard, or was screened next to it)
+    left = stats[:, lockstep.S_HANDOFF_T]
+    later = np.where((seq >= 0) & (seq_t > left[:, None]), seq_t, np.inf).min(axis=1)
+    release = np.where(status <= core.ST_REL_FINGERTIP, out[:, core.O_T_RELEASE], np.inf)
+    switch = (seq[:, :-1] == FINGER_LINK) & (seq[:, 1:] == FINGERTIP)
+    near = (left > 0.0) & (np.minimum(later, release) - left <= h_max)
+    return {
+        "released from the finger link": int((status == core.ST_REL_FINGER_LINK).sum()),
+        "released from the fingertip": int((status == core.ST_REL_FINGERTIP).sum()),
+        "not released": int((status >= core.ST_NO_RELEASE).sum()),
+        "finger link -> fingertip": int(np.any(switch, axis=1).sum()),
+        "stopper phase > 0 s": int(((seq[:, 0] == core.STOPPER) & (seq_t[:, 1] > 0.0)).sum()),
+        "re-contact impacts": int((out[:, core.O_N_IMPACTS] > 0).sum()),
+        "hand-off a step before an event": int(near.sum()),
+        "hand-off a step before a release": int((near & (release <= later)).sum()),
+    }
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("plane", ["horizontal", "vertical"])
-def test_lockstep_matches_reference_2000(plane, monkeypatch):
-    """Paper-range throws through the shared-step lockstep engine against the reference at the
-    reference tests' tolerances (statuses, mode sequences, release values, mode times, re-contact
-    flags): the first 1,000 of a 2,000-throw set a plane in the suite (the reference is the cost:
-    all 2,000 took 279 s of the suite's 784 s, both planes), all 2,000 with
-    ``PITCHBOT_LOCKSTEP_REFERENCE_N=2000`` (passed on the whole set when it was written)."""
-    import os
+def test_engines_match_reference_2000(plane):
+    """2,000 paper-range throws a plane, ONE reference run (scipy, tight tolerance, on all cores)
+    shared by three comparisons: the scalar engine, the lockstep engine with each throw's own steps
+    (also equal to the scalar engine bit for bit, every output column) and the lockstep engine with
+    shared steps, each against the reference at the reference tests' tolerances (statuses, mode
+    sequences, release values, mode times, re-contact flags; test_engine_reference.compare).
 
-    from test_engine_reference import compare, paper_weights
+    One test a plane rather than a module fixture used by several tests: pytest-xdist's load
+    distribution may send the users of a module fixture to both workers, which would run the
+    reference (the whole cost) twice.  The set must keep the events the engines can disagree on:
+    releases from both modes (guards located to the root), non-releases, finger link -> fingertip
+    switches, stopper phases (vertical: gravity holds the disk there; horizontal: the block's
+    entry switch at t = 0), re-contact impacts, and lanes that left a block one step before an event."""
+    from pitchbot.engine.reference import reference_batch
+    from test_engine_reference import check_against_reference, paper_weights
 
-    n = int(os.environ.get("PITCHBOT_LOCKSTEP_REFERENCE_N", "1000"))
-
-    monkeypatch.setattr(lockstep, "AUTO_USES_LOCKSTEP", True)
-    monkeypatch.setattr(lockstep, "AUTO_SHARES_STEPS", True)
-    monkeypatch.setattr(lockstep, "MIN_BATCH", 1)
-    W = paper_weights(2000, seed=1313)[:n]
-    compare(W, plane, processes=2)
-    # and the bit-for-bit variant on the same throws is the scalar engine
-    assert_same(run(W, RobotParams(), plane, "lockstep"), run(W, RobotParams(), plane, "scalar"))
+    W = paper_weights(REFERENCE_N, seed=REFERENCE_SEED)
+    params = RobotParams()
+    ref = reference_batch(W, params=params, plane=plane, processes=_cores())
+    raw = {engine: run(W, params, plane, engine) for engine in ("scalar", "lockstep", "shared")}
+    assert_same(raw["lockstep"], raw["scalar"])
+    for engine in raw:
+        options = EngineOptions(batch_engine=engine)
+        check_against_reference(ref, pitchbot.simulate_batch(W, params, plane, options), plane, params)
+    h_max = EngineOptions().h_max
+    out, seq, seq_t, _ = raw["scalar"]
+    assert np.all(seq[:, 0] == core.STOPPER)
+    for engine in ("lockstep", "shared"):
+        kinds = _kinds(out, seq, seq_t, raw[engine][3], h_max)
+        print(f"\n{plane}, {engine}: {kinds}")
+        if plane == "horizontal":  # the disk leaves the stopper at t = 0 (the block's entry switch)
+            assert kinds.pop("stopper phase > 0 s") == 0 and np.all(seq_t[:, 1] == 0.0)
+        else:  # vertical releases follow steps screened near release: on the scalar path
+            kinds.pop("hand-off a step before a release")
+        assert all(n > 0 for n in kinds.values()), kinds
+    # shared steps keep most steps inside blocks (own steps: few; test_lockstep_equals_scalar_bit_for_bit)
+    in_block = raw["shared"][3][:, lockstep.S_BLOCK_STEPS].sum() / raw["shared"][0][:, core.O_N_STEPS].sum()
+    assert in_block > SHARED_IN_BLOCK[plane], in_block
