@@ -185,29 +185,50 @@ def test_ctrl_c_during_start_up_exits_130_with_one_line(module):
     assert proc.stderr == "pitchbot: interrupted\n"
 
 
+_HOLD_AT_IMPORT = """
+import sys, time
+
+class Hold:
+    def find_spec(self, name, path=None, target=None):
+        if name == "pitchbot.outputs":  # a command module is importing it: start-up is under way
+            sys.meta_path.remove(self)
+            print("holding at the import of pitchbot.outputs", file=sys.stderr, flush=True)
+            deadline = time.monotonic() + 600
+            while time.monotonic() < deadline:  # until the test's SIGINT arrives
+                time.sleep(0.01)
+        return None
+
+sys.meta_path.insert(0, Hold())
+sys.argv = ["pitchbot", "simulate", "--weights", "0.451", "0.364", "0.628", "0.170"]
+from pitchbot.__main__ import run
+sys.exit(run())
+"""
+
+
 def test_real_sigint_during_start_up_exits_130_with_one_line():
-    """SIGINT as soon as a command module imports pitchbot.outputs: start-up (imports, numba's cache)."""
+    """A real SIGINT (the default handler, not a raised KeyboardInterrupt) while a command module
+    imports pitchbot.outputs, in the middle of start-up.  The child holds at that import until the
+    signal comes, and the test sends it only once the child said so on stderr: a state, not a moment,
+    so a loaded machine cannot let the command finish first."""
     proc = subprocess.Popen(
-        [sys.executable, "-X", "importtime", "-m", "pitchbot", "simulate", "--weights", *BASE],
+        [sys.executable, "-c", _HOLD_AT_IMPORT],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
     )  # fmt: skip
     try:
-        seen = []
-        for line in proc.stderr:  # -X importtime: one line per finished import
-            seen.append(line)
-            if line.rstrip().endswith(" pitchbot.outputs"):
-                proc.send_signal(signal.SIGINT)
-                break
+        before = []  # stderr up to the hold (blocks until the child holds, or ends: "")
+        while (line := proc.stderr.readline()) and not line.startswith("holding"):
+            before.append(line)
+        if line:
+            proc.send_signal(signal.SIGINT)
         rest = proc.stderr.read()
         out = proc.stdout.read()
         code = proc.wait(timeout=600)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert seen and seen[-1].rstrip().endswith(" pitchbot.outputs"), "the CLI was never imported"
-    ours = [ln for ln in rest.splitlines() if not ln.startswith("import time:")]
+    assert line == "holding at the import of pitchbot.outputs\n", "".join(before)[-2000:] + rest[-2000:]
     assert code == 130, rest[-2000:]
-    assert ours == ["pitchbot: interrupted"], ours
+    assert rest == "pitchbot: interrupted\n"
     assert out == ""
 
 

@@ -143,15 +143,58 @@ def test_bad_paths_and_files(capsys, tmp_path, atlas_file):
     assert "samples" in _err(capsys, ["search", "--samples", "0", "--out", str(tmp_path / "c.parquet")])
 
 
+_PACED = """
+import sys, time
+
+import pitchbot.search.run as search_run
+
+advance = search_run._Progress.advance  # called once a chunk is written (or, on Dask, reported done)
+
+
+def paced(self, n):
+    advance(self, n)
+    time.sleep({pause!r})
+
+
+search_run._Progress.advance = paced
+sys.argv = ["pitchbot", *{argv!r}]
+from pitchbot.__main__ import run
+sys.exit(run())
+"""
+
+
+def paced_command(argv: list[str], pause: float) -> list[str]:
+    """``python -m pitchbot *argv`` that sleeps ``pause`` s after each chunk it finishes.
+
+    The signal tests wait for a state (k chunks written) before they act; without a pace, a search
+    whose chunks take milliseconds can finish between the poll that sees the state and the signal
+    when the machine is loaded.  Paced, the search still runs for (chunks left) * pause seconds."""
+    return [sys.executable, "-c", _PACED.format(pause=pause, argv=argv)]
+
+
+def wait_for_parts(proc: subprocess.Popen, parts, n: int, deadline_s: float = 600.0) -> int:
+    """Poll until ``parts`` holds at least ``n`` finished stage-0 chunks; returns their count.
+
+    Fails (with the process's stderr) if the process ended first or the generous deadline passed."""
+    deadline = time.monotonic() + deadline_s
+    have = 0
+    while proc.poll() is None and time.monotonic() < deadline:
+        have = len(list(parts.glob("s0-*.parquet"))) if parts.exists() else 0
+        if have >= n:
+            return have
+        time.sleep(0.01)
+    alive = proc.poll() is None
+    if alive:
+        proc.kill()
+    _, err = proc.communicate(timeout=60)
+    state = "was still running" if alive else f"ended with exit {proc.returncode}"
+    pytest.fail(f"{have} of {n} chunks after {deadline_s:.0f} s; the search {state}: {err[-2000:]}")
+
+
 def _start_and_stop(cmd, env, parts, min_parts, sig):
     """Start ``cmd``, wait until ``parts`` holds ``min_parts`` finished chunks, send ``sig``."""
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 180
-    while time.monotonic() < deadline and proc.poll() is None:
-        if parts.exists() and len(list(parts.glob("s0-*.parquet"))) >= min_parts:
-            break
-        time.sleep(0.005)
-    assert proc.poll() is None, "the search ended before it could be stopped"
+    wait_for_parts(proc, parts, min_parts)
     os.kill(proc.pid, sig)
     _, err = proc.communicate(timeout=60)
     return proc.returncode, err
@@ -163,17 +206,18 @@ def test_killed_search_resumes_to_the_same_atlas(tmp_path):
     spec = "0:1:0.1,-1:1:0.2*3"  # 11 * 11^3 = 14,641 throws, 147 chunks of 100
     out = tmp_path / "killed.parquet"
     parts = parts_dir_for(out)
-    cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", spec, "--out", str(out), "--quiet",
-           "--chunk-size", "100"]  # fmt: skip
+    argv = ["search", "--grid", spec, "--out", str(out), "--quiet", "--chunk-size", "100"]
+    cmd = [sys.executable, "-m", "pitchbot", *argv]
+    paced = paced_command(argv, 0.2)  # >= 25 s from any 3 chunks to the end: the signals find it running
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     # 1. Ctrl-C: exit code 130, a one-line note, the finished chunks kept
-    code, err = _start_and_stop(cmd, env, parts, 3, signal.SIGINT)
+    code, err = _start_and_stop(paced, env, parts, 3, signal.SIGINT)
     assert code == 130, err
     assert "interrupted" in err and "resume" in err and "Traceback" not in err
     n_int = len(list(parts.glob("s0-*.parquet")))
     assert n_int >= 3 and not out.exists()
     # 2. resume, and SIGKILL it part-way: no clean-up at all
-    code, _ = _start_and_stop(cmd, env, parts, n_int + 3, signal.SIGKILL)
+    code, _ = _start_and_stop(paced, env, parts, n_int + 3, signal.SIGKILL)
     assert code == -signal.SIGKILL
     n_kill = len(list(parts.glob("s0-*.parquet")))
     assert n_int + 3 <= n_kill < 147

@@ -22,6 +22,7 @@ from pitchbot.cli import main
 from pitchbot.search.atlas import META_KEY
 from pitchbot.search.grids import make_search_spec
 from pitchbot.search.run import parts_dir_for, run_search
+from test_search_cli import paced_command, wait_for_parts
 
 distributed = pytest.importorskip("distributed")
 
@@ -272,12 +273,7 @@ def _run_until_parts(
     proc = subprocess.Popen(cmd, env=env, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)  # fmt: skip
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and proc.poll() is None:
-            if parts.exists() and len(list(parts.glob("s0-*.parquet"))) >= n:
-                break
-            time.sleep(0.01)
-        assert proc.poll() is None, "the search ended before it was stopped: " + proc.stderr.read()
+        wait_for_parts(proc, parts, n)  # a state, with a generous deadline (a cluster starts slowly)
         if group:
             os.killpg(proc.pid, sig)
         else:
@@ -301,8 +297,11 @@ def _run_until_parts(
 def test_interrupted_and_killed_client_resumes_from_its_parts(mid_reference, tmp_path):
     out = tmp_path / "client.parquet"
     parts = parts_dir_for(out)
-    cmd = [sys.executable, "-m", "pitchbot", "search", "--grid", MID, "--out", str(out), "--quiet",
-           "--chunk-size", "250", "--scheduler", "local", "--workers", "2", "--recontact"]  # fmt: skip
+    argv = ["search", "--grid", MID, "--out", str(out), "--quiet", "--chunk-size", "250", "--scheduler",
+            "local", "--workers", "2", "--recontact"]  # fmt: skip
+    # paced: the client takes 0.3 s over each finished chunk and submits the next ones only then, so
+    # the workers stay at most a few chunks ahead of it and the signals find the search running
+    cmd = paced_command(argv, 0.3)
     # 1. Ctrl-C (SIGINT to the client): exit 130, one line on stderr, parts kept, the cluster stopped
     code, err = _run_until_parts(cmd, tmp_path, parts, 3, signal.SIGINT, group=False)
     assert code == 130, err
