@@ -191,10 +191,11 @@ def _drive_link_alone(W, plane: str, window: float = 0.05, n_samples: int = 4001
     p = RobotParams()
     b = pitchbot.simulate_batch(W, plane=plane)
     idx = np.nonzero(b.clean)[0]
-    rs = [pitchbot.simulate(W[i], plane=plane) for i in idx]
-    t0 = np.array([r.release.t for r in rs])
-    th0 = np.array([r.release.link_angle for r in rs])
-    w0 = np.array([r.release.link_rate for r in rs])
+    # the batch's release rows (bit for bit simulate()'s: test_engine_reference), not 1,500 simulate()
+    # calls, a quarter of this check's time
+    t0 = b.t_release[idx]
+    th0 = b.link_angle[idx]
+    w0 = b.link_rate[idx]
     IL = p.I1_value + p.m1 * p.r_g1**2
     g = p.gravity(plane)
     Wc = W[idx]
@@ -213,8 +214,8 @@ def _drive_link_alone(W, plane: str, window: float = 0.05, n_samples: int = 4001
     y0 = np.concatenate([th0, w0])
     sol = solve_ivp(f, (0.0, window), y0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=ss)
     th = sol.y[:n]
-    pos = np.array([r.release.position for r in rs])
-    vel = np.array([r.release.velocity for r in rs])
+    pos = np.column_stack([b.x, b.y])[idx]
+    vel = np.column_stack([b.vx, b.vy])[idx]
     px = pos[:, :1] + vel[:, :1] * ss
     py = pos[:, 1:] + vel[:, 1:] * ss - 0.5 * g * ss**2
     c, s = np.cos(th), np.sin(th)

@@ -460,7 +460,7 @@ def test_killed_run_resumes_and_gives_the_same_numbers(quick_report: Path, tmp_p
         env=env,
     )
     try:
-        deadline = time.monotonic() + 300
+        deadline = time.monotonic() + 900  # generous: a cold derivation took 164 s at load 18
         while not marker.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         assert marker.exists(), "the first stage never finished"
