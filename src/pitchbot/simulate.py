@@ -963,9 +963,11 @@ class BatchSimulator:
         if W.ndim != 2 or W.shape[1] != self._n_w or not np.all(np.isfinite(W)):
             W = np.ascontiguousarray(check_weights(W, self._n_w), dtype=np.float64)  # raises
         n = W.shape[0]
-        out = np.zeros((n, core.N_OUT))
-        seq = np.full((n, MAX_SEGMENTS), -1, dtype=np.int64)
-        seq_t = np.zeros((n, MAX_SEGMENTS))
+        # every entry is written by the engine (core.simulate_from and lockstep.run_block reset a
+        # row's out, seq and seq_t first), so no fill here: 13 MB of memset for 50,000 rows
+        out = np.empty((n, core.N_OUT))
+        seq = np.empty((n, MAX_SEGMENTS), dtype=np.int64)
+        seq_t = np.empty((n, MAX_SEGMENTS))
         if n:
             serial = n < self.serial_below
             old = numba.get_num_threads()
