@@ -131,6 +131,25 @@ def test_resume_after_an_exception_gives_the_same_atlas(small_atlas, tmp_path):
     assert not parts_dir_for(out).exists()
 
 
+def test_a_run_killed_while_writing_its_manifest_resumes(small_atlas, tmp_path):
+    """A run killed between creating its parts folder and moving the manifest into place leaves only
+    the manifest's temporary file (seen in a killed `reproduce`): that folder is ours, so the next run
+    goes on (and cleans it) instead of refusing it as a foreign folder; a foreign file still refuses."""
+    out = tmp_path / "k.parquet"
+    parts = parts_dir_for(out)
+    parts.mkdir()
+    (parts / ".manifest.json.tmp-12345-7f00").write_text('{"hash": "trunc')
+    run_search(make_search_spec(SMALL), out=out, progress=False, chunk_size=300)
+    assert same_tables(out, small_atlas) and not parts.exists()
+    out2 = tmp_path / "f.parquet"
+    parts2 = parts_dir_for(out2)
+    parts2.mkdir()
+    (parts2 / "notes.txt").write_text("mine")
+    with pytest.raises(ParameterError, match="is not a parts folder of a search"):
+        run_search(make_search_spec(SMALL), out=out2, progress=False, chunk_size=300)
+    assert (parts2 / "notes.txt").read_text() == "mine"
+
+
 def test_parts_of_another_search_are_refused(tmp_path):
     out = tmp_path / "x.parquet"
 

@@ -179,13 +179,16 @@ def _open_parts(out: Path, key: dict[str, Any], fresh: bool, location: str | Pat
             same = manifest.get("hash") == digest
         except (OSError, ValueError, AttributeError):
             manifest, same = None, False
-        if not isinstance(manifest, dict) and store.names():
+        theirs = [n for n in store.names() if not _is_leftover(n)]
+        if not isinstance(manifest, dict) and theirs:
             # not a parts folder pitchbot wrote (no manifest.json): never removed, not even by --fresh
+            # (a folder holding only our own leftover of a killed write, e.g. of the manifest itself
+            # when a run was killed right after creating the folder, is ours: resumed below)
             raise ParameterError(
                 f"{str(store)!r} exists and is not a parts folder of a search (no {MANIFEST}); allowed: "
                 "another --out, or move that folder away"
             )
-        if not same:
+        if isinstance(manifest, dict) and not same:
             if not fresh:
                 raise ParameterError(
                     f"{str(store)!r} holds the parts of a different search; allowed: the same "
@@ -204,9 +207,14 @@ def _open_parts(out: Path, key: dict[str, Any], fresh: bool, location: str | Pat
         store.write_text(MANIFEST, json.dumps({"hash": digest, "started": started, "key": key}, indent=1))
     # leftovers of a killed write
     for name in store.names():
-        if name.startswith(".") and ".tmp-" in name:
+        if _is_leftover(name):
             store.remove_quietly(name)
     return store
+
+
+def _is_leftover(name: str) -> bool:
+    """Whether a file name is the temporary file of a write this runner did not finish (PartStore._tmp)."""
+    return name.startswith(".") and ".tmp-" in name
 
 
 def _done_parts(store: PartStore, stage: int) -> list[tuple[int, int, str]]:
