@@ -236,33 +236,26 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
     n = N_ROLL
     losses = joint.has_losses(P)
     for s in range(1, 13):
+        # stage s from the s stages before it; the 13th evaluation is at the solution (weights B)
+        row = A[s] if s < 12 else B
+        for j in range(n):
+            for i in range(nl):
+                ACC[j, i] = 0.0
+        for k in range(s):
+            a = row[k]
+            for j in range(n):
+                for i in range(nl):
+                    ACC[j, i] += a * KS[k, j, i]
+        for j in range(n):
+            for i in range(nl):
+                TS[j, i] = YS[j, i] + h * ACC[j, i]
         if s < 12:
-            for j in range(n):
-                for i in range(nl):
-                    ACC[j, i] = 0.0
-            for k in range(s):
-                a = A[s, k]
-                for j in range(n):
-                    for i in range(nl):
-                        ACC[j, i] += a * KS[k, j, i]
-            for j in range(n):
-                for i in range(nl):
-                    TS[j, i] = YS[j, i] + h * ACC[j, i]
             ts = t + C[s] * h
         else:
-            for j in range(n):
-                for i in range(nl):
-                    ACC[j, i] = 0.0
-            for k in range(12):
-                b = B[k]
-                for j in range(n):
-                    for i in range(nl):
-                        ACC[j, i] += b * KS[k, j, i]
-            for j in range(n):
-                for i in range(nl):
-                    YN[j, i] = YS[j, i] + h * ACC[j, i]
-                    TS[j, i] = YN[j, i]
             ts = t + h
+            for j in range(n):
+                for i in range(nl):
+                    YN[j, i] = TS[j, i]
         _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl)
         if losses:
             # joint damping: the whole right-hand side, a lane at a time
