@@ -941,7 +941,8 @@ class BatchSimulator:
         self._opts = self.options.as_array()
         self.serial_below = serial_below
         self.n_throws = 0
-        self.last_stats: np.ndarray | None = None  # lockstep per-throw statistics of the last run (N x 2)
+        # lockstep per-throw statistics of the last run (N x lockstep.N_STATS)
+        self.last_stats: np.ndarray | None = None
 
     def uses_lockstep(self, n: int) -> bool:
         """Whether a batch of n throws runs on the lockstep engine (see ``EngineOptions.batch_engine``)."""
@@ -977,7 +978,7 @@ class BatchSimulator:
                 if self.uses_lockstep(n):
                     from pitchbot.engine import lockstep
 
-                    self.last_stats = np.zeros((n, 2))
+                    self.last_stats = np.zeros((n, lockstep.N_STATS))
                     engine = self.options.batch_engine
                     shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
                     floor = lockstep.SHARE_FLOOR if shared else 1.0

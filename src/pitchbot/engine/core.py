@@ -141,7 +141,8 @@ R_NSEG = 5  # entries of seq so far
 R_STEPS = 6  # integrator steps so far (accepted and rejected)
 R_FN_MAX = 7  # running peak normal force, N
 R_PEAK = 8  # running peak friction ratio
-R_Y = 9  # R_Y .. R_Y + N_STATE - 1: the state y at R_T
+R_REJECTED = 9  # 1: the last trial step from R_T was rejected (the next accepted one does not grow h)
+R_Y = 10  # R_Y .. R_Y + N_STATE - 1: the state y at R_T
 
 # State y = (theta, q2, dtheta, dq2, dpsi, work, dissipated).  Rolling modes (and
 # the link alone) integrate the first N_ROLL entries only, exactly as before
@@ -711,12 +712,13 @@ def _record(rec, nrec, t, mode, y):
 
 
 @njit(cache=True, error_model="numpy")
-def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec, grid):
+def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec, grid, rejected):
     """Integrate one contact mode until a guard fires or t_stop.
 
     ``grid``: take the steps of :func:`grid_step` (a mode entered at t = 0, where the
     lockstep engine runs throws side by side); else steps of the size the error
-    rule asks for.
+    rule asks for.  ``rejected``: the step before h (a hand-off's) was rejected, so
+    the first accepted step does not grow it (as after a rejection here).
     Returns (event, t, h, nrec, nsteps): event = index of the guard that
     fired (0..2), -1 when t_stop was reached, -2 on step-size underflow.
     On return y holds the state at t.
@@ -749,7 +751,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             return i, t, h, nrec, nsteps
     _track_friction(mode, y, f, P, floor, fstate)
 
-    step_rejected = False
+    step_rejected = rejected
     while True:
         if t >= t_stop:
             return -1, t, h, nrec, nsteps
@@ -1236,8 +1238,11 @@ def _fill_pieces(w, basis, c1, c2, first, upto, t, n_p, inv_h):
 
 
 @njit(cache=True, error_model="numpy")
-def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec):
+def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec, until_sep):
     """Re-contact check in the horizontal plane on the closed-form link motion.
+
+    ``until_sep``: stop once the gap exceeds the tolerance (the separation test's
+    look-ahead, which only asks whether the disk penetrates before it separates).
 
     The gap is sampled with strides of max(gap, RECONTACT_DS) of relative
     motion (disk speed plus the link's sweep speed at its reach), so samples
@@ -1250,8 +1255,14 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     n_p = int(P[P_NPIECES])
     inv_h = P[P_INV_H]
     first = min(max(int(t_rel * inv_h), 0), n_p - 1)
-    c1 = np.empty((n_p, POLY_ROWS))
-    c2 = np.empty((n_p, POLY_ROWS))
+    c1_o = np.empty((n_p, POLY_ROWS))
+    c2_o = np.empty((n_p, POLY_ROWS))
+    ys_o = np.zeros(N_STATE)
+    # ownerless views (pitchbot.engine.borrow): _fill_pieces and the closed form are
+    # called at every sample, and counting the owned tables there cost 10 % of a batch
+    c1 = borrow(c1_o)
+    c2 = borrow(c2_o)
+    ys = borrow(ys_o)
     # the combined tables are filled piece by piece as the check moves on (it seldom
     # runs long: the disk leaves the link's reach): pieces first..upto-1 are filled
     upto = _fill_pieces(w, basis, c1, c2, first, first, t_rel, n_p, inv_h)
@@ -1267,7 +1278,6 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     separated = False
     t = t_rel
     t_prev = t_rel
-    ys = np.zeros(N_STATE)
     while True:
         px = bx + bvx * (t - t_rel)
         py = by + bvy * (t - t_rel)
@@ -1280,6 +1290,8 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
             separated = True
             if gap < min_gap:
                 min_gap = gap
+            if until_sep:
+                break
         else:
             upto = _fill_pieces(w, basis, c1, c2, first, upto, t, n_p, inv_h)
             thk, dthk = _free_link_closed_form(t, t_rel, th, dth, P, c1, c2, f1r, f2r)
@@ -1288,6 +1300,8 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
+            if separated and until_sep:
+                break
             if gap < -tol:
                 # any penetration counts, also one that starts at the release
                 # (a disk that never separates); bisect to the crossing of -tol
@@ -1329,6 +1343,7 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     out[O_T_RECONTACT] = t_hit
     out[O_T_CHECKED] = t
     out[O_RECONTACT] = 1.0 if t_hit >= 0.0 else 0.0
+    keep_alive((c1_o, c2_o, ys_o))
     return nrec
 
 
@@ -1399,8 +1414,12 @@ def _free_joint_event(t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
 
 
 @njit(cache=True, error_model="numpy")
-def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
-    """Integrate the link alone after release and sample the link-disk gap."""
+def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec, until_sep):
+    """Integrate the link alone after release and sample the link-disk gap.
+
+    ``until_sep``: stop at the first sample where the gap exceeds the tolerance
+    (the separation test's look-ahead).
+    """
     t_end = P[P_TEND]
     g = P[P_G]
     tol = opts[OPT_RECONTACT_TOL]
@@ -1431,6 +1450,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
     t_hit = -1.0
     rhs(np.int64(FREE_LINK), t, y, f, w, basis, P)
     separated = False
+    stop = False
     gap_prev = 0.0  # the gap at the last sample, m (0 at the release)
     while t < t_end:
         # can the disk still be reached?
@@ -1477,6 +1497,9 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 separated = True
             if separated and gap < min_gap:
                 min_gap = gap
+            if separated and until_sep:
+                stop = True
+                break
             if gap < -tol:
                 # any penetration counts, also one that starts at the release;
                 # bisect with the link state from an exact DOP853 step to each
@@ -1513,7 +1536,7 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
                 y[2] = 0.0
             rhs(np.int64(FREE_LINK), t, y, f, w, basis, P)
         h = h_eff * factor
-        if t_hit >= 0.0:
+        if t_hit >= 0.0 or stop:
             break
     out[O_MIN_GAP] = min_gap
     out[O_T_RECONTACT] = t_hit
@@ -1523,15 +1546,23 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
 
 
 @njit(cache=True, error_model="numpy")
-def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec):
-    """Run the re-contact check of the plane after a (candidate) release."""
+def _check_recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec, until_sep):
+    """Run the re-contact check of the plane after a (candidate) release.
+
+    ``until_sep`` True: only the separation test's look-ahead (stop once the gap
+    exceeds the tolerance: a later re-contact is not asked for, the row stays
+    unchecked); False: the whole check, to the end of the command or until the
+    disk is out of the link's reach.
+    """
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
     out[O_RECONTACT] = 0.0
     if P[P_G] == 0.0 and P[P_HOLD] == 0.0 and not joint.has_losses(P):
         # the closed form assumes an undamped, frictionless joint; otherwise integrate
-        return _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec)
-    return _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec)
+        return _recontact_horizontal(
+            t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, out, rec, nrec, until_sep
+        )
+    return _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec, until_sep)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1633,6 +1664,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     bx = by = bvx = bvy = spin = math.nan
     th_rel = dth_rel = math.nan
     n_joint = 0
+    rejected = False
     if resumed:
         mode = int(start[R_MODE])
         t = start[R_T]
@@ -1641,6 +1673,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
             y[j] = start[R_Y + j]
         nseg = int(start[R_NSEG])
         total_steps = int(start[R_STEPS])
+        rejected = start[R_REJECTED] != 0.0
         fstate[0] = start[R_FN_MAX]
         fstate[1] = start[R_PEAK]
     else:
@@ -1656,8 +1689,9 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
             e_in = start[R_E_IN]
             resumed = False
         event, t, h, nrec, nsteps = _integrate_mode(
-            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0
+            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected
         )
+        rejected = False
         total_steps += nsteps
         if mode < FINGER_LINK_SLIDING:
             tk, vk = mode_energy(mode, y, P)
@@ -1708,8 +1742,9 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
             out[O_HIT_EARLY] = 0.0
             if check or sep <= 0.0:
                 work[27, J_STATE] = y[J_STATE]  # the link alone starts in the joint state of the release
+                # without the check only the look-ahead: up to the separation
                 nrec = _check_recontact(
-                    t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec
+                    t, y[0], y[2], bx, by, bvx, bvy, w, basis, P, opts, work, out, rec, nrec, not check
                 )
                 t_hit = out[O_T_RECONTACT]
             stuck = t_hit >= 0.0 and out[O_HIT_EARLY] != 0.0

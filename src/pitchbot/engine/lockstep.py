@@ -69,6 +69,7 @@ from pitchbot.engine.core import (
     GUARD_SCREEN,
     J_STATE,
     MAX_FACTOR,
+    MIN_FACTOR,
     N_GUARD,
     N_RESUME,
     N_ROLL,
@@ -83,6 +84,7 @@ from pitchbot.engine.core import (
     R_MODE,
     R_NSEG,
     R_PEAK,
+    R_REJECTED,
     R_STEPS,
     R_T,
     R_T_IN,
@@ -123,12 +125,26 @@ SHARE_FLOOR = 0.7
 # per-lane statistics (stats rows of simulate_many_lockstep)
 S_BLOCK_STEPS = 0  # trial steps taken in the block
 S_HANDOFF_T = 1  # time the lane left the block, s (-1: finished from t = 0 by the scalar path)
+S_LEAVE = 2  # why it left: one of the LEAVE_* codes
+N_STATS = 3
+# reasons a lane leaves the block for the scalar path (stats column S_LEAVE)
+LEAVE_REJECTED = 0  # its error rejected the step
+LEAVE_SCREENED = 1  # the step's normal force came near zero (core._integrate_mode samples it inside)
+LEAVE_CROSSING = 2  # a guard crossed in the step (an event to locate)
+LEAVE_END = 3  # the step would end the command at t_end
+LEAVE_ENTRY = 4  # a mode's entry check at t = 0 fired (the lane never entered the block)
+LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry")
 
 
 @njit(cache=True, error_model="numpy")
-def _hand_off(row, mode, t, h, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq, seq_t, start, rec):
-    """Finish throw ``row`` on the scalar path from its last accepted state (t, y) in ``mode``."""
+def _hand_off(row, mode, t, h, rejected, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq, seq_t, start,
+              rec):  # fmt: skip
+    """Finish throw ``row`` on the scalar path from its last accepted state (t, y) in ``mode``.
+
+    h is the step its rule asks for next; ``rejected``: the last trial from t was rejected.
+    """
     start[R_MODE] = mode
+    start[R_REJECTED] = 1.0 if rejected else 0.0
     start[R_T] = t
     start[R_H] = h
     start[R_E_IN] = e_in
@@ -354,6 +370,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     fst_o = np.zeros((nl, 2))
     mode_o = np.zeros(nl, dtype=np.int64)
     H_o = np.zeros(nl)  # the step size each lane's own rule asks for next
+    REJ_o = np.zeros(nl, dtype=np.bool_)  # the lane's last trial step was rejected
     OWN_o = np.zeros(nl)  # the step that rule takes from the lane's time (core.grid_step), s
     OWN_T_o = np.zeros(nl)  # and the grid point it ends on, s
     LT_o = np.zeros(nl)  # the lane's time, s
@@ -395,6 +412,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     fst = borrow(fst_o)
     mode = borrow(mode_o)
     H = borrow(H_o)
+    REJ = borrow(REJ_o)
     OWN = borrow(OWN_o)
     OWN_T = borrow(OWN_T_o)
     LT = borrow(LT_o)
@@ -441,6 +459,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         seq[row, 0] = STOPPER
         stats[row, S_BLOCK_STEPS] = 0.0
         stats[row, S_HANDOFF_T] = 0.0
+        stats[row, S_LEAVE] = LEAVE_ENTRY
         fs[0] = 0.0
         fs[1] = 0.0
         m = STOPPER
@@ -462,7 +481,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             if ev >= 0:
                 # released or switched on entering the finger-link mode: the scalar path
                 n2, n0 = np.int64(2), np.int64(0)
-                _hand_off(row, m, 0.0, H_START, y, e0, n2, n0, fs, W, basis, P, opts, out, seq, seq_t,
+                no = np.bool_(False)
+                _hand_off(row, m, 0.0, H_START, no, y, e0, n2, n0, fs, W, basis, P, opts, out, seq, seq_t,
                           start, rec)  # fmt: skip
                 continue
         elif ev >= 0:
@@ -476,6 +496,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         mode[i] = m
         e_in[i] = e0
         H[i] = H_START
+        REJ[i] = False
         for j in range(N_STATE):
             YS[j, i] = y[j]
             F[i, j] = f[j]
@@ -534,8 +555,19 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             m = mode[i]
             e = ERR[2, ii]
             leave = last
+            why = LEAVE_END
             if not leave and e >= 1.0:
-                leave = True  # rejected: the scalar path redoes this step and shrinks it
+                # rejected: the lane retries from t with a smaller step, as core._integrate_mode
+                # (it leaves only on the step-size underflow, which the scalar path reports)
+                hn = h * max(MIN_FACTOR, SAFETY * e**ERR_EXP)
+                if hn < 1e-14 * max(1.0, abs(t)):
+                    leave = True
+                    why = LEAVE_REJECTED
+                else:
+                    steps[i] += 1
+                    H[i] = hn
+                    REJ[i] = True
+                    continue
             if not leave:
                 for j in range(N_ROLL):
                     ynew[j] = YN[j, ii]
@@ -546,23 +578,29 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path redoes it
+                    why = LEAVE_SCREENED
                 for k in range(N_GUARD):
                     if G[i, k] >= 0.0 and gnew[k] < 0.0:
                         leave = True  # a guard crossing to locate
+                        why = LEAVE_CROSSING
             if leave:
                 stats[row, S_BLOCK_STEPS] = steps[i]
                 stats[row, S_HANDOFF_T] = t
+                stats[row, S_LEAVE] = why
                 for j in range(N_STATE):
                     y[j] = YS[j, i]
                 fs[0] = fst[i, 0]
                 fs[1] = fst[i, 1]
                 nseg = _nseg(seq, row)
-                _hand_off(row, m, t, H[i], y, e_in[i], nseg, steps[i], fs, W, basis, P, opts, out, seq, seq_t,
-                          start, rec)  # fmt: skip
+                _hand_off(row, m, t, H[i], REJ[i], y, e_in[i], nseg, steps[i], fs, W, basis, P, opts, out,
+                          seq, seq_t, start, rec)  # fmt: skip
                 stay[i] = False
                 continue
-            # accepted, as core._integrate_mode (never after a rejection: a rejecting lane left)
+            # accepted, as core._integrate_mode (after a rejection the step does not grow)
             factor = MAX_FACTOR if e == 0.0 else min(MAX_FACTOR, SAFETY * e**ERR_EXP)
+            if REJ[i]:
+                factor = min(1.0, factor)
+                REJ[i] = False
             steps[i] += 1
             for j in range(N_ROLL):
                 YS[j, i] = ynew[j]
@@ -586,6 +624,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     mode[kept] = mode[i]
                     e_in[kept] = e_in[i]
                     H[kept] = H[i]
+                    REJ[kept] = REJ[i]
                     LT[kept] = LT[i]
                     steps[kept] = steps[i]
                     for j in range(N_STATE):
@@ -601,9 +640,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         n_live = kept
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
-        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, OWN_o, e_in_o, steps_o, WT_o,
-        KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, YN_o, FN_o, ERR_o, vals_o,
-        tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
+        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
+        WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, YN_o, FN_o, ERR_o,
+        vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
     ))
     return 0
 
@@ -624,8 +663,9 @@ def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes, sha
 
     The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1
     the same results bit for bit; below 1 steps shared by the block, see
-    :func:`run_block` and the module); ``stats`` (N x 2) receives each throw's steps in the block and the time
-    it left the block (``S_*`` columns).  Blocks run in parallel; a block's rows
+    :func:`run_block` and the module); ``stats`` (N x N_STATS) receives each throw's
+    steps in the block, the time it left the block and why (``S_*`` columns,
+    ``LEAVE_*`` codes).  Blocks run in parallel; a block's rows
     are scattered over the batch (k -> k * ROW_STRIDE mod N) so that blocks of an
     ordered grid cost alike.
     """

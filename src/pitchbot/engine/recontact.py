@@ -49,7 +49,9 @@ def recheck_many(W, basis, P, opts, t_rel, th, dth, bx, by, bvx, bvy, t_hit):  #
         out = np.zeros(N_OUT)
         rec = np.zeros((0, 7))
         nrec = np.int64(0)  # not a literal 0: one compile of the check, shared with core.simulate_from
+        until_sep = np.bool_(False)  # the whole check, not only the look-ahead up to the separation
         _check_recontact(
-            t_rel[i], th[i], dth[i], bx[i], by[i], bvx[i], bvy[i], W[i], basis, P, opts, work, out, rec, nrec
-        )
+            t_rel[i], th[i], dth[i], bx[i], by[i], bvx[i], bvy[i], W[i], basis, P, opts, work, out, rec, nrec,
+            until_sep,
+        )  # fmt: skip
         t_hit[i] = out[O_T_RECONTACT]
