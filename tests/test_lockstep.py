@@ -99,6 +99,16 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     assert (left > 0.1).sum() > 20
     if mu < math.inf:
         assert (out[:, core.O_T_SLIDE] >= 0).sum() > 20  # sliding happened (on the scalar path)
+    # a rejected step is retried inside the block (the scalar path's rule, and its "no growth
+    # after a rejection" handed over with R_REJECTED): no lane leaves on a rejection
+    why = stats[:, lockstep.S_LEAVE]
+    assert not np.any(why == lockstep.LEAVE_REJECTED)
+    assert (stats[:, lockstep.S_REJECTED] > 0).sum() > 20
+    # lanes retrying a step, then leaving at a crossing or near release, are the scalar engine's too
+    near_event = np.isin(why, [lockstep.LEAVE_CROSSING, lockstep.LEAVE_SCREENED])
+    retried = (stats[:, lockstep.S_REJECTED] > 0) & near_event
+    assert retried.sum() > 5
+    assert len(np.unique(why)) >= 3, np.unique(why)
 
 
 @pytest.mark.parametrize(("plane", "mu"), CASES)

@@ -107,3 +107,35 @@ def test_cli_search_recontact_option(tmp_path, capsys) -> None:
     assert "unchecked" not in info["ending_counts"]
     assert main(["atlas", "info", str(un)]) == 0
     assert "rows not checked" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_look_ahead_without_the_check_stops_at_the_separation(plane: str) -> None:
+    """Without the check, a candidate release whose gap does not open at once (gap acceleration
+    <= 0) runs only the separation test's look-ahead: up to the first sample where the gap exceeds
+    the tolerance, not to the end of the command.  The outcome of every throw is the one the
+    whole look-ahead gives (the same statuses, mode sequences and release values as the one-pass
+    run wherever that run found no re-contact after the separation)."""
+    from pitchbot.engine import core
+    from pitchbot.params import RobotParams
+    from pitchbot.simulate import BatchSimulator
+
+    W = _weights(3000, 5)
+    runs = {}
+    for check in (False, True):
+        sim = BatchSimulator(RobotParams(), plane, EngineOptions(recontact=check, batch_engine="scalar"))
+        runs[check] = sim.run(W)[1:]
+    (off, seq_off, _), (on, seq_on, _) = runs[False], runs[True]
+    looked = (off[:, core.O_SEP_ACC] <= 0.0) & (off[:, core.O_T_RELEASE] > 0.0)
+    looked &= on[:, core.O_T_RECONTACT] < 0.0  # no re-contact in the whole check
+    assert looked.sum() > 30, looked.sum()
+    assert np.array_equal(off[looked, core.O_STATUS], on[looked, core.O_STATUS])
+    assert np.array_equal(seq_off[looked], seq_on[looked])
+    for col in (core.O_T_RELEASE, core.O_VX, core.O_VY, core.O_SPIN):
+        assert np.array_equal(off[looked, col], on[looked, col], equal_nan=True)
+    # it stopped early: checked up to a time before the whole check's (its smallest gap after the
+    # separation is over fewer samples, so never below the whole check's)
+    t_off, t_on = off[looked, core.O_T_CHECKED], on[looked, core.O_T_CHECKED]
+    assert np.all(t_off <= t_on)
+    assert np.mean(t_off < t_on) > 0.9
+    assert np.all(off[looked, core.O_MIN_GAP] >= on[looked, core.O_MIN_GAP])

@@ -126,7 +126,8 @@ SHARE_FLOOR = 0.7
 S_BLOCK_STEPS = 0  # trial steps taken in the block
 S_HANDOFF_T = 1  # time the lane left the block, s (-1: finished from t = 0 by the scalar path)
 S_LEAVE = 2  # why it left: one of the LEAVE_* codes
-N_STATS = 3
+S_REJECTED = 3  # rejected trial steps retried inside the block
+N_STATS = 4
 # reasons a lane leaves the block for the scalar path (stats column S_LEAVE)
 LEAVE_REJECTED = 0  # its error rejected the step
 LEAVE_SCREENED = 1  # the step's normal force came near zero (core._integrate_mode samples it inside)
@@ -460,6 +461,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         stats[row, S_BLOCK_STEPS] = 0.0
         stats[row, S_HANDOFF_T] = 0.0
         stats[row, S_LEAVE] = LEAVE_ENTRY
+        stats[row, S_REJECTED] = 0.0
         fs[0] = 0.0
         fs[1] = 0.0
         m = STOPPER
@@ -567,6 +569,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     steps[i] += 1
                     H[i] = hn
                     REJ[i] = True
+                    stats[row, S_REJECTED] += 1.0
                     continue
             if not leave:
                 for j in range(N_ROLL):
@@ -665,7 +668,7 @@ def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes, sha
     the same results bit for bit; below 1 steps shared by the block, see
     :func:`run_block` and the module); ``stats`` (N x N_STATS) receives each throw's
     steps in the block, the time it left the block and why (``S_*`` columns,
-    ``LEAVE_*`` codes).  Blocks run in parallel; a block's rows
+    ``LEAVE_*`` codes) and its rejected steps retried in the block.  Blocks run in parallel; a block's rows
     are scattered over the batch (k -> k * ROW_STRIDE mod N) so that blocks of an
     ordered grid cost alike.
     """
