@@ -14,8 +14,12 @@ output column, mode sequence and entry time).  ``check``: ``off`` is a search's 
 DOP853, rtol 1e-11, re-contacts continued as the engine does) runs on a sample:
 ``scipy/s`` (one process), the lockstep engine's ratio to it, the largest differences
 between the two on that sample and the fractions of equal statuses and mode sequences.
-Each plane is run at mu = inf (the paper's rolling disk) and at ``--mu`` (default 1: the
-sliding modes).  The load average is printed next to the figures.  Timings depend on the
+Each plane runs its built-in default robot (``default_params(plane)``, what ``--plane``
+gives); before stop 24 the vertical rows ran the horizontal robot (theta0 45 deg, gain
+0.025), on which 78 % of vertical throws meet the link again after the release (0.5 % on
+the vertical robot), so its "check on" rows timed mostly impacts and contact resumed on
+the scalar path.  Each plane runs at mu = inf (the paper's rolling disk) and at ``--mu``
+(default 1: the sliding modes).  The load average is printed next to the figures.  Timings depend on the
 machine's load; run it on a quiet machine.
 
     python benchmarks/engine.py [--n 100000] [--sample 200] [--seed 0] [--mu 1] [--repeat 2]
@@ -24,16 +28,18 @@ machine's load; run it on a quiet machine.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import time
 
 import numpy as np
 
-from pitchbot import RobotParams, simulate_batch
+from pitchbot import simulate_batch
 from pitchbot.engine import core
 from pitchbot.engine.lockstep import S_BLOCK_STEPS
 from pitchbot.engine.reference import reference_batch
+from pitchbot.params import default_params
 from pitchbot.simulate import BatchSimulator, EngineOptions
 
 
@@ -72,7 +78,7 @@ def main() -> None:
 
 def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Namespace) -> None:
     """Time the two batch engines at one mu and check setting, compare a sample with the reference."""
-    params = RobotParams(mu=mu)
+    params = dataclasses.replace(default_params(plane), mu=mu)
     engines = ("lockstep", "scalar")
     sims = {e: BatchSimulator(params, plane, EngineOptions(batch_engine=e, recontact=check)) for e in engines}
     rows = {}

@@ -1244,9 +1244,10 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
     ``until_sep``: stop once the gap exceeds the tolerance (the separation test's
     look-ahead, which only asks whether the disk penetrates before it separates).
 
-    The gap is sampled with strides of max(gap, RECONTACT_DS) of relative
-    motion (disk speed plus the link's sweep speed at its reach), so samples
-    crowd where the link is near the disk and thin out where it is far.
+    The gap is sampled with strides of max(gap, RECONTACT_DS) of the disk's
+    motion relative to the link (in the link's rotating frame), so samples
+    crowd where the link is near the disk and thin out where it is far or
+    moves with it.
     """
     t_end = P[P_TEND]
     tol = opts[OPT_RECONTACT_TOL]
@@ -1322,11 +1323,22 @@ def _recontact_horizontal(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, o
                 out[O_TH_HIT], out[O_DTH_HIT] = _free_link_closed_form(b, t_rel, th, dth, P, c1, c2, f1r, f2r)
                 out[O_HIT_EARLY] = 0.0 if separated else 1.0
                 break
-            # the stride may move the two by at most max(gap, RECONTACT_DS), the link
-            # speeding up within it included (a link at rest turning round was skipped)
-            vrel = v_ball + 1.5 * abs(dthk) * reach + 1e-9
+            # The stride may move the disk by at most max(gap, RECONTACT_DS) as seen from
+            # the link: in the link's frame the bar stands still, so the gap (a distance to
+            # it) changes no faster than the disk moves there.  That speed is |v_b - w x b|
+            # now (w = dtheta, b the disk centre from the joint) and grows within the stride
+            # by at most |w| v_b tau + acc_max tau (rho + v_b tau) (|dw/dt| <= acc_max): the
+            # travel is below v0 s + a s^2 / 2 + acc_max v_b s^3 / 3, solved for s with the
+            # cubic term bounded at the quadratic's root s1 >= s.
+            rho = math.sqrt(rho2)
+            vfx = bvx + dthk * py
+            vfy = bvy - dthk * px
+            v0 = math.sqrt(vfx * vfx + vfy * vfy) + 1e-9
             dist = max(gap, RECONTACT_DS)
-            stride = 2.0 * dist / (vrel + math.sqrt(vrel * vrel + 3.0 * acc_max * reach * dist))
+            a = abs(dthk) * v_ball + acc_max * rho
+            s1 = 2.0 * dist / (v0 + math.sqrt(v0 * v0 + 2.0 * a * dist))
+            a += (2.0 / 3.0) * acc_max * v_ball * s1
+            stride = 2.0 * dist / (v0 + math.sqrt(v0 * v0 + 2.0 * a * dist))
         if t >= t_end:
             break
         t_prev = t

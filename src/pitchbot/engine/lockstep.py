@@ -29,15 +29,16 @@ point; the block's lanes keep their own times).  With the scalar engine on the
 same grid and the same arithmetic in the same order (the basis terms are
 ``torque``'s own recurrence, summed in its order), every throw is the scalar
 engine's bit for bit (tested) on every status, mode sequence, release value,
-step count and energy.  A lane leaves the block at its last accepted state, to
-be finished by the scalar path (:func:`core.simulate_from`, which redoes that
-step and goes on exactly as :func:`core.simulate_one` would: event location to
-the root, the release look-ahead, the re-contact check, impacts, every option
-in ``opts``), when
-
-- its error rejects the step (the scalar path redoes it with a smaller one);
-- a guard crosses, the step is screened near release, or the step would
-  end the command at t_end.
+step count and energy.  A lane whose error rejects a step retries from the same
+time with the smaller step the scalar rule takes (and, as there, does not grow
+the step after the retry; a lane that leaves before that hands the flag over in
+``R_REJECTED``).  A lane leaves the block at its last accepted state, to be
+finished by the scalar path (:func:`core.simulate_from`, which redoes that step
+and goes on exactly as :func:`core.simulate_one` would: event location to the
+root, the release look-ahead, the re-contact check, impacts, every option in
+``opts``), when a guard crosses, the step is screened near release, the step
+would end the command at t_end, or the step size underflows (``stats`` records
+which: ``S_LEAVE``).
 
 ``share_floor`` (``batch_engine="shared"``: ``SHARE_FLOOR``) lets a lane whose
 own step is at most 1/share_floor larger than a group's join it and take the
@@ -46,13 +47,13 @@ no lane does and "shared" is "lockstep" (it used to share steps off the grid at
 the cost of the last digits).  A robot with joint friction runs scalar (its
 stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 
-Measured (``benchmarks/engine.py``; figures and load in the closing note of
-issue 13): the blocks keep 89 % of a paper-range throw's steps in the
-horizontal plane (24 % before the grid) and 61 % in the vertical (12 %); a
-block step costs about 1/9 of a scalar step a throw, but a throw's events,
-release look-ahead and re-contact check stay on the scalar path, so a batch
-runs about 1.6x (horizontal) and 1.1x (vertical) the scalar engine's
-throughput, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
+Measured (``benchmarks/engine.py``, 100,000 paper-range throws on each plane's
+default robot; figures and load in the closing notes of issue 13): the blocks
+keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; a block step
+costs about 1/9 of a scalar step a throw, but a throw's events, the steps near
+release, the release look-ahead and the re-contact check stay on the scalar
+path, so a batch runs 1.5-1.9x the scalar engine's throughput horizontal and
+1.2-1.5x vertical, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
