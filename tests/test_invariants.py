@@ -46,7 +46,7 @@ def run_mode(mode, y0, t_stop, params, plane, w=None, options=None):
     y = np.array(y0, dtype=float)
     rec[0] = [0.0, mode, *y]
     event, t, _, nrec, _ = core._integrate_mode(
-        int(mode), 0.0, y, 1e-3, t_stop, w, basis, P, opts, work, fstate, rec, 1, True, False
+        int(mode), 0.0, y, 1e-3, t_stop, w, basis, P, opts, work, fstate, rec, 1, True, False, -1.0
     )
     return event, t, rec[:nrec], P
 

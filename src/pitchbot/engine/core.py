@@ -157,7 +157,14 @@ J_STATE = 7
 # g[4]: the joint's stick / break-away guard (1 without joint friction); g[5]: the
 # Painleve guard of a sliding mode (1 when rolling)
 N_GUARD = 6
-N_RESUME = R_Y + N_STATE
+# A hand-off may carry the trial step from R_T the other driver has already taken (the
+# lockstep block's, accepted), so that the scalar path does not take it again: its error
+# norm (R_ERR, < 0: none), its 13 stage derivatives (R_K + 13 x N_ROLL, stage-major) and
+# its solution (R_YNEW, N_ROLL entries), for a rolling mode on the step grid.
+R_ERR = R_Y + N_STATE
+R_K = R_ERR + 1
+R_YNEW = R_K + 13 * N_ROLL
+N_RESUME = R_YNEW + N_ROLL
 MAX_JOINT_EVENTS = 10_000  # stick / break-away events in one throw before it counts as chatter
 # A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
 # (internal only: sequences record the mode itself).
@@ -712,13 +719,18 @@ def _record(rec, nrec, t, mode, y):
 
 
 @njit(cache=True, error_model="numpy")
-def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec, grid, rejected):
+def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec, nrec, grid, rejected,
+                    pre_err):  # fmt: skip
     """Integrate one contact mode until a guard fires or t_stop.
 
     ``grid``: take the steps of :func:`grid_step` (a mode entered at t = 0, where the
     lockstep engine runs throws side by side); else steps of the size the error
     rule asks for.  ``rejected``: the step before h (a hand-off's) was rejected, so
     the first accepted step does not grow it (as after a rejection here).
+    ``pre_err`` >= 0: the first trial step (the one :func:`grid_step` gives from t
+    and h) was taken already, its stages in K[0:13] and its solution in the
+    first ``n_state(mode)`` entries of work[24], with this error norm: it is
+    used as it is (its y' at the solution is evaluated again, one right-hand side).
     Returns (event, t, h, nrec, nsteps): event = index of the guard that
     fired (0..2), -1 when t_stop was reached, -2 on step-size underflow.
     On return y holds the state at t.
@@ -752,6 +764,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
     _track_friction(mode, y, f, P, floor, fstate)
 
     step_rejected = rejected
+    pre = pre_err >= 0.0
     while True:
         if t >= t_stop:
             return -1, t, h, nrec, nsteps
@@ -761,7 +774,19 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             h_eff = min(h, hmax, t_stop - t)
             t_next = t_stop if h_eff == t_stop - t else t + h_eff
         last = t_next == t_stop
-        err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
+        if pre:
+            # the step another driver took (the same arithmetic as _step's), completed
+            pre = False
+            err = pre_err
+            for j in range(n):
+                K[0, j] = f[j]
+            for j in range(n, N_STATE):
+                y_new[j] = y[j]
+            rhs(mode, t + h_eff, y_new, f_new, w, basis, P)
+            for j in range(n):
+                K[12, j] = f_new[j]
+        else:
+            err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         nsteps += 1
         if err < 1.0:
             if err == 0.0:
@@ -1677,6 +1702,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     th_rel = dth_rel = math.nan
     n_joint = 0
     rejected = False
+    pre_err = -1.0
     if resumed:
         mode = int(start[R_MODE])
         t = start[R_T]
@@ -1686,6 +1712,13 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
         nseg = int(start[R_NSEG])
         total_steps = int(start[R_STEPS])
         rejected = start[R_REJECTED] != 0.0
+        pre_err = start[R_ERR]
+        if pre_err >= 0.0:
+            for k in range(13):
+                for j in range(N_ROLL):
+                    work[k, j] = start[R_K + k * N_ROLL + j]
+            for j in range(N_ROLL):
+                work[24, j] = start[R_YNEW + j]
         fstate[0] = start[R_FN_MAX]
         fstate[1] = start[R_PEAK]
     else:
@@ -1701,9 +1734,10 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
             e_in = start[R_E_IN]
             resumed = False
         event, t, h, nrec, nsteps = _integrate_mode(
-            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected
+            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected, pre_err
         )
         rejected = False
+        pre_err = -1.0
         total_steps += nsteps
         if mode < FINGER_LINK_SLIDING:
             tk, vk = mode_energy(mode, y, P)

@@ -33,12 +33,14 @@ step count and energy.  A lane whose error rejects a step retries from the same
 time with the smaller step the scalar rule takes (and, as there, does not grow
 the step after the retry; a lane that leaves before that hands the flag over in
 ``R_REJECTED``).  A lane leaves the block at its last accepted state, to be
-finished by the scalar path (:func:`core.simulate_from`, which redoes that step
-and goes on exactly as :func:`core.simulate_one` would: event location to the
-root, the release look-ahead, the re-contact check, impacts, every option in
-``opts``), when a guard crosses, the step is screened near release, the step
-would end the command at t_end, or the step size underflows (``stats`` records
-which: ``S_LEAVE``).
+finished by the scalar path (:func:`core.simulate_from`, which goes on exactly
+as :func:`core.simulate_one` would: event location to the root, the release
+look-ahead, the re-contact check, impacts, every option in ``opts``), when a
+guard crosses or the step is screened near release (the scalar path takes over
+the step the block has just taken: its stages, solution and error norm travel in
+``start``, ``core.R_ERR``/``R_K``/``R_YNEW``), the step would end the command at
+t_end, or the step size underflows (those two the scalar path takes again;
+``stats`` records which: ``S_LEAVE``).
 
 ``share_floor`` (``batch_engine="shared"``: ``SHARE_FLOOR``) lets a lane whose
 own step is at most 1/share_floor larger than a group's join it and take the
@@ -80,8 +82,10 @@ from pitchbot.engine.core import (
     OPT_HMAX,
     OPT_RTOL,
     R_E_IN,
+    R_ERR,
     R_FN_MAX,
     R_H,
+    R_K,
     R_MODE,
     R_NSEG,
     R_PEAK,
@@ -90,6 +94,7 @@ from pitchbot.engine.core import (
     R_T,
     R_T_IN,
     R_Y,
+    R_YNEW,
     ROW_STRIDE,
     SAFETY,
     mode_energy,
@@ -139,13 +144,16 @@ LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry")
 
 
 @njit(cache=True, error_model="numpy")
-def _hand_off(row, mode, t, h, rejected, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq, seq_t, start,
-              rec):  # fmt: skip
+def _hand_off(row, mode, t, h, rejected, pre_err, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq,
+              seq_t, start, rec):  # fmt: skip
     """Finish throw ``row`` on the scalar path from its last accepted state (t, y) in ``mode``.
 
-    h is the step its rule asks for next; ``rejected``: the last trial from t was rejected.
+    h is the step its rule asks for next; ``rejected``: the last trial from t was rejected;
+    ``pre_err`` >= 0: that trial step was taken in the block, accepted with this error norm,
+    its stages and solution already in ``start`` (core.R_K, core.R_YNEW); < 0: none.
     """
     start[R_MODE] = mode
+    start[R_ERR] = pre_err
     start[R_REJECTED] = 1.0 if rejected else 0.0
     start[R_T] = t
     start[R_H] = h
@@ -485,8 +493,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 # released or switched on entering the finger-link mode: the scalar path
                 n2, n0 = np.int64(2), np.int64(0)
                 no = np.bool_(False)
-                _hand_off(row, m, 0.0, H_START, no, y, e0, n2, n0, fs, W, basis, P, opts, out, seq, seq_t,
-                          start, rec)  # fmt: skip
+                _hand_off(row, m, 0.0, H_START, no, -1.0, y, e0, n2, n0, fs, W, basis, P, opts, out, seq,
+                          seq_t, start, rec)  # fmt: skip
                 continue
         elif ev >= 0:
             stats[row, S_HANDOFF_T] = -1.0
@@ -596,8 +604,17 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 fs[0] = fst[i, 0]
                 fs[1] = fst[i, 1]
                 nseg = _nseg(seq, row)
-                _hand_off(row, m, t, H[i], REJ[i], y, e_in[i], nseg, steps[i], fs, W, basis, P, opts, out,
-                          seq, seq_t, start, rec)  # fmt: skip
+                pre_err = -1.0
+                if (why == LEAVE_SCREENED or why == LEAVE_CROSSING) and h == OWN[i]:
+                    # the step was accepted here: the scalar path goes on from it instead of taking it again
+                    pre_err = e
+                    for k in range(13):
+                        for j in range(N_ROLL):
+                            start[R_K + k * N_ROLL + j] = KS[k, j, ii]
+                    for j in range(N_ROLL):
+                        start[R_YNEW + j] = YN[j, ii]
+                _hand_off(row, m, t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, W, basis, P, opts,
+                          out, seq, seq_t, start, rec)  # fmt: skip
                 stay[i] = False
                 continue
             # accepted, as core._integrate_mode (after a rejection the step does not grow)
