@@ -459,6 +459,7 @@ def guards(mode, y, dy, P, g):
     mode sign(s) s + SLIP_TOL (the slip reaching zero); g[4] the joint's stick /
     break-away guard (1 without joint friction); g[5] in a sliding mode the
     Painleve guard :func:`slide_margin` - PAINLEVE_MARGIN (1 when rolling).
+    Returns the contact forces (f_n, f_t) it computed, N (for :func:`_track_forces`).
     """
     fn, ft, reaction = forces(mode, y, dy, P)
     g[0] = fn
@@ -486,6 +487,7 @@ def guards(mode, y, dy, P, g):
         g[3] = P[P_MU_S] * fn - abs(ft)
     else:
         g[3] = 1.0  # mu = inf, or the sliding equations have no solution (Painleve): the contact jams
+    return fn, ft
 
 
 @njit(cache=True, error_model="numpy")
@@ -693,6 +695,12 @@ def _locate(mode, t_old, h, y_old, F, a, b, ga, gb, which, offset, w, basis, P, 
 def _track_friction(mode, y, dy, P, floor, state):
     """Update running max normal force state[0] and peak ratio state[1]."""
     fn, ft, _ = forces(mode, y, dy, P)
+    _track_forces(fn, ft, floor, state)
+
+
+@njit(cache=True, error_model="numpy")
+def _track_forces(fn, ft, floor, state):
+    """:func:`_track_friction` from the contact forces (N) of the state, already computed."""
     if fn > state[0]:
         state[0] = fn
     if fn > 0.0 and fn >= floor * state[0]:
@@ -797,7 +805,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 factor = min(1.0, factor)
             step_rejected = False
             t_new = t_next
-            guards(mode, y_new, f_new, P, g_new)
+            fn_new, ft_new = guards(mode, y_new, f_new, P, g_new)
             fired = -1
             t_fire = t_new
             # A normal force can dip below zero and back inside one step (seen
@@ -868,7 +876,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 f[j] = f_new[j]
             for i in range(N_GUARD):
                 g_old[i] = g_new[i]
-            _track_friction(mode, y, f, P, floor, fstate)
+            _track_forces(fn_new, ft_new, floor, fstate)  # the forces at (y, f) = (y_new, f_new)
             nrec = _record(rec, nrec, t, mode, y)
             h = h_eff * factor if not last else h
         else:

@@ -580,6 +580,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     REJ[i] = True
                     stats[row, S_REJECTED] += 1.0
                     continue
+            fn_new = ft_new = 0.0
             if not leave:
                 for j in range(N_ROLL):
                     ynew[j] = YN[j, ii]
@@ -587,9 +588,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     ynew[j] = YS[j, i]
                 for j in range(N_STATE):
                     f[j] = FN[ii, j]
-                core.guards(m, ynew, f, P, gnew)
+                fn_new, ft_new = core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
-                    leave = True  # screened step near release: the scalar path redoes it
+                    leave = True  # screened step near release: the scalar path takes it over
                     why = LEAVE_SCREENED
                 for k in range(N_GUARD):
                     if G[i, k] >= 0.0 and gnew[k] < 0.0:
@@ -631,7 +632,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 G[i, k] = gnew[k]
             for k in range(2):
                 fs[k] = fst[i, k]
-            core._track_friction(m, ynew, f, P, floor, fs)
+            core._track_forces(fn_new, ft_new, floor, fs)  # the forces at (ynew, f), from core.guards
             fst[i, 0] = fs[0]
             fst[i, 1] = fs[1]
             H[i] = h * factor
