@@ -54,8 +54,8 @@ default robot; figures and load in the closing notes of issue 13): the blocks
 keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; a block step
 costs about 1/9 of a scalar step a throw, but a throw's events, the steps near
 release, the release look-ahead and the re-contact check stay on the scalar
-path, so a batch runs 1.5-1.9x the scalar engine's throughput horizontal and
-1.2-1.5x vertical, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
+path, so a batch runs 1.6-1.9x the scalar engine's throughput horizontal and
+1.4-1.7x vertical, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
