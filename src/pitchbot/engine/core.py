@@ -240,6 +240,29 @@ def default_options(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def grow_factor(err, after_rejection):
+    """Factor on the step size after an accepted step of error norm err < 1 (at most 1 after a rejection).
+
+    The one step-size rule of every driver (:func:`_integrate_mode`, the link alone in
+    :func:`_recontact`, the lockstep block), which their bit-for-bit agreement rests on.
+    """
+    factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+    return min(1.0, factor) if after_rejection else factor
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def shrunk_step(h, err):
+    """The step to retry after a step of size h was rejected with error norm err >= 1, s."""
+    return h * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def step_underflow(h, t):
+    """Whether a retried step h at time t (s) is too small to go on (a step-size failure)."""
+    return h < 1e-14 * max(1.0, abs(t))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def n_state(mode):
     """Entries of y a mode integrates: N_ROLL, or N_SLIDE in a sliding mode."""
     return N_SLIDE if mode >= FINGER_LINK_SLIDING else N_ROLL
@@ -797,12 +820,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         nsteps += 1
         if err < 1.0:
-            if err == 0.0:
-                factor = MAX_FACTOR
-            else:
-                factor = min(MAX_FACTOR, SAFETY * err**ERR_EXP)
-            if step_rejected:
-                factor = min(1.0, factor)
+            factor = grow_factor(err, step_rejected)
             step_rejected = False
             t_new = t_next
             fn_new, ft_new = guards(mode, y_new, f_new, P, g_new)
@@ -880,9 +898,9 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             nrec = _record(rec, nrec, t, mode, y)
             h = h_eff * factor if not last else h
         else:
-            h = h_eff * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
+            h = shrunk_step(h_eff, err)
             step_rejected = True
-            if h < 1e-14 * max(1.0, abs(t)):
+            if step_underflow(h, t):
                 return -2, t, h, nrec, nsteps
 
 
@@ -1515,11 +1533,11 @@ def _recontact(t_rel, th, dth, bx, by, bvx, bvy, w, basis, P, opts, work, out, r
         h_eff = min(h, hmax, t_end - t)
         err = _step(np.int64(FREE_LINK), t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         if err >= 1.0:
-            h = h_eff * max(MIN_FACTOR, SAFETY * err**ERR_EXP)
+            h = shrunk_step(h_eff, err)
             if h < 1e-14:
                 break
             continue
-        factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+        factor = grow_factor(err, np.bool_(False))  # (this loop never caps the growth)
         s_j_next = y[J_STATE]
         if P[P_JFRIC] != 0.0:
             h_eff, s_j_next = _free_joint_event(t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)

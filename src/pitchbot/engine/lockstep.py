@@ -68,11 +68,8 @@ from numba import njit, prange
 from pitchbot.engine import core
 from pitchbot.engine.borrow import borrow, keep_alive
 from pitchbot.engine.core import (
-    ERR_EXP,
     GUARD_SCREEN,
     J_STATE,
-    MAX_FACTOR,
-    MIN_FACTOR,
     N_GUARD,
     N_RESUME,
     N_ROLL,
@@ -96,7 +93,6 @@ from pitchbot.engine.core import (
     R_Y,
     R_YNEW,
     ROW_STRIDE,
-    SAFETY,
     mode_energy,
     rhs,
     rhs_at_torque,
@@ -135,7 +131,7 @@ S_LEAVE = 2  # why it left: one of the LEAVE_* codes
 S_REJECTED = 3  # rejected trial steps retried inside the block
 N_STATS = 4
 # reasons a lane leaves the block for the scalar path (stats column S_LEAVE)
-LEAVE_REJECTED = 0  # its error rejected the step
+LEAVE_REJECTED = 0  # its rejected steps shrank the step size below core.step_underflow (a step failure)
 LEAVE_SCREENED = 1  # the step's normal force came near zero (core._integrate_mode samples it inside)
 LEAVE_CROSSING = 2  # a guard crossed in the step (an event to locate)
 LEAVE_END = 3  # the step would end the command at t_end
@@ -349,9 +345,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     columns.  ``share_floor`` = 1: only lanes asking for exactly that step join,
     so every throw is the scalar engine's bit for bit; below 1 a lane asking for
     a step at most 1/share_floor larger joins too and takes the shorter one (on
-    the grid that needs share_floor <= 0.5).  A lane leaves at its last accepted
-    state to the scalar path (rejected step, guard crossing, screened step, the
-    end of the command).
+    the grid that needs share_floor <= 0.5).  A rejected step is retried in the
+    block; a lane leaves at its last accepted state to the scalar path at a guard
+    crossing, a screened step, the end of the command or a step-size underflow.
     """
     nl = rows_in.shape[0]
     rows_in = borrow(rows_in)
@@ -570,8 +566,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             if not leave and e >= 1.0:
                 # rejected: the lane retries from t with a smaller step, as core._integrate_mode
                 # (it leaves only on the step-size underflow, which the scalar path reports)
-                hn = h * max(MIN_FACTOR, SAFETY * e**ERR_EXP)
-                if hn < 1e-14 * max(1.0, abs(t)):
+                hn = core.shrunk_step(h, e)
+                if core.step_underflow(hn, t):
                     leave = True
                     why = LEAVE_REJECTED
                 else:
@@ -619,10 +615,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 stay[i] = False
                 continue
             # accepted, as core._integrate_mode (after a rejection the step does not grow)
-            factor = MAX_FACTOR if e == 0.0 else min(MAX_FACTOR, SAFETY * e**ERR_EXP)
-            if REJ[i]:
-                factor = min(1.0, factor)
-                REJ[i] = False
+            factor = core.grow_factor(e, REJ[i])
+            REJ[i] = False
             steps[i] += 1
             for j in range(N_ROLL):
                 YS[j, i] = ynew[j]

@@ -2,8 +2,8 @@
 
 The check (:func:`pitchbot.engine.core._check_recontact`: the link driven
 alone after release, the gap to the free disk sampled and a penetration
-located to the root) costs 16 % of a horizontal throw and 34 % of a vertical one
-(the lockstep engine, ``benchmarks/engine.py``, stop 24).  A search that does
+located to the root) costs 18 % of a horizontal throw and 40 % of a vertical one
+(the lockstep engine on each plane's default robot, ``benchmarks/engine.py``, stop 24).  A search that does
 not need it runs the engine with ``OPT_RECONTACT = 0`` (the check then runs only
 where the separation test needs its look-ahead, and only up to the separation)
 and labels those rows unchecked; this module runs the check afterwards, for the rows somebody uses,
