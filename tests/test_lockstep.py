@@ -15,6 +15,7 @@ and at a finite mu (sliding taken over by the scalar path).
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -268,16 +269,21 @@ def test_block_torque_is_torque_bit_for_bit(name):
 def test_block_step_is_core_step_bit_for_bit():
     """One DOP853 step of a block (struct of arrays, shared t and h, torque once a stage) against
     core._step lane by lane: the same stages, new state, derivative and error norm, exactly; lanes
-    in the stopper and the finger-link mode side by side, both planes."""
+    in the stopper and the finger-link mode side by side (each lane's own right-hand side), and a
+    block all on the face (the vectorized loops of _block_rates, and _block_guards against
+    core.guards), both planes."""
     params = RobotParams()
     table = make_basis(params).table
     rng = np.random.default_rng(7)
     nl = 19
     W = rng.uniform(-1.0, 1.0, (nl, table.shape[1]))
     rows = np.arange(nl)
-    mode = np.where(rng.uniform(size=nl) < 0.3, core.STOPPER, core.FINGER_LINK).astype(np.int64)
-    for plane in ("horizontal", "vertical"):
+    mixed = np.where(rng.uniform(size=nl) < 0.3, core.STOPPER, core.FINGER_LINK).astype(np.int64)
+    assert 0 < (mixed == core.STOPPER).sum() < nl
+    for plane, face in itertools.product(("horizontal", "vertical"), (False, True)):
+        mode = np.full(nl, core.FINGER_LINK, dtype=np.int64) if face else mixed
         P = pack_params(params, plane)
+        Pt = tuple(float(x) for x in P)
         Y = np.zeros((nl, core.N_STATE))
         Y[:, 0] = rng.uniform(-1.0, 1.0, nl)
         Y[:, 1] = rng.uniform(0.03, 0.15, nl)
@@ -295,20 +301,31 @@ def test_block_step_is_core_step_bit_for_bit():
             YN = np.zeros((core.N_ROLL, nl))
             FN = np.zeros((nl, core.N_STATE))
             ERR = np.zeros((3, nl))
+            CS = np.zeros((2, nl))
             acc, ts = np.zeros((core.N_ROLL, nl)), np.zeros((core.N_ROLL, nl))
-            lockstep._block_step(t, h, nl, mode, rows, W, table, P, 1e-10, 1e-12, YS, KS, acc, ts, YN,
-                                 FN, ERR, np.ascontiguousarray(W.T), np.zeros(W.shape[1]), np.zeros(nl),
-                                 np.zeros(core.N_STATE), np.zeros(core.N_STATE))  # fmt: skip
+            WT = np.ascontiguousarray(W.T)
+            N = core.N_STATE
+            lockstep._block_step(t, h, nl, np.bool_(face), mode, rows, W, table, P, 1e-10, 1e-12, YS, KS, acc,
+                                 ts, YN, FN, ERR, WT, np.zeros(W.shape[1]), np.zeros(nl), np.zeros(N),
+                                 np.zeros(N), CS)  # fmt: skip
+            GB, FB = np.zeros((core.N_GUARD, nl)), np.zeros((2, nl))
+            if face:
+                lockstep._block_guards(nl, YN, KS, CS, Pt, GB, FB)
             for i in range(nl):
                 K = np.zeros((16, core.N_STATE))
                 y_new = np.zeros(core.N_STATE)
                 f_new = np.zeros(core.N_STATE)
                 e = core._step(mode[i], t, Y[i], F[i], h, K, y_new, f_new, W[i], table, P, 1e-10, 1e-12,
                                np.zeros(core.N_STATE))  # fmt: skip
-                assert ERR[2, i] == e, (plane, t, i)
+                assert ERR[2, i] == e, (plane, face, t, i)
                 assert np.array_equal(YN[:, i], y_new[: core.N_ROLL])
                 assert np.array_equal(FN[i, : core.N_ROLL], f_new[: core.N_ROLL])
                 assert np.array_equal(KS[:, :, i], K[:13, : core.N_ROLL])
+                if face:
+                    g = np.zeros(core.N_GUARD)
+                    fn, ft = core.guards(mode[i], y_new, f_new, P, g)
+                    assert np.array_equal(GB[:, i], g), (plane, t, i)
+                    assert (FB[0, i], FB[1, i]) == (fn, ft)
             assert np.all(ERR[2] > 0.0) and np.all(np.isfinite(ERR[2]))
 
 

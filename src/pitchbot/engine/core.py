@@ -180,6 +180,8 @@ GUARD_SCREEN = 0.25  # screened step: its normal force falls below this fraction
 SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
+# an accepted step's error norm at most this lets the step grow (SAFETY * ERR_GROWS**ERR_EXP = 1.009)
+ERR_GROWS = 0.4
 ERR_EXP = -1.0 / 8.0
 HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
@@ -248,6 +250,20 @@ def grow_factor(err, after_rejection):
     """
     factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
     return min(1.0, factor) if after_rejection else factor
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_step(h, err, after_rejection, hmax):
+    """The step size, s, the rule asks for after an accepted step h (s) of error norm err.
+
+    ``h * grow_factor(err, after_rejection)``, except where that is sure to be at least
+    hmax (an error norm of at most ``ERR_GROWS``, h within 0.5 % of hmax, no rejection
+    before): then hmax itself, without the power.  Every driver caps the step at hmax
+    before it uses it (:func:`grid_step`, ``min(h, hmax)``), so the steps are the same.
+    """
+    if err <= ERR_GROWS and not after_rejection and h * 1.005 >= hmax:
+        return hmax
+    return h * grow_factor(err, after_rejection)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -820,7 +836,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
             err = _step(mode, t, y, f, h_eff, K, y_new, f_new, w, basis, P, rtol, atol, tmp)
         nsteps += 1
         if err < 1.0:
-            factor = grow_factor(err, step_rejected)
+            h_next = next_step(h_eff, err, step_rejected, hmax)
             step_rejected = False
             t_new = t_next
             fn_new, ft_new = guards(mode, y_new, f_new, P, g_new)
@@ -896,7 +912,7 @@ def _integrate_mode(mode, t, y, h, t_stop, w, basis, P, opts, work, fstate, rec,
                 g_old[i] = g_new[i]
             _track_forces(fn_new, ft_new, floor, fstate)  # the forces at (y, f) = (y_new, f_new)
             nrec = _record(rec, nrec, t, mode, y)
-            h = h_eff * factor if not last else h
+            h = h_next if not last else h
         else:
             h = shrunk_step(h_eff, err)
             step_rejected = True

@@ -64,6 +64,7 @@ import math
 
 import numpy as np
 from numba import njit, prange
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from pitchbot.engine import core
 from pitchbot.engine.borrow import borrow, keep_alive
@@ -99,8 +100,21 @@ from pitchbot.engine.core import (
     rolling_rates,
 )
 from pitchbot.engine.tableau import E3, E5, A, B, C
-from pitchbot.models import joint
-from pitchbot.models.common import FINGER_LINK, P_GAIN, P_HOLD, P_L0, P_TEND, P_THETA0, STOPPER
+from pitchbot.models import finger_link, joint
+from pitchbot.models.common import (
+    FINGER_LINK,
+    P_G,
+    P_GAIN,
+    P_HOLD,
+    P_JFRIC,
+    P_L,
+    P_L0,
+    P_MU,
+    P_SIZE,
+    P_TEND,
+    P_THETA0,
+    STOPPER,
+)
 from pitchbot.torque import torque
 
 __all__ = [
@@ -241,8 +255,71 @@ def _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl):
 
 
 @njit(cache=True, error_model="numpy")
-def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, YN, FN, ERR, WT, vals, tau,
-                yl, dyl):  # fmt: skip
+def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
+    """Stage s's y' of lanes 0..nl-1 into KS[s] from the stage states TS at the torques tau (no joint losses).
+
+    ``core.rolling_rates`` lane by lane, on the parameters as a tuple ``Pt`` (values,
+    which the compiler keeps in registers).  When every lane is on the link's face
+    (``face``) the lanes run as one loop of :func:`pitchbot.models.finger_link.solve`
+    that the compiler vectorizes, the gravity terms' cos/sin (vertical) taken first, a
+    lane at a time into ``CS``: the same operations as ``rolling_rates``, bit for bit.
+    """
+    if face:
+        if Pt[P_G] == 0.0:
+            for i in range(nl):
+                ddth, ddq = finger_link.solve(TS[1, i], TS[2, i], TS[3, i], tau[i], 0.0, 0.0, Pt)
+                KS[s, 0, i] = TS[2, i]
+                KS[s, 1, i] = TS[3, i]
+                KS[s, 2, i] = ddth
+                KS[s, 3, i] = ddq
+        else:
+            for i in range(nl):
+                CS[0, i] = math.cos(TS[0, i])
+                CS[1, i] = math.sin(TS[0, i])
+            for i in range(nl):
+                g1, g2 = finger_link.gravity_cs(CS[0, i], CS[1, i], TS[1, i], Pt)
+                ddth, ddq = finger_link.solve(TS[1, i], TS[2, i], TS[3, i], tau[i], g1, g2, Pt)
+                KS[s, 0, i] = TS[2, i]
+                KS[s, 1, i] = TS[3, i]
+                KS[s, 2, i] = ddth
+                KS[s, 3, i] = ddq
+        return
+    for i in range(nl):
+        dq, ddth, ddq = rolling_rates(mode[i], tau[i], TS[0, i], TS[1, i], TS[2, i], TS[3, i], Pt)
+        KS[s, 0, i] = TS[2, i]
+        KS[s, 1, i] = dq
+        KS[s, 2, i] = ddth
+        KS[s, 3, i] = ddq
+
+
+@njit(cache=True, error_model="numpy")
+def _block_guards(nl, YN, KS, CS, Pt, GB, FB):
+    """:func:`core.guards` of lanes 0..nl-1 on the link's face at their new states, as one loop.
+
+    For a block whose lanes all roll on the face with mu = inf and no joint friction (the
+    guards are then the normal force, the face's two ends and 1): YN holds the states,
+    KS[12] their y', CS the cos/sin of their link angles (vertical; from the step's last
+    stage, :func:`_block_rates`).  Guard values into GB (N_GUARD x nl), the contact forces
+    (f_n, f_t), N, into FB; the same operations as ``core.guards``, bit for bit.
+    """
+    L = Pt[P_L]
+    L0 = Pt[P_L0]
+    for i in range(nl):
+        fn, ft = finger_link.contact_forces_cs(CS[0, i], CS[1, i], YN[1, i], YN[2, i], YN[3, i], KS[12, 2, i],
+                                               KS[12, 3, i], Pt)  # fmt: skip
+        GB[0, i] = fn
+        GB[1, i] = L - YN[1, i]
+        GB[2, i] = YN[1, i] - L0
+        GB[3, i] = 1.0
+        GB[4, i] = 1.0
+        GB[5, i] = 1.0
+        FB[0, i] = fn
+        FB[1, i] = ft
+
+
+@njit(cache=True, error_model="numpy")
+def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, YN, FN, ERR, WT, vals,
+                tau, yl, dyl, CS):  # fmt: skip
     """One DOP853 step of size h from the shared time t for lanes 0..nl-1 (struct of arrays).
 
     The arithmetic of :func:`core._step` lane by lane (the same sums in the same
@@ -257,6 +334,7 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
     """
     n = N_ROLL
     losses = joint.has_losses(P)
+    Pt = to_fixed_tuple(P, P_SIZE)  # the parameters as values: the loops over the lanes vectorize
     for s in range(1, 13):
         # stage s from the s stages before it; the 13th evaluation is at the solution (weights B)
         row = A[s] if s < 12 else B
@@ -293,13 +371,8 @@ def _block_step(t, h, nl, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC, TS, 
                     for j in range(N_STATE):
                         FN[i, j] = dyl[j]
         else:
-            # rhs_at_torque without joint losses: core.rolling_rates on the lane's scalars
-            for i in range(nl):
-                dq, ddth, ddq = rolling_rates(mode[i], tau[i], TS[0, i], TS[1, i], TS[2, i], TS[3, i], P)
-                KS[s, 0, i] = TS[2, i]
-                KS[s, 1, i] = dq
-                KS[s, 2, i] = ddth
-                KS[s, 3, i] = ddq
+            # rhs_at_torque without joint losses: core.rolling_rates on the lanes' scalars
+            _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt)
             if s == 12:
                 for i in range(nl):
                     for j in range(n):
@@ -365,6 +438,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     floor = opts[OPT_FRICTION_FLOOR]
     t_end = P[P_TEND]
     nw = W.shape[1]
+    Pt = to_fixed_tuple(P, P_SIZE)
+    # the guards of a block on the face are the normal force, the face's ends and 1 (_block_guards)
+    plain = P[P_MU] == math.inf and P[P_JFRIC] == 0.0 and not joint.has_losses(P)
     rec_o = np.zeros((0, 7))
     start_o = np.zeros(N_RESUME)
     fresh_o = np.zeros(0)
@@ -393,6 +469,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     KS_o = np.zeros((13, N_ROLL, nl))
     ACC_o = np.zeros((N_ROLL, nl))
     TS_o = np.zeros((N_ROLL, nl))
+    CS_o = np.zeros((2, nl))  # cos, sin of the lanes' link angles (vertical)
+    GB_o = np.zeros((N_GUARD, nl))  # guards at the new states (_block_guards)
+    FB_o = np.zeros((2, nl))  # and the contact forces there, N
     YN_o = np.zeros((N_ROLL, nl))
     FN_o = np.zeros((nl, N_STATE))
     ERR_o = np.zeros((3, nl))
@@ -433,6 +512,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     KS = borrow(KS_o)
     ACC = borrow(ACC_o)
     TS = borrow(TS_o)
+    CS = borrow(CS_o)
+    GB = borrow(GB_o)
+    FB = borrow(FB_o)
     YN = borrow(YN_o)
     FN = borrow(FN_o)
     ERR = borrow(ERR_o)
@@ -541,12 +623,15 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 t_new = OWN_T[i]
         last = t_new == t_end
         ng = 0
+        face = True  # every lane of the group on the link's face (the usual case: the loops vectorize)
         for i in range(n_live):
             stay[i] = True
             if LT[i] == t and h <= OWN[i] and share_floor * OWN[i] <= h:
                 gidx[ng] = i
                 grows[ng] = rows[i]
                 gmode[ng] = mode[i]
+                if mode[i] != FINGER_LINK:
+                    face = False
                 for j in range(N_STATE):
                     gYS[j, ng] = YS[j, i]
                 for j in range(N_ROLL):
@@ -554,8 +639,11 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 for k in range(nw):
                     gWT[k, ng] = WT[k, i]
                 ng += 1
-        _block_step(t, h, ng, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR, gWT, vals,
-                    tau, yl, dyl)  # fmt: skip
+        _block_step(t, h, ng, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR, gWT,
+                    vals, tau, yl, dyl, CS)  # fmt: skip
+        fast_guards = face and plain
+        if fast_guards:
+            _block_guards(ng, YN, KS, CS, Pt, GB, FB)
         for ii in range(ng):
             i = gidx[ii]
             row = rows[i]
@@ -584,7 +672,13 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     ynew[j] = YS[j, i]
                 for j in range(N_STATE):
                     f[j] = FN[ii, j]
-                fn_new, ft_new = core.guards(m, ynew, f, P, gnew)
+                if fast_guards:
+                    for k in range(N_GUARD):
+                        gnew[k] = GB[k, ii]
+                    fn_new = FB[0, ii]
+                    ft_new = FB[1, ii]
+                else:
+                    fn_new, ft_new = core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path takes it over
                     why = LEAVE_SCREENED
@@ -615,7 +709,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 stay[i] = False
                 continue
             # accepted, as core._integrate_mode (after a rejection the step does not grow)
-            factor = core.grow_factor(e, REJ[i])
+            h_next = core.next_step(h, e, REJ[i], hmax)
             REJ[i] = False
             steps[i] += 1
             for j in range(N_ROLL):
@@ -629,7 +723,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             core._track_forces(fn_new, ft_new, floor, fs)  # the forces at (ynew, f), from core.guards
             fst[i, 0] = fs[0]
             fst[i, 1] = fs[1]
-            H[i] = h * factor
+            H[i] = h_next
             LT[i] = t_new
         # compact the live lanes (stable: lanes keep their order)
         kept = 0
@@ -657,8 +751,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
         rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
-        WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, YN_o, FN_o, ERR_o,
-        vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
+        WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
+        YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
     ))
     return 0
 

@@ -35,22 +35,32 @@ def bias(l, dtheta, dl, P):
 @njit(cache=True, error_model="numpy", inline="always")
 def gravity(theta, l, P):
     """Gravity terms dV/dq (G1, G2), N m and N; V = g (m1 r_g1 sin th + m2 p_y)."""
-    g = P[P_G]
-    if g == 0.0:
+    if P[P_G] == 0.0:
         return 0.0, 0.0
+    return gravity_cs(math.cos(theta), math.sin(theta), l, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def gravity_cs(c, s, l, P):
+    """:func:`gravity` from c = cos(theta), s = sin(theta) (the lockstep engine takes them lane by lane)."""
+    g = P[P_G]
     m2 = P[P_M2]
     a = P[P_R] + 0.5 * P[P_D]
-    c = math.cos(theta)
-    s = math.sin(theta)
     return g * (P[P_M1] * P[P_RG1] * c + m2 * (l * c - a * s)), g * m2 * s
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def accelerations(theta, l, dtheta, dl, tau, P):
     """Solve M qdd + h + G = (tau, 0) for (ddtheta, ddl), rad/s^2 and m/s^2."""
+    g1, g2 = gravity(theta, l, P)
+    return solve(l, dtheta, dl, tau, g1, g2, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def solve(l, dtheta, dl, tau, g1, g2, P):
+    """(ddtheta, ddl), rad/s^2 and m/s^2, of M qdd + h + G = (tau, 0) given the gravity terms (g1, g2)."""
     m11, m12, m22 = mass_matrix(l, P)
     h1, h2 = bias(l, dtheta, dl, P)
-    g1, g2 = gravity(theta, l, P)
     b1 = tau - h1 - g1
     b2 = -h2 - g2
     det = m11 * m22 - m12 * m12
@@ -60,6 +70,14 @@ def accelerations(theta, l, dtheta, dl, tau, P):
 @njit(cache=True, error_model="numpy", inline="always")
 def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
     """Force of the link face on the disk: (normal f_h along n, friction along e), N."""
+    if P[P_G] == 0.0:
+        return contact_forces_cs(0.0, 0.0, l, dtheta, dl, ddtheta, ddl, P)  # no gravity: c, s unused
+    return contact_forces_cs(math.cos(theta), math.sin(theta), l, dtheta, dl, ddtheta, ddl, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def contact_forces_cs(c, s, l, dtheta, dl, ddtheta, ddl, P):
+    """:func:`contact_forces` from c = cos(theta), s = sin(theta), N."""
     m2 = P[P_M2]
     a = P[P_R] + 0.5 * P[P_D]
     g = P[P_G]
@@ -68,8 +86,8 @@ def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
     fn = m2 * acc_n
     ft = m2 * acc_e
     if g != 0.0:
-        fn += m2 * g * math.cos(theta)
-        ft += m2 * g * math.sin(theta)
+        fn += m2 * g * c
+        ft += m2 * g * s
     return fn, ft
 
 
