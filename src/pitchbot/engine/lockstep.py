@@ -127,6 +127,7 @@ __all__ = [
 ]
 
 LANES = 128  # throws a block
+PAD = 8  # a block step's lanes are padded to a multiple of this (the vector width, AVX-512 doubles)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
 # with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
@@ -254,6 +255,37 @@ def _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl):
             tau[i] = torque(ts, W[rows[i]], basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _lincomb(KS, row, m, j, acc, nl):
+    """acc[i] = sum of row[k] KS[k, j, i] over k < m for the lanes i < nl, summed from 0.0 in k's order.
+
+    :func:`core._step`'s sums term by term (the same roundings), four terms a pass over
+    the lanes so that each pass keeps its partial sums in registers.
+    """
+    k = 0
+    while k + 4 <= m:
+        a0 = row[k]
+        a1 = row[k + 1]
+        a2 = row[k + 2]
+        a3 = row[k + 3]
+        if k == 0:
+            for i in range(nl):
+                acc[i] = 0.0 + a0 * KS[0, j, i] + a1 * KS[1, j, i] + a2 * KS[2, j, i] + a3 * KS[3, j, i]
+        else:
+            for i in range(nl):
+                acc[i] = (acc[i] + a0 * KS[k, j, i] + a1 * KS[k + 1, j, i] + a2 * KS[k + 2, j, i]
+                          + a3 * KS[k + 3, j, i])  # fmt: skip
+        k += 4
+    if k == 0:
+        for i in range(nl):
+            acc[i] = 0.0
+    while k < m:
+        a = row[k]
+        for i in range(nl):
+            acc[i] += a * KS[k, j, i]
+        k += 1
+
+
 @njit(cache=True, error_model="numpy")
 def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
     """Stage s's y' of lanes 0..nl-1 into KS[s] from the stage states TS at the torques tau (no joint losses).
@@ -339,14 +371,7 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
         # stage s from the s stages before it; the 13th evaluation is at the solution (weights B)
         row = A[s] if s < 12 else B
         for j in range(n):
-            for i in range(nl):
-                ACC[j, i] = 0.0
-        for k in range(s):
-            a = row[k]
-            for j in range(n):
-                for i in range(nl):
-                    ACC[j, i] += a * KS[k, j, i]
-        for j in range(n):
+            _lincomb(KS, row, s, j, ACC[j], nl)
             for i in range(nl):
                 TS[j, i] = YS[j, i] + h * ACC[j, i]
         if s < 12:
@@ -382,15 +407,8 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
         ERR[0, i] = 0.0
         ERR[1, i] = 0.0
     for j in range(n):
-        for i in range(nl):
-            ACC[0, i] = 0.0  # e5
-            ACC[1, i] = 0.0  # e3
-        for k in range(13):
-            e5k = E5[k]
-            e3k = E3[k]
-            for i in range(nl):
-                ACC[0, i] += e5k * KS[k, j, i]
-                ACC[1, i] += e3k * KS[k, j, i]
+        _lincomb(KS, E5, np.int64(13), j, ACC[0], nl)
+        _lincomb(KS, E3, np.int64(13), j, ACC[1], nl)
         for i in range(nl):
             sc = atol + rtol * max(abs(YS[j, i]), abs(YN[j, i]))
             e5 = ACC[0, i] / sc
@@ -456,27 +474,29 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     OWN_o = np.zeros(nl)  # the step that rule takes from the lane's time (core.grid_step), s
     OWN_T_o = np.zeros(nl)  # and the grid point it ends on, s
     LT_o = np.zeros(nl)  # the lane's time, s
-    # the group a pass steps (lanes gidx[0..ng-1]), gathered
+    # the group a pass steps (lanes gidx[0..ng-1]), gathered, and padded to a multiple of PAD lanes
+    # with copies of its first lane: the loops over the lanes then run as vector code to the end
+    nlp = (nl + PAD - 1) // PAD * PAD
     gidx_o = np.zeros(nl, dtype=np.int64)
-    grows_o = np.zeros(nl, dtype=np.int64)
-    gmode_o = np.zeros(nl, dtype=np.int64)
-    gYS_o = np.zeros((N_STATE, nl))
-    gWT_o = np.zeros((max(nw, 1), nl))
+    grows_o = np.zeros(nlp, dtype=np.int64)
+    gmode_o = np.zeros(nlp, dtype=np.int64)
+    gYS_o = np.zeros((N_STATE, nlp))
+    gWT_o = np.zeros((max(nw, 1), nlp))
     e_in_o = np.zeros(nl)
     steps_o = np.zeros(nl, dtype=np.int64)
     WT_o = np.zeros((max(nw, 1), nl))
     # work arrays of the block step
-    KS_o = np.zeros((13, N_ROLL, nl))
-    ACC_o = np.zeros((N_ROLL, nl))
-    TS_o = np.zeros((N_ROLL, nl))
-    CS_o = np.zeros((2, nl))  # cos, sin of the lanes' link angles (vertical)
-    GB_o = np.zeros((N_GUARD, nl))  # guards at the new states (_block_guards)
-    FB_o = np.zeros((2, nl))  # and the contact forces there, N
-    YN_o = np.zeros((N_ROLL, nl))
-    FN_o = np.zeros((nl, N_STATE))
-    ERR_o = np.zeros((3, nl))
+    KS_o = np.zeros((13, N_ROLL, nlp))
+    ACC_o = np.zeros((N_ROLL, nlp))
+    TS_o = np.zeros((N_ROLL, nlp))
+    CS_o = np.zeros((2, nlp))  # cos, sin of the lanes' link angles (vertical)
+    GB_o = np.zeros((N_GUARD, nlp))  # guards at the new states (_block_guards)
+    FB_o = np.zeros((2, nlp))  # and the contact forces there, N
+    YN_o = np.zeros((N_ROLL, nlp))
+    FN_o = np.zeros((nlp, N_STATE))
+    ERR_o = np.zeros((3, nlp))
     vals_o = np.zeros(max(nw, 1))
-    tau_o = np.zeros(nl)
+    tau_o = np.zeros(nlp)
     yl_o = np.zeros(N_STATE)
     dyl_o = np.zeros(N_STATE)
     ynew_o = np.zeros(N_STATE)
@@ -639,11 +659,21 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 for k in range(nw):
                     gWT[k, ng] = WT[k, i]
                 ng += 1
-        _block_step(t, h, ng, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR, gWT,
-                    vals, tau, yl, dyl, CS)  # fmt: skip
+        ngp = (ng + PAD - 1) // PAD * PAD if ng > PAD else ng
+        for p in range(ng, ngp):
+            grows[p] = grows[0]
+            gmode[p] = gmode[0]
+            for j in range(N_STATE):
+                gYS[j, p] = gYS[j, 0]
+            for j in range(N_ROLL):
+                KS[0, j, p] = KS[0, j, 0]
+            for k in range(nw):
+                gWT[k, p] = gWT[k, 0]
+        _block_step(t, h, ngp, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR,
+                    gWT, vals, tau, yl, dyl, CS)  # fmt: skip
         fast_guards = face and plain
         if fast_guards:
-            _block_guards(ng, YN, KS, CS, Pt, GB, FB)
+            _block_guards(ngp, YN, KS, CS, Pt, GB, FB)
         for ii in range(ng):
             i = gidx[ii]
             row = rows[i]
