@@ -473,6 +473,10 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     REJ_o = np.zeros(nl, dtype=np.bool_)  # the lane's last trial step was rejected
     OWN_o = np.zeros(nl)  # the step that rule takes from the lane's time (core.grid_step), s
     OWN_T_o = np.zeros(nl)  # and the grid point it ends on, s
+    DIRTY_o = np.ones(nl, dtype=np.bool_)  # the lane's time or step changed: OWN, OWN_T to compute again
+    UV_o = np.zeros(nl)  # the distinct steps asked for at a pass's time, s
+    UT_o = np.zeros(nl)  # the grid points they end on, s
+    UC_o = np.zeros(nl, dtype=np.int64)  # and how many lanes ask for each
     LT_o = np.zeros(nl)  # the lane's time, s
     # the group a pass steps (lanes gidx[0..ng-1]), gathered, and padded to a multiple of PAD lanes
     # with copies of its first lane: the loops over the lanes then run as vector code to the end
@@ -520,6 +524,10 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     REJ = borrow(REJ_o)
     OWN = borrow(OWN_o)
     OWN_T = borrow(OWN_T_o)
+    DIRTY = borrow(DIRTY_o)
+    UV = borrow(UV_o)
+    UT = borrow(UT_o)
+    UC = borrow(UC_o)
     LT = borrow(LT_o)
     gidx = borrow(gidx_o)
     grows = borrow(grows_o)
@@ -605,6 +613,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         mode[i] = m
         e_in[i] = e0
         H[i] = H_START
+        DIRTY[i] = True
         REJ[i] = False
         for j in range(N_STATE):
             YS[j, i] = y[j]
@@ -624,23 +633,33 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         t = LT[0]
         for i in range(1, n_live):
             t = min(t, LT[i])
+        # the steps asked for at t, and how many lanes ask for each (a few distinct values)
+        nu = 0
         for i in range(n_live):
-            if LT[i] == t:
+            if LT[i] != t:
+                continue
+            if DIRTY[i]:
                 OWN[i], OWN_T[i] = core.grid_step(t, H[i], hmax, t_end)
+                DIRTY[i] = False
+            found = False
+            for u in range(nu):
+                if UV[u] == OWN[i]:
+                    UC[u] += 1
+                    found = True
+                    break
+            if not found:
+                UV[nu] = OWN[i]
+                UT[nu] = OWN_T[i]
+                UC[nu] = 1
+                nu += 1
         h = -1.0
         t_new = t
         best = 0
-        for i in range(n_live):
-            if LT[i] != t or OWN[i] == h:
-                continue
-            count = 0
-            for k in range(n_live):
-                if LT[k] == t and OWN[k] == OWN[i]:
-                    count += 1
-            if count > best or (count == best and OWN[i] > h):
-                best = count
-                h = OWN[i]
-                t_new = OWN_T[i]
+        for u in range(nu):
+            if UC[u] > best or (UC[u] == best and UV[u] > h):
+                best = UC[u]
+                h = UV[u]
+                t_new = UT[u]
         last = t_new == t_end
         ng = 0
         face = True  # every lane of the group on the link's face (the usual case: the loops vectorize)
@@ -691,6 +710,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 else:
                     steps[i] += 1
                     H[i] = hn
+                    DIRTY[i] = True
                     REJ[i] = True
                     stats[row, S_REJECTED] += 1.0
                     continue
@@ -755,6 +775,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             fst[i, 1] = fs[1]
             H[i] = h_next
             LT[i] = t_new
+            DIRTY[i] = True
         # compact the live lanes (stable: lanes keep their order)
         kept = 0
         for i in range(n_live):
@@ -766,6 +787,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                     H[kept] = H[i]
                     REJ[kept] = REJ[i]
                     LT[kept] = LT[i]
+                    OWN[kept] = OWN[i]
+                    OWN_T[kept] = OWN_T[i]
+                    DIRTY[kept] = DIRTY[i]
                     steps[kept] = steps[i]
                     for j in range(N_STATE):
                         YS[j, kept] = YS[j, i]
@@ -782,7 +806,8 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     keep_alive((
         rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
-        YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o, g_o, fs_o, stay_o,
+        DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
+        g_o, fs_o, stay_o,
     ))
     return 0
 
