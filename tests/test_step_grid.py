@@ -82,3 +82,26 @@ def test_lockstep_keeps_most_steps_in_blocks_bit_for_bit(plane):
     for engine in ("lockstep", "shared"):
         for a, b in zip(rows[engine], rows["scalar"], strict=True):
             assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_next_step_takes_the_same_steps_as_the_growth_factor():
+    """core.next_step skips the power only where h * grow_factor is at least h_max: the step every
+    driver takes next (core.grid_step from it, or min(h, h_max)) is the same for all h and err."""
+    rng = np.random.default_rng(5)
+    hmax = 0.005
+    t_end = 0.3
+    n = 0
+    for _ in range(20000):
+        t = rng.uniform(0.0, t_end) if rng.uniform() < 0.5 else hmax * rng.integers(0, 60)
+        # steps a rounding below h_max (t_new - t on the grid), and grid steps
+        near = hmax * (1.0 - 10.0 ** rng.uniform(-17, -1))
+        h = near if rng.uniform() < 0.5 else hmax * 2.0 ** -rng.integers(0, 6)
+        edge = rng.choice([0.0, core.ERR_GROWS, 0.43, 0.999])
+        err = 10.0 ** rng.uniform(-12, 0) if rng.uniform() < 0.9 else edge
+        rej = np.bool_(rng.uniform() < 0.2)
+        old = h * core.grow_factor(err, rej)
+        new = core.next_step(h, err, rej, hmax)
+        n += new != old
+        assert core.grid_step(t, new, hmax, t_end) == core.grid_step(t, old, hmax, t_end), (t, h, err, rej)
+        assert min(new, hmax) == min(old, hmax)
+    assert n > 5000  # the power was skipped, and the steps are still the same
