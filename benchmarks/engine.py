@@ -22,7 +22,7 @@ the scalar path.  Each plane runs at mu = inf (the paper's rolling disk) and at 
 (default 1: the sliding modes).  The load average is printed next to the figures.  Timings depend on the
 machine's load; run it on a quiet machine.
 
-    python benchmarks/engine.py [--n 100000] [--sample 200] [--seed 0] [--mu 1] [--repeat 2]
+    python benchmarks/engine.py [--n 100000] [--sample 200] [--seed 0] [--mu 1] [--repeat 3]
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=100000, help="throws timed on the batch engine (default 100000)")
     ap.add_argument("--sample", type=int, default=200, help="throws run on the scipy reference (default 200)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    ap.add_argument("--repeat", type=int, default=2, help="timed runs of each engine; the best is reported")
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs of each engine (alternating): the best")
     ap.add_argument("--mu", type=float, default=1.0, help="friction of the sliding run (default 1)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
@@ -87,7 +87,9 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
     for engine, sim in sims.items():
         sim.run(W[:600])  # warm-up (compile or load the cache)
         wall[engine] = cpu[engine] = np.inf
-        for _ in range(args.repeat):
+    # the engines' timed runs alternate, so that a burst of load on this shared machine hits both alike
+    for _ in range(args.repeat):
+        for engine, sim in sims.items():
             t0 = time.perf_counter()
             c0 = time.process_time()
             rows[engine] = sim.run(W)
