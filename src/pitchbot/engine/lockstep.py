@@ -51,11 +51,13 @@ stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 
 Measured (``benchmarks/engine.py``, 100,000 paper-range throws on each plane's
 default robot; figures and load in the closing notes of issue 13): the blocks
-keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; a block step
-costs about 1/9 of a scalar step a throw, but a throw's events, the steps near
-release, the release look-ahead and the re-contact check stay on the scalar
-path, so a batch runs 1.6-1.9x the scalar engine's throughput horizontal and
-1.4-1.7x vertical, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
+keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; the lane loops
+(stage sums, the face's right-hand side and guards) run as AVX-512 vector code,
+but a throw's events, the steps near release, the release look-ahead and the
+re-contact check stay on the scalar path, and the vertical right-hand side's
+cos/sin (libm, a lane at a time) is a third of a vertical batch, so a batch runs
+2.1-3.0x the scalar engine's throughput horizontal and 1.6-2.2x vertical without
+the re-contact check, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
