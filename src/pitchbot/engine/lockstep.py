@@ -360,11 +360,14 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
     order: rows of ``YS``/``KS`` are state entries, columns lanes), with the
     torque of each stage evaluated once for the block; the right-hand side is
     :func:`core.rhs_at_torque` (with joint damping) or, without joint losses, its
-    rolling part :func:`core.rolling_rates` on the lane's scalars (the same
-    numbers; a call with state arrays costs more than the physics).  KS[0] holds each lane's
-    y' at (t, y) on entry; on return YN (4 x nl) holds y_new, FN (nl x N_STATE)
-    y' at (t + h, y_new) and ERR the error norms.  Only the N_ROLL rolling
-    entries are stepped (the block holds rolling modes only).
+    rolling part :func:`core.rolling_rates` on the lanes' scalars
+    (:func:`_block_rates`: one vector loop when every lane is on the face,
+    ``face``; the same numbers).  The stage sums run four terms a pass over the
+    lanes (:func:`_lincomb`).  KS[0] holds each lane's y' at (t, y) on entry; on
+    return YN (4 x nl) holds y_new, FN (nl x N_STATE) y' at (t + h, y_new), ERR
+    the error norms and, vertical and on the face, CS the cos/sin of y_new's link
+    angles.  Only the N_ROLL rolling entries are stepped (the block holds rolling
+    modes only).
     """
     n = N_ROLL
     losses = joint.has_losses(P)
