@@ -70,9 +70,11 @@ def solve(l, dtheta, dl, tau, g1, g2, P):
 @njit(cache=True, error_model="numpy", inline="always")
 def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
     """Force of the link face on the disk: (normal f_h along n, friction along e), N."""
-    if P[P_G] == 0.0:
-        return contact_forces_cs(0.0, 0.0, l, dtheta, dl, ddtheta, ddl, P)  # no gravity: c, s unused
-    return contact_forces_cs(math.cos(theta), math.sin(theta), l, dtheta, dl, ddtheta, ddl, P)
+    c = s = 0.0  # unused without gravity
+    if P[P_G] != 0.0:
+        c = math.cos(theta)
+        s = math.sin(theta)
+    return contact_forces_cs(c, s, l, dtheta, dl, ddtheta, ddl, P)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
