@@ -129,7 +129,7 @@ __all__ = [
 ]
 
 LANES = 128  # throws a block
-PAD = 8  # a block step's lanes are padded to a multiple of this (the vector width, AVX-512 doubles)
+PAD = 8  # a group of more lanes than this is padded to a multiple of it (the vector width, AVX-512 doubles)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
 # with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
@@ -483,8 +483,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     UT_o = np.zeros(nl)  # the grid points they end on, s
     UC_o = np.zeros(nl, dtype=np.int64)  # and how many lanes ask for each
     LT_o = np.zeros(nl)  # the lane's time, s
-    # the group a pass steps (lanes gidx[0..ng-1]), gathered, and padded to a multiple of PAD lanes
-    # with copies of its first lane: the loops over the lanes then run as vector code to the end
+    # the group a pass steps (lanes gidx[0..ng-1]), gathered; a group of more than PAD lanes is padded
+    # to a multiple of PAD with copies of its first lane, so the loops over the lanes run as vector code
+    # to the end (padding the small groups too cost 35 %: their fixed cost a pass dominates)
     nlp = (nl + PAD - 1) // PAD * PAD
     gidx_o = np.zeros(nl, dtype=np.int64)
     grows_o = np.zeros(nlp, dtype=np.int64)
