@@ -58,6 +58,7 @@ __all__ = [
 
 TRAJECTORY_H_MAX = 2e-3  # s, step limit of the recorded trajectory
 _NO_START = np.zeros(0)  # core.simulate_from from t = 0 (no hand-off state)
+_NO_STARTS = np.zeros((0, core.N_RESUME))  # core.simulate_many with every throw from t = 0
 ON_RECONTACT = ("continue", "flag")
 BATCH_ENGINES = ("auto", "lockstep", "shared", "scalar")
 ENDINGS = (
@@ -943,6 +944,7 @@ class BatchSimulator:
         self.n_throws = 0
         # lockstep per-throw statistics of the last run (N x lockstep.N_STATS)
         self.last_stats: np.ndarray | None = None
+        self._starts: np.ndarray | None = None  # the lockstep engine's hand-off buffer, reused between runs
 
     def uses_lockstep(self, n: int) -> bool:
         """Whether a batch of n throws runs on the lockstep engine (see ``EngineOptions.batch_engine``)."""
@@ -964,8 +966,8 @@ class BatchSimulator:
         if W.ndim != 2 or W.shape[1] != self._n_w or not np.all(np.isfinite(W)):
             W = np.ascontiguousarray(check_weights(W, self._n_w), dtype=np.float64)  # raises
         n = W.shape[0]
-        # every entry is written by the engine (core.simulate_from and lockstep.run_block reset a
-        # row's out, seq and seq_t first), so no fill here: 13 MB of memset for 50,000 rows
+        # every entry is written by the engine (core.simulate_in resets a row's out, and its seq and
+        # seq_t unless lockstep.run_block did), so no fill here: 13 MB of memset for 50,000 rows
         out = np.empty((n, core.N_OUT))
         seq = np.empty((n, MAX_SEGMENTS), dtype=np.int64)
         seq_t = np.empty((n, MAX_SEGMENTS))
@@ -983,11 +985,14 @@ class BatchSimulator:
                     shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
                     floor = lockstep.SHARE_FLOOR if shared else 1.0
                     stats = self.last_stats
-                    lockstep.simulate_many_lockstep(
-                        W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor
-                    )
+                    if self._starts is None or self._starts.shape[0] < min(n, lockstep.CHUNK):
+                        self._starts = np.empty((min(n, lockstep.CHUNK), core.N_RESUME))
+                    lockstep.run_lockstep(
+                        W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor,
+                        self._starts,
+                    )  # fmt: skip
                 else:
-                    core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t)
+                    core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t, _NO_STARTS)
             finally:
                 if serial:
                     numba.set_num_threads(old)

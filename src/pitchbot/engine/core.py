@@ -185,6 +185,7 @@ ERR_GROWS = 0.4
 ERR_EXP = -1.0 / 8.0
 HALF_PI = 0.5 * math.pi
 ROOT_XTOL = 1e-14
+SLICES = 256  # slices of a batch's rows simulate_many hands its threads (each allocates its work arrays once)
 ROW_STRIDE = 1_000_003  # a prime: the batch driver's row order (see simulate_many)
 RECONTACT_DS = 1e-3  # m of relative motion between re-contact samples
 # The step sizes of the contact modes are h_max / 2**k (k < GRID_DEPTH), taken between the
@@ -1679,6 +1680,21 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
 def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     """Simulate one throw through the hybrid machine; returns recorded rows.
 
+    :func:`simulate_in` on work arrays of its own (see there).
+    """
+    work = np.zeros((N_WORK, N_STATE))
+    fstate = np.zeros(2)
+    y = np.zeros(N_STATE)
+    return simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work, fstate, y)
+
+
+@njit(cache=True, error_model="numpy")
+def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fstate_owner, y_owner):
+    """Simulate one throw through the hybrid machine; returns recorded rows.
+
+    ``work_owner`` (N_WORK x N_STATE), ``fstate_owner`` (2), ``y_owner`` (N_STATE):
+    work arrays, set to zero here first (a batch driver reuses them from throw to throw).
+
     ``start`` empty: from t = 0.  Otherwise a hand-off state (``R_*`` layout,
     ``N_RESUME`` entries) of a throw another driver (the lockstep engine) has
     integrated so far, at an accepted step inside a rolling mode, with
@@ -1711,12 +1727,16 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     out[O_MIN_GAP] = 1e300
     out[O_T_RECONTACT] = -1.0
     out[O_T_SLIDE] = -1.0
-    work_owner = np.zeros((N_WORK, N_STATE))
-    fstate_owner = np.zeros(2)
-    y_owner = np.zeros(N_STATE)
     work = borrow(work_owner)
     fstate = borrow(fstate_owner)
     y = borrow(y_owner)
+    for i in range(N_WORK):
+        for j in range(N_STATE):
+            work[i, j] = 0.0
+    fstate[0] = 0.0
+    fstate[1] = 0.0
+    for j in range(N_STATE):
+        y[j] = 0.0
     t = 0.0
     y[0] = P[P_THETA0]
     y[1] = P[P_L0]
@@ -1743,7 +1763,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     bx = by = bvx = bvy = spin = math.nan
     th_rel = dth_rel = math.nan
     n_joint = 0
-    rejected = False
+    rejected = np.bool_(False)  # not a literal (test_compile_signatures)
     pre_err = -1.0
     if resumed:
         mode = int(start[R_MODE])
@@ -1778,7 +1798,7 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
         event, t, h, nrec, nsteps = _integrate_mode(
             mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected, pre_err
         )
-        rejected = False
+        rejected = np.bool_(False)
         pre_err = -1.0
         total_steps += nsteps
         if mode < FINGER_LINK_SLIDING:
@@ -1988,15 +2008,31 @@ def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def simulate_many(W, basis, P, opts, out, seq, seq_t):
-    """Simulate every row of W (N x n_weights) in parallel into out/seq/seq_t."""
+def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
+    """Simulate every row of W (N x n_weights) in parallel into out/seq/seq_t.
+
+    ``starts``: (0, N_RESUME), every throw from t = 0; or (N, N_RESUME), the
+    hand-off states of the lockstep engine's blocks (:func:`simulate_from`'s
+    ``start``, ``R_*`` layout, with seq/seq_t holding the sequence so far): row i
+    goes on from starts[i], or from t = 0 where starts[i, R_MODE] < 0.
+    """
     n = W.shape[0]
     # Rows are visited in a scattered order (k -> k * ROW_STRIDE mod n, a
     # permutation when the two are coprime) so that the threads' static shares
     # of an ordered grid cost the same; each row's result does not depend on it.
     stride = ROW_STRIDE if n % ROW_STRIDE != 0 else 1
-    for k in prange(n):
-        i = (k * stride) % n
+    # SLICES slices of rows, each with its work arrays (simulate_in zeroes them for each throw); not
+    # numba.get_num_threads(): a ctypes global in a jitted function stops numba caching it
+    nslices = min(n, SLICES)
+    for c in prange(nslices):
         rec = np.zeros((0, 7))
-        # simulate_from, not simulate_one: its compile (cached) is the one pitchbot.simulate uses
-        simulate_from(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, np.zeros(0))
+        fresh = np.zeros(0)
+        work = np.zeros((N_WORK, N_STATE))
+        fstate = np.zeros(2)
+        y = np.zeros(N_STATE)
+        for k in range(c * n // nslices, (c + 1) * n // nslices):
+            i = (k * stride) % n
+            if starts.shape[0] > 0 and starts[i, R_MODE] >= 0.0:
+                simulate_in(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, starts[i], work, fstate, y)
+            else:
+                simulate_in(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, fresh, work, fstate, y)

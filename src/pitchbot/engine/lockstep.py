@@ -33,14 +33,18 @@ step count and energy.  A lane whose error rejects a step retries from the same
 time with the smaller step the scalar rule takes (and, as there, does not grow
 the step after the retry; a lane that leaves before that hands the flag over in
 ``R_REJECTED``).  A lane leaves the block at its last accepted state, to be
-finished by the scalar path (:func:`core.simulate_from`, which goes on exactly
-as :func:`core.simulate_one` would: event location to the root, the release
-look-ahead, the re-contact check, impacts, every option in ``opts``), when a
-guard crosses or the step is screened near release (the scalar path takes over
-the step the block has just taken: its stages, solution and error norm travel in
-``start``, ``core.R_ERR``/``R_K``/``R_YNEW``), the step would end the command at
-t_end, or the step size underflows (those two the scalar path takes again;
-``stats`` records which: ``S_LEAVE``).
+finished by the scalar path, when a guard crosses or the step is screened near
+release (the scalar path takes over the step the block has just taken: its
+stages, solution and error norm travel in its hand-off state,
+``core.R_ERR``/``R_K``/``R_YNEW``), the step would end the command at t_end, or
+the step size underflows (those two the scalar path takes again; ``stats``
+records which: ``S_LEAVE``).  A batch runs in two passes (:func:`run_lockstep`):
+the blocks write every throw's hand-off state into a buffer, then
+:func:`core.simulate_many` finishes every throw from it in parallel, exactly as
+:func:`core.simulate_one` would go on (event location to the root, the release
+look-ahead, the re-contact check, impacts, every option in ``opts``).  The second
+pass is the scalar batch engine's own compiled entry point, so this module does
+not link a copy of the scalar path into its own compile.
 
 ``share_floor`` (``batch_engine="shared"``: ``SHARE_FLOOR``) lets a lane whose
 own step is at most 1/share_floor larger than a group's join it and take the
@@ -121,10 +125,12 @@ from pitchbot.torque import torque
 
 __all__ = [
     "AUTO_SHARES_STEPS",
+    "CHUNK",
     "AUTO_USES_LOCKSTEP",
     "LANES",
     "MIN_BATCH",
     "SHARE_FLOOR",
+    "run_lockstep",
     "simulate_many_lockstep",
 ]
 
@@ -157,13 +163,14 @@ LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry")
 
 
 @njit(cache=True, error_model="numpy")
-def _hand_off(row, mode, t, h, rejected, pre_err, y, e_in, nseg, steps, fst, W, basis, P, opts, out, seq,
-              seq_t, start, rec):  # fmt: skip
-    """Finish throw ``row`` on the scalar path from its last accepted state (t, y) in ``mode``.
+def _hand_off(mode, t, h, rejected, pre_err, y, e_in, nseg, steps, fst, start):
+    """Write the hand-off state of a throw leaving the block into its row ``start`` (``core.R_*`` layout).
 
-    h is the step its rule asks for next; ``rejected``: the last trial from t was rejected;
-    ``pre_err`` >= 0: that trial step was taken in the block, accepted with this error norm,
-    its stages and solution already in ``start`` (core.R_K, core.R_YNEW); < 0: none.
+    (t, y): its last accepted state in ``mode``; h the step its rule asks for next;
+    ``rejected``: the last trial from t was rejected; ``pre_err`` >= 0: that trial step
+    was taken in the block, accepted with this error norm, its stages and solution
+    already in ``start`` (core.R_K, core.R_YNEW); < 0: none.  :func:`core.simulate_many`
+    finishes the throw from it.
     """
     start[R_MODE] = mode
     start[R_ERR] = pre_err
@@ -178,7 +185,6 @@ def _hand_off(row, mode, t, h, rejected, pre_err, y, e_in, nseg, steps, fst, W, 
     start[R_PEAK] = fst[1]
     for j in range(N_STATE):
         start[R_Y + j] = y[j]
-    core.simulate_from(W[row], basis, P, opts, out[row], seq[row], seq_t[row], rec, start)
 
 
 @njit(cache=True, error_model="numpy")
@@ -431,8 +437,8 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
 
 
 @njit(cache=True, error_model="numpy")
-def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
-    """Simulate the throws ``rows_in`` (indices into W/out/seq/seq_t) as one lockstep block.
+def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor):
+    """Integrate the throws ``rows_in`` (indices into W/seq/seq_t/stats/starts) as one lockstep block.
 
     Each lane keeps its own time and takes the steps of its own step-size rule
     (core._integrate_mode's, on the grid of :func:`core.grid_step`); each pass is
@@ -442,8 +448,10 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     so every throw is the scalar engine's bit for bit; below 1 a lane asking for
     a step at most 1/share_floor larger joins too and takes the shorter one (on
     the grid that needs share_floor <= 0.5).  A rejected step is retried in the
-    block; a lane leaves at its last accepted state to the scalar path at a guard
-    crossing, a screened step, the end of the command or a step-size underflow.
+    block; a lane leaves at its last accepted state at a guard crossing, a screened
+    step, the end of the command or a step-size underflow, its hand-off state written
+    to its row of ``starts`` (``core.R_*``; R_MODE -1: the throw starts from t = 0
+    on the scalar path), from which :func:`core.simulate_many` finishes it.
     """
     nl = rows_in.shape[0]
     rows_in = borrow(rows_in)
@@ -451,7 +459,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     basis = borrow(basis)
     P = borrow(P)
     opts = borrow(opts)
-    out = borrow(out)
+    starts = borrow(starts)
     seq = borrow(seq)
     seq_t = borrow(seq_t)
     stats = borrow(stats)
@@ -464,9 +472,6 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     Pt = to_fixed_tuple(P, P_SIZE)
     # the guards of a block on the face are the normal force, the face's ends and 1 (_block_guards)
     plain = P[P_MU] == math.inf and P[P_JFRIC] == 0.0 and not joint.has_losses(P)
-    rec_o = np.zeros((0, 7))
-    start_o = np.zeros(N_RESUME)
-    fresh_o = np.zeros(0)
     # per-lane state; lanes 0..n_live-1 are live (compacted after every pass)
     rows_o = np.zeros(nl, dtype=np.int64)
     YS_o = np.zeros((N_STATE, nl))  # state, entries x lanes
@@ -517,9 +522,6 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     fs_o = np.zeros(2)
     stay_o = np.zeros(nl, dtype=np.bool_)
     # ownerless views: no reference counting in the block's calls (pitchbot.engine.borrow)
-    rec = borrow(rec_o)
-    start = borrow(start_o)
-    fresh = borrow(fresh_o)
     rows = borrow(rows_o)
     YS = borrow(YS_o)
     F = borrow(F_o)
@@ -566,9 +568,6 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
-        o = out[row]
-        for k in range(o.shape[0]):
-            o[k] = 0.0
         for k in range(seq.shape[1]):
             seq[row, k] = -1
             seq_t[row, k] = 0.0
@@ -585,7 +584,9 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         stats[row, S_REJECTED] = 0.0
         fs[0] = 0.0
         fs[1] = 0.0
-        m = STOPPER
+        # np.int64/np.bool_, not literals: numba would compile the callees for Literal[int](0) and
+        # Literal[int](1) (and _block_step for Literal[bool](True)) besides int64 (a minute of compiling)
+        m = np.int64(STOPPER)
         tk, vk = mode_energy(m, y, P)
         e0 = tk + vk
         ev = _entry(m, 0.0, y, f, g, W[row], basis, P)
@@ -594,7 +595,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
             # once (the reset of core.simulate_one: l = l0, dl = 0) and rolls
             tk, vk = mode_energy(m, y, P)
             y[5] += tk + vk - e0
-            m = FINGER_LINK
+            m = np.int64(FINGER_LINK)
             y[1] = P[P_L0]
             y[3] = 0.0
             seq[row, 1] = FINGER_LINK
@@ -605,12 +606,11 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 # released or switched on entering the finger-link mode: the scalar path
                 n2, n0 = np.int64(2), np.int64(0)
                 no = np.bool_(False)
-                _hand_off(row, m, 0.0, H_START, no, -1.0, y, e0, n2, n0, fs, W, basis, P, opts, out, seq,
-                          seq_t, start, rec)  # fmt: skip
+                _hand_off(m, 0.0, H_START, no, -1.0, y, e0, n2, n0, fs, starts[row])
                 continue
         elif ev >= 0:
             stats[row, S_HANDOFF_T] = -1.0
-            core.simulate_from(W[row], basis, P, opts, out[row], seq[row], seq_t[row], rec, fresh)
+            starts[row, R_MODE] = -1.0  # from t = 0 (core.simulate_many)
             continue
         core._track_friction(m, y, f, P, floor, fs)
         i = n_live
@@ -668,7 +668,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 t_new = UT[u]
         last = t_new == t_end
         ng = 0
-        face = True  # every lane of the group on the link's face (the usual case: the loops vectorize)
+        face = np.bool_(True)  # every lane of the group on the face (the usual case: the loops vectorize)
         for i in range(n_live):
             stay[i] = True
             if LT[i] == t and h <= OWN[i] and share_floor * OWN[i] <= h:
@@ -676,7 +676,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 grows[ng] = rows[i]
                 gmode[ng] = mode[i]
                 if mode[i] != FINGER_LINK:
-                    face = False
+                    face = np.bool_(False)
                 for j in range(N_STATE):
                     gYS[j, ng] = YS[j, i]
                 for j in range(N_ROLL):
@@ -752,6 +752,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                 fs[1] = fst[i, 1]
                 nseg = _nseg(seq, row)
                 pre_err = -1.0
+                start = starts[row]
                 if (why == LEAVE_SCREENED or why == LEAVE_CROSSING) and h == OWN[i]:
                     # the step was accepted here: the scalar path goes on from it instead of taking it again
                     pre_err = e
@@ -760,8 +761,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
                             start[R_K + k * N_ROLL + j] = KS[k, j, ii]
                     for j in range(N_ROLL):
                         start[R_YNEW + j] = YN[j, ii]
-                _hand_off(row, m, t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, W, basis, P, opts,
-                          out, seq, seq_t, start, rec)  # fmt: skip
+                _hand_off(m, t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, start)
                 stay[i] = False
                 continue
             # accepted, as core._integrate_mode (after a rejection the step does not grow)
@@ -810,7 +810,7 @@ def run_block(rows_in, W, basis, P, opts, out, seq, seq_t, stats, share_floor):
         n_live = kept
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
-        rec_o, start_o, fresh_o, rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
+        rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
         g_o, fs_o, stay_o,
@@ -829,16 +829,22 @@ def _nseg(seq, row):
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
-def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes, share_floor):
-    """Simulate every row of W (N x n_weights) into out/seq/seq_t, ``lanes`` throws a block.
+def simulate_many_lockstep(W, basis, P, opts, seq, seq_t, stats, starts, lanes, share_floor):
+    """Integrate every row of W (N x n_weights) in blocks of ``lanes`` throws up to its hand-off.
 
-    The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1
-    the same results bit for bit; below 1 steps shared by the block, see
-    :func:`run_block` and the module); ``stats`` (N x N_STATS) receives each throw's
-    steps in the block, the time it left the block and why (``S_*`` columns,
-    ``LEAVE_*`` codes) and its rejected steps retried in the block.  Blocks run in parallel; a block's rows
-    are scattered over the batch (k -> k * ROW_STRIDE mod N) so that blocks of an
-    ordered grid cost alike.
+    The first of a batch's two passes (:func:`run_lockstep` runs both, as
+    :class:`pitchbot.simulate.BatchSimulator` does):
+    writes each row's mode sequence so far into seq/seq_t and its hand-off state
+    into ``starts`` (N x core.N_RESUME), from which ``core.simulate_many(..., starts)``
+    finishes every throw; with ``share_floor`` = 1 the results are the scalar engine's
+    bit for bit (below 1 steps shared by the block, see :func:`run_block` and the
+    module).  The second pass is a separate compiled entry point so that this module
+    does not carry its own compiled copy of ``core.simulate_from`` (a minute of
+    first-run compiling).  ``stats`` (N x N_STATS) receives each throw's steps in the
+    block, the time it left the block and why (``S_*`` columns, ``LEAVE_*`` codes)
+    and its rejected steps retried in the block.  Blocks run in parallel; a block's
+    rows are scattered over the batch (k -> k * ROW_STRIDE mod N) so that blocks of
+    an ordered grid cost alike.
     """
     n = W.shape[0]
     stride = ROW_STRIDE if n % ROW_STRIDE != 0 else 1
@@ -849,4 +855,43 @@ def simulate_many_lockstep(W, basis, P, opts, out, seq, seq_t, stats, lanes, sha
         rows = np.empty(hi - lo, dtype=np.int64)
         for k in range(lo, hi):
             rows[k - lo] = (k * stride) % n
-        run_block(rows, W, basis, P, opts, out, seq, seq_t, stats, share_floor)
+        run_block(rows, W, basis, P, opts, seq, seq_t, stats, starts, share_floor)
+
+
+CHUNK = 32_768  # rows a pass of run_lockstep (its hand-off buffer: CHUNK x core.N_RESUME doubles, 19 MB)
+
+
+def run_lockstep(
+    W: np.ndarray,
+    basis: np.ndarray,
+    P: np.ndarray,
+    opts: np.ndarray,
+    out: np.ndarray,
+    seq: np.ndarray,
+    seq_t: np.ndarray,
+    stats: np.ndarray,
+    lanes: int = LANES,
+    share_floor: float = 1.0,
+    starts: np.ndarray | None = None,
+) -> None:
+    """Simulate every row of W (N x n_weights) into out/seq/seq_t on the lockstep engine.
+
+    The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1 the
+    same results bit for bit).  ``CHUNK`` rows at a time: the blocks
+    (:func:`simulate_many_lockstep`) take each throw as far as they can and leave its
+    hand-off state in ``starts``, then :func:`core.simulate_many` finishes every throw
+    from there in parallel.  ``starts``: a work buffer of at least min(N, CHUNK) x
+    core.N_RESUME float64 to reuse between calls (allocated when None); ``stats``
+    (N x N_STATS) receives the per-throw statistics of :func:`simulate_many_lockstep`.
+    """
+    n = W.shape[0]
+    rows = min(n, CHUNK)
+    if starts is None or starts.shape[0] < rows or starts.shape[1] != N_RESUME:
+        starts = np.empty((rows, N_RESUME))
+    lanes = np.int64(lanes)
+    share_floor = float(share_floor)
+    for lo in range(0, n, CHUNK):
+        hi = min(n, lo + CHUNK)
+        w, sq, sq_t, st = W[lo:hi], seq[lo:hi], seq_t[lo:hi], starts[: hi - lo]
+        simulate_many_lockstep(w, basis, P, opts, sq, sq_t, stats[lo:hi], st, lanes, share_floor)
+        core.simulate_many(w, basis, P, opts, out[lo:hi], sq, sq_t, st)
