@@ -576,22 +576,20 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
         K[0, j] = f[j]
     for j in range(n, N_STATE):
         tmp[j] = y[j]  # entries not integrated (the joint state) hold through the step
-        y_new[j] = y[j]
-    for s in range(1, 12):
+    # stages 1..11 at t + C[s] h, then (s = 12) the solution (weights B) and its y' at t + h: one
+    # call site of the IR-inlined right-hand side, so the step's compile holds one copy of it
+    for s in range(1, 13):
+        row = A[s] if s < 12 else B
         for j in range(n):
             acc = 0.0
             for k in range(s):
-                acc += A[s, k] * K[k, j]
+                acc += row[k] * K[k, j]
             tmp[j] = y[j] + h * acc
-        _rhs_inline(mode, t + C[s] * h, tmp, K[s], w, basis, P)
-    for j in range(n):
-        acc = 0.0
-        for k in range(12):
-            acc += B[k] * K[k, j]
-        y_new[j] = y[j] + h * acc
-    _rhs_inline(mode, t + h, y_new, f_new, w, basis, P)
-    for j in range(n):
-        K[12, j] = f_new[j]
+        ts = t + C[s] * h if s < 12 else t + h
+        _rhs_inline(mode, ts, tmp, K[s], w, basis, P)
+    for j in range(N_STATE):
+        y_new[j] = tmp[j]
+        f_new[j] = K[12, j]
     err5 = 0.0
     err3 = 0.0
     for j in range(n):
