@@ -184,6 +184,23 @@ def test_lockstep_other_robot_and_odd_block_sizes():
     assert_same(run(W[:1], params, "vertical", "lockstep"), run(W[:1], params, "vertical", "scalar"))
 
 
+def test_lockstep_batch_in_several_chunks_and_a_reused_buffer(monkeypatch):
+    """run_lockstep's chunks (blocks, then core.simulate_many from the hand-off buffer): a batch of
+    three chunks and a short last one, run twice on one simulator (the buffer reused), equals the
+    scalar engine and the one-chunk run."""
+    W = mixed_weights(3 * 260 + 11, seed=11)
+    params = RobotParams()
+    whole = run(W, params, "horizontal", "lockstep")
+    monkeypatch.setattr(lockstep, "CHUNK", 260)
+    sim = BatchSimulator(params, "horizontal", EngineOptions(batch_engine="lockstep"))
+    for batch in (W, W[:400], W):
+        _, out, seq, seq_t = sim.run(batch)
+        assert sim._starts is not None and sim._starts.shape[0] == 260
+        scalar = run(batch, params, "horizontal", "scalar")
+        assert_same((out, seq, seq_t, None), scalar)
+    assert_same((out, seq, seq_t, None), whole)
+
+
 def test_batch_engine_option_and_auto_threshold(monkeypatch):
     sim = BatchSimulator(RobotParams())
     assert lockstep.AUTO_USES_LOCKSTEP and sim.uses_lockstep(10**6)  # auto = lockstep for big batches

@@ -134,7 +134,7 @@ __all__ = [
     "simulate_many_lockstep",
 ]
 
-LANES = 128  # throws a block
+LANES = 256  # throws a block (256 ran 2-16 % faster than 128 on 2 cores, both planes: stop 26)
 PAD = 8  # a group of more lanes than this is padded to a multiple of it (the vector width, AVX-512 doubles)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
