@@ -48,6 +48,12 @@ def _int_constants(tree: ast.Module) -> set[str]:
     return names
 
 
+def _called_name(call: ast.Call) -> str | None:
+    """The name a call calls (``f(...)``, ``mod.f(...)``), or None."""
+    f = call.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+
+
 def _jitted_functions(sources: dict[Path, ast.Module]) -> list[tuple[Path, ast.FunctionDef]]:
     """The njit-decorated functions of the sources, with their files."""
     return [
@@ -82,8 +88,7 @@ def test_no_literal_constant_arguments_to_jitted_functions():
         for call in ast.walk(fn):
             if not isinstance(call, ast.Call):
                 continue
-            f = call.func
-            name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+            name = _called_name(call)
             if name not in jitted:
                 continue
             for arg in call.args:
@@ -122,10 +127,8 @@ def _constant_locals_reaching_jitted_calls(
     def jitted_calls_with(stmt: ast.stmt, name: str) -> list[int]:
         lines = []
         for c in ast.walk(stmt):
-            if isinstance(c, ast.Call):
-                f = c.func
-                fname = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
-                if fname in jitted and any(isinstance(a, ast.Name) and a.id == name for a in c.args):
+            if isinstance(c, ast.Call) and _called_name(c) in jitted:
+                if any(isinstance(a, ast.Name) and a.id == name for a in c.args):
                     lines.append(c.lineno)
         return lines
 

@@ -985,9 +985,7 @@ class BatchSimulator:
                     shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
                     floor = lockstep.SHARE_FLOOR if shared else 1.0
                     stats = self.last_stats
-                    if self._starts is None or self._starts.shape[0] < min(n, lockstep.CHUNK):
-                        self._starts = np.empty((min(n, lockstep.CHUNK), core.N_RESUME))
-                    lockstep.run_lockstep(
+                    self._starts = lockstep.run_lockstep(
                         W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor,
                         self._starts,
                     )  # fmt: skip

@@ -1678,11 +1678,11 @@ def simulate_one(w, basis, P, opts, out, seq, seq_t, rec):
 def simulate_from(w, basis, P, opts, out, seq, seq_t, rec, start):
     """Simulate one throw through the hybrid machine; returns recorded rows.
 
-    :func:`simulate_in` on work arrays of its own (see there).
+    :func:`simulate_in` on work arrays of its own (see there; it sets them to zero).
     """
-    work = np.zeros((N_WORK, N_STATE))
-    fstate = np.zeros(2)
-    y = np.zeros(N_STATE)
+    work = np.empty((N_WORK, N_STATE))
+    fstate = np.empty(2)
+    y = np.empty(N_STATE)
     return simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work, fstate, y)
 
 
@@ -2025,9 +2025,9 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
     for c in prange(nslices):
         rec = np.zeros((0, 7))
         fresh = np.zeros(0)
-        work = np.zeros((N_WORK, N_STATE))
-        fstate = np.zeros(2)
-        y = np.zeros(N_STATE)
+        work = np.empty((N_WORK, N_STATE))
+        fstate = np.empty(2)
+        y = np.empty(N_STATE)
         for k in range(c * n // nslices, (c + 1) * n // nslices):
             i = (k * stride) % n
             if starts.shape[0] > 0 and starts[i, R_MODE] >= 0.0:

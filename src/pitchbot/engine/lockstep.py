@@ -125,8 +125,8 @@ from pitchbot.torque import torque
 
 __all__ = [
     "AUTO_SHARES_STEPS",
-    "CHUNK",
     "AUTO_USES_LOCKSTEP",
+    "CHUNK",
     "LANES",
     "MIN_BATCH",
     "SHARE_FLOOR",
@@ -873,7 +873,7 @@ def run_lockstep(
     lanes: int = LANES,
     share_floor: float = 1.0,
     starts: np.ndarray | None = None,
-) -> None:
+) -> np.ndarray:
     """Simulate every row of W (N x n_weights) into out/seq/seq_t on the lockstep engine.
 
     The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1 the
@@ -881,8 +881,9 @@ def run_lockstep(
     (:func:`simulate_many_lockstep`) take each throw as far as they can and leave its
     hand-off state in ``starts``, then :func:`core.simulate_many` finishes every throw
     from there in parallel.  ``starts``: a work buffer of at least min(N, CHUNK) x
-    core.N_RESUME float64 to reuse between calls (allocated when None); ``stats``
-    (N x N_STATS) receives the per-throw statistics of :func:`simulate_many_lockstep`.
+    core.N_RESUME float64 to reuse between calls (allocated when None or smaller);
+    returns the buffer it used, for the next call.  ``stats`` (N x N_STATS) receives
+    the per-throw statistics of :func:`simulate_many_lockstep`.
     """
     n = W.shape[0]
     rows = min(n, CHUNK)
@@ -895,3 +896,4 @@ def run_lockstep(
         w, sq, sq_t, st = W[lo:hi], seq[lo:hi], seq_t[lo:hi], starts[: hi - lo]
         simulate_many_lockstep(w, basis, P, opts, sq, sq_t, stats[lo:hi], st, lanes, share_floor)
         core.simulate_many(w, basis, P, opts, out[lo:hi], sq, sq_t, st)
+    return starts
