@@ -129,7 +129,13 @@ def test_mu_inf_is_the_stored_rolling_behaviour_bit_for_bit(plane):
     assert [[int(m) for m in row if m >= 0] for row in b.modes] == stored["modes"]
     for key in ("t_release", "v", "direction_deg", "omega_deg_s", "x", "y", "peak_friction_ratio"):
         want = np.array([float.fromhex(x) for x in stored[key]])
-        np.testing.assert_array_equal(getattr(b, key), want, err_msg=key)
+        if key == "direction_deg":
+            # numpy's arctan2 (its SIMD loops) differs in the last bit between numpy versions and
+            # CPUs (numpy 2.4.6: one throw of 64 by 2e-16 relative): the engine's vx, vy are pinned
+            # bit for bit through v and the rest, the direction to 1 ulp
+            np.testing.assert_allclose(getattr(b, key), want, rtol=4e-16, atol=0.0, err_msg=key)
+        else:
+            np.testing.assert_array_equal(getattr(b, key), want, err_msg=key)
     assert not b.slip.any() and np.all(b.slide_time == 0.0) and np.all(b.slide_start == -1.0)
 
 
