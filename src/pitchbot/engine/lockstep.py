@@ -121,6 +121,7 @@ from pitchbot.models.common import (
     P_THETA0,
     STOPPER,
 )
+from pitchbot.models.trig import cos_sin
 from pitchbot.torque import torque
 
 __all__ = [
@@ -301,8 +302,9 @@ def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
     ``core.rolling_rates`` lane by lane, on the parameters as a tuple ``Pt`` (values,
     which the compiler keeps in registers).  When every lane is on the link's face
     (``face``) the lanes run as one loop of :func:`pitchbot.models.finger_link.solve`
-    that the compiler vectorizes, the gravity terms' cos/sin (vertical) taken first, a
-    lane at a time into ``CS``: the same operations as ``rolling_rates``, bit for bit.
+    that the compiler vectorizes, the gravity terms' cos/sin (vertical,
+    :func:`pitchbot.models.trig.cos_sin`: arithmetic, a vector loop too) taken first into
+    ``CS``: the same operations as ``rolling_rates``, bit for bit.
     """
     if face:
         if Pt[P_G] == 0.0:
@@ -314,8 +316,9 @@ def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
                 KS[s, 3, i] = ddq
         else:
             for i in range(nl):
-                CS[0, i] = math.cos(TS[0, i])
-                CS[1, i] = math.sin(TS[0, i])
+                c, sn = cos_sin(TS[0, i])
+                CS[0, i] = c
+                CS[1, i] = sn
             for i in range(nl):
                 g1, g2 = finger_link.gravity_cs(CS[0, i], CS[1, i], TS[1, i], Pt)
                 ddth, ddq = finger_link.solve(TS[1, i], TS[2, i], TS[3, i], tau[i], g1, g2, Pt)

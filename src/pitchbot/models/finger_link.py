@@ -3,6 +3,10 @@
 Generalised coordinates q = (theta, l): link angle and the disk's
 displacement along the link.  The disk rolls without slip on the +n face,
 its centre at p = l e + (r + d/2) n, spin (CCW) = dtheta - dl / r.
+
+The gravity terms (the vertical plane) take cos(theta), sin(theta) from
+:func:`pitchbot.models.trig.cos_sin`, arithmetic that the lockstep engine's loops
+over its lanes run as vector code (and the scalar engine calls alike).
 """
 
 import math
@@ -10,6 +14,7 @@ import math
 from numba import njit
 
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_R, P_RG1
+from pitchbot.models.trig import cos_sin
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -37,7 +42,8 @@ def gravity(theta, l, P):
     """Gravity terms dV/dq (G1, G2), N m and N; V = g (m1 r_g1 sin th + m2 p_y)."""
     if P[P_G] == 0.0:
         return 0.0, 0.0
-    return gravity_cs(math.cos(theta), math.sin(theta), l, P)
+    c, s = cos_sin(theta)
+    return gravity_cs(c, s, l, P)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -72,8 +78,7 @@ def contact_forces(theta, l, dtheta, dl, ddtheta, ddl, P):
     """Force of the link face on the disk: (normal f_h along n, friction along e), N."""
     c = s = 0.0  # unused without gravity
     if P[P_G] != 0.0:
-        c = math.cos(theta)
-        s = math.sin(theta)
+        c, s = cos_sin(theta)
     return contact_forces_cs(c, s, l, dtheta, dl, ddtheta, ddl, P)
 
 
@@ -118,5 +123,6 @@ def energy(theta, l, dtheta, dl, P):
     if g == 0.0:
         return T, 0.0
     a = P[P_R] + 0.5 * P[P_D]
-    py = l * math.sin(theta) + a * math.cos(theta)
-    return T, g * (P[P_M1] * P[P_RG1] * math.sin(theta) + P[P_M2] * py)
+    c, s = cos_sin(theta)
+    py = l * s + a * c
+    return T, g * (P[P_M1] * P[P_RG1] * s + P[P_M2] * py)

@@ -20,12 +20,11 @@ k = -mu sign(s) is substituted.  ``sigma`` = sign(s) (+1 or -1) is fixed
 within a sliding phase.  Derived in :func:`pitchbot.symbolic.derive_finger_link_sliding`.
 """
 
-import math
-
 from numba import njit
 
 from pitchbot.models import coupled, finger_link
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_MU, P_R, P_RG1
+from pitchbot.models.trig import cos_sin
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -48,7 +47,8 @@ def accelerations(theta, l, dtheta, dl, tau, sigma, P):
     g1, g2 = finger_link.gravity(theta, l, P)
     cn = m2 * (2.0 * dl * dtheta - a * dtheta * dtheta)
     if P[P_G] != 0.0:
-        cn += m2 * P[P_G] * math.cos(theta)
+        c, _ = cos_sin(theta)  # as finger_link's gravity terms
+        cn += m2 * P[P_G] * c
     # f_n = m2 l ddtheta + cn; friction direction ds/d(dtheta, dl) = (-r, 1)
     ddth, ddl, fn = coupled.solve(m11, m12, m22, m2 * l, cn, -r, 1.0, k, tau - h1 - g1, -h2 - g2)
     return ddth, ddl, r * k * fn / P[P_I2], fn
