@@ -29,7 +29,9 @@ from pitchbot.reach import continuation_reach
 from pitchbot.simulate import simulate
 from pitchbot.studies import BASE_POINT
 
-FAST = ExtremeOptions(n_starts=2, max_iter=100, n_random=100, n_project=200, n_verify=3, n_restarts=1)
+# 3 starts: with 2, the search reached the continuation's end on scipy 1.15's SLSQP only; the rewritten
+# SLSQP of scipy 1.16+ takes the first start to a local maximum (reach 0.033 m/s of 0.045 on the v- side)
+FAST = ExtremeOptions(n_starts=3, max_iter=100, n_random=100, n_project=200, n_verify=3, n_restarts=1)
 
 
 @pytest.fixture(scope="module")

@@ -121,7 +121,10 @@ def test_default_family_bit_for_bit_through_the_family_route(plane):
     rel = np.array([s <= 2 for s in stored["status"]])
     for k, key in enumerate(("v", "direction_deg", "omega_deg_s")):
         want = np.array([float.fromhex(x) for x in stored[key]])
-        np.testing.assert_array_equal(values[rel, k], want[rel], err_msg=key)
+        if key == "direction_deg":  # numpy's arctan2, to 1 ulp (test_sliding.py's stored-data test says why)
+            np.testing.assert_allclose(values[rel, k], want[rel], rtol=4e-16, atol=0.0, err_msg=key)
+        else:
+            np.testing.assert_array_equal(values[rel, k], want[rel], err_msg=key)
 
 
 # ----------------------------------------------------------------------------- peaks
