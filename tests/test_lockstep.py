@@ -109,7 +109,37 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     near_event = np.isin(why, [lockstep.LEAVE_CROSSING, lockstep.LEAVE_SCREENED])
     retried = (stats[:, lockstep.S_REJECTED] > 0) & near_event
     assert retried.sum() > 5
-    assert len(np.unique(why)) >= 3, np.unique(why)
+    # (at mu = inf no lane leaves for a screened step: below)
+    assert len(np.unique(why)) >= (2 if mu == math.inf else 3), np.unique(why)
+    _check_screened_steps(plane, mu, seq, fast[2], stats, 300 if plane == "horizontal" else 0)
+
+
+def _check_screened_steps(plane, mu, seq, seq_t, stats, least):
+    """Screened steps on the face at mu = inf are sampled inside the block (the interpolant, its guards
+    and the friction floor's crossing located there: at least ``least`` throws); a lane leaves for
+    one only from the stopper; at a finite mu the scalar path samples them (horizontal: many)."""
+    why = stats[:, lockstep.S_LEAVE]
+    sampled = stats[:, lockstep.S_SAMPLED]
+    on_face = (seq[:, 1] == FINGER_LINK) & (seq_t[:, 1] <= stats[:, lockstep.S_HANDOFF_T])
+    if mu == math.inf:
+        assert (sampled > 0).sum() >= least and (stats[:, lockstep.S_FLOOR] > 0).sum() >= least // 6
+        assert not np.any((why == lockstep.LEAVE_SCREENED) & on_face)
+        # lanes whose screened steps the block sampled went on to their event crossing in the block
+        assert ((sampled > 0) & (why == lockstep.LEAVE_CROSSING)).sum() >= least // 3
+    else:
+        assert not np.any(sampled)
+        if plane == "horizontal":
+            assert ((why == lockstep.LEAVE_SCREENED) & on_face).sum() > 20
+
+
+def test_screened_steps_sampled_in_the_block_on_the_vertical_robot():
+    """The vertical plane's own robot (theta0, gain of default_params): its screened steps on the face
+    (the gravity terms' cos/sin in the samples) are the scalar engine's bit for bit."""
+    params = default_params("vertical")
+    W = mixed_weights(2000, seed=17)
+    fast = run(W, params, "vertical", "lockstep")
+    assert_same(fast, run(W, params, "vertical", "scalar"))
+    _check_screened_steps("vertical", math.inf, fast[1], fast[2], fast[3], 100)
 
 
 @pytest.mark.parametrize(("plane", "mu"), CASES)
@@ -327,7 +357,7 @@ def test_block_step_is_core_step_bit_for_bit():
                                  np.zeros(N), CS)  # fmt: skip
             GB, FB = np.zeros((core.N_GUARD, nl)), np.zeros((2, nl))
             if face:
-                lockstep._block_guards(nl, YN, KS, CS, Pt, GB, FB)
+                lockstep._block_guards(nl, YN, KS, np.int64(12), CS, Pt, GB, FB)
             for i in range(nl):
                 K = np.zeros((16, core.N_STATE))
                 y_new = np.zeros(core.N_STATE)

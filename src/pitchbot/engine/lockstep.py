@@ -15,10 +15,16 @@ evaluated per lane with :func:`pitchbot.torque.torque`) and changes to the
 modes reach this engine unchanged.
 
 What the block does itself is only the plain part of a throw: accepted steps
-inside a rolling mode entered at t = 0 whose guards stay positive and whose
-normal force stays above the screening level of :func:`core._integrate_mode`,
-and the stopper -> finger-link switch at t = 0 (the stopper's entry check,
-where the first torque lifts the disk off the stopper at once).
+inside a rolling mode entered at t = 0 whose guards stay positive, and the
+stopper -> finger-link switch at t = 0 (the stopper's entry check, where the
+first torque lifts the disk off the stopper at once).  A step whose normal
+force comes near zero (below the screening level of :func:`core._integrate_mode`)
+has its guards checked at interior points of the step as there: on the face
+with mu = inf and no joint friction the block does that itself, for all such
+lanes of a pass at once, whatever mode the pass's other lanes are in
+(:func:`_block_samples`: the interpolant, the samples' guards and forces, the
+friction ratio at the floor's crossing), and a lane leaves only where a guard
+crosses inside the step.
 
 Every lane takes the steps its own error rule asks for, on the engine's dyadic
 step grid (:func:`core.grid_step`: steps h_max / 2**k from multiples of
@@ -33,8 +39,9 @@ step count and energy.  A lane whose error rejects a step retries from the same
 time with the smaller step the scalar rule takes (and, as there, does not grow
 the step after the retry; a lane that leaves before that hands the flag over in
 ``R_REJECTED``).  A lane leaves the block at its last accepted state, to be
-finished by the scalar path, when a guard crosses or the step is screened near
-release (the scalar path takes over the step the block has just taken: its
+finished by the scalar path, when a guard crosses (at the step's end or at a
+sample) or the step is screened near release off the face or with friction
+(the scalar path takes over the step the block has just taken: its
 stages, solution and error norm travel in its hand-off state,
 ``core.R_ERR``/``R_K``/``R_YNEW``), the step would end the command at t_end, or
 the step size underflows (those two the scalar path takes again; ``stats``
@@ -56,12 +63,12 @@ stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 Measured (``benchmarks/engine.py``, 100,000 paper-range throws on each plane's
 default robot; figures and load in the closing notes of issue 13): the blocks
 keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; the lane loops
-(stage sums, the face's right-hand side and guards) run as AVX-512 vector code,
-but a throw's events, the steps near release, the release look-ahead and the
-re-contact check stay on the scalar path, and the vertical right-hand side's
-cos/sin (libm, a lane at a time) is a third of a vertical batch, so a batch runs
-2.1-3.0x the scalar engine's throughput horizontal and 1.6-2.2x vertical without
-the re-contact check, bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
+(stage sums, the face's right-hand side, cos/sin (:func:`pitchbot.models.trig.cos_sin`),
+guards and the screened steps' samples) run as AVX-512 vector code, but a throw's
+events (their location to the root), the fingertip phase, the release look-ahead
+and the re-contact check stay on the scalar path, so a batch runs 2.5-2.8x the
+scalar engine's throughput horizontal and 2.4-2.7x vertical without the
+re-contact check (stop 27), bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
@@ -75,6 +82,7 @@ from numba.np.unsafe.ndarray import to_fixed_tuple
 from pitchbot.engine import core
 from pitchbot.engine.borrow import borrow, keep_alive
 from pitchbot.engine.core import (
+    GUARD_SAMPLES,
     GUARD_SCREEN,
     J_STATE,
     N_GUARD,
@@ -105,7 +113,7 @@ from pitchbot.engine.core import (
     rhs_at_torque,
     rolling_rates,
 )
-from pitchbot.engine.tableau import E3, E5, A, B, C
+from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
 from pitchbot.models import finger_link, joint
 from pitchbot.models.common import (
     FINGER_LINK,
@@ -153,10 +161,12 @@ S_BLOCK_STEPS = 0  # trial steps taken in the block
 S_HANDOFF_T = 1  # time the lane left the block, s (-1: finished from t = 0 by the scalar path)
 S_LEAVE = 2  # why it left: one of the LEAVE_* codes
 S_REJECTED = 3  # rejected trial steps retried inside the block
-N_STATS = 4
+S_SAMPLED = 4  # screened steps whose interior guards the block sampled (_block_samples)
+S_FLOOR = 5  # crossings of the friction floor located inside the block (in those steps)
+N_STATS = 6
 # reasons a lane leaves the block for the scalar path (stats column S_LEAVE)
 LEAVE_REJECTED = 0  # its rejected steps shrank the step size below core.step_underflow (a step failure)
-LEAVE_SCREENED = 1  # the step's normal force came near zero (core._integrate_mode samples it inside)
+LEAVE_SCREENED = 1  # the step's normal force came near zero off the face or with friction (sampled there)
 LEAVE_CROSSING = 2  # a guard crossed in the step (an event to locate)
 LEAVE_END = 3  # the step would end the command at t_end
 LEAVE_ENTRY = 4  # a mode's entry check at t = 0 fired (the lane never entered the block)
@@ -336,20 +346,20 @@ def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
 
 
 @njit(cache=True, error_model="numpy")
-def _block_guards(nl, YN, KS, CS, Pt, GB, FB):
-    """:func:`core.guards` of lanes 0..nl-1 on the link's face at their new states, as one loop.
+def _block_guards(nl, YN, KS, s, CS, Pt, GB, FB):
+    """:func:`core.guards` of lanes 0..nl-1 on the link's face at the states YN, as one loop.
 
     For a block whose lanes all roll on the face with mu = inf and no joint friction (the
     guards are then the normal force, the face's two ends and 1): YN holds the states,
-    KS[12] their y', CS the cos/sin of their link angles (vertical; from the step's last
-    stage, :func:`_block_rates`).  Guard values into GB (N_GUARD x nl), the contact forces
+    KS[s] their y', CS the cos/sin of their link angles (vertical; from the stage that
+    evaluated KS[s], :func:`_block_rates`).  Guard values into GB (N_GUARD x nl), the contact forces
     (f_n, f_t), N, into FB; the same operations as ``core.guards``, bit for bit.
     """
     L = Pt[P_L]
     L0 = Pt[P_L0]
     for i in range(nl):
-        fn, ft = finger_link.contact_forces_cs(CS[0, i], CS[1, i], YN[1, i], YN[2, i], YN[3, i], KS[12, 2, i],
-                                               KS[12, 3, i], Pt)  # fmt: skip
+        fn, ft = finger_link.contact_forces_cs(CS[0, i], CS[1, i], YN[1, i], YN[2, i], YN[3, i], KS[s, 2, i],
+                                               KS[s, 3, i], Pt)  # fmt: skip
         GB[0, i] = fn
         GB[1, i] = L - YN[1, i]
         GB[2, i] = YN[1, i] - L0
@@ -440,6 +450,118 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
 
 
 @njit(cache=True, error_model="numpy")
+def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS, ACC, CS, SGB, SFB, WT, vals,
+                   tau):  # fmt: skip
+    """The guards at the GUARD_SAMPLES interior points of a screened step, for lanes 0..nl-1 on the face.
+
+    :func:`core._integrate_mode`'s sampling of a step whose normal force comes near zero,
+    lane by lane in the same arithmetic: the DOP853 interpolant (:func:`core._dense_setup`:
+    its three extra stages into SKS[13:16], its coefficients into SF, 7 x N_ROLL x lanes), then
+    at each point k = 1..GUARD_SAMPLES (time t + h k / (GUARD_SAMPLES + 1), s) the state
+    (:func:`core._dense_eval`, into STS), its y' (into SKS[16]) and the guards and contact
+    forces there (into SGB[k], SFB[k]; :func:`_block_guards`).  SY, SYN: the lanes' rolling
+    states at t and t + h; SKS[0:13] the step's stages (SKS[0] the y' at t, SKS[12] at t + h).
+    For a block whose lanes all roll on the face with mu = inf and no joint friction.
+    """
+    n = N_ROLL
+    face = np.bool_(True)
+    for s in range(13, 16):
+        row = A_EXTRA[s - 13]
+        for j in range(n):
+            _lincomb(SKS, row, s, j, ACC[j], nl)
+            for i in range(nl):
+                STS[j, i] = SY[j, i] + h * ACC[j, i]
+        _block_torque(t + C_EXTRA[s - 13] * h, rows, W, basis, P, WT, vals, tau, nl)
+        _block_rates(s, nl, face, mode, tau, STS, SKS, CS, Pt)
+    n_d = np.int64(16)
+    for j in range(n):
+        for i in range(nl):
+            dlt = SYN[j, i] - SY[j, i]
+            SF[0, j, i] = dlt
+            SF[1, j, i] = h * SKS[0, j, i] - dlt
+            SF[2, j, i] = 2.0 * dlt - h * (SKS[12, j, i] + SKS[0, j, i])
+        for r in range(4):
+            _lincomb(SKS, D[r], n_d, j, ACC[0], nl)
+            for i in range(nl):
+                SF[3 + r, j, i] = h * ACC[0, i]
+    s_d = np.int64(16)
+    for k in range(1, GUARD_SAMPLES + 1):
+        tb = t + h * k / (GUARD_SAMPLES + 1)
+        x = (tb - t) / h
+        for j in range(n):
+            for i in range(nl):
+                acc = 0.0
+                for r in range(7):
+                    acc += SF[6 - r, j, i]
+                    if r % 2 == 0:
+                        acc *= x
+                    else:
+                        acc *= 1.0 - x
+                STS[j, i] = acc + SY[j, i]
+        _block_torque(tb, rows, W, basis, P, WT, vals, tau, nl)
+        _block_rates(s_d, nl, face, mode, tau, STS, SKS, CS, Pt)
+        _block_guards(nl, STS, SKS, s_d, CS, Pt, SGB[k], SFB[k])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats, seq,
+                starts, y, fs, stay):  # fmt: skip
+    """Lane i (column ii of the pass's group) leaves the block at its last accepted state (t, YS[:, i]).
+
+    Its hand-off state goes into its row of ``starts`` (:func:`_hand_off`); a step of size
+    h accepted here with error norm e (a screened step or a guard crossing) travels along
+    (KS[:, :, ii], YN[:, ii]), so that the scalar path goes on from it instead of taking it again.
+    """
+    row = rows[i]
+    stats[row, S_BLOCK_STEPS] = steps[i]
+    stats[row, S_HANDOFF_T] = t
+    stats[row, S_LEAVE] = why
+    for j in range(N_STATE):
+        y[j] = YS[j, i]
+    fs[0] = fst[i, 0]
+    fs[1] = fst[i, 1]
+    nseg = _nseg(seq, row)
+    pre_err = -1.0
+    start = starts[row]
+    if (why == LEAVE_SCREENED or why == LEAVE_CROSSING) and h == OWN[i]:
+        pre_err = e
+        for k in range(13):
+            for j in range(N_ROLL):
+                start[R_K + k * N_ROLL + j] = KS[k, j, ii]
+        for j in range(N_ROLL):
+            start[R_YNEW + j] = YN[j, ii]
+    _hand_off(mode[i], t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, start)
+    stay[i] = False
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H, REJ,
+                 steps, LT, DIRTY):  # fmt: skip
+    """Lane i takes the step (column ii of the group) it was accepted for, as core._integrate_mode.
+
+    gnew: its guards at the new state, (fn_new, ft_new) the contact forces there, N; after
+    a rejection the step does not grow (``REJ``).
+    """
+    h_next = core.next_step(h, e, REJ[i], hmax)
+    REJ[i] = False
+    steps[i] += 1
+    for j in range(N_ROLL):
+        YS[j, i] = YN[j, ii]
+    for j in range(N_STATE):
+        F[i, j] = FN[ii, j]
+    for k in range(N_GUARD):
+        G[i, k] = gnew[k]
+    for k in range(2):
+        fs[k] = fst[i, k]
+    core._track_forces(fn_new, ft_new, floor, fs)  # the forces at the new state, from core.guards
+    fst[i, 0] = fs[0]
+    fst[i, 1] = fs[1]
+    H[i] = h_next
+    LT[i] = t_new
+    DIRTY[i] = True
+
+
+@njit(cache=True, error_model="numpy")
 def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor):
     """Integrate the throws ``rows_in`` (indices into W/seq/seq_t/stats/starts) as one lockstep block.
 
@@ -524,6 +646,29 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     g_o = np.zeros(N_GUARD)
     fs_o = np.zeros(2)
     stay_o = np.zeros(nl, dtype=np.bool_)
+    # the screened steps of a pass (_block_samples), gathered: their columns in the group, rows, weights,
+    # states at t and t + h, stages (13 of the step, 3 of the interpolant, 1 a sample's y'), the
+    # interpolant's coefficients, a sample's state, and the guards and forces at the samples
+    SIDX_o = np.zeros(nl, dtype=np.int64)
+    SGE_o = np.zeros((N_GUARD, nl))  # their guards at the step's end, and the contact forces there, N
+    SFE_o = np.zeros((2, nl))
+    srows_o = np.zeros(nlp, dtype=np.int64)
+    sWT_o = np.zeros((max(nw, 1), nlp))
+    SY_o = np.zeros((N_ROLL, nlp))
+    SYN_o = np.zeros((N_ROLL, nlp))
+    SKS_o = np.zeros((17, N_ROLL, nlp))
+    SF_o = np.zeros((7, N_ROLL, nlp))
+    STS_o = np.zeros((N_ROLL, nlp))
+    SGB_o = np.zeros((GUARD_SAMPLES + 1, N_GUARD, nlp))
+    SFB_o = np.zeros((GUARD_SAMPLES + 1, 2, nlp))
+    ga_o = np.zeros(N_GUARD)
+    gb_o = np.zeros(N_GUARD)
+    gtmp_o = np.zeros(N_GUARD)
+    FL_o = np.zeros((7, N_STATE))  # a lane's interpolant, core._integrate_mode's layout (core._locate)
+    s_sol = np.int64(12)  # the stage of the step's solution (KS[12]: y' at t + h)
+    g_fn = np.int64(0)  # the guard of the normal force
+    n_roll = np.int64(N_ROLL)
+    cross_why = np.int64(LEAVE_CROSSING)
     # ownerless views: no reference counting in the block's calls (pitchbot.engine.borrow)
     rows = borrow(rows_o)
     YS = borrow(YS_o)
@@ -568,6 +713,22 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     g = borrow(g_o)
     fs = borrow(fs_o)
     stay = borrow(stay_o)
+    SIDX = borrow(SIDX_o)
+    SGE = borrow(SGE_o)
+    SFE = borrow(SFE_o)
+    srows = borrow(srows_o)
+    sWT = borrow(sWT_o)
+    SY = borrow(SY_o)
+    SYN = borrow(SYN_o)
+    SKS = borrow(SKS_o)
+    SF = borrow(SF_o)
+    STS = borrow(STS_o)
+    SGB = borrow(SGB_o)
+    SFB = borrow(SFB_o)
+    ga = borrow(ga_o)
+    gb = borrow(gb_o)
+    gtmp = borrow(gtmp_o)
+    FL = borrow(FL_o)
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
@@ -585,6 +746,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         stats[row, S_HANDOFF_T] = 0.0
         stats[row, S_LEAVE] = LEAVE_ENTRY
         stats[row, S_REJECTED] = 0.0
+        stats[row, S_SAMPLED] = 0.0
+        stats[row, S_FLOOR] = 0.0
         fs[0] = 0.0
         fs[1] = 0.0
         # np.int64/np.bool_, not literals: numba would compile the callees for Literal[int](0) and
@@ -701,21 +864,22 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     gWT, vals, tau, yl, dyl, CS)  # fmt: skip
         fast_guards = face and plain
         if fast_guards:
-            _block_guards(ngp, YN, KS, CS, Pt, GB, FB)
+            _block_guards(ngp, YN, KS, s_sol, CS, Pt, GB, FB)
+        nscr = 0
         for ii in range(ng):
             i = gidx[ii]
             row = rows[i]
             m = mode[i]
             e = ERR[2, ii]
             leave = last
-            why = LEAVE_END
+            why = np.int64(LEAVE_END)
             if not leave and e >= 1.0:
                 # rejected: the lane retries from t with a smaller step, as core._integrate_mode
                 # (it leaves only on the step-size underflow, which the scalar path reports)
                 hn = core.shrunk_step(h, e)
                 if core.step_underflow(hn, t):
                     leave = True
-                    why = LEAVE_REJECTED
+                    why = np.int64(LEAVE_REJECTED)
                 else:
                     steps[i] += 1
                     H[i] = hn
@@ -740,51 +904,102 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     fn_new, ft_new = core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path takes it over
-                    why = LEAVE_SCREENED
+                    why = np.int64(LEAVE_SCREENED)
                 for k in range(N_GUARD):
                     if G[i, k] >= 0.0 and gnew[k] < 0.0:
                         leave = True  # a guard crossing to locate
-                        why = LEAVE_CROSSING
+                        why = np.int64(LEAVE_CROSSING)
+            if leave and why == LEAVE_SCREENED and plain and m == FINGER_LINK:
+                # a screened step on the face: its interior guards are sampled below, for all such lanes
+                # of the pass at once (it stays, or leaves at a crossing found there)
+                SIDX[nscr] = ii
+                for k in range(N_GUARD):
+                    SGE[k, nscr] = gnew[k]
+                SFE[0, nscr] = fn_new
+                SFE[1, nscr] = ft_new
+                nscr += 1
+                continue
             if leave:
-                stats[row, S_BLOCK_STEPS] = steps[i]
-                stats[row, S_HANDOFF_T] = t
-                stats[row, S_LEAVE] = why
-                for j in range(N_STATE):
-                    y[j] = YS[j, i]
+                _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats,
+                            seq, starts, y, fs, stay)  # fmt: skip
+                continue
+            _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H,
+                         REJ, steps, LT, DIRTY)  # fmt: skip
+        if nscr > 0:
+            # The screened steps: core._integrate_mode's guard samples at interior points of the step,
+            # the lanes gathered into contiguous columns (one vector loop a sample, _block_samples)
+            nsp = (nscr + PAD - 1) // PAD * PAD if nscr > PAD else nscr
+            for q in range(nsp):
+                ii = SIDX[q] if q < nscr else SIDX[0]
+                srows[q] = grows[ii]
+                for j in range(N_ROLL):
+                    SY[j, q] = gYS[j, ii]
+                    SYN[j, q] = YN[j, ii]
+                for k in range(13):
+                    for j in range(N_ROLL):
+                        SKS[k, j, q] = KS[k, j, ii]
+                for k in range(nw):
+                    sWT[k, q] = gWT[k, ii]
+            _block_samples(t, h, nsp, gmode, srows, W, basis, P, Pt, SY, SYN, SKS, SF, STS, ACC, CS, SGB, SFB,
+                           sWT, vals, tau)  # fmt: skip
+            for q in range(nscr):
+                ii = SIDX[q]
+                i = gidx[ii]
+                # core._integrate_mode's walk over the sub-intervals, on a copy of the lane's force record
+                # (a crossing hands the step over as it was: the scalar path samples it again)
+                row = rows[i]
+                stats[row, S_SAMPLED] += 1.0
                 fs[0] = fst[i, 0]
                 fs[1] = fst[i, 1]
-                nseg = _nseg(seq, row)
-                pre_err = -1.0
-                start = starts[row]
-                if (why == LEAVE_SCREENED or why == LEAVE_CROSSING) and h == OWN[i]:
-                    # the step was accepted here: the scalar path goes on from it instead of taking it again
-                    pre_err = e
-                    for k in range(13):
-                        for j in range(N_ROLL):
-                            start[R_K + k * N_ROLL + j] = KS[k, j, ii]
-                    for j in range(N_ROLL):
-                        start[R_YNEW + j] = YN[j, ii]
-                _hand_off(m, t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, start)
-                stay[i] = False
-                continue
-            # accepted, as core._integrate_mode (after a rejection the step does not grow)
-            h_next = core.next_step(h, e, REJ[i], hmax)
-            REJ[i] = False
-            steps[i] += 1
-            for j in range(N_ROLL):
-                YS[j, i] = ynew[j]
-            for j in range(N_STATE):
-                F[i, j] = f[j]
-            for k in range(N_GUARD):
-                G[i, k] = gnew[k]
-            for k in range(2):
-                fs[k] = fst[i, k]
-            core._track_forces(fn_new, ft_new, floor, fs)  # the forces at (ynew, f), from core.guards
-            fst[i, 0] = fs[0]
-            fst[i, 1] = fs[1]
-            H[i] = h_next
-            LT[i] = t_new
-            DIRTY[i] = True
+                for k in range(N_GUARD):
+                    ga[k] = G[i, k]
+                crossed = False
+                ta = t
+                for k in range(1, GUARD_SAMPLES + 2):
+                    if k <= GUARD_SAMPLES:
+                        tb = t + h * k / (GUARD_SAMPLES + 1)
+                        for kk in range(N_GUARD):
+                            gb[kk] = SGB[k, kk, q]
+                    else:
+                        tb = t_new
+                        for kk in range(N_GUARD):
+                            gb[kk] = SGE[kk, q]
+                    for kk in range(N_GUARD):
+                        if ga[kk] >= 0.0 and gb[kk] < 0.0:
+                            crossed = True
+                    if crossed:
+                        break
+                    if k <= GUARD_SAMPLES:
+                        core._track_forces(SFB[k, 0, q], SFB[k, 1, q], floor, fs)
+                    level = floor * fs[0]
+                    if ga[0] >= level > gb[0] and level > 0.0:
+                        # the friction ratio at the exact crossing of the floor (core._integrate_mode's)
+                        stats[row, S_FLOOR] += 1.0
+                        for j in range(N_STATE):
+                            y[j] = gYS[j, ii]
+                        for r in range(7):
+                            for j in range(N_ROLL):
+                                FL[r, j] = SF[r, j, q]
+                        tf = core._locate(mode[i], t, h, y, FL, ta, tb, ga[0] - level, gb[0] - level, g_fn,
+                                          level, W[row], basis, P, yl, dyl, gtmp)  # fmt: skip
+                        core._dense_eval(t, h, y, FL, tf, yl, n_roll)
+                        rhs(mode[i], tf, yl, dyl, W[row], basis, P)
+                        fn, ft, _ = core.forces(mode[i], yl, dyl, P)
+                        if fn > 0.0 and abs(ft) / level > fs[1]:
+                            fs[1] = abs(ft) / level
+                    ta = tb
+                    for kk in range(N_GUARD):
+                        ga[kk] = gb[kk]
+                if crossed:
+                    _leave_lane(i, ii, cross_why, t, h, ERR[2, ii], rows, mode, YS, H, REJ, OWN, e_in,
+                                steps, fst, KS, YN, stats, seq, starts, y, fs, stay)  # fmt: skip
+                    continue
+                fst[i, 0] = fs[0]
+                fst[i, 1] = fs[1]
+                for k in range(N_GUARD):
+                    gnew[k] = SGE[k, q]
+                _accept_lane(i, ii, h, ERR[2, ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew, YS, YN, F,
+                             FN, G, fst, fs, H, REJ, steps, LT, DIRTY)  # fmt: skip
         # compact the live lanes (stable: lanes keep their order)
         kept = 0
         for i in range(n_live):
@@ -816,7 +1031,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
-        g_o, fs_o, stay_o,
+        g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
+        gtmp_o, FL_o, SGE_o, SFE_o,
     ))
     return 0
 
