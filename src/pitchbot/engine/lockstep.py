@@ -461,7 +461,8 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
     (:func:`core._dense_eval`, into STS), its y' (into SKS[16]) and the guards and contact
     forces there (into SGB[k], SFB[k]; :func:`_block_guards`).  SY, SYN: the lanes' rolling
     states at t and t + h; SKS[0:13] the step's stages (SKS[0] the y' at t, SKS[12] at t + h).
-    For a block whose lanes all roll on the face with mu = inf and no joint friction.
+    For lanes on the face (the screened lanes of a pass, gathered) with mu = inf and no joint
+    friction.
     """
     n = N_ROLL
     face = np.bool_(True)
@@ -889,18 +890,19 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     continue
             fn_new = ft_new = 0.0
             if not leave:
-                for j in range(N_ROLL):
-                    ynew[j] = YN[j, ii]
-                for j in range(N_ROLL, N_STATE):
-                    ynew[j] = YS[j, i]
-                for j in range(N_STATE):
-                    f[j] = FN[ii, j]
                 if fast_guards:
                     for k in range(N_GUARD):
                         gnew[k] = GB[k, ii]
                     fn_new = FB[0, ii]
                     ft_new = FB[1, ii]
                 else:
+                    # the new state and its y' as core.guards takes them (_accept_lane reads YN, FN)
+                    for j in range(N_ROLL):
+                        ynew[j] = YN[j, ii]
+                    for j in range(N_ROLL, N_STATE):
+                        ynew[j] = YS[j, i]
+                    for j in range(N_STATE):
+                        f[j] = FN[ii, j]
                     fn_new, ft_new = core.guards(m, ynew, f, P, gnew)
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path takes it over

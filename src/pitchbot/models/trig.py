@@ -9,12 +9,12 @@ code, and the scalar engine calls the very same function, so the two engines sta
 equal bit for bit.
 
 The method is fdlibm's (Sun Microsystems, 1993; as in FreeBSD's msun): the argument
-reduced by the nearest multiple k of pi/2 (``__ieee754_rem_pio2``'s medium case, pi/2
-in two pieces, the reduced argument as a head and a tail), then the kernels
+reduced by the nearest multiple k of pi/2 (``__ieee754_rem_pio2``'s medium case with
+its second round, pi/2 in three pieces, the reduced argument as a head and a tail), then the kernels
 ``__kernel_sin`` / ``__kernel_cos`` (their minimax polynomials on [-pi/4, pi/4], error
 below 1 ulp) and the quadrant k mod 4.  Tested (``tests/test_trig.py``) against
 ``math.cos``/``math.sin``: within 1 ulp for |x| up to ``ACCURATE_TO``.  Beyond it the
-reduction loses bits (k pi/2 is no longer exact in two pieces): the error grows like
+reduction loses bits (k times the first piece of pi/2 is no longer exact): the error grows like
 |x| 2**-53, the size of the rounding of x itself there, up to |x| of about 1e15 (past
 that the values are meaningless; a link angle in a throw is a few radians).  NaN and
 +-inf give NaN, as libm.
