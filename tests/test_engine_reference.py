@@ -245,3 +245,40 @@ def test_peak_friction_ratio_matches_reference(plane):
     ratio = fast.peak_friction_ratio[ok] / ref["peak_friction_ratio"][ok]
     assert abs(np.median(ratio) - 1.0) < 0.02
     assert ratio.min() > 0.6 and ratio.max() < 1.2
+
+
+@pytest.mark.parametrize("family", ["rbf", "spline"])
+def test_vector_force_samples_are_the_scalar_forces_bit_for_bit(family):
+    """The reference samples its force guards and the peak friction ratio with one compiled loop
+    (_forces_many, _solvable_many); each value must be the per-sample Python path's own bits, in
+    every mode, turning, stuck (joint friction: the holding torque) and with joint damping."""
+    from pitchbot.engine import reference as ref
+    from pitchbot.hybrid import Mode
+    from pitchbot.models.common import pack_params
+
+    rng = np.random.default_rng(4)
+    n = 40
+    ts = np.concatenate([rng.uniform(0.0, 0.6, n - 2), [-0.01, 5.0]])  # outside the command too
+    ys = np.vstack([rng.uniform(0.2, 1.2, n), rng.uniform(0.01, 0.15, n), rng.uniform(-20, 20, n),
+                    rng.uniform(-2, 2, n), rng.uniform(-1, 1, n)])  # fmt: skip
+    base = RobotParams(torque_family="spline", spline_n=6) if family == "spline" else RobotParams()
+    w = rng.uniform(-1.0, 1.0, base.n_weights)
+    for params, plane, jdir in [
+        (base.replace(mu=0.4), "horizontal", 1.0),
+        (base.replace(mu=0.4, joint_damping=0.002, joint_friction=0.003), "vertical", -1.0),
+        (base.replace(mu=0.4, joint_friction=0.003), "vertical", 0.0),
+    ]:
+        tau = ref.reference_torque(w, params, plane)
+        P = pack_params(params, plane)
+        for mode in Mode:
+            if mode == Mode.FLIGHT:
+                continue
+            for sigma in (1.0, -1.0):
+                many = ref._forces_many(int(mode), ts, ys, tau, P, sigma, jdir)
+                one = np.array([ref._forces(int(mode), float(ts[j]), ys[:, j], tau, P, sigma, jdir)
+                                for j in range(n)]).T  # fmt: skip
+                assert np.array_equal(many, one, equal_nan=True), (mode, sigma, jdir)
+            if not mode.sliding:
+                ok = ref._solvable_many(int(mode), np.ascontiguousarray(ys[:4]), many[1], P)
+                sign = np.where(many[1] > 0.0, -1.0, 1.0)
+                assert list(ok) == [ref._solvable(int(mode), ys[:, j], sign[j], P) for j in range(n)]

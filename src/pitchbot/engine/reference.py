@@ -75,6 +75,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
@@ -89,6 +90,9 @@ from pitchbot.models import (
     stopper_sliding,
 )
 from pitchbot.models.common import (
+    FINGER_LINK,
+    FINGER_LINK_SLIDING,
+    FINGERTIP_SLIDING,
     P_G,
     P_I2,
     P_JDAMP,
@@ -100,6 +104,8 @@ from pitchbot.models.common import (
     P_MU,
     P_MU_S,
     P_RG1,
+    STOPPER,
+    STOPPER_SLIDING,
     pack_params,
 )  # fmt: skip
 from pitchbot.params import ParameterError, RobotParams, check_plane
@@ -175,6 +181,9 @@ def reference_torque(
             return gain * acc + hold
         return hold
 
+    wck = np.array([w, cs, ks], dtype=float)
+    tau.many = lambda ts: _rbf_torque_many(np.asarray(ts, dtype=float), wck, gain, hold, t_end)
+
     ts = np.linspace(0.0, t_end, 9)
     expect = torque_profile(w, params, ts, plane)
     got = np.array([tau(float(x)) for x in ts])
@@ -203,7 +212,26 @@ def _reference_spline_torque(
             return gain * float(spl(t)) + hold
         return hold
 
+    tau.many = lambda ts: np.array([tau(float(t)) for t in ts])
     return tau
+
+
+@njit(cache=True, error_model="numpy")
+def _rbf_torque_many(ts, wck, gain, hold, t_end):
+    """:func:`reference_torque`'s RBF closure at every time of ts (s), N m: the same sum in the
+    same order with the same libm exp, so each value is the closure's own bits."""
+    out = np.empty(ts.size)
+    for j in range(ts.size):
+        t = ts[j]
+        if 0.0 <= t <= t_end:
+            acc = 0.0
+            for i in range(wck.shape[1]):
+                u = t - wck[1, i]
+                acc += wck[0, i] * math.exp(-wck[2, i] * u * u)
+            out[j] = gain * acc + hold
+        else:
+            out[j] = hold
+    return out
 
 
 def _mass(mode: int, q2: float, P: np.ndarray) -> tuple[float, float, float]:
@@ -465,6 +493,66 @@ def _forces(mode: int, t: float, y, tau: Callable[[float], float], P: np.ndarray
     return fn, ft, 0.0
 
 
+def _forces_many(mode: int, ts: np.ndarray, ys: np.ndarray, tau: Callable[[float], float], P: np.ndarray,
+                 sigma: float = 1.0, jdir: float = 1.0) -> np.ndarray:  # fmt: skip
+    """:func:`_forces` at every sample (ts[j], ys[:, j]): (3, m) rows normal, friction, stopper reaction, N.
+
+    The same model functions in the same order as :func:`_forces` (bit for bit), only one
+    compiled loop over the samples instead of a Python call each: the dense guard samples
+    (:func:`_interior_crossing`) and the peak friction ratio's (:func:`_peak_friction`) were
+    most of a reference throw's time.
+    """
+    ts = np.asarray(ts, dtype=float)
+    b = float(P[P_JDAMP])
+    fc = float(P[P_JFRIC])
+    many = getattr(tau, "many", None)
+    if fc != 0.0 and jdir == 0.0:
+        tq = np.array([_hold(mode, ys[:, j], P, sigma) for j in range(ts.size)])  # Brent's method a sample
+    else:
+        tq = many(ts) if many is not None else np.array([tau(float(t)) for t in ts])
+        if b != 0.0 or fc != 0.0:
+            tq = tq - b * ys[2] - fc * jdir
+    stuck = fc != 0.0 and jdir == 0.0
+    out = np.empty((3, ts.size))
+    _forces_kernel(int(mode), np.ascontiguousarray(ys[:4]), tq, P, float(sigma), stuck, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _forces_kernel(mode, ys, tq, P, sigma, stuck, out):
+    """The body of :func:`_forces` for each column of ys (the state's first 4 rows) at joint torque tq[j]."""
+    k = -P[P_MU] * sigma
+    for j in range(ys.shape[1]):
+        th = ys[0, j]
+        q = ys[1, j]
+        dth = ys[2, j]
+        dq = ys[3, j]
+        t_ = tq[j]
+        fs = 0.0
+        if mode == STOPPER_SLIDING:
+            a1, _, fn = stopper_sliding.accelerations(th, dth, t_, sigma, P)
+            ft = k * fn
+            fs = stopper_sliding.reaction(th, dth, a1, fn, sigma, P)
+        elif mode == FINGER_LINK_SLIDING:
+            fn = finger_link_sliding.accelerations(th, q, dth, dq, t_, sigma, P)[3]
+            ft = k * fn
+        elif mode == FINGERTIP_SLIDING:
+            fn = fingertip_sliding.accelerations(th, q, dth, dq, t_, sigma, P)[3]
+            ft = k * fn
+        elif mode == STOPPER:
+            dd = 0.0 if stuck else stopper.acceleration(th, dth, t_, P)
+            fn, ft, fs = stopper.contact_forces(th, dth, dd, P)
+        elif mode == FINGER_LINK:
+            a1, a2 = finger_link.accelerations(th, q, dth, dq, t_, P)
+            fn, ft = finger_link.contact_forces(th, q, dth, dq, 0.0 if stuck else a1, a2, P)
+        else:
+            a1, a2 = fingertip.accelerations(th, q, dth, dq, t_, P)
+            fn, ft = fingertip.contact_forces(th, q, dth, dq, 0.0 if stuck else a1, a2, P)
+        out[0, j] = fn
+        out[1, j] = ft
+        out[2, j] = fs
+
+
 def _solvable(mode: int, y, sigma: float, P: np.ndarray) -> bool:
     """Whether the sliding variant of a rolling mode has a solution with sign(s) = sigma."""
     if mode == Mode.STOPPER:
@@ -472,6 +560,21 @@ def _solvable(mode: int, y, sigma: float, P: np.ndarray) -> bool:
     if mode == Mode.FINGER_LINK:
         return finger_link_sliding.solvable(y[1], sigma, P) > 0.0
     return fingertip_sliding.solvable(y[1], sigma, P) > 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _solvable_many(mode, ys, ft, P):
+    """:func:`_solvable` at each column of ys with sigma = -sign(ft[j]) (the slide friction would take)."""
+    out = np.empty(ys.shape[1], dtype=np.bool_)
+    for j in range(ys.shape[1]):
+        sigma = -1.0 if ft[j] > 0.0 else 1.0
+        if mode == STOPPER:
+            out[j] = stopper_sliding.solvable(sigma, P) > 0.0
+        elif mode == FINGER_LINK:
+            out[j] = finger_link_sliding.solvable(ys[1, j], sigma, P) > 0.0
+        else:
+            out[j] = fingertip_sliding.solvable(ys[1, j], sigma, P) > 0.0
+    return out
 
 
 def slide_margin(mode: int, y, sigma: float, P: np.ndarray) -> float:
@@ -518,8 +621,10 @@ def _guards(
             return 1e-300 if held and value == 0.0 else value
 
         def many(ts, ys):
-            rows = enumerate(ts)
-            return np.array([_forces(mode, float(t), ys[:, j], tau, P, sigma, jdir)[k] for j, t in rows])
+            values = _forces_many(mode, ts, ys, tau, P, sigma, jdir)[k]
+            if held:
+                values[values == 0.0] = 1e-300
+            return values
 
         g.many = many
         return g
@@ -531,7 +636,13 @@ def _guards(
                 return 1.0  # Painleve: no sliding solution, the contact jams and rolls
             return mu_s * fn - abs(ft)
 
-        g.many = lambda ts, ys: np.array([g(float(t), ys[:, j]) for j, t in enumerate(ts)])
+        def many(ts, ys):
+            fn, ft, _ = _forces_many(mode, ts, ys, tau, P, 1.0, jdir)
+            values = mu_s * fn - np.abs(ft)
+            values[~_solvable_many(int(mode), np.ascontiguousarray(ys[:4]), ft, P)] = 1.0
+            return values
+
+        g.many = many
         return g
 
     def slip_guard():
@@ -1140,13 +1251,20 @@ def _peak_friction(segments: list[ReferenceSegment], tau, P, floor: float = FRIC
             ys = seg.solution(ts)
             ys[:, 0] = seg.y0
             ys[:, -1] = seg.y1
-        for j in range(ts.size):
-            fn, ft, _ = _forces(seg.mode, float(ts[j]), ys[:, j], tau, P, seg.sigma)
-            if fn > fmax:
-                fmax = fn
-            if fn > 0.0 and fn >= floor * fmax:
-                peak = max(peak, abs(ft) / fn)
+        fn, ft, _ = _forces_many(seg.mode, ts, ys, tau, P, seg.sigma)
+        fmax, peak = _peak_scan(fn, ft, floor, fmax, peak)
     return peak
+
+
+@njit(cache=True, error_model="numpy")
+def _peak_scan(fn, ft, floor, fmax, peak):
+    """Running peak normal force (N) and friction ratio over samples of (f_n, f_t), N, in order."""
+    for j in range(fn.size):
+        if fn[j] > fmax:
+            fmax = fn[j]
+        if fn[j] > 0.0 and fn[j] >= floor * fmax:
+            peak = max(peak, abs(ft[j]) / fn[j])
+    return fmax, peak
 
 
 def simulate_reference(
