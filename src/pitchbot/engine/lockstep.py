@@ -129,7 +129,7 @@ from pitchbot.models.common import (
     P_THETA0,
     STOPPER,
 )
-from pitchbot.models.trig import cos_sin
+from pitchbot.models.trig import cos_sin_inline
 from pitchbot.torque import torque
 
 __all__ = [
@@ -326,7 +326,7 @@ def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
                 KS[s, 3, i] = ddq
         else:
             for i in range(nl):
-                c, sn = cos_sin(TS[0, i])
+                c, sn = cos_sin_inline(TS[0, i])
                 CS[0, i] = c
                 CS[1, i] = sn
             for i in range(nl):

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["ACCURATE_TO", "cos_sin"]
+__all__ = ["ACCURATE_TO", "cos_sin", "cos_sin_inline"]
 
 ACCURATE_TO = 8.0e5  # rad: |x| below this, cos_sin is within 1 ulp of libm (tests/test_trig.py)
 
@@ -51,7 +51,7 @@ _C5 = 2.08757232129817482790e-09
 _C6 = -1.13596475577881948265e-11
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def cos_sin(x: float) -> tuple[float, float]:
     """(cos x, sin x) of an angle x, rad: within 1 ulp of libm for |x| < ``ACCURATE_TO``.
 
@@ -88,3 +88,11 @@ def cos_sin(x: float) -> tuple[float, float]:
     if q >= 2.0:
         s = -s
     return c, s
+
+
+# cos_sin is a plain call where the models use it (finger_link, finger_link_sliding): LLVM still
+# inlines it there, but numba's own IR inlining of it into every copy of the right-hand side cost
+# 78 s of the first simulate's compile (168 s CPU against 90 s, stop 28).  The lockstep engine's
+# lane loop over the angles takes this IR-inlined twin (the same Python function, so the same
+# numbers), without which that loop stays scalar.
+cos_sin_inline = njit(error_model="numpy", inline="always")(cos_sin.py_func)
