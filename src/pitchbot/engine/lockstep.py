@@ -63,8 +63,9 @@ stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 Measured (``benchmarks/engine.py``, 100,000 paper-range throws on each plane's
 default robot; figures and load in the closing notes of issue 13): the blocks
 keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; the lane loops
-(stage sums, the face's right-hand side, cos/sin (:func:`pitchbot.models.trig.cos_sin`),
-guards and the screened steps' samples) run as AVX-512 vector code, but a throw's
+(stage sums, the face's right-hand side, cos/sin (:func:`pitchbot.models.trig.cos_sin_inline`),
+guards and the screened steps' samples) compile to the CPU's vector code (AVX-512 where
+it has it; stop 28's machine, an AMD EPYC of family 25, has AVX2: 4 doubles), but a throw's
 events (their location to the root), the fingertip phase, the release look-ahead
 and the re-contact check stay on the scalar path, so a batch runs 2.5-2.8x the
 scalar engine's throughput horizontal and 2.4-2.7x vertical without the
@@ -144,7 +145,7 @@ __all__ = [
 ]
 
 LANES = 256  # throws a block (256 ran 2-16 % faster than 128 on 2 cores, both planes: stop 26)
-PAD = 8  # a group of more lanes than this is padded to a multiple of it (the vector width, AVX-512 doubles)
+PAD = 8  # a group of more lanes than this is padded to a multiple of it (AVX-512's doubles; 2 AVX2 vectors)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
 # with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
@@ -313,7 +314,7 @@ def _block_rates(s, nl, face, mode, tau, TS, KS, CS, Pt):
     which the compiler keeps in registers).  When every lane is on the link's face
     (``face``) the lanes run as one loop of :func:`pitchbot.models.finger_link.solve`
     that the compiler vectorizes, the gravity terms' cos/sin (vertical,
-    :func:`pitchbot.models.trig.cos_sin`: arithmetic, a vector loop too) taken first into
+    :func:`pitchbot.models.trig.cos_sin_inline`: arithmetic, a vector loop too) taken first into
     ``CS``: the same operations as ``rolling_rates``, bit for bit.
     """
     if face:
