@@ -441,7 +441,7 @@ def rolling_rates(mode, tau, th, q, dth, dq, P):
     if mode == STOPPER:
         return 0.0, stopper.acceleration(th, dth, tau, P), 0.0
     if mode == FINGER_LINK:
-        ddth, ddq = finger_link.accelerations(th, q, dth, dq, tau, P)
+        ddth, ddq = finger_link.accelerations_hot(th, q, dth, dq, tau, P)
         return dq, ddth, ddq
     if mode == FINGERTIP:
         ddth, ddq = fingertip.accelerations(th, q, dth, dq, tau, P)

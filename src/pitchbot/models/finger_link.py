@@ -14,7 +14,7 @@ import math
 from numba import njit
 
 from pitchbot.models.common import P_D, P_G, P_I1, P_I2, P_M1, P_M2, P_R, P_RG1
-from pitchbot.models.trig import cos_sin
+from pitchbot.models.trig import cos_sin, cos_sin_inline
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -59,6 +59,21 @@ def gravity_cs(c, s, l, P):
 def accelerations(theta, l, dtheta, dl, tau, P):
     """Solve M qdd + h + G = (tau, 0) for (ddtheta, ddl), rad/s^2 and m/s^2."""
     g1, g2 = gravity(theta, l, P)
+    return solve(l, dtheta, dl, tau, g1, g2, P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def accelerations_hot(theta, l, dtheta, dl, tau, P):
+    """:func:`accelerations` with cos/sin inlined (`trig.cos_sin_inline`): the same numbers.
+
+    For the engine's right-hand side (core.rolling_rates), where a call of cos_sin costs the
+    scalar engine ~10 % in the vertical plane; the other users call cos_sin, because numba's
+    inlining of it into each of them cost ~60 s of the first compile (stop 28).
+    """
+    g1 = g2 = 0.0
+    if P[P_G] != 0.0:
+        c, s = cos_sin_inline(theta)
+        g1, g2 = gravity_cs(c, s, l, P)
     return solve(l, dtheta, dl, tau, g1, g2, P)
 
 

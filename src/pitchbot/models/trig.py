@@ -90,9 +90,10 @@ def cos_sin(x: float) -> tuple[float, float]:
     return c, s
 
 
-# cos_sin is a plain call where the models use it (finger_link, finger_link_sliding): LLVM still
-# inlines it there, but numba's own IR inlining of it into every copy of the right-hand side cost
-# 78 s of the first simulate's compile (168 s CPU against 90 s, stop 28).  The lockstep engine's
-# lane loop over the angles takes this IR-inlined twin (the same Python function, so the same
-# numbers), without which that loop stays scalar.
+# cos_sin is a plain call where the models use it (finger_link, finger_link_sliding): numba's own
+# IR inlining of it into every user of the gravity terms cost ~70 s of the first simulate's compile
+# (159-168 s CPU against 79-103 s, stop 28).  This IR-inlined twin (the same Python function, so the
+# same numbers) is taken where the time goes: the lockstep engine's lane loop over the angles (without
+# it that loop stays scalar) and the scalar engine's right-hand side (finger_link.accelerations_hot:
+# a call there cost its vertical throws ~10 %).
 cos_sin_inline = njit(error_model="numpy", inline="always")(cos_sin.py_func)
