@@ -19,13 +19,16 @@ import itertools
 import json
 import math
 import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import pitchbot
 from pitchbot import RobotParams
-from pitchbot.engine import core, lockstep
+from pitchbot.engine import core, face_step, lockstep
 from pitchbot.models.common import FINGER_LINK, FINGERTIP, P_GAIN, P_HOLD, P_TEND, pack_params
 from pitchbot.params import ParameterError, default_params
 from pitchbot.simulate import BatchSimulator, EngineOptions
@@ -374,6 +377,79 @@ def test_block_step_is_core_step_bit_for_bit():
                     assert np.array_equal(GB[:, i], g), (plane, t, i)
                     assert (FB[0, i], FB[1, i]) == (fn, ft)
             assert np.all(ERR[2] > 0.0) and np.all(np.isfinite(ERR[2]))
+
+
+def _both_face_steps(P, table, W, Y, K0, t, h):
+    """(KS, YN, FN, ERR, CS) of one step of lanes on the face by _block_step and by _face_block_step."""
+    nl = W.shape[0]
+    rows = np.arange(nl)
+    WT = np.ascontiguousarray(W.T)
+    mode = np.full(nl, core.FINGER_LINK, dtype=np.int64)
+    N, R = core.N_STATE, core.N_ROLL
+    KS = np.zeros((13, R, nl))
+    KS[0] = K0[:R]
+    YN, FN, ERR, CS = np.zeros((R, nl)), np.zeros((nl, N)), np.zeros((3, nl)), np.zeros((2, nl))
+    work = [np.zeros((R, nl)), np.zeros((R, nl))]
+    lockstep._block_step(t, h, nl, np.bool_(True), mode, rows, W, table, P, 1e-10, 1e-12, Y.copy(), KS, *work,
+                         YN, FN, ERR, WT, np.zeros(W.shape[1]), np.zeros(nl), np.zeros(N), np.zeros(N),
+                         CS)  # fmt: skip
+    S = face_step.STRIDE
+    WB = np.full(face_step.ROWS * S, np.nan)  # nothing is read that the step does not write first
+
+    def region(first: int, rows_: int) -> np.ndarray:
+        return WB[first * S : (first + rows_) * S].reshape(rows_, S)
+
+    region(face_step.YS, N)[:, :nl] = Y
+    KS2 = region(face_step.KS, 13 * R).reshape(13, R, S)
+    KS2[0, :, :nl] = K0[:R]
+    FN2 = np.zeros((nl, N))
+    Pt = tuple(float(x) for x in P)
+    lockstep._face_block_step(t, h, nl, rows, W, table, P, Pt, 1e-10, 1e-12, WB, KS2, FN2, WT,
+                              np.zeros(W.shape[1]), region(face_step.TAU, 13))  # fmt: skip
+    two = (KS2[:, :, :nl], region(face_step.YN, R)[:, :nl], FN2, region(face_step.ERR, 3)[:, :nl],
+           region(face_step.CS, 2)[:, :nl])  # fmt: skip
+    return (KS, YN, FN, ERR, CS), two
+
+
+@pytest.mark.parametrize("plane", ["horizontal", "vertical"])
+def test_face_loop_step_is_block_step_bit_for_bit(plane):
+    """The face step as one loop over the lanes (lockstep._face_block_step, the generated
+    pitchbot.engine.face_step) gives _block_step's stages, solution, y', error norms and cos/sin
+    exactly, for groups of 1 to 24 lanes (the small groups it takes) and a full block, at times
+    inside the command, across its end and past it; for the RBF and the spline families."""
+    rng = np.random.default_rng(29)
+    for params in (RobotParams(), RobotParams(torque_family="spline", spline_n=6)):
+        table = make_basis(params).table
+        P = pack_params(params, plane)
+        steps = ((0.0, 1e-3), (0.137, 0.02), (P[P_TEND] - 0.004, 0.008))
+        for nl, (t, h) in itertools.product((1, 3, 8, 16, 24, lockstep.LANES), steps):
+            W = rng.uniform(-1.0, 1.0, (nl, table.shape[1]))
+            Y = np.zeros((core.N_STATE, nl))
+            Y[0] = rng.uniform(-1.0, 1.0, nl)
+            Y[1] = rng.uniform(0.03, 0.15, nl)
+            Y[2] = rng.uniform(-5.0, 5.0, nl)
+            Y[3] = rng.uniform(-1.0, 1.0, nl)
+            Y[core.J_STATE] = 1.0
+            K0 = np.zeros((core.N_STATE, nl))
+            for i in range(nl):
+                core.rhs(core.FINGER_LINK, t, Y[:, i].copy(), K0[:, i], W[i], table, P)
+            one, two = _both_face_steps(P, table, W, Y, K0, t, h)
+            what = (plane, params.torque_family, nl, t)
+            assert np.array_equal(one[0], two[0]), what  # every stage
+            assert np.array_equal(one[1], two[1]), what  # the solution
+            assert np.array_equal(one[2][:, : core.N_ROLL], two[2][:, : core.N_ROLL]), what
+            assert np.array_equal(one[3], two[3]), what  # the error norms
+            if plane == "vertical":
+                assert np.array_equal(one[4], two[4]), what
+            assert np.all(np.isfinite(one[3][2])) and np.all(one[3][2] > 0.0)
+
+
+def test_generated_face_step_is_up_to_date():
+    """src/pitchbot/engine/face_step.py is what scripts/gen_face_step.py writes (it is generated)."""
+    script = Path(__file__).resolve().parents[1] / "scripts" / "gen_face_step.py"
+    done = subprocess.run([sys.executable, str(script), "--check"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert face_step.STRIDE >= lockstep.LANES  # a block's lanes fit a row of the work buffer
 
 
 REFERENCE_N = 2000  # throws a plane: the issue's "at least 2,000 throws per plane"

@@ -80,7 +80,7 @@ import numpy as np
 from numba import njit, prange
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
-from pitchbot.engine import core
+from pitchbot.engine import core, face_step
 from pitchbot.engine.borrow import borrow, keep_alive
 from pitchbot.engine.core import (
     GUARD_SAMPLES,
@@ -114,6 +114,7 @@ from pitchbot.engine.core import (
     rhs_at_torque,
     rolling_rates,
 )
+from pitchbot.engine.face_step import face_step_horizontal, face_step_vertical
 from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
 from pitchbot.models import finger_link, joint
 from pitchbot.models.common import (
@@ -146,6 +147,10 @@ __all__ = [
 
 LANES = 256  # throws a block (256 ran 2-16 % faster than 128 on 2 cores, both planes: stop 26)
 PAD = 8  # a group of more lanes than this is padded to a multiple of it (AVX-512's doubles; 2 AVX2 vectors)
+# groups of at most this many lanes on the face (no joint losses) take their step as one loop over the
+# lanes (pitchbot.engine.face_step: no fixed cost, but scalar code) rather than _block_step's vector loops
+# (~4 us a step fixed): the break-even measured for one step is ~27 lanes horizontal and ~16 vertical
+FACE_LOOP_LANES = (24, 16)  # (horizontal, vertical)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
 # with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
@@ -451,6 +456,29 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
 
 
 @njit(cache=True, error_model="numpy")
+def _face_block_step(t, h, nl, rows, W, basis, P, Pt, rtol, atol, WB, KS, FN, WT, vals, TAU):
+    """:func:`_block_step` for lanes that all roll on the face with no joint losses: the same numbers.
+
+    The torques of the 12 stages first (TAU, 13 x lanes: :func:`_block_torque` at each stage's
+    time), then the step as one loop over the lanes (:mod:`pitchbot.engine.face_step`, generated:
+    straight-line code a lane, without the fixed cost of ``_block_step``'s ~260 loops a step,
+    ~4 us).  WB: the block's flat work buffer, whose regions the arrays of ``_block_step``'s
+    arguments (the states, KS, TAU, the solution YN, ERR, CS) are views of; KS, TAU: those two
+    views; FN receives the solution's y' (KS[12]) as ``_block_step`` gives it.
+    """
+    for s in range(1, 13):
+        ts = t + C[s] * h if s < 12 else t + h
+        _block_torque(ts, rows, W, basis, P, WT, vals, TAU[s], nl)
+    if Pt[P_G] == 0.0:
+        face_step_horizontal(t, h, nl, WB, Pt, rtol, atol)
+    else:
+        face_step_vertical(t, h, nl, WB, Pt, rtol, atol)
+    for i in range(nl):
+        for j in range(N_ROLL):
+            FN[i, j] = KS[12, j, i]
+
+
+@njit(cache=True, error_model="numpy")
 def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS, ACC, CS, SGB, SFB, WT, vals,
                    tau):  # fmt: skip
     """The guards at the GUARD_SAMPLES interior points of a screened step, for lanes 0..nl-1 on the face.
@@ -549,8 +577,7 @@ def _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, 
     steps[i] += 1
     for j in range(N_ROLL):
         YS[j, i] = YN[j, ii]
-    for j in range(N_STATE):
-        F[i, j] = FN[ii, j]
+        F[j, i] = FN[ii, j]
     for k in range(N_GUARD):
         G[i, k] = gnew[k]
     for k in range(2):
@@ -598,11 +625,12 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     nw = W.shape[1]
     Pt = to_fixed_tuple(P, P_SIZE)
     # the guards of a block on the face are the normal force, the face's ends and 1 (_block_guards)
-    plain = P[P_MU] == math.inf and P[P_JFRIC] == 0.0 and not joint.has_losses(P)
+    losses = joint.has_losses(P)
+    plain = P[P_MU] == math.inf and P[P_JFRIC] == 0.0 and not losses
     # per-lane state; lanes 0..n_live-1 are live (compacted after every pass)
     rows_o = np.zeros(nl, dtype=np.int64)
     YS_o = np.zeros((N_STATE, nl))  # state, entries x lanes
-    F_o = np.zeros((nl, N_STATE))  # y' at the accepted state
+    F_o = np.zeros((N_ROLL, nl))  # the rolling entries of y' at the accepted state, entries x lanes
     G_o = np.zeros((nl, N_GUARD))
     fst_o = np.zeros((nl, 2))
     mode_o = np.zeros(nl, dtype=np.int64)
@@ -619,26 +647,34 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     # to a multiple of PAD with copies of its first lane, so the loops over the lanes run as vector code
     # to the end (padding the small groups too cost 35 %: their fixed cost a pass dominates)
     nlp = (nl + PAD - 1) // PAD * PAD
+    # the group's states, stages, stage torques, solutions, error norms and cos/sin: regions of one flat
+    # work buffer with rows of face_step.STRIDE entries (the layout pitchbot.engine.face_step takes)
+    flat = nlp <= face_step.STRIDE
+    loop_lanes = FACE_LOOP_LANES[0] if P[P_G] == 0.0 else FACE_LOOP_LANES[1]
+    S = face_step.STRIDE if flat else nlp
+    WB_o = np.zeros(face_step.ROWS * S)
     gidx_o = np.zeros(nl, dtype=np.int64)
+    AT_o = np.zeros(nl, dtype=np.int64)  # the lanes at the pass's time
     grows_o = np.zeros(nlp, dtype=np.int64)
     gmode_o = np.zeros(nlp, dtype=np.int64)
-    gYS_o = np.zeros((N_STATE, nlp))
+    gYS_o = WB_o[face_step.YS * S : (face_step.YS + N_STATE) * S].reshape((N_STATE, S))
     gWT_o = np.zeros((max(nw, 1), nlp))
     e_in_o = np.zeros(nl)
     steps_o = np.zeros(nl, dtype=np.int64)
     WT_o = np.zeros((max(nw, 1), nl))
     # work arrays of the block step
-    KS_o = np.zeros((13, N_ROLL, nlp))
+    KS_o = WB_o[face_step.KS * S : (face_step.KS + 13 * N_ROLL) * S].reshape((13, N_ROLL, S))
     ACC_o = np.zeros((N_ROLL, nlp))
     TS_o = np.zeros((N_ROLL, nlp))
-    CS_o = np.zeros((2, nlp))  # cos, sin of the lanes' link angles (vertical)
+    CS_o = WB_o[face_step.CS * S : (face_step.CS + 2) * S].reshape((2, S))  # cos, sin of the link angles
     GB_o = np.zeros((N_GUARD, nlp))  # guards at the new states (_block_guards)
     FB_o = np.zeros((2, nlp))  # and the contact forces there, N
-    YN_o = np.zeros((N_ROLL, nlp))
+    YN_o = WB_o[face_step.YN * S : (face_step.YN + N_ROLL) * S].reshape((N_ROLL, S))
     FN_o = np.zeros((nlp, N_STATE))
-    ERR_o = np.zeros((3, nlp))
+    ERR_o = WB_o[face_step.ERR * S : (face_step.ERR + 3) * S].reshape((3, S))
     vals_o = np.zeros(max(nw, 1))
     tau_o = np.zeros(nlp)
+    TAU_o = WB_o[face_step.TAU * S : (face_step.TAU + 13) * S].reshape((13, S))  # stage torques, N m
     yl_o = np.zeros(N_STATE)
     dyl_o = np.zeros(N_STATE)
     ynew_o = np.zeros(N_STATE)
@@ -688,6 +724,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     UC = borrow(UC_o)
     LT = borrow(LT_o)
     gidx = borrow(gidx_o)
+    AT = borrow(AT_o)
     grows = borrow(grows_o)
     gmode = borrow(gmode_o)
     gYS = borrow(gYS_o)
@@ -706,6 +743,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     ERR = borrow(ERR_o)
     vals = borrow(vals_o)
     tau = borrow(tau_o)
+    TAU = borrow(TAU_o)
+    WB = borrow(WB_o)
     yl = borrow(yl_o)
     dyl = borrow(dyl_o)
     ynew = borrow(ynew_o)
@@ -791,7 +830,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         REJ[i] = False
         for j in range(N_STATE):
             YS[j, i] = y[j]
-            F[i, j] = f[j]
+        for j in range(N_ROLL):
+            F[j, i] = f[j]
         for k in range(N_GUARD):
             G[i, k] = g[k]
         fst[i, 0] = fs[0]
@@ -809,9 +849,12 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             t = min(t, LT[i])
         # the steps asked for at t, and how many lanes ask for each (a few distinct values)
         nu = 0
+        nat = 0
         for i in range(n_live):
             if LT[i] != t:
                 continue
+            AT[nat] = i
+            nat += 1
             if DIRTY[i]:
                 OWN[i], OWN_T[i] = core.grid_step(t, H[i], hmax, t_end)
                 DIRTY[i] = False
@@ -837,9 +880,10 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         last = t_new == t_end
         ng = 0
         face = np.bool_(True)  # every lane of the group on the face (the usual case: the loops vectorize)
-        for i in range(n_live):
-            stay[i] = True
-            if LT[i] == t and h <= OWN[i] and share_floor * OWN[i] <= h:
+        for a in range(nat):
+            i = AT[a]
+            if h <= OWN[i] and share_floor * OWN[i] <= h:
+                stay[i] = True
                 gidx[ng] = i
                 grows[ng] = rows[i]
                 gmode[ng] = mode[i]
@@ -848,7 +892,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 for j in range(N_STATE):
                     gYS[j, ng] = YS[j, i]
                 for j in range(N_ROLL):
-                    KS[0, j, ng] = F[i, j]
+                    KS[0, j, ng] = F[j, i]
                 for k in range(nw):
                     gWT[k, ng] = WT[k, i]
                 ng += 1
@@ -862,8 +906,13 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 KS[0, j, p] = KS[0, j, 0]
             for k in range(nw):
                 gWT[k, p] = gWT[k, 0]
-        _block_step(t, h, ngp, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR,
-                    gWT, vals, tau, yl, dyl, CS)  # fmt: skip
+        if face and not losses and ngp <= loop_lanes and flat:
+            # a small group: one loop a step (FACE_LOOP_LANES)
+            _face_block_step(t, h, ngp, grows, W, basis, P, Pt, rtol, atol, WB, KS, FN, gWT, vals,
+                             TAU)  # fmt: skip
+        else:
+            _block_step(t, h, ngp, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR,
+                        gWT, vals, tau, yl, dyl, CS)  # fmt: skip
         fast_guards = face and plain
         if fast_guards:
             _block_guards(ngp, YN, KS, s_sol, CS, Pt, GB, FB)
@@ -1003,39 +1052,43 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     gnew[k] = SGE[k, q]
                 _accept_lane(i, ii, h, ERR[2, ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew, YS, YN, F,
                              FN, G, fst, fs, H, REJ, steps, LT, DIRTY)  # fmt: skip
-        # compact the live lanes (stable: lanes keep their order)
-        kept = 0
-        for i in range(n_live):
+        # remove the lanes that left: the last live lane fills each hole (the lanes' order is free: each
+        # lane's numbers are its own, and the group's step does not depend on the order), the holes from
+        # the highest (gidx ascends), so that the lane moved in is always live
+        for a in range(ng - 1, -1, -1):
+            i = gidx[a]
             if stay[i]:
-                if kept != i:
-                    rows[kept] = rows[i]
-                    mode[kept] = mode[i]
-                    e_in[kept] = e_in[i]
-                    H[kept] = H[i]
-                    REJ[kept] = REJ[i]
-                    LT[kept] = LT[i]
-                    OWN[kept] = OWN[i]
-                    OWN_T[kept] = OWN_T[i]
-                    DIRTY[kept] = DIRTY[i]
-                    steps[kept] = steps[i]
-                    for j in range(N_STATE):
-                        YS[j, kept] = YS[j, i]
-                        F[kept, j] = F[i, j]
-                    for k in range(N_GUARD):
-                        G[kept, k] = G[i, k]
-                    fst[kept, 0] = fst[i, 0]
-                    fst[kept, 1] = fst[i, 1]
-                    for k in range(nw):
-                        WT[k, kept] = WT[k, i]
-                kept += 1
-        n_live = kept
+                continue
+            n_live -= 1
+            src = n_live
+            if src != i:
+                rows[i] = rows[src]
+                mode[i] = mode[src]
+                e_in[i] = e_in[src]
+                H[i] = H[src]
+                REJ[i] = REJ[src]
+                LT[i] = LT[src]
+                OWN[i] = OWN[src]
+                OWN_T[i] = OWN_T[src]
+                DIRTY[i] = DIRTY[src]
+                steps[i] = steps[src]
+                for j in range(N_STATE):
+                    YS[j, i] = YS[j, src]
+                for j in range(N_ROLL):
+                    F[j, i] = F[j, src]
+                for k in range(N_GUARD):
+                    G[i, k] = G[src, k]
+                fst[i, 0] = fst[src, 0]
+                fst[i, 1] = fst[src, 1]
+                for k in range(nw):
+                    WT[k, i] = WT[k, src]
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
         rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
         g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
-        gtmp_o, FL_o, SGE_o, SFE_o,
+        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o,
     ))
     return 0
 
