@@ -48,7 +48,7 @@ OFFSETS = _offsets()
 
 def _at(region: str, row: int) -> str:
     """``WB[i + k]``: entry i (the lane) of a region's row in the flat work buffer."""
-    return f"WB[i + {(OFFSETS[region] + row) * STRIDE}]"
+    return f"WB[u + U({(OFFSETS[region] + row) * STRIDE})]"
 
 HEADER = '''"""The lockstep block's DOP853 step on the link's face, one loop over the lanes (generated).
 
@@ -78,6 +78,7 @@ vertical); Pt: the parameters as a tuple; rtol, atol: the error tolerances.
 
 import math
 
+import numpy as np
 from numba import njit
 
 from pitchbot.engine.tableau import E3, E5, A, B
@@ -85,6 +86,8 @@ from pitchbot.models import finger_link
 from pitchbot.models.trig import cos_sin_inline
 
 __all__ = ["ROWS", "STRIDE", "face_step_horizontal", "face_step_vertical"]
+
+U = np.uint64
 '''
 
 
@@ -107,6 +110,7 @@ def _function(vertical: bool) -> list[str]:
         f"def {name}(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001",
         f'    """The face step of lanes 0..nl-1, {"vertical" if vertical else "horizontal"} (the module)."""',
         "    for i in range(nl):",
+        "        u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)",
     ]
     body = []
     for j in range(N_ROLL):

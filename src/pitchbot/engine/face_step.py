@@ -26,6 +26,7 @@ vertical); Pt: the parameters as a tuple; rtol, atol: the error tolerances.
 
 import math
 
+import numpy as np
 from numba import njit
 
 from pitchbot.engine.tableau import E3, E5, A, B
@@ -33,6 +34,8 @@ from pitchbot.models import finger_link
 from pitchbot.models.trig import cos_sin_inline
 
 __all__ = ["ROWS", "STRIDE", "face_step_horizontal", "face_step_vertical"]
+
+U = np.uint64
 
 STRIDE = 256  # entries a row of the work buffer WB (lanes at most)
 YS = 0  # the region's first row (8 rows)
@@ -48,53 +51,54 @@ ROWS = 82  # rows of WB
 def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
     """The face step of lanes 0..nl-1, horizontal (the module)."""
     for i in range(nl):
-        y0 = WB[i + 0]
-        y1 = WB[i + 256]
-        y2 = WB[i + 512]
-        y3 = WB[i + 768]
-        k0_0 = WB[i + 2048]
-        k0_1 = WB[i + 2304]
-        k0_2 = WB[i + 2560]
-        k0_3 = WB[i + 2816]
+        u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)
+        y0 = WB[u + U(0)]
+        y1 = WB[u + U(256)]
+        y2 = WB[u + U(512)]
+        y3 = WB[u + U(768)]
+        k0_0 = WB[u + U(2048)]
+        k0_1 = WB[u + U(2304)]
+        k0_2 = WB[u + U(2560)]
+        k0_3 = WB[u + U(2816)]
         # stage 1
         z0 = y0 + h * (0.0 + A[1, 0] * k0_0)
         z1 = y1 + h * (0.0 + A[1, 0] * k0_1)
         z2 = y2 + h * (0.0 + A[1, 0] * k0_2)
         z3 = y3 + h * (0.0 + A[1, 0] * k0_3)
-        tau = WB[i + 15616]
+        tau = WB[u + U(15616)]
         k1_2, k1_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k1_0 = z2
         k1_1 = z3
-        WB[i + 3072] = k1_0
-        WB[i + 3328] = k1_1
-        WB[i + 3584] = k1_2
-        WB[i + 3840] = k1_3
+        WB[u + U(3072)] = k1_0
+        WB[u + U(3328)] = k1_1
+        WB[u + U(3584)] = k1_2
+        WB[u + U(3840)] = k1_3
         # stage 2
         z0 = y0 + h * (0.0 + A[2, 0] * k0_0 + A[2, 1] * k1_0)
         z1 = y1 + h * (0.0 + A[2, 0] * k0_1 + A[2, 1] * k1_1)
         z2 = y2 + h * (0.0 + A[2, 0] * k0_2 + A[2, 1] * k1_2)
         z3 = y3 + h * (0.0 + A[2, 0] * k0_3 + A[2, 1] * k1_3)
-        tau = WB[i + 15872]
+        tau = WB[u + U(15872)]
         k2_2, k2_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k2_0 = z2
         k2_1 = z3
-        WB[i + 4096] = k2_0
-        WB[i + 4352] = k2_1
-        WB[i + 4608] = k2_2
-        WB[i + 4864] = k2_3
+        WB[u + U(4096)] = k2_0
+        WB[u + U(4352)] = k2_1
+        WB[u + U(4608)] = k2_2
+        WB[u + U(4864)] = k2_3
         # stage 3
         z0 = y0 + h * (0.0 + A[3, 0] * k0_0 + A[3, 1] * k1_0 + A[3, 2] * k2_0)
         z1 = y1 + h * (0.0 + A[3, 0] * k0_1 + A[3, 1] * k1_1 + A[3, 2] * k2_1)
         z2 = y2 + h * (0.0 + A[3, 0] * k0_2 + A[3, 1] * k1_2 + A[3, 2] * k2_2)
         z3 = y3 + h * (0.0 + A[3, 0] * k0_3 + A[3, 1] * k1_3 + A[3, 2] * k2_3)
-        tau = WB[i + 16128]
+        tau = WB[u + U(16128)]
         k3_2, k3_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k3_0 = z2
         k3_1 = z3
-        WB[i + 5120] = k3_0
-        WB[i + 5376] = k3_1
-        WB[i + 5632] = k3_2
-        WB[i + 5888] = k3_3
+        WB[u + U(5120)] = k3_0
+        WB[u + U(5376)] = k3_1
+        WB[u + U(5632)] = k3_2
+        WB[u + U(5888)] = k3_3
         # stage 4
         z0 = y0 + h * (0.0 + A[4, 0] * k0_0 + A[4, 1] * k1_0 + A[4, 2] * k2_0
             + A[4, 3] * k3_0)
@@ -104,14 +108,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[4, 3] * k3_2)
         z3 = y3 + h * (0.0 + A[4, 0] * k0_3 + A[4, 1] * k1_3 + A[4, 2] * k2_3
             + A[4, 3] * k3_3)
-        tau = WB[i + 16384]
+        tau = WB[u + U(16384)]
         k4_2, k4_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k4_0 = z2
         k4_1 = z3
-        WB[i + 6144] = k4_0
-        WB[i + 6400] = k4_1
-        WB[i + 6656] = k4_2
-        WB[i + 6912] = k4_3
+        WB[u + U(6144)] = k4_0
+        WB[u + U(6400)] = k4_1
+        WB[u + U(6656)] = k4_2
+        WB[u + U(6912)] = k4_3
         # stage 5
         z0 = y0 + h * (0.0 + A[5, 0] * k0_0 + A[5, 1] * k1_0 + A[5, 2] * k2_0
             + A[5, 3] * k3_0 + A[5, 4] * k4_0)
@@ -121,14 +125,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[5, 3] * k3_2 + A[5, 4] * k4_2)
         z3 = y3 + h * (0.0 + A[5, 0] * k0_3 + A[5, 1] * k1_3 + A[5, 2] * k2_3
             + A[5, 3] * k3_3 + A[5, 4] * k4_3)
-        tau = WB[i + 16640]
+        tau = WB[u + U(16640)]
         k5_2, k5_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k5_0 = z2
         k5_1 = z3
-        WB[i + 7168] = k5_0
-        WB[i + 7424] = k5_1
-        WB[i + 7680] = k5_2
-        WB[i + 7936] = k5_3
+        WB[u + U(7168)] = k5_0
+        WB[u + U(7424)] = k5_1
+        WB[u + U(7680)] = k5_2
+        WB[u + U(7936)] = k5_3
         # stage 6
         z0 = y0 + h * (0.0 + A[6, 0] * k0_0 + A[6, 1] * k1_0 + A[6, 2] * k2_0
             + A[6, 3] * k3_0 + A[6, 4] * k4_0 + A[6, 5] * k5_0)
@@ -138,14 +142,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[6, 3] * k3_2 + A[6, 4] * k4_2 + A[6, 5] * k5_2)
         z3 = y3 + h * (0.0 + A[6, 0] * k0_3 + A[6, 1] * k1_3 + A[6, 2] * k2_3
             + A[6, 3] * k3_3 + A[6, 4] * k4_3 + A[6, 5] * k5_3)
-        tau = WB[i + 16896]
+        tau = WB[u + U(16896)]
         k6_2, k6_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k6_0 = z2
         k6_1 = z3
-        WB[i + 8192] = k6_0
-        WB[i + 8448] = k6_1
-        WB[i + 8704] = k6_2
-        WB[i + 8960] = k6_3
+        WB[u + U(8192)] = k6_0
+        WB[u + U(8448)] = k6_1
+        WB[u + U(8704)] = k6_2
+        WB[u + U(8960)] = k6_3
         # stage 7
         z0 = y0 + h * (0.0 + A[7, 0] * k0_0 + A[7, 1] * k1_0 + A[7, 2] * k2_0
             + A[7, 3] * k3_0 + A[7, 4] * k4_0 + A[7, 5] * k5_0 + A[7, 6] * k6_0)
@@ -155,14 +159,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[7, 3] * k3_2 + A[7, 4] * k4_2 + A[7, 5] * k5_2 + A[7, 6] * k6_2)
         z3 = y3 + h * (0.0 + A[7, 0] * k0_3 + A[7, 1] * k1_3 + A[7, 2] * k2_3
             + A[7, 3] * k3_3 + A[7, 4] * k4_3 + A[7, 5] * k5_3 + A[7, 6] * k6_3)
-        tau = WB[i + 17152]
+        tau = WB[u + U(17152)]
         k7_2, k7_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k7_0 = z2
         k7_1 = z3
-        WB[i + 9216] = k7_0
-        WB[i + 9472] = k7_1
-        WB[i + 9728] = k7_2
-        WB[i + 9984] = k7_3
+        WB[u + U(9216)] = k7_0
+        WB[u + U(9472)] = k7_1
+        WB[u + U(9728)] = k7_2
+        WB[u + U(9984)] = k7_3
         # stage 8
         z0 = y0 + h * (0.0 + A[8, 0] * k0_0 + A[8, 1] * k1_0 + A[8, 2] * k2_0
             + A[8, 3] * k3_0 + A[8, 4] * k4_0 + A[8, 5] * k5_0 + A[8, 6] * k6_0
@@ -176,14 +180,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[8, 0] * k0_3 + A[8, 1] * k1_3 + A[8, 2] * k2_3
             + A[8, 3] * k3_3 + A[8, 4] * k4_3 + A[8, 5] * k5_3 + A[8, 6] * k6_3
             + A[8, 7] * k7_3)
-        tau = WB[i + 17408]
+        tau = WB[u + U(17408)]
         k8_2, k8_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k8_0 = z2
         k8_1 = z3
-        WB[i + 10240] = k8_0
-        WB[i + 10496] = k8_1
-        WB[i + 10752] = k8_2
-        WB[i + 11008] = k8_3
+        WB[u + U(10240)] = k8_0
+        WB[u + U(10496)] = k8_1
+        WB[u + U(10752)] = k8_2
+        WB[u + U(11008)] = k8_3
         # stage 9
         z0 = y0 + h * (0.0 + A[9, 0] * k0_0 + A[9, 1] * k1_0 + A[9, 2] * k2_0
             + A[9, 3] * k3_0 + A[9, 4] * k4_0 + A[9, 5] * k5_0 + A[9, 6] * k6_0
@@ -197,14 +201,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[9, 0] * k0_3 + A[9, 1] * k1_3 + A[9, 2] * k2_3
             + A[9, 3] * k3_3 + A[9, 4] * k4_3 + A[9, 5] * k5_3 + A[9, 6] * k6_3
             + A[9, 7] * k7_3 + A[9, 8] * k8_3)
-        tau = WB[i + 17664]
+        tau = WB[u + U(17664)]
         k9_2, k9_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k9_0 = z2
         k9_1 = z3
-        WB[i + 11264] = k9_0
-        WB[i + 11520] = k9_1
-        WB[i + 11776] = k9_2
-        WB[i + 12032] = k9_3
+        WB[u + U(11264)] = k9_0
+        WB[u + U(11520)] = k9_1
+        WB[u + U(11776)] = k9_2
+        WB[u + U(12032)] = k9_3
         # stage 10
         z0 = y0 + h * (0.0 + A[10, 0] * k0_0 + A[10, 1] * k1_0 + A[10, 2] * k2_0
             + A[10, 3] * k3_0 + A[10, 4] * k4_0 + A[10, 5] * k5_0 + A[10, 6] * k6_0
@@ -218,14 +222,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[10, 0] * k0_3 + A[10, 1] * k1_3 + A[10, 2] * k2_3
             + A[10, 3] * k3_3 + A[10, 4] * k4_3 + A[10, 5] * k5_3 + A[10, 6] * k6_3
             + A[10, 7] * k7_3 + A[10, 8] * k8_3 + A[10, 9] * k9_3)
-        tau = WB[i + 17920]
+        tau = WB[u + U(17920)]
         k10_2, k10_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k10_0 = z2
         k10_1 = z3
-        WB[i + 12288] = k10_0
-        WB[i + 12544] = k10_1
-        WB[i + 12800] = k10_2
-        WB[i + 13056] = k10_3
+        WB[u + U(12288)] = k10_0
+        WB[u + U(12544)] = k10_1
+        WB[u + U(12800)] = k10_2
+        WB[u + U(13056)] = k10_3
         # stage 11
         z0 = y0 + h * (0.0 + A[11, 0] * k0_0 + A[11, 1] * k1_0 + A[11, 2] * k2_0
             + A[11, 3] * k3_0 + A[11, 4] * k4_0 + A[11, 5] * k5_0 + A[11, 6] * k6_0
@@ -239,14 +243,14 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[11, 0] * k0_3 + A[11, 1] * k1_3 + A[11, 2] * k2_3
             + A[11, 3] * k3_3 + A[11, 4] * k4_3 + A[11, 5] * k5_3 + A[11, 6] * k6_3
             + A[11, 7] * k7_3 + A[11, 8] * k8_3 + A[11, 9] * k9_3 + A[11, 10] * k10_3)
-        tau = WB[i + 18176]
+        tau = WB[u + U(18176)]
         k11_2, k11_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k11_0 = z2
         k11_1 = z3
-        WB[i + 13312] = k11_0
-        WB[i + 13568] = k11_1
-        WB[i + 13824] = k11_2
-        WB[i + 14080] = k11_3
+        WB[u + U(13312)] = k11_0
+        WB[u + U(13568)] = k11_1
+        WB[u + U(13824)] = k11_2
+        WB[u + U(14080)] = k11_3
         # stage 12: the solution (weights B)
         z0 = y0 + h * (0.0 + B[0] * k0_0 + B[1] * k1_0 + B[2] * k2_0
             + B[3] * k3_0 + B[4] * k4_0 + B[5] * k5_0 + B[6] * k6_0
@@ -264,18 +268,18 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + B[3] * k3_3 + B[4] * k4_3 + B[5] * k5_3 + B[6] * k6_3
             + B[7] * k7_3 + B[8] * k8_3 + B[9] * k9_3 + B[10] * k10_3
             + B[11] * k11_3)
-        tau = WB[i + 18432]
+        tau = WB[u + U(18432)]
         k12_2, k12_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
         k12_0 = z2
         k12_1 = z3
-        WB[i + 14336] = k12_0
-        WB[i + 14592] = k12_1
-        WB[i + 14848] = k12_2
-        WB[i + 15104] = k12_3
-        WB[i + 18688] = z0
-        WB[i + 18944] = z1
-        WB[i + 19200] = z2
-        WB[i + 19456] = z3
+        WB[u + U(14336)] = k12_0
+        WB[u + U(14592)] = k12_1
+        WB[u + U(14848)] = k12_2
+        WB[u + U(15104)] = k12_3
+        WB[u + U(18688)] = z0
+        WB[u + U(18944)] = z1
+        WB[u + U(19200)] = z2
+        WB[u + U(19456)] = z3
         # the error norm (core._step's)
         err5 = 0.0
         err3 = 0.0
@@ -323,72 +327,73 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + E3[11] * k11_3 + E3[12] * k12_3) / sc
         err5 += e5 * e5
         err3 += e3 * e3
-        WB[i + 19712] = err5
-        WB[i + 19968] = err3
+        WB[u + U(19712)] = err5
+        WB[u + U(19968)] = err3
         if err5 == 0.0 and err3 == 0.0:
-            WB[i + 20224] = 0.0
+            WB[u + U(20224)] = 0.0
         else:
             denom = err5 + 0.01 * err3
-            WB[i + 20224] = abs(h) * err5 / math.sqrt(denom * 4)
+            WB[u + U(20224)] = abs(h) * err5 / math.sqrt(denom * 4)
 
 
 @njit(cache=True, error_model="numpy")
 def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
     """The face step of lanes 0..nl-1, vertical (the module)."""
     for i in range(nl):
-        y0 = WB[i + 0]
-        y1 = WB[i + 256]
-        y2 = WB[i + 512]
-        y3 = WB[i + 768]
-        k0_0 = WB[i + 2048]
-        k0_1 = WB[i + 2304]
-        k0_2 = WB[i + 2560]
-        k0_3 = WB[i + 2816]
+        u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)
+        y0 = WB[u + U(0)]
+        y1 = WB[u + U(256)]
+        y2 = WB[u + U(512)]
+        y3 = WB[u + U(768)]
+        k0_0 = WB[u + U(2048)]
+        k0_1 = WB[u + U(2304)]
+        k0_2 = WB[u + U(2560)]
+        k0_3 = WB[u + U(2816)]
         # stage 1
         z0 = y0 + h * (0.0 + A[1, 0] * k0_0)
         z1 = y1 + h * (0.0 + A[1, 0] * k0_1)
         z2 = y2 + h * (0.0 + A[1, 0] * k0_2)
         z3 = y3 + h * (0.0 + A[1, 0] * k0_3)
-        tau = WB[i + 15616]
+        tau = WB[u + U(15616)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k1_2, k1_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k1_0 = z2
         k1_1 = z3
-        WB[i + 3072] = k1_0
-        WB[i + 3328] = k1_1
-        WB[i + 3584] = k1_2
-        WB[i + 3840] = k1_3
+        WB[u + U(3072)] = k1_0
+        WB[u + U(3328)] = k1_1
+        WB[u + U(3584)] = k1_2
+        WB[u + U(3840)] = k1_3
         # stage 2
         z0 = y0 + h * (0.0 + A[2, 0] * k0_0 + A[2, 1] * k1_0)
         z1 = y1 + h * (0.0 + A[2, 0] * k0_1 + A[2, 1] * k1_1)
         z2 = y2 + h * (0.0 + A[2, 0] * k0_2 + A[2, 1] * k1_2)
         z3 = y3 + h * (0.0 + A[2, 0] * k0_3 + A[2, 1] * k1_3)
-        tau = WB[i + 15872]
+        tau = WB[u + U(15872)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k2_2, k2_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k2_0 = z2
         k2_1 = z3
-        WB[i + 4096] = k2_0
-        WB[i + 4352] = k2_1
-        WB[i + 4608] = k2_2
-        WB[i + 4864] = k2_3
+        WB[u + U(4096)] = k2_0
+        WB[u + U(4352)] = k2_1
+        WB[u + U(4608)] = k2_2
+        WB[u + U(4864)] = k2_3
         # stage 3
         z0 = y0 + h * (0.0 + A[3, 0] * k0_0 + A[3, 1] * k1_0 + A[3, 2] * k2_0)
         z1 = y1 + h * (0.0 + A[3, 0] * k0_1 + A[3, 1] * k1_1 + A[3, 2] * k2_1)
         z2 = y2 + h * (0.0 + A[3, 0] * k0_2 + A[3, 1] * k1_2 + A[3, 2] * k2_2)
         z3 = y3 + h * (0.0 + A[3, 0] * k0_3 + A[3, 1] * k1_3 + A[3, 2] * k2_3)
-        tau = WB[i + 16128]
+        tau = WB[u + U(16128)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k3_2, k3_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k3_0 = z2
         k3_1 = z3
-        WB[i + 5120] = k3_0
-        WB[i + 5376] = k3_1
-        WB[i + 5632] = k3_2
-        WB[i + 5888] = k3_3
+        WB[u + U(5120)] = k3_0
+        WB[u + U(5376)] = k3_1
+        WB[u + U(5632)] = k3_2
+        WB[u + U(5888)] = k3_3
         # stage 4
         z0 = y0 + h * (0.0 + A[4, 0] * k0_0 + A[4, 1] * k1_0 + A[4, 2] * k2_0
             + A[4, 3] * k3_0)
@@ -398,16 +403,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[4, 3] * k3_2)
         z3 = y3 + h * (0.0 + A[4, 0] * k0_3 + A[4, 1] * k1_3 + A[4, 2] * k2_3
             + A[4, 3] * k3_3)
-        tau = WB[i + 16384]
+        tau = WB[u + U(16384)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k4_2, k4_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k4_0 = z2
         k4_1 = z3
-        WB[i + 6144] = k4_0
-        WB[i + 6400] = k4_1
-        WB[i + 6656] = k4_2
-        WB[i + 6912] = k4_3
+        WB[u + U(6144)] = k4_0
+        WB[u + U(6400)] = k4_1
+        WB[u + U(6656)] = k4_2
+        WB[u + U(6912)] = k4_3
         # stage 5
         z0 = y0 + h * (0.0 + A[5, 0] * k0_0 + A[5, 1] * k1_0 + A[5, 2] * k2_0
             + A[5, 3] * k3_0 + A[5, 4] * k4_0)
@@ -417,16 +422,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[5, 3] * k3_2 + A[5, 4] * k4_2)
         z3 = y3 + h * (0.0 + A[5, 0] * k0_3 + A[5, 1] * k1_3 + A[5, 2] * k2_3
             + A[5, 3] * k3_3 + A[5, 4] * k4_3)
-        tau = WB[i + 16640]
+        tau = WB[u + U(16640)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k5_2, k5_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k5_0 = z2
         k5_1 = z3
-        WB[i + 7168] = k5_0
-        WB[i + 7424] = k5_1
-        WB[i + 7680] = k5_2
-        WB[i + 7936] = k5_3
+        WB[u + U(7168)] = k5_0
+        WB[u + U(7424)] = k5_1
+        WB[u + U(7680)] = k5_2
+        WB[u + U(7936)] = k5_3
         # stage 6
         z0 = y0 + h * (0.0 + A[6, 0] * k0_0 + A[6, 1] * k1_0 + A[6, 2] * k2_0
             + A[6, 3] * k3_0 + A[6, 4] * k4_0 + A[6, 5] * k5_0)
@@ -436,16 +441,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[6, 3] * k3_2 + A[6, 4] * k4_2 + A[6, 5] * k5_2)
         z3 = y3 + h * (0.0 + A[6, 0] * k0_3 + A[6, 1] * k1_3 + A[6, 2] * k2_3
             + A[6, 3] * k3_3 + A[6, 4] * k4_3 + A[6, 5] * k5_3)
-        tau = WB[i + 16896]
+        tau = WB[u + U(16896)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k6_2, k6_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k6_0 = z2
         k6_1 = z3
-        WB[i + 8192] = k6_0
-        WB[i + 8448] = k6_1
-        WB[i + 8704] = k6_2
-        WB[i + 8960] = k6_3
+        WB[u + U(8192)] = k6_0
+        WB[u + U(8448)] = k6_1
+        WB[u + U(8704)] = k6_2
+        WB[u + U(8960)] = k6_3
         # stage 7
         z0 = y0 + h * (0.0 + A[7, 0] * k0_0 + A[7, 1] * k1_0 + A[7, 2] * k2_0
             + A[7, 3] * k3_0 + A[7, 4] * k4_0 + A[7, 5] * k5_0 + A[7, 6] * k6_0)
@@ -455,16 +460,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + A[7, 3] * k3_2 + A[7, 4] * k4_2 + A[7, 5] * k5_2 + A[7, 6] * k6_2)
         z3 = y3 + h * (0.0 + A[7, 0] * k0_3 + A[7, 1] * k1_3 + A[7, 2] * k2_3
             + A[7, 3] * k3_3 + A[7, 4] * k4_3 + A[7, 5] * k5_3 + A[7, 6] * k6_3)
-        tau = WB[i + 17152]
+        tau = WB[u + U(17152)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k7_2, k7_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k7_0 = z2
         k7_1 = z3
-        WB[i + 9216] = k7_0
-        WB[i + 9472] = k7_1
-        WB[i + 9728] = k7_2
-        WB[i + 9984] = k7_3
+        WB[u + U(9216)] = k7_0
+        WB[u + U(9472)] = k7_1
+        WB[u + U(9728)] = k7_2
+        WB[u + U(9984)] = k7_3
         # stage 8
         z0 = y0 + h * (0.0 + A[8, 0] * k0_0 + A[8, 1] * k1_0 + A[8, 2] * k2_0
             + A[8, 3] * k3_0 + A[8, 4] * k4_0 + A[8, 5] * k5_0 + A[8, 6] * k6_0
@@ -478,16 +483,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[8, 0] * k0_3 + A[8, 1] * k1_3 + A[8, 2] * k2_3
             + A[8, 3] * k3_3 + A[8, 4] * k4_3 + A[8, 5] * k5_3 + A[8, 6] * k6_3
             + A[8, 7] * k7_3)
-        tau = WB[i + 17408]
+        tau = WB[u + U(17408)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k8_2, k8_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k8_0 = z2
         k8_1 = z3
-        WB[i + 10240] = k8_0
-        WB[i + 10496] = k8_1
-        WB[i + 10752] = k8_2
-        WB[i + 11008] = k8_3
+        WB[u + U(10240)] = k8_0
+        WB[u + U(10496)] = k8_1
+        WB[u + U(10752)] = k8_2
+        WB[u + U(11008)] = k8_3
         # stage 9
         z0 = y0 + h * (0.0 + A[9, 0] * k0_0 + A[9, 1] * k1_0 + A[9, 2] * k2_0
             + A[9, 3] * k3_0 + A[9, 4] * k4_0 + A[9, 5] * k5_0 + A[9, 6] * k6_0
@@ -501,16 +506,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[9, 0] * k0_3 + A[9, 1] * k1_3 + A[9, 2] * k2_3
             + A[9, 3] * k3_3 + A[9, 4] * k4_3 + A[9, 5] * k5_3 + A[9, 6] * k6_3
             + A[9, 7] * k7_3 + A[9, 8] * k8_3)
-        tau = WB[i + 17664]
+        tau = WB[u + U(17664)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k9_2, k9_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k9_0 = z2
         k9_1 = z3
-        WB[i + 11264] = k9_0
-        WB[i + 11520] = k9_1
-        WB[i + 11776] = k9_2
-        WB[i + 12032] = k9_3
+        WB[u + U(11264)] = k9_0
+        WB[u + U(11520)] = k9_1
+        WB[u + U(11776)] = k9_2
+        WB[u + U(12032)] = k9_3
         # stage 10
         z0 = y0 + h * (0.0 + A[10, 0] * k0_0 + A[10, 1] * k1_0 + A[10, 2] * k2_0
             + A[10, 3] * k3_0 + A[10, 4] * k4_0 + A[10, 5] * k5_0 + A[10, 6] * k6_0
@@ -524,16 +529,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[10, 0] * k0_3 + A[10, 1] * k1_3 + A[10, 2] * k2_3
             + A[10, 3] * k3_3 + A[10, 4] * k4_3 + A[10, 5] * k5_3 + A[10, 6] * k6_3
             + A[10, 7] * k7_3 + A[10, 8] * k8_3 + A[10, 9] * k9_3)
-        tau = WB[i + 17920]
+        tau = WB[u + U(17920)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k10_2, k10_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k10_0 = z2
         k10_1 = z3
-        WB[i + 12288] = k10_0
-        WB[i + 12544] = k10_1
-        WB[i + 12800] = k10_2
-        WB[i + 13056] = k10_3
+        WB[u + U(12288)] = k10_0
+        WB[u + U(12544)] = k10_1
+        WB[u + U(12800)] = k10_2
+        WB[u + U(13056)] = k10_3
         # stage 11
         z0 = y0 + h * (0.0 + A[11, 0] * k0_0 + A[11, 1] * k1_0 + A[11, 2] * k2_0
             + A[11, 3] * k3_0 + A[11, 4] * k4_0 + A[11, 5] * k5_0 + A[11, 6] * k6_0
@@ -547,16 +552,16 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
         z3 = y3 + h * (0.0 + A[11, 0] * k0_3 + A[11, 1] * k1_3 + A[11, 2] * k2_3
             + A[11, 3] * k3_3 + A[11, 4] * k4_3 + A[11, 5] * k5_3 + A[11, 6] * k6_3
             + A[11, 7] * k7_3 + A[11, 8] * k8_3 + A[11, 9] * k9_3 + A[11, 10] * k10_3)
-        tau = WB[i + 18176]
+        tau = WB[u + U(18176)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k11_2, k11_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k11_0 = z2
         k11_1 = z3
-        WB[i + 13312] = k11_0
-        WB[i + 13568] = k11_1
-        WB[i + 13824] = k11_2
-        WB[i + 14080] = k11_3
+        WB[u + U(13312)] = k11_0
+        WB[u + U(13568)] = k11_1
+        WB[u + U(13824)] = k11_2
+        WB[u + U(14080)] = k11_3
         # stage 12: the solution (weights B)
         z0 = y0 + h * (0.0 + B[0] * k0_0 + B[1] * k1_0 + B[2] * k2_0
             + B[3] * k3_0 + B[4] * k4_0 + B[5] * k5_0 + B[6] * k6_0
@@ -574,22 +579,22 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + B[3] * k3_3 + B[4] * k4_3 + B[5] * k5_3 + B[6] * k6_3
             + B[7] * k7_3 + B[8] * k8_3 + B[9] * k9_3 + B[10] * k10_3
             + B[11] * k11_3)
-        tau = WB[i + 18432]
+        tau = WB[u + U(18432)]
         c, sn = cos_sin_inline(z0)
         g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)
         k12_2, k12_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)
         k12_0 = z2
         k12_1 = z3
-        WB[i + 14336] = k12_0
-        WB[i + 14592] = k12_1
-        WB[i + 14848] = k12_2
-        WB[i + 15104] = k12_3
-        WB[i + 18688] = z0
-        WB[i + 18944] = z1
-        WB[i + 19200] = z2
-        WB[i + 19456] = z3
-        WB[i + 20480] = c
-        WB[i + 20736] = sn
+        WB[u + U(14336)] = k12_0
+        WB[u + U(14592)] = k12_1
+        WB[u + U(14848)] = k12_2
+        WB[u + U(15104)] = k12_3
+        WB[u + U(18688)] = z0
+        WB[u + U(18944)] = z1
+        WB[u + U(19200)] = z2
+        WB[u + U(19456)] = z3
+        WB[u + U(20480)] = c
+        WB[u + U(20736)] = sn
         # the error norm (core._step's)
         err5 = 0.0
         err3 = 0.0
@@ -637,10 +642,10 @@ def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             + E3[11] * k11_3 + E3[12] * k12_3) / sc
         err5 += e5 * e5
         err3 += e3 * e3
-        WB[i + 19712] = err5
-        WB[i + 19968] = err3
+        WB[u + U(19712)] = err5
+        WB[u + U(19968)] = err3
         if err5 == 0.0 and err3 == 0.0:
-            WB[i + 20224] = 0.0
+            WB[u + U(20224)] = 0.0
         else:
             denom = err5 + 0.01 * err3
-            WB[i + 20224] = abs(h) * err5 / math.sqrt(denom * 4)
+            WB[u + U(20224)] = abs(h) * err5 / math.sqrt(denom * 4)

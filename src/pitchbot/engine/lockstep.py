@@ -147,10 +147,6 @@ __all__ = [
 
 LANES = 256  # throws a block (256 ran 2-16 % faster than 128 on 2 cores, both planes: stop 26)
 PAD = 8  # a group of more lanes than this is padded to a multiple of it (AVX-512's doubles; 2 AVX2 vectors)
-# groups of at most this many lanes on the face (no joint losses) take their step as one loop over the
-# lanes (pitchbot.engine.face_step: no fixed cost, but scalar code) rather than _block_step's vector loops
-# (~4 us a step fixed): the break-even measured for one step is ~27 lanes horizontal and ~16 vertical
-FACE_LOOP_LANES = (24, 16)  # (horizontal, vertical)
 MIN_BATCH = 512  # batches smaller than this run on the scalar path (pitchbot.simulate.BatchSimulator)
 # Whether batch_engine="auto" takes this engine for batches of MIN_BATCH or more, and then
 # with share_floor SHARE_FLOOR (the same numbers on the step grid) or 1.
@@ -461,10 +457,12 @@ def _face_block_step(t, h, nl, rows, W, basis, P, Pt, rtol, atol, WB, KS, FN, WT
 
     The torques of the 12 stages first (TAU, 13 x lanes: :func:`_block_torque` at each stage's
     time), then the step as one loop over the lanes (:mod:`pitchbot.engine.face_step`, generated:
-    straight-line code a lane, without the fixed cost of ``_block_step``'s ~260 loops a step,
-    ~4 us).  WB: the block's flat work buffer, whose regions the arrays of ``_block_step``'s
-    arguments (the states, KS, TAU, the solution YN, ERR, CS) are views of; KS, TAU: those two
-    views; FN receives the solution's y' (KS[12]) as ``_block_step`` gives it.
+    straight-line code a lane, which the compiler turns into vector code, without the fixed cost
+    of ``_block_step``'s ~260 loops a step).  Measured for one step (stop 29, one thread): 73 ns a
+    lane horizontal and 136 ns vertical, against 85 and 144 ns a lane plus ~4 us for
+    ``_block_step``.  WB: the block's flat work buffer, whose regions the arrays of
+    ``_block_step``'s arguments (the states, KS, TAU, the solution YN, ERR, CS) are views of;
+    KS, TAU: those two views; FN receives the solution's y' (KS[12]) as ``_block_step`` gives it.
     """
     for s in range(1, 13):
         ts = t + C[s] * h if s < 12 else t + h
@@ -650,7 +648,6 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     # the group's states, stages, stage torques, solutions, error norms and cos/sin: regions of one flat
     # work buffer with rows of face_step.STRIDE entries (the layout pitchbot.engine.face_step takes)
     flat = nlp <= face_step.STRIDE
-    loop_lanes = FACE_LOOP_LANES[0] if P[P_G] == 0.0 else FACE_LOOP_LANES[1]
     S = face_step.STRIDE if flat else nlp
     WB_o = np.zeros(face_step.ROWS * S)
     gidx_o = np.zeros(nl, dtype=np.int64)
@@ -906,8 +903,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 KS[0, j, p] = KS[0, j, 0]
             for k in range(nw):
                 gWT[k, p] = gWT[k, 0]
-        if face and not losses and ngp <= loop_lanes and flat:
-            # a small group: one loop a step (FACE_LOOP_LANES)
+        if face and not losses and flat:
+            # the usual step: on the face, one vector loop over the lanes (pitchbot.engine.face_step)
             _face_block_step(t, h, ngp, grows, W, basis, P, Pt, rtol, atol, WB, KS, FN, gWT, vals,
                              TAU)  # fmt: skip
         else:
