@@ -109,7 +109,7 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     assert not np.any(why == lockstep.LEAVE_REJECTED)
     assert (stats[:, lockstep.S_REJECTED] > 0).sum() > 20
     # lanes retrying a step, then leaving at a crossing or near release, are the scalar engine's too
-    near_event = np.isin(why, [lockstep.LEAVE_CROSSING, lockstep.LEAVE_SCREENED])
+    near_event = np.isin(why, [lockstep.LEAVE_CROSSING, lockstep.LEAVE_SCREENED, lockstep.LEAVE_LOCATED])
     retried = (stats[:, lockstep.S_REJECTED] > 0) & near_event
     assert retried.sum() > 5
     # (at mu = inf no lane leaves for a screened step: below)
@@ -127,8 +127,14 @@ def _check_screened_steps(plane, mu, seq, seq_t, stats, least):
     if mu == math.inf:
         assert (sampled > 0).sum() >= least and (stats[:, lockstep.S_FLOOR] > 0).sum() >= least // 6
         assert not np.any((why == lockstep.LEAVE_SCREENED) & on_face)
-        # lanes whose screened steps the block sampled went on to their event crossing in the block
-        assert ((sampled > 0) & (why == lockstep.LEAVE_CROSSING)).sum() >= least // 3
+        # lanes whose screened steps the block sampled went on to their event crossing in the block,
+        # which the block located (the event's sub-interval found by the samples)
+        assert ((sampled > 0) & (why == lockstep.LEAVE_LOCATED)).sum() >= least // 3
+        if plane == "horizontal":
+            # most throws leave the block with their first event located there (the others leave the
+            # stopper there, or had two guards crossing in one step; in the vertical plane the default
+            # robot's disk leaves the stopper late)
+            assert (why == lockstep.LEAVE_LOCATED).mean() > 0.5, np.mean(why == lockstep.LEAVE_LOCATED)
     else:
         assert not np.any(sampled)
         if plane == "horizontal":

@@ -164,7 +164,13 @@ N_GUARD = 6
 R_ERR = R_Y + N_STATE
 R_K = R_ERR + 1
 R_YNEW = R_K + 13 * N_ROLL
-N_RESUME = R_YNEW + N_ROLL
+# Or the other driver has located the event that ends the mode already, to the root, as
+# _integrate_mode would have (R_EVENT: the guard that fired; < 0: none): the hand-off state
+# is then the one _integrate_mode returns (R_T the event's time, R_Y the state there, R_H the
+# step size it returns, R_FN_MAX/R_PEAK the force record with the event's state tracked,
+# R_STEPS every step of the mode), and the throw goes on at the event.
+R_EVENT = R_YNEW + N_ROLL
+N_RESUME = R_EVENT + 1
 MAX_JOINT_EVENTS = 10_000  # stick / break-away events in one throw before it counts as chatter
 # A sliding mode's id plus SLIP_NEG is the same mode sliding with sign(s) = -1
 # (internal only: sequences record the mode itself).
@@ -1763,6 +1769,7 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
     n_joint = 0
     rejected = np.bool_(False)  # not a literal (test_compile_signatures)
     pre_err = -1.0
+    located = resumed and start[R_EVENT] >= 0.0  # the hand-off is at the mode's event (R_EVENT)
     if resumed:
         mode = int(start[R_MODE])
         t = start[R_T]
@@ -1793,9 +1800,17 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
             t_in = start[R_T_IN]  # the mode was entered before the hand-off
             e_in = start[R_E_IN]
             resumed = False
-        event, t, h, nrec, nsteps = _integrate_mode(
-            mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected, pre_err
-        )
+        if located:
+            # the other driver's _integrate_mode ended at this event (t, y, h, fstate: the hand-off's)
+            located = False
+            event = int(start[R_EVENT])
+            nsteps = 0
+            nrec = _record(rec, nrec, t, mode, y)
+        else:
+            event, t, h, nrec, nsteps = _integrate_mode(
+                mode, t, y, h, t_end, w, basis, P, opts, work, fstate, rec, nrec, t_in == 0.0, rejected,
+                pre_err,
+            )  # fmt: skip
         rejected = np.bool_(False)
         pre_err = -1.0
         total_steps += nsteps

@@ -96,6 +96,7 @@ from pitchbot.engine.core import (
     OPT_RTOL,
     R_E_IN,
     R_ERR,
+    R_EVENT,
     R_FN_MAX,
     R_H,
     R_K,
@@ -108,6 +109,7 @@ from pitchbot.engine.core import (
     R_T_IN,
     R_Y,
     R_YNEW,
+    ROOT_XTOL,
     ROW_STRIDE,
     mode_energy,
     rhs,
@@ -172,7 +174,8 @@ LEAVE_SCREENED = 1  # the step's normal force came near zero off the face or wit
 LEAVE_CROSSING = 2  # a guard crossed in the step (an event to locate)
 LEAVE_END = 3  # the step would end the command at t_end
 LEAVE_ENTRY = 4  # a mode's entry check at t = 0 fired (the lane never entered the block)
-LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry")
+LEAVE_LOCATED = 5  # a guard crossed on the face and the block located the event (_locate_pending)
+LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry", "located")
 
 
 @njit(cache=True, error_model="numpy")
@@ -196,6 +199,7 @@ def _hand_off(mode, t, h, rejected, pre_err, y, e_in, nseg, steps, fst, start):
     start[R_STEPS] = steps
     start[R_FN_MAX] = fst[0]
     start[R_PEAK] = fst[1]
+    start[R_EVENT] = -1.0
     for j in range(N_STATE):
         start[R_Y + j] = y[j]
 
@@ -531,6 +535,177 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
         _block_guards(nl, STS, SKS, s_d, CS, Pt, SGB[k], SFB[k])
 
 
+@njit(cache=True, error_model="numpy")
+def _lane_torque(T, rows, W, basis, P, tau, nl):
+    """Command torque of lanes 0..nl-1, each at its own time T[i] (s), N m: :func:`pitchbot.torque.torque`."""
+    gain = P[P_GAIN]
+    t_end = P[P_TEND]
+    hold = P[P_HOLD]
+    for i in range(nl):
+        tau[i] = torque(T[i], W[rows[i]], basis, gain, t_end, hold)
+
+
+@njit(cache=True, error_model="numpy")
+def _lane_dense(T0, H, Y, F, T, out, nl):
+    """:func:`core._dense_eval` lane by lane: the interpolant F (7 x N_ROLL x lanes) of each lane's step
+    from T0[i] of size H[i] (s), at its time T[i], plus Y[:, i], into out (N_ROLL x lanes)."""
+    for j in range(N_ROLL):
+        for i in range(nl):
+            x = (T[i] - T0[i]) / H[i]
+            acc = 0.0
+            for r in range(7):
+                acc += F[6 - r, j, i]
+                if r % 2 == 0:
+                    acc *= x
+                else:
+                    acc *= 1.0 - x
+            out[j, i] = acc + Y[j, i]
+
+
+@njit(cache=True, error_model="numpy")
+def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PSIDE,
+                    PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT):  # fmt: skip
+    """Locate the events of n lanes that left the block at a guard crossing on the face, to the root.
+
+    Lane i's step from PT[i] of size PH[i] (s), its states PY (N_STATE x lanes) at PT and PYN at the
+    step's end, its 13 stages PK[0:13]; the bracket [PA, PB] (s) of its crossing with the guard
+    values PGA >= 0 > PGB of guard PWH there (the sub-interval of core._integrate_mode's walk).
+    Lane by lane the arithmetic of core._integrate_mode, so the same numbers bit for bit: the
+    interpolant (core._dense_setup: 3 more stages into PK[13:16], the coefficients into PF),
+    the Illinois iteration of core._locate (all lanes in step, each with its own bracket and
+    iteration count; the guard at each lane's point: the interpolant, the torque at that time,
+    the face's accelerations and its guards, :func:`_block_rates`, :func:`_block_guards`),
+    then the state at the root and its y', whose contact forces go into the lane's force
+    record PFS (core._track_friction).  On return PB holds the roots (s), PY[0:N_ROLL] the
+    states there.  For lanes on the face with mu = inf and no joint friction, with rows,
+    weights W, the torque family ``basis`` and ``P``/``Pt`` as :func:`run_block`'s.
+    """
+    nr = N_ROLL
+    face = np.bool_(True)
+    mode = np.full(n, FINGER_LINK, dtype=np.int64)
+    # the interpolant: three more stages, each lane at its own time
+    for s in range(13, 16):
+        row = A_EXTRA[s - 13]
+        for j in range(nr):
+            _lincomb(PK, row, s, j, ACC[j], n)
+            for i in range(n):
+                STS[j, i] = PY[j, i] + PH[i] * ACC[j, i]
+        for i in range(n):
+            TT[i] = PT[i] + C_EXTRA[s - 13] * PH[i]
+        _lane_torque(TT, rows, W, basis, P, tau, n)
+        _block_rates(s, n, face, mode, tau, STS, PK, CS, Pt)
+    n_d = np.int64(16)
+    for j in range(nr):
+        for i in range(n):
+            dlt = PYN[j, i] - PY[j, i]
+            PF[0, j, i] = dlt
+            PF[1, j, i] = PH[i] * PK[0, j, i] - dlt
+            PF[2, j, i] = 2.0 * dlt - PH[i] * (PK[12, j, i] + PK[0, j, i])
+        for r in range(4):
+            _lincomb(PK, D[r], n_d, j, ACC[0], n)
+            for i in range(n):
+                PF[3 + r, j, i] = PH[i] * ACC[0, i]
+    # core._locate, every lane in step
+    for i in range(n):
+        PSIDE[i] = 0
+        PWID[i] = PB[i] - PA[i]
+        PDONE[i] = False
+        PC[i] = PB[i]
+    for it in range(200):
+        active = 0
+        for i in range(n):
+            if PDONE[i]:
+                continue
+            a = PA[i]
+            b = PB[i]
+            if b - a <= ROOT_XTOL * max(1.0, abs(b)):
+                PDONE[i] = True
+                continue
+            active += 1
+            if it % 4 == 3 and (b - a) > 0.5 * PWID[i]:
+                c = 0.5 * (a + b)  # Illinois is not shrinking the bracket: bisect
+            else:
+                c = (a * PGB[i] - b * PGA[i]) / (PGB[i] - PGA[i])
+                if not (a < c < b):
+                    c = 0.5 * (a + b)
+            if it % 4 == 3:
+                PWID[i] = b - a
+            PC[i] = c
+        if active == 0:
+            break
+        # the guards at each lane's point (core._guard_at; the finished lanes' values are not used)
+        _lane_dense(PT, PH, PY, PF, PC, STS, n)
+        _lane_torque(PC, rows, W, basis, P, tau, n)
+        _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
+        _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+        for i in range(n):
+            if PDONE[i]:
+                continue
+            gc = GB[PWH[i], i]
+            if gc < 0.0:
+                PB[i] = PC[i]
+                PGB[i] = gc
+                if PSIDE[i] == -1:
+                    PGA[i] *= 0.5
+                PSIDE[i] = -1
+            else:
+                PA[i] = PC[i]
+                PGA[i] = gc
+                if PSIDE[i] == 1:
+                    PGB[i] *= 0.5
+                PSIDE[i] = 1
+    # the state at the root, its y' and contact forces (core._integrate_mode after _locate)
+    floor = opts[OPT_FRICTION_FLOOR]
+    _lane_dense(PT, PH, PY, PF, PB, STS, n)
+    _lane_torque(PB, rows, W, basis, P, tau, n)
+    _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
+    _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+    fs = np.zeros(2)
+    for i in range(n):
+        for j in range(nr):
+            PY[j, i] = STS[j, i]
+        fs[0] = PFS[0, i]
+        fs[1] = PFS[1, i]
+        core._track_forces(FB[0, i], FB[1, i], floor, fs)
+        PFS[0, i] = fs[0]
+        PFS[1, i] = fs[1]
+
+
+@njit(cache=True, error_model="numpy")
+def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, gYS, KS, YN, e_in, steps, stats,
+               stay, PR, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE, PSTEPS):  # fmt: skip
+    """Lane i (column ii of the pass's group) leaves the block at a crossing of guard ``which`` on the face
+    in [ta, tb] (guard values ga >= 0 > gb there) of its step from t of size h (s), accepted: its step
+    goes into slot n_pend of the pending lanes, whose events :func:`_locate_pending` locates at the
+    end of the block (all at once); (fs0, fs1) its force record at ta.  Returns n_pend + 1."""
+    row = rows[i]
+    stats[row, S_BLOCK_STEPS] = steps[i] + 1
+    stats[row, S_HANDOFF_T] = t
+    stats[row, S_LEAVE] = LEAVE_LOCATED
+    k = n_pend
+    PR[k] = row
+    PT[k] = t
+    PH[k] = h
+    for j in range(N_STATE):
+        PY[j, k] = gYS[j, ii]
+    for s in range(13):
+        for j in range(N_ROLL):
+            PK[s, j, k] = KS[s, j, ii]
+    for j in range(N_ROLL):
+        PYN[j, k] = YN[j, ii]
+    PA[k] = ta
+    PB[k] = tb
+    PGA[k] = ga
+    PGB[k] = gb
+    PWH[k] = which
+    PFS[0, k] = fs0
+    PFS[1, k] = fs1
+    PE[k] = e_in[i]
+    PSTEPS[k] = steps[i] + 1
+    stay[i] = False
+    return n_pend + 1
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats, seq,
                 starts, y, fs, stay):  # fmt: skip
@@ -700,6 +875,27 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     gb_o = np.zeros(N_GUARD)
     gtmp_o = np.zeros(N_GUARD)
     FL_o = np.zeros((7, N_STATE))  # a lane's interpolant, core._integrate_mode's layout (core._locate)
+    # the lanes that left at a crossing on the face, whose events _locate_pending locates at the end
+    PR_o = np.zeros(nl, dtype=np.int64)  # their rows
+    PT_o = np.zeros(nl)  # their step's time and size, s
+    PH_o = np.zeros(nl)
+    PY_o = np.zeros((N_STATE, nlp))  # their state at PT (the state at the event on return)
+    PK_o = np.zeros((17, N_ROLL, nlp))  # their step's stages, the interpolant's and a point's y'
+    PYN_o = np.zeros((N_ROLL, nlp))  # their step's solution
+    PA_o = np.zeros(nl)  # the crossing's bracket, s, and the guard's values there
+    PB_o = np.zeros(nl)
+    PGA_o = np.zeros(nl)
+    PGB_o = np.zeros(nl)
+    PWH_o = np.zeros(nl, dtype=np.int64)  # the guard
+    PFS_o = np.zeros((2, nl))  # the force record
+    PE_o = np.zeros(nl)  # T + V on entering the mode, J
+    PSTEPS_o = np.zeros(nl, dtype=np.int64)  # steps so far, the crossing's included
+    PSIDE_o = np.zeros(nl, dtype=np.int64)  # the Illinois iteration's state (_locate_pending)
+    PWID_o = np.zeros(nl)
+    PDONE_o = np.zeros(nl, dtype=np.bool_)
+    PC_o = np.zeros(nl)
+    PF_o = np.zeros((7, N_ROLL, nlp))  # their interpolants
+    TT_o = np.zeros(nlp)  # a time a lane
     s_sol = np.int64(12)  # the stage of the step's solution (KS[12]: y' at t + h)
     g_fn = np.int64(0)  # the guard of the normal force
     n_roll = np.int64(N_ROLL)
@@ -767,6 +963,27 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     gb = borrow(gb_o)
     gtmp = borrow(gtmp_o)
     FL = borrow(FL_o)
+    PR = borrow(PR_o)
+    PT = borrow(PT_o)
+    PH = borrow(PH_o)
+    PY = borrow(PY_o)
+    PK = borrow(PK_o)
+    PYN = borrow(PYN_o)
+    PA = borrow(PA_o)
+    PB = borrow(PB_o)
+    PGA = borrow(PGA_o)
+    PGB = borrow(PGB_o)
+    PWH = borrow(PWH_o)
+    PFS = borrow(PFS_o)
+    PE = borrow(PE_o)
+    PSTEPS = borrow(PSTEPS_o)
+    PSIDE = borrow(PSIDE_o)
+    PWID = borrow(PWID_o)
+    PDONE = borrow(PDONE_o)
+    PC = borrow(PC_o)
+    PF = borrow(PF_o)
+    TT = borrow(TT_o)
+    n_pend = 0
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
@@ -936,6 +1153,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     stats[row, S_REJECTED] += 1.0
                     continue
             fn_new = ft_new = 0.0
+            screened = False
+            n_cross = 0
+            k_cross = 0
             if not leave:
                 if fast_guards:
                     for k in range(N_GUARD):
@@ -954,19 +1174,29 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 if min(G[i, 0], gnew[0]) < GUARD_SCREEN * fst[i, 0]:
                     leave = True  # screened step near release: the scalar path takes it over
                     why = np.int64(LEAVE_SCREENED)
+                    screened = True
                 for k in range(N_GUARD):
                     if G[i, k] >= 0.0 and gnew[k] < 0.0:
                         leave = True  # a guard crossing to locate
                         why = np.int64(LEAVE_CROSSING)
-            if leave and why == LEAVE_SCREENED and plain and m == FINGER_LINK:
+                        n_cross += 1
+                        k_cross = k
+            on_face = plain and m == FINGER_LINK and h == OWN[i]
+            if screened and on_face:
                 # a screened step on the face: its interior guards are sampled below, for all such lanes
-                # of the pass at once (it stays, or leaves at a crossing found there)
+                # of the pass at once (it stays, or leaves at a crossing found there, at its end included)
                 SIDX[nscr] = ii
                 for k in range(N_GUARD):
                     SGE[k, nscr] = gnew[k]
                 SFE[0, nscr] = fn_new
                 SFE[1, nscr] = ft_new
                 nscr += 1
+                continue
+            if why == LEAVE_CROSSING and n_cross == 1 and on_face:
+                # one guard crossed on the face: its event is located at the end of the block
+                n_pend = _pend_lane(i, ii, t, h, t, t_new, G[i, k_cross], gnew[k_cross], k_cross, fst[i, 0],
+                                    fst[i, 1], n_pend, rows, gYS, KS, YN, e_in, steps, stats, stay, PR, PT,
+                                    PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE, PSTEPS)  # fmt: skip
                 continue
             if leave:
                 _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats,
@@ -1040,6 +1270,20 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     for kk in range(N_GUARD):
                         ga[kk] = gb[kk]
                 if crossed:
+                    n_cross = 0
+                    k_cross = 0
+                    for kk in range(N_GUARD):
+                        if ga[kk] >= 0.0 and gb[kk] < 0.0:
+                            n_cross += 1
+                            k_cross = kk
+                    if n_cross == 1:
+                        # the event is located at the end of the block, from this sub-interval and the
+                        # force record of the walk up to it (core._integrate_mode's)
+                        n_pend = _pend_lane(i, ii, t, h, ta, tb, ga[k_cross], gb[k_cross], k_cross, fs[0],
+                                            fs[1], n_pend, rows, gYS, KS, YN, e_in, steps, stats, stay, PR,
+                                            PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE,
+                                            PSTEPS)  # fmt: skip
+                        continue
                     _leave_lane(i, ii, cross_why, t, h, ERR[2, ii], rows, mode, YS, H, REJ, OWN, e_in,
                                 steps, fst, KS, YN, stats, seq, starts, y, fs, stay)  # fmt: skip
                     continue
@@ -1079,13 +1323,31 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 fst[i, 1] = fst[src, 1]
                 for k in range(nw):
                     WT[k, i] = WT[k, src]
+    if n_pend > 0:
+        # the events of the lanes that left at a crossing on the face, located all at once; their
+        # hand-off states are at the event (core.R_EVENT), where core.simulate_from goes on
+        _locate_pending(n_pend, PR, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS,
+                        PSIDE, PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT)  # fmt: skip
+        m = np.int64(FINGER_LINK)
+        no = np.bool_(False)
+        for k in range(n_pend):
+            row = PR[k]
+            for j in range(N_STATE):
+                y[j] = PY[j, k]
+            fs[0] = PFS[0, k]
+            fs[1] = PFS[1, k]
+            # the step size _integrate_mode returns at an event
+            _hand_off(m, PB[k], max(PH[k], 1e-6), no, -1.0, y, PE[k], _nseg(seq, row), PSTEPS[k], fs,
+                      starts[row])  # fmt: skip
+            starts[row, R_EVENT] = PWH[k]
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
         rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
         g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
-        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o,
+        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o, PGA_o,
+        PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o,
     ))
     return 0
 
