@@ -67,7 +67,7 @@ straight-line code, which the compiler vectorizes over the lanes, where
 
 Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
-constants below (one array at fixed distances, so that the compiler sees that the rows
+constants O_* below (one array at fixed distances, so that the compiler sees that the rows
 do not overlap and vectorizes the loop without run-time alias checks, which it gives
 up on beyond a few arrays): YS (the states at t: rows entries), KS (13 x N_ROLL rows:
 KS[0] the y' at t on entry, every stage s at rows s N_ROLL + j on return), TAU (the
@@ -168,7 +168,7 @@ def source() -> str:
     """The text of face_step.py."""
     lines = HEADER.rstrip("\n").split("\n")
     lines += ["", f"STRIDE = {STRIDE}  # entries a row of the work buffer WB (lanes at most)"]
-    lines += [f"{name} = {OFFSETS[name]}  # the region's first row ({rows} rows)" for name, rows in REGIONS]
+    lines += [f"O_{name} = {OFFSETS[name]}  # the region's first row ({rows} rows)" for name, rows in REGIONS]
     lines += [f"ROWS = {OFFSETS['ROWS']}  # rows of WB"]
     lines += _function(vertical=False)
     lines += _function(vertical=True)

@@ -405,15 +405,15 @@ def _both_face_steps(P, table, W, Y, K0, t, h):
     def region(first: int, rows_: int) -> np.ndarray:
         return WB[first * S : (first + rows_) * S].reshape(rows_, S)
 
-    region(face_step.YS, N)[:, :nl] = Y
-    KS2 = region(face_step.KS, 13 * R).reshape(13, R, S)
+    region(face_step.O_YS, N)[:, :nl] = Y
+    KS2 = region(face_step.O_KS, 13 * R).reshape(13, R, S)
     KS2[0, :, :nl] = K0[:R]
     FN2 = np.zeros((nl, N))
     Pt = tuple(float(x) for x in P)
     lockstep._face_block_step(t, h, nl, rows, W, table, P, Pt, 1e-10, 1e-12, WB, KS2, FN2, WT,
-                              np.zeros(W.shape[1]), region(face_step.TAU, 13))  # fmt: skip
-    two = (KS2[:, :, :nl], region(face_step.YN, R)[:, :nl], FN2, region(face_step.ERR, 3)[:, :nl],
-           region(face_step.CS, 2)[:, :nl])  # fmt: skip
+                              np.zeros(W.shape[1]), region(face_step.O_TAU, 13))  # fmt: skip
+    two = (KS2[:, :, :nl], region(face_step.O_YN, R)[:, :nl], FN2, region(face_step.O_ERR, 3)[:, :nl],
+           region(face_step.O_CS, 2)[:, :nl])  # fmt: skip
     return (KS, YN, FN, ERR, CS), two
 
 

@@ -15,7 +15,7 @@ straight-line code, which the compiler vectorizes over the lanes, where
 
 Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
-constants below (one array at fixed distances, so that the compiler sees that the rows
+constants O_* below (one array at fixed distances, so that the compiler sees that the rows
 do not overlap and vectorizes the loop without run-time alias checks, which it gives
 up on beyond a few arrays): YS (the states at t: rows entries), KS (13 x N_ROLL rows:
 KS[0] the y' at t on entry, every stage s at rows s N_ROLL + j on return), TAU (the
@@ -38,12 +38,12 @@ __all__ = ["ROWS", "STRIDE", "face_step_horizontal", "face_step_vertical"]
 U = np.uint64
 
 STRIDE = 256  # entries a row of the work buffer WB (lanes at most)
-YS = 0  # the region's first row (8 rows)
-KS = 8  # the region's first row (52 rows)
-TAU = 60  # the region's first row (13 rows)
-YN = 73  # the region's first row (4 rows)
-ERR = 77  # the region's first row (3 rows)
-CS = 80  # the region's first row (2 rows)
+O_YS = 0  # the region's first row (8 rows)
+O_KS = 8  # the region's first row (52 rows)
+O_TAU = 60  # the region's first row (13 rows)
+O_YN = 73  # the region's first row (4 rows)
+O_ERR = 77  # the region's first row (3 rows)
+O_CS = 80  # the region's first row (2 rows)
 ROWS = 82  # rows of WB
 
 

@@ -829,24 +829,24 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     AT_o = np.zeros(nl, dtype=np.int64)  # the lanes at the pass's time
     grows_o = np.zeros(nlp, dtype=np.int64)
     gmode_o = np.zeros(nlp, dtype=np.int64)
-    gYS_o = WB_o[face_step.YS * S : (face_step.YS + N_STATE) * S].reshape((N_STATE, S))
+    gYS_o = WB_o[face_step.O_YS * S : (face_step.O_YS + N_STATE) * S].reshape((N_STATE, S))
     gWT_o = np.zeros((max(nw, 1), nlp))
     e_in_o = np.zeros(nl)
     steps_o = np.zeros(nl, dtype=np.int64)
     WT_o = np.zeros((max(nw, 1), nl))
     # work arrays of the block step
-    KS_o = WB_o[face_step.KS * S : (face_step.KS + 13 * N_ROLL) * S].reshape((13, N_ROLL, S))
+    KS_o = WB_o[face_step.O_KS * S : (face_step.O_KS + 13 * N_ROLL) * S].reshape((13, N_ROLL, S))
     ACC_o = np.zeros((N_ROLL, nlp))
     TS_o = np.zeros((N_ROLL, nlp))
-    CS_o = WB_o[face_step.CS * S : (face_step.CS + 2) * S].reshape((2, S))  # cos, sin of the link angles
+    CS_o = WB_o[face_step.O_CS * S : (face_step.O_CS + 2) * S].reshape((2, S))  # cos, sin of the link angles
     GB_o = np.zeros((N_GUARD, nlp))  # guards at the new states (_block_guards)
     FB_o = np.zeros((2, nlp))  # and the contact forces there, N
-    YN_o = WB_o[face_step.YN * S : (face_step.YN + N_ROLL) * S].reshape((N_ROLL, S))
+    YN_o = WB_o[face_step.O_YN * S : (face_step.O_YN + N_ROLL) * S].reshape((N_ROLL, S))
     FN_o = np.zeros((nlp, N_STATE))
-    ERR_o = WB_o[face_step.ERR * S : (face_step.ERR + 3) * S].reshape((3, S))
+    ERR_o = WB_o[face_step.O_ERR * S : (face_step.O_ERR + 3) * S].reshape((3, S))
     vals_o = np.zeros(max(nw, 1))
     tau_o = np.zeros(nlp)
-    TAU_o = WB_o[face_step.TAU * S : (face_step.TAU + 13) * S].reshape((13, S))  # stage torques, N m
+    TAU_o = WB_o[face_step.O_TAU * S : (face_step.O_TAU + 13) * S].reshape((13, S))  # stage torques, N m
     yl_o = np.zeros(N_STATE)
     dyl_o = np.zeros(N_STATE)
     ynew_o = np.zeros(N_STATE)
@@ -983,7 +983,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     PC = borrow(PC_o)
     PF = borrow(PF_o)
     TT = borrow(TT_o)
-    n_pend = 0
+    n_pend = np.int64(0)  # np.int64, not a literal (test_compile_signatures)
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
@@ -1155,7 +1155,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             fn_new = ft_new = 0.0
             screened = False
             n_cross = 0
-            k_cross = 0
+            k_cross = np.int64(0)
             if not leave:
                 if fast_guards:
                     for k in range(N_GUARD):
@@ -1271,7 +1271,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                         ga[kk] = gb[kk]
                 if crossed:
                     n_cross = 0
-                    k_cross = 0
+                    k_cross = np.int64(0)
                     for kk in range(N_GUARD):
                         if ga[kk] >= 0.0 and gb[kk] < 0.0:
                             n_cross += 1
