@@ -536,13 +536,17 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
 
 
 @njit(cache=True, error_model="numpy")
-def _lane_torque(T, rows, W, basis, P, tau, nl):
-    """Command torque of lanes 0..nl-1, each at its own time T[i] (s), N m: :func:`pitchbot.torque.torque`."""
+def _lane_torque(T, rows, W, basis, P, tau, nl, skip):
+    """Command torque of lanes 0..nl-1, each at its own time T[i] (s), N m: :func:`pitchbot.torque.torque`.
+
+    Lanes with skip[i] keep tau[i] (their values are not used: a libm exp or two a lane saved).
+    """
     gain = P[P_GAIN]
     t_end = P[P_TEND]
     hold = P[P_HOLD]
     for i in range(nl):
-        tau[i] = torque(T[i], W[rows[i]], basis, gain, t_end, hold)
+        if not skip[i]:
+            tau[i] = torque(T[i], W[rows[i]], basis, gain, t_end, hold)
 
 
 @njit(cache=True, error_model="numpy")
@@ -583,6 +587,8 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
     nr = N_ROLL
     face = np.bool_(True)
     mode = np.full(n, FINGER_LINK, dtype=np.int64)
+    for i in range(n):
+        PDONE[i] = False  # (every lane's torque until its iteration ends)
     # the interpolant: three more stages, each lane at its own time
     for s in range(13, 16):
         row = A_EXTRA[s - 13]
@@ -592,7 +598,7 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
                 STS[j, i] = PY[j, i] + PH[i] * ACC[j, i]
         for i in range(n):
             TT[i] = PT[i] + C_EXTRA[s - 13] * PH[i]
-        _lane_torque(TT, rows, W, basis, P, tau, n)
+        _lane_torque(TT, rows, W, basis, P, tau, n, PDONE)
         _block_rates(s, n, face, mode, tau, STS, PK, CS, Pt)
     n_d = np.int64(16)
     for j in range(nr):
@@ -609,7 +615,6 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
     for i in range(n):
         PSIDE[i] = 0
         PWID[i] = PB[i] - PA[i]
-        PDONE[i] = False
         PC[i] = PB[i]
     for it in range(200):
         active = 0
@@ -635,7 +640,7 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
             break
         # the guards at each lane's point (core._guard_at; the finished lanes' values are not used)
         _lane_dense(PT, PH, PY, PF, PC, STS, n)
-        _lane_torque(PC, rows, W, basis, P, tau, n)
+        _lane_torque(PC, rows, W, basis, P, tau, n, PDONE)
         _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
         _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
         for i in range(n):
@@ -656,8 +661,10 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
                 PSIDE[i] = 1
     # the state at the root, its y' and contact forces (core._integrate_mode after _locate)
     floor = opts[OPT_FRICTION_FLOOR]
+    for i in range(n):
+        PDONE[i] = False
     _lane_dense(PT, PH, PY, PF, PB, STS, n)
-    _lane_torque(PB, rows, W, basis, P, tau, n)
+    _lane_torque(PB, rows, W, basis, P, tau, n, PDONE)
     _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
     _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
     fs = np.zeros(2)
@@ -1354,12 +1361,11 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
 
 @njit(cache=True, error_model="numpy")
 def _nseg(seq, row):
-    """Entries of the mode sequence of throw ``row`` so far."""
-    n = 0
+    """Entries of the mode sequence of throw ``row`` so far (written in order: up to the first -1)."""
     for k in range(seq.shape[1]):
-        if seq[row, k] >= 0:
-            n = k + 1
-    return n
+        if seq[row, k] < 0:
+            return k
+    return seq.shape[1]
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
