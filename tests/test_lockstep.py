@@ -114,6 +114,12 @@ def test_lockstep_equals_scalar_bit_for_bit(plane, mu):
     assert retried.sum() > 5
     # (at mu = inf no lane leaves for a screened step: below)
     assert len(np.unique(why)) >= (2 if mu == math.inf else 3), np.unique(why)
+    if mu == math.inf and plane == "horizontal":
+        # the events the block located: releases from the face and its end (the switch to the fingertip)
+        located = why == lockstep.LEAVE_LOCATED
+        switch = np.any((seq[:, :-1] == FINGER_LINK) & (seq[:, 1:] == FINGERTIP), axis=1)
+        assert (located & (status == core.ST_REL_FINGER_LINK)).sum() > 100
+        assert (located & switch).sum() > 100
     _check_screened_steps(plane, mu, seq, fast[2], stats, 300 if plane == "horizontal" else 0)
 
 

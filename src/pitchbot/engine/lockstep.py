@@ -1,9 +1,11 @@
 """The lockstep batch engine: throws advance together in blocks of lanes.
 
 A block holds up to ``LANES`` throws; each pass is one DOP853 step of the
-group of its lanes that share the time t and the step size h (:func:`_block_step`), laid
+group of its lanes that share the time t and the step size h, laid
 out as a struct of arrays (rows state entries, columns lanes) so the stage sums
-run as plain loops over the lanes, and the torque command of each stage is
+run as plain loops over the lanes (on the face with no joint losses, the usual
+step, one vector loop a step: :func:`_face_block_step` and the generated
+:mod:`pitchbot.engine.face_step`; else :func:`_block_step`), and the torque command of each stage is
 evaluated once for the group: its basis terms (:func:`basis_values`, the
 exponentials of the RBF family) at the shared stage time, then one dot
 product with each lane's weights (:func:`weighted_torque`).  The right-hand
@@ -24,7 +26,15 @@ with mu = inf and no joint friction the block does that itself, for all such
 lanes of a pass at once, whatever mode the pass's other lanes are in
 (:func:`_block_samples`: the interpolant, the samples' guards and forces, the
 friction ratio at the floor's crossing), and a lane leaves only where a guard
-crosses inside the step.
+crosses inside the step.  A lane on the face there (mu = inf, no joint friction)
+whose step one guard crosses (at the step's end, or in the sub-interval between
+two samples) leaves with its event located by the block: its step waits in the
+block's pending lanes, whose events :func:`_locate_pending` locates at the end of
+the block, all at once (the interpolant, :func:`core._locate`'s Illinois
+iteration lane by lane in step, the state and the force record at the root), and
+its hand-off state is the one :func:`core._integrate_mode` returns at the event
+(``core.R_EVENT``: the scalar path goes on from the event, the switch to the
+fingertip or the release).
 
 Every lane takes the steps its own error rule asks for, on the engine's dyadic
 step grid (:func:`core.grid_step`: steps h_max / 2**k from multiples of
@@ -38,9 +48,9 @@ engine's bit for bit (tested) on every status, mode sequence, release value,
 step count and energy.  A lane whose error rejects a step retries from the same
 time with the smaller step the scalar rule takes (and, as there, does not grow
 the step after the retry; a lane that leaves before that hands the flag over in
-``R_REJECTED``).  A lane leaves the block at its last accepted state, to be
-finished by the scalar path, when a guard crosses (at the step's end or at a
-sample) or the step is screened near release off the face or with friction
+``R_REJECTED``).  Otherwise a lane leaves the block at its last accepted state, to be
+finished by the scalar path, when a guard crosses (off the face or with friction,
+or two guards in one step) or the step is screened near release off the face or with friction
 (the scalar path takes over the step the block has just taken: its
 stages, solution and error norm travel in its hand-off state,
 ``core.R_ERR``/``R_K``/``R_YNEW``), the step would end the command at t_end, or
@@ -61,15 +71,15 @@ the cost of the last digits).  A robot with joint friction runs scalar (its
 stick state starts there: :class:`pitchbot.simulate.BatchSimulator`).
 
 Measured (``benchmarks/engine.py``, 100,000 paper-range throws on each plane's
-default robot; figures and load in the closing notes of issue 13): the blocks
-keep 91-94 % of a throw's steps horizontal and 94-95 % vertical; the lane loops
-(stage sums, the face's right-hand side, cos/sin (:func:`pitchbot.models.trig.cos_sin_inline`),
-guards and the screened steps' samples) compile to the CPU's vector code (AVX-512 where
-it has it; stop 28's machine, an AMD EPYC of family 25, has AVX2: 4 doubles), but a throw's
-events (their location to the root), the fingertip phase, the release look-ahead
-and the re-contact check stay on the scalar path, so a batch runs 2.5-2.8x the
-scalar engine's throughput horizontal and 2.4-2.7x vertical without the
-re-contact check (stop 27), bit for bit.  ``AUTO_USES_LOCKSTEP`` is on.
+default robot; figures and load in the closing notes of issue 13): the lane loops
+(the face step, cos/sin (:func:`pitchbot.models.trig.cos_sin_inline`), guards,
+the screened steps' samples, the pending lanes' interpolants and root iterations)
+compile to the CPU's vector code (AVX-512 where it has it; the machine of stops 28-29,
+an AMD EPYC of family 25, has AVX2: 4 doubles); the fingertip phase, the release
+look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.4x
+the scalar engine's throughput horizontal and 3.2x vertical without the re-contact
+check (stop 29, two threads; 2.8x and 2.2x at stop 28), bit for bit.
+``AUTO_USES_LOCKSTEP`` is on.
 """
 
 from __future__ import annotations
