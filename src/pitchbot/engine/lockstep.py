@@ -77,8 +77,8 @@ the screened steps' samples, the pending lanes' interpolants and root iterations
 compile to the CPU's vector code (AVX-512 where it has it; the machine of stops 28-29,
 an AMD EPYC of family 25, has AVX2: 4 doubles); the fingertip phase, the release
 look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.4x
-the scalar engine's throughput horizontal and 3.2x vertical without the re-contact
-check (stop 29, two threads; 2.8x and 2.2x at stop 28), bit for bit.
+the scalar engine's throughput horizontal and 2.9-3.2x vertical without the re-contact
+check (stop 29, two threads; 2.4x and 2.5x for stop 28's code in the same session), bit for bit.
 ``AUTO_USES_LOCKSTEP`` is on.
 """
 
