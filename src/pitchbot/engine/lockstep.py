@@ -577,8 +577,105 @@ def _lane_dense(T0, H, Y, F, T, out, nl):
 
 
 @njit(cache=True, error_model="numpy")
-def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PSIDE,
-                    PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT):  # fmt: skip
+def _lane_illinois(n, rows, W, basis, P, Pt, PT, PH, PY, PF, PA, PB, PGA, PGB, PWH, POFF, PSIDE, PWID, PDONE,
+                   PC, STS, PK, CS, GB, FB, tau):  # fmt: skip
+    """:func:`core._locate` for n lanes on the face in step: the root of guard PWH[i] - POFF[i] in [PA, PB].
+
+    Each lane with its own interpolant (PF, 7 x N_ROLL x lanes, of its step from PT[i] of size PH[i]
+    from the state PY), bracket and guard values PGA >= 0 > PGB, and its own count of iterations;
+    the guard at each lane's point from the interpolant, the torque at that time (only while the
+    lane's iteration runs), the face's accelerations and guards (:func:`_block_rates`,
+    :func:`_block_guards`; PK[16] holds the y', STS the state).  On return PB holds the roots, s.
+    """
+    n_d = np.int64(16)
+    face = np.bool_(True)
+    mode = np.full(n, FINGER_LINK, dtype=np.int64)
+    for i in range(n):
+        PSIDE[i] = 0
+        PWID[i] = PB[i] - PA[i]
+        PC[i] = PB[i]
+        PDONE[i] = False
+    for it in range(200):
+        active = 0
+        for i in range(n):
+            if PDONE[i]:
+                continue
+            a = PA[i]
+            b = PB[i]
+            if b - a <= ROOT_XTOL * max(1.0, abs(b)):
+                PDONE[i] = True
+                continue
+            active += 1
+            if it % 4 == 3 and (b - a) > 0.5 * PWID[i]:
+                c = 0.5 * (a + b)  # Illinois is not shrinking the bracket: bisect
+            else:
+                c = (a * PGB[i] - b * PGA[i]) / (PGB[i] - PGA[i])
+                if not (a < c < b):
+                    c = 0.5 * (a + b)
+            if it % 4 == 3:
+                PWID[i] = b - a
+            PC[i] = c
+        if active == 0:
+            break
+        # the guards at each lane's point (core._guard_at; the finished lanes' values are not used)
+        _lane_dense(PT, PH, PY, PF, PC, STS, n)
+        _lane_torque(PC, rows, W, basis, P, tau, n, PDONE)
+        _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
+        _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+        for i in range(n):
+            if PDONE[i]:
+                continue
+            gc = GB[PWH[i], i] - POFF[i]
+            if gc < 0.0:
+                PB[i] = PC[i]
+                PGB[i] = gc
+                if PSIDE[i] == -1:
+                    PGA[i] *= 0.5
+                PSIDE[i] = -1
+            else:
+                PA[i] = PC[i]
+                PGA[i] = gc
+                if PSIDE[i] == 1:
+                    PGB[i] *= 0.5
+                PSIDE[i] = 1
+
+
+@njit(cache=True, error_model="numpy")
+def _floor_ratios(n, rows, W, basis, P, Pt, JT, JH, JY, JF, JA, JB, JGA, JGB, JWH, JOFF, PSIDE, PWID, PDONE,
+                  PC, STS, PK, CS, GB, FB, tau, starts):  # fmt: skip
+    """The friction ratio at n crossings of the friction floor in screened steps on the face, all at once.
+
+    core._integrate_mode locates, in a screened step, where the normal force crosses the floor
+    (level JOFF[k] = friction_floor x the running peak normal force, N) and takes |f_t| / level
+    there into the force record's peak ratio.  The block defers those roots to its end: the
+    peak ratio is a maximum and only an output (no decision of the integrator reads it), so
+    the order it is taken in does not change it.  Crossing k: the interpolant JF of its step
+    from JT[k] of size JH[k] (s) from the state JY, the bracket [JA, JB] (s) with the values
+    JGA >= 0 > JGB of f_n - level, in throw JR = rows[k]; the ratio goes into
+    starts[rows[k], core.R_PEAK] (every lane of the block has its hand-off state by then).
+    """
+    _lane_illinois(n, rows, W, basis, P, Pt, JT, JH, JY, JF, JA, JB, JGA, JGB, JWH, JOFF, PSIDE, PWID, PDONE,
+                   PC, STS, PK, CS, GB, FB, tau)  # fmt: skip
+    n_d = np.int64(16)
+    face = np.bool_(True)
+    mode = np.full(n, FINGER_LINK, dtype=np.int64)
+    for i in range(n):
+        PDONE[i] = False
+    _lane_dense(JT, JH, JY, JF, JB, STS, n)
+    _lane_torque(JB, rows, W, basis, P, tau, n, PDONE)
+    _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
+    _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+    for i in range(n):
+        fn = FB[0, i]
+        level = JOFF[i]
+        start = starts[rows[i]]
+        if fn > 0.0 and abs(FB[1, i]) / level > start[R_PEAK]:
+            start[R_PEAK] = abs(FB[1, i]) / level
+
+
+@njit(cache=True, error_model="numpy")
+def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, POFF, PFS,
+                    PSIDE, PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT):  # fmt: skip
     """Locate the events of n lanes that left the block at a guard crossing on the face, to the root.
 
     Lane i's step from PT[i] of size PH[i] (s), its states PY (N_STATE x lanes) at PT and PYN at the
@@ -622,53 +719,8 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
             for i in range(n):
                 PF[3 + r, j, i] = PH[i] * ACC[0, i]
     # core._locate, every lane in step
-    for i in range(n):
-        PSIDE[i] = 0
-        PWID[i] = PB[i] - PA[i]
-        PC[i] = PB[i]
-    for it in range(200):
-        active = 0
-        for i in range(n):
-            if PDONE[i]:
-                continue
-            a = PA[i]
-            b = PB[i]
-            if b - a <= ROOT_XTOL * max(1.0, abs(b)):
-                PDONE[i] = True
-                continue
-            active += 1
-            if it % 4 == 3 and (b - a) > 0.5 * PWID[i]:
-                c = 0.5 * (a + b)  # Illinois is not shrinking the bracket: bisect
-            else:
-                c = (a * PGB[i] - b * PGA[i]) / (PGB[i] - PGA[i])
-                if not (a < c < b):
-                    c = 0.5 * (a + b)
-            if it % 4 == 3:
-                PWID[i] = b - a
-            PC[i] = c
-        if active == 0:
-            break
-        # the guards at each lane's point (core._guard_at; the finished lanes' values are not used)
-        _lane_dense(PT, PH, PY, PF, PC, STS, n)
-        _lane_torque(PC, rows, W, basis, P, tau, n, PDONE)
-        _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
-        _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
-        for i in range(n):
-            if PDONE[i]:
-                continue
-            gc = GB[PWH[i], i]
-            if gc < 0.0:
-                PB[i] = PC[i]
-                PGB[i] = gc
-                if PSIDE[i] == -1:
-                    PGA[i] *= 0.5
-                PSIDE[i] = -1
-            else:
-                PA[i] = PC[i]
-                PGA[i] = gc
-                if PSIDE[i] == 1:
-                    PGB[i] *= 0.5
-                PSIDE[i] = 1
+    _lane_illinois(n, rows, W, basis, P, Pt, PT, PH, PY, PF, PA, PB, PGA, PGB, PWH, POFF, PSIDE, PWID, PDONE,
+                   PC, STS, PK, CS, GB, FB, tau)  # fmt: skip
     # the state at the root, its y' and contact forces (core._integrate_mode after _locate)
     floor = opts[OPT_FRICTION_FLOOR]
     for i in range(n):
@@ -913,6 +965,19 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     PC_o = np.zeros(nl)
     PF_o = np.zeros((7, N_ROLL, nlp))  # their interpolants
     TT_o = np.zeros(nlp)  # a time a lane
+    # the crossings of the friction floor in screened steps on the face, located at the end (_floor_ratios)
+    JR_o = np.zeros(nl, dtype=np.int64)  # their throws' rows
+    JT_o = np.zeros(nl)  # their step's time and size, s
+    JH_o = np.zeros(nl)
+    JY_o = np.zeros((N_ROLL, nlp))  # the state at JT
+    JF_o = np.zeros((7, N_ROLL, nlp))  # the step's interpolant
+    JA_o = np.zeros(nl)  # the bracket, s, and f_n - level there, N
+    JB_o = np.zeros(nl)
+    JGA_o = np.zeros(nl)
+    JGB_o = np.zeros(nl)
+    JWH_o = np.zeros(nl, dtype=np.int64)  # the guard: the normal force
+    JOFF_o = np.zeros(nl)  # the level, N
+    POFF_o = np.zeros(nl)  # the pending events' guard offsets: 0
     s_sol = np.int64(12)  # the stage of the step's solution (KS[12]: y' at t + h)
     g_fn = np.int64(0)  # the guard of the normal force
     n_roll = np.int64(N_ROLL)
@@ -1001,6 +1066,19 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     PF = borrow(PF_o)
     TT = borrow(TT_o)
     n_pend = np.int64(0)  # np.int64, not a literal (test_compile_signatures)
+    JR = borrow(JR_o)
+    JT = borrow(JT_o)
+    JH = borrow(JH_o)
+    JY = borrow(JY_o)
+    JF = borrow(JF_o)
+    JA = borrow(JA_o)
+    JB = borrow(JB_o)
+    JGA = borrow(JGA_o)
+    JGB = borrow(JGB_o)
+    JWH = borrow(JWH_o)
+    JOFF = borrow(JOFF_o)
+    POFF = borrow(POFF_o)
+    n_jobs = 0
     n_live = 0
     for r in range(nl):
         row = rows_in[r]
@@ -1251,6 +1329,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     ga[k] = G[i, k]
                 crossed = False
                 ta = t
+                jobs0 = n_jobs  # this walk's deferred floor crossings start here
                 for k in range(1, GUARD_SAMPLES + 2):
                     if k <= GUARD_SAMPLES:
                         tb = t + h * k / (GUARD_SAMPLES + 1)
@@ -1268,8 +1347,25 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     if k <= GUARD_SAMPLES:
                         core._track_forces(SFB[k, 0, q], SFB[k, 1, q], floor, fs)
                     level = floor * fs[0]
-                    if ga[0] >= level > gb[0] and level > 0.0:
-                        # the friction ratio at the exact crossing of the floor (core._integrate_mode's)
+                    if ga[0] >= level > gb[0] and level > 0.0 and n_jobs < nl:
+                        # the friction ratio at the exact crossing of the floor (core._integrate_mode's),
+                        # located at the end of the block with the others (_floor_ratios)
+                        stats[row, S_FLOOR] += 1.0
+                        JR[n_jobs] = row
+                        JT[n_jobs] = t
+                        JH[n_jobs] = h
+                        for j in range(N_ROLL):
+                            JY[j, n_jobs] = gYS[j, ii]
+                            for r in range(7):
+                                JF[r, j, n_jobs] = SF[r, j, q]
+                        JA[n_jobs] = ta
+                        JB[n_jobs] = tb
+                        JGA[n_jobs] = ga[0] - level
+                        JGB[n_jobs] = gb[0] - level
+                        JOFF[n_jobs] = level
+                        n_jobs += 1
+                    elif ga[0] >= level > gb[0] and level > 0.0:
+                        # (the deferred crossings are full: here and now)
                         stats[row, S_FLOOR] += 1.0
                         for j in range(N_STATE):
                             y[j] = gYS[j, ii]
@@ -1301,6 +1397,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                                             PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE,
                                             PSTEPS)  # fmt: skip
                         continue
+                    # the scalar path walks this step again: its floor crossings are its
+                    n_jobs = jobs0
                     _leave_lane(i, ii, cross_why, t, h, ERR[2, ii], rows, mode, YS, H, REJ, OWN, e_in,
                                 steps, fst, KS, YN, stats, seq, starts, y, fs, stay)  # fmt: skip
                     continue
@@ -1343,8 +1441,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     if n_pend > 0:
         # the events of the lanes that left at a crossing on the face, located all at once; their
         # hand-off states are at the event (core.R_EVENT), where core.simulate_from goes on
-        _locate_pending(n_pend, PR, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS,
-                        PSIDE, PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT)  # fmt: skip
+        _locate_pending(n_pend, PR, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, POFF,
+                        PFS, PSIDE, PWID, PDONE, PC, STS, ACC, CS, GB, FB, PF, tau, TT)  # fmt: skip
         m = np.int64(FINGER_LINK)
         no = np.bool_(False)
         for k in range(n_pend):
@@ -1357,14 +1455,19 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             _hand_off(m, PB[k], max(PH[k], 1e-6), no, -1.0, y, PE[k], _nseg(seq, row), PSTEPS[k], fs,
                       starts[row])  # fmt: skip
             starts[row, R_EVENT] = PWH[k]
+    if n_jobs > 0:
+        # the deferred floor crossings' friction ratios, into the hand-off states' peak ratio
+        _floor_ratios(np.int64(n_jobs), JR, W, basis, P, Pt, JT, JH, JY, JF, JA, JB, JGA, JGB, JWH, JOFF,
+                      PSIDE, PWID, PDONE, PC, STS, PK, CS, GB, FB, tau, starts)  # fmt: skip
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
         rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
         g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
-        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o, PGA_o,
-        PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o,
+        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
+        PGA_o, PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o, JR_o, JT_o,
+        JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o,
     ))
     return 0
 
