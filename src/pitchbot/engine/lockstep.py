@@ -76,7 +76,7 @@ default robot; figures and load in the closing notes of issue 13): the lane loop
 the screened steps' samples, the pending lanes' interpolants and root iterations)
 compile to the CPU's vector code (AVX-512 where it has it; the machine of stops 28-29,
 an AMD EPYC of family 25, has AVX2: 4 doubles); the fingertip phase, the release
-look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.4x
+look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.4-3.9x
 the scalar engine's throughput horizontal and 2.9-3.2x vertical without the re-contact
 check (stop 29, two threads; 2.4x and 2.5x for stop 28's code in the same session), bit for bit.
 ``AUTO_USES_LOCKSTEP`` is on.
