@@ -577,6 +577,19 @@ def _lane_dense(T0, H, Y, F, T, out, nl):
 
 
 @njit(cache=True, error_model="numpy")
+def _lane_guards_at(T, T0, H, Y, F, rows, W, basis, P, Pt, mode, skip, STS, KS, CS, GB, FB, tau, nl):
+    """core._guard_at lane by lane: each lane's state at its time T[i] (s) from its interpolant F
+    (:func:`_lane_dense`, into STS), the torque there (:func:`_lane_torque`, lanes with skip[i]
+    left out), y' (into KS[16]) and the face's guards and contact forces (into GB, FB)."""
+    n_d = np.int64(16)
+    face = np.bool_(True)
+    _lane_dense(T0, H, Y, F, T, STS, nl)
+    _lane_torque(T, rows, W, basis, P, tau, nl, skip)
+    _block_rates(n_d, nl, face, mode, tau, STS, KS, CS, Pt)
+    _block_guards(nl, STS, KS, n_d, CS, Pt, GB, FB)
+
+
+@njit(cache=True, error_model="numpy")
 def _lane_illinois(n, rows, W, basis, P, Pt, PT, PH, PY, PF, PA, PB, PGA, PGB, PWH, POFF, PSIDE, PWID, PDONE,
                    PC, STS, PK, CS, GB, FB, tau):  # fmt: skip
     """:func:`core._locate` for n lanes on the face in step: the root of guard PWH[i] - POFF[i] in [PA, PB].
@@ -587,8 +600,6 @@ def _lane_illinois(n, rows, W, basis, P, Pt, PT, PH, PY, PF, PA, PB, PGA, PGB, P
     lane's iteration runs), the face's accelerations and guards (:func:`_block_rates`,
     :func:`_block_guards`; PK[16] holds the y', STS the state).  On return PB holds the roots, s.
     """
-    n_d = np.int64(16)
-    face = np.bool_(True)
     mode = np.full(n, FINGER_LINK, dtype=np.int64)
     for i in range(n):
         PSIDE[i] = 0
@@ -617,11 +628,8 @@ def _lane_illinois(n, rows, W, basis, P, Pt, PT, PH, PY, PF, PA, PB, PGA, PGB, P
             PC[i] = c
         if active == 0:
             break
-        # the guards at each lane's point (core._guard_at; the finished lanes' values are not used)
-        _lane_dense(PT, PH, PY, PF, PC, STS, n)
-        _lane_torque(PC, rows, W, basis, P, tau, n, PDONE)
-        _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
-        _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+        # the guards at each lane's point (the finished lanes' values are not used)
+        _lane_guards_at(PC, PT, PH, PY, PF, rows, W, basis, P, Pt, mode, PDONE, STS, PK, CS, GB, FB, tau, n)
         for i in range(n):
             if PDONE[i]:
                 continue
@@ -656,15 +664,10 @@ def _floor_ratios(n, rows, W, basis, P, Pt, JT, JH, JY, JF, JA, JB, JGA, JGB, JW
     """
     _lane_illinois(n, rows, W, basis, P, Pt, JT, JH, JY, JF, JA, JB, JGA, JGB, JWH, JOFF, PSIDE, PWID, PDONE,
                    PC, STS, PK, CS, GB, FB, tau)  # fmt: skip
-    n_d = np.int64(16)
-    face = np.bool_(True)
     mode = np.full(n, FINGER_LINK, dtype=np.int64)
     for i in range(n):
         PDONE[i] = False
-    _lane_dense(JT, JH, JY, JF, JB, STS, n)
-    _lane_torque(JB, rows, W, basis, P, tau, n, PDONE)
-    _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
-    _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+    _lane_guards_at(JB, JT, JH, JY, JF, rows, W, basis, P, Pt, mode, PDONE, STS, PK, CS, GB, FB, tau, n)
     for i in range(n):
         fn = FB[0, i]
         level = JOFF[i]
@@ -725,10 +728,7 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
     floor = opts[OPT_FRICTION_FLOOR]
     for i in range(n):
         PDONE[i] = False
-    _lane_dense(PT, PH, PY, PF, PB, STS, n)
-    _lane_torque(PB, rows, W, basis, P, tau, n, PDONE)
-    _block_rates(n_d, n, face, mode, tau, STS, PK, CS, Pt)
-    _block_guards(n, STS, PK, n_d, CS, Pt, GB, FB)
+    _lane_guards_at(PB, PT, PH, PY, PF, rows, W, basis, P, Pt, mode, PDONE, STS, PK, CS, GB, FB, tau, n)
     fs = np.zeros(2)
     for i in range(n):
         for j in range(nr):
@@ -1339,56 +1339,53 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                         tb = t_new
                         for kk in range(N_GUARD):
                             gb[kk] = SGE[kk, q]
+                    n_cross = 0
                     for kk in range(N_GUARD):
                         if ga[kk] >= 0.0 and gb[kk] < 0.0:
                             crossed = True
+                            n_cross += 1
+                            k_cross = kk
                     if crossed:
                         break
                     if k <= GUARD_SAMPLES:
                         core._track_forces(SFB[k, 0, q], SFB[k, 1, q], floor, fs)
                     level = floor * fs[0]
-                    if ga[0] >= level > gb[0] and level > 0.0 and n_jobs < nl:
-                        # the friction ratio at the exact crossing of the floor (core._integrate_mode's),
-                        # located at the end of the block with the others (_floor_ratios)
+                    if ga[0] >= level > gb[0] and level > 0.0:
+                        # the friction ratio at the exact crossing of the floor (core._integrate_mode's)
                         stats[row, S_FLOOR] += 1.0
-                        JR[n_jobs] = row
-                        JT[n_jobs] = t
-                        JH[n_jobs] = h
-                        for j in range(N_ROLL):
-                            JY[j, n_jobs] = gYS[j, ii]
-                            for r in range(7):
-                                JF[r, j, n_jobs] = SF[r, j, q]
-                        JA[n_jobs] = ta
-                        JB[n_jobs] = tb
-                        JGA[n_jobs] = ga[0] - level
-                        JGB[n_jobs] = gb[0] - level
-                        JOFF[n_jobs] = level
-                        n_jobs += 1
-                    elif ga[0] >= level > gb[0] and level > 0.0:
-                        # (the deferred crossings are full: here and now)
-                        stats[row, S_FLOOR] += 1.0
-                        for j in range(N_STATE):
-                            y[j] = gYS[j, ii]
-                        for r in range(7):
+                        if n_jobs < nl:
+                            # located at the end of the block with the others (_floor_ratios)
+                            JR[n_jobs] = row
+                            JT[n_jobs] = t
+                            JH[n_jobs] = h
                             for j in range(N_ROLL):
-                                FL[r, j] = SF[r, j, q]
-                        tf = core._locate(mode[i], t, h, y, FL, ta, tb, ga[0] - level, gb[0] - level, g_fn,
-                                          level, W[row], basis, P, yl, dyl, gtmp)  # fmt: skip
-                        core._dense_eval(t, h, y, FL, tf, yl, n_roll)
-                        rhs(mode[i], tf, yl, dyl, W[row], basis, P)
-                        fn, ft, _ = core.forces(mode[i], yl, dyl, P)
-                        if fn > 0.0 and abs(ft) / level > fs[1]:
-                            fs[1] = abs(ft) / level
+                                JY[j, n_jobs] = gYS[j, ii]
+                                for r in range(7):
+                                    JF[r, j, n_jobs] = SF[r, j, q]
+                            JA[n_jobs] = ta
+                            JB[n_jobs] = tb
+                            JGA[n_jobs] = ga[0] - level
+                            JGB[n_jobs] = gb[0] - level
+                            JOFF[n_jobs] = level
+                            n_jobs += 1
+                        else:
+                            # (the deferred crossings are full: here and now)
+                            for j in range(N_STATE):
+                                y[j] = gYS[j, ii]
+                            for r in range(7):
+                                for j in range(N_ROLL):
+                                    FL[r, j] = SF[r, j, q]
+                            tf = core._locate(mode[i], t, h, y, FL, ta, tb, ga[0] - level, gb[0] - level,
+                                              g_fn, level, W[row], basis, P, yl, dyl, gtmp)  # fmt: skip
+                            core._dense_eval(t, h, y, FL, tf, yl, n_roll)
+                            rhs(mode[i], tf, yl, dyl, W[row], basis, P)
+                            fn, ft, _ = core.forces(mode[i], yl, dyl, P)
+                            if fn > 0.0 and abs(ft) / level > fs[1]:
+                                fs[1] = abs(ft) / level
                     ta = tb
                     for kk in range(N_GUARD):
                         ga[kk] = gb[kk]
                 if crossed:
-                    n_cross = 0
-                    k_cross = np.int64(0)
-                    for kk in range(N_GUARD):
-                        if ga[kk] >= 0.0 and gb[kk] < 0.0:
-                            n_cross += 1
-                            k_cross = kk
                     if n_cross == 1:
                         # the event is located at the end of the block, from this sub-interval and the
                         # force record of the walk up to it (core._integrate_mode's)
