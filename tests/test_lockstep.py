@@ -464,6 +464,39 @@ def test_generated_face_step_is_up_to_date():
     assert face_step.STRIDE >= lockstep.LANES  # a block's lanes fit a row of the work buffer
 
 
+def test_quick_step_rule_takes_the_grid_steps_of_core_next_step():
+    """The block's step sizes from square roots (lockstep._quick_next_step) give core.grid_step's steps.
+
+    Within a few ulp of core.next_step's; where the grid step of either end of the margin
+    differs, lockstep._inexact_matters says so (and the block takes core.next_step itself).
+    """
+    rng = np.random.default_rng(7)
+    hmax = 1e-3
+    n = 20000
+    hs = hmax * 2.0 ** -rng.integers(0, 12, n) * rng.uniform(0.5, 1.0, n)
+    errs = np.concatenate([rng.uniform(0.0, 1.0, n // 2), 10.0 ** rng.uniform(-12, 0, n - n // 2)])
+    errs[:10] = 0.0
+    # step sizes whose next step lands a hair's breadth from a grid step (h_max / 2**k exactly)
+    errs[10:200] = (core.SAFETY * hs[10:200] / (hmax * 2.0 ** -rng.integers(0, 6, 190))) ** 8
+    inexact = 0
+    matters = 0
+    for h, e in zip(hs, errs, strict=True):
+        for rej in (False, True):
+            exact = core.next_step(h, e, rej, hmax)
+            quick, is_exact = lockstep._quick_next_step(h, e, rej, hmax)
+            assert abs(quick - exact) <= 8e-16 * exact, (h, e, rej)  # ~4 ulp
+            if is_exact:
+                assert quick == exact
+                continue
+            inexact += 1
+            if lockstep._inexact_matters(quick, hmax):
+                matters += 1
+                continue
+            assert core.grid_q(quick, hmax) == core.grid_q(exact, hmax), (h, e, rej)
+            assert core.grid_step(0.0123, quick, hmax, 1.0) == core.grid_step(0.0123, exact, hmax, 1.0)
+    assert inexact > n and 0 < matters < inexact // 10
+
+
 REFERENCE_N = 2000  # throws a plane: the issue's "at least 2,000 throws per plane"
 REFERENCE_SEED = 1313
 

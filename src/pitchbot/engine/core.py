@@ -615,6 +615,23 @@ def _step(mode, t, y, f, h, K, y_new, f_new, w, basis, P, rtol, atol, tmp):
     return abs(h) * err5 / math.sqrt(denom * n)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def grid_q(h, hmax):
+    """The grid's step q, s, for an asked-for step h (s): the largest h_max / 2**k <= min(h, h_max).
+
+    (k < GRID_DEPTH: below that, h_max / 2**GRID_DEPTH.)  Increasing in h: every h
+    between two values with the same q has that q (the lockstep engine's
+    ``_inexact_matters`` rests on it).
+    """
+    q = hmax
+    hw = min(h, hmax)
+    for _ in range(GRID_DEPTH):
+        if q <= hw:
+            break
+        q *= 0.5
+    return q
+
+
 @njit(cache=True, error_model="numpy")
 def grid_step(t, h, hmax, t_stop):
     """The step (h_eff, t_new), s, that the engine takes from t when its error rule asks for h.
@@ -630,12 +647,7 @@ def grid_step(t, h, hmax, t_stop):
     equal this engine's bit for bit.  The price: a step up to 2x shorter than the
     error allows where it is below h_max (most steps sit at h_max).
     """
-    q = hmax
-    hw = min(h, hmax)
-    for _ in range(GRID_DEPTH):
-        if q <= hw:
-            break
-        q *= 0.5
+    q = grid_q(h, hmax)
     r = t / q
     m = math.floor(r + 0.5)
     if abs(r - m) > GRID_TOL * max(1.0, m):

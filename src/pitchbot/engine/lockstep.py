@@ -186,6 +186,9 @@ LEAVE_END = 3  # the step would end the command at t_end
 LEAVE_ENTRY = 4  # a mode's entry check at t = 0 fired (the lane never entered the block)
 LEAVE_LOCATED = 5  # a guard crossed on the face and the block located the event (_locate_pending)
 LEAVE_NAMES = ("rejected", "screened", "crossing", "end", "entry", "located")
+# relative: how far from a step of the grid a lane's step size from _quick_next_step must be for the
+# block to keep it as it is (the square roots' power is within ~3 ulp, 7e-16, of libm's pow)
+GRID_MARGIN = 1e-12
 
 
 @njit(cache=True, error_model="numpy")
@@ -740,6 +743,46 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
         PFS[1, i] = fs[1]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _quick_next_step(h, err, after_rejection, hmax):
+    """:func:`core.next_step`, the power err**(-1/8) from three square roots: (h_next, exact), s.
+
+    libm's pow was 4-7 % of a block's time (stop 29's profile: the call, its wrapper's
+    checks and branches), where the square roots are three instructions.  Their power is
+    within a few ulp of pow's, so h_next may differ from ``core.next_step``'s in its last
+    bits (``exact`` False), which changes no step the block takes unless h_next lies that
+    close to a step of the grid (:func:`_inexact_matters`); there, and where the lane
+    hands its step size over, the block takes ``core.next_step`` itself.
+    """
+    if err <= core.ERR_GROWS and not after_rejection and h * 1.005 >= hmax:
+        return hmax, True
+    if err == 0.0:
+        factor = core.MAX_FACTOR
+    else:
+        factor = min(core.MAX_FACTOR, core.SAFETY / math.sqrt(math.sqrt(math.sqrt(err))))
+    if after_rejection:
+        factor = min(1.0, factor)
+    return h * factor, err == 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exact_h(HQ, i, hmax):
+    """:func:`core.next_step` of lane i's last accepted step: its size HQ[0, i] (s), error norm HQ[1, i]
+    and whether a rejection came before it (HQ[2, i] != 0)."""
+    return core.next_step(HQ[0, i], HQ[1, i], HQ[2, i] != 0.0, hmax)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _inexact_matters(h_next, hmax):
+    """Whether a step size within GRID_MARGIN (relative) of h_next (s) could get another grid step.
+
+    ``core.grid_step`` reads the asked-for step only through ``core.grid_q``, which
+    increases with it: if both ends of the margin get the same q, so does every step
+    size between them, :func:`core.next_step`'s among them.
+    """
+    return core.grid_q(h_next * (1.0 - GRID_MARGIN), hmax) != core.grid_q(h_next * (1.0 + GRID_MARGIN), hmax)
+
+
 @njit(cache=True, error_model="numpy")
 def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, gYS, KS, YN, e_in, steps, stats,
                stay, PR, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE, PSTEPS):  # fmt: skip
@@ -777,7 +820,7 @@ def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, gYS, 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats, seq,
-                starts, y, fs, stay):  # fmt: skip
+                starts, y, fs, stay, HQ, HP, hmax):  # fmt: skip
     """Lane i (column ii of the pass's group) leaves the block at its last accepted state (t, YS[:, i]).
 
     Its hand-off state goes into its row of ``starts`` (:func:`_hand_off`); a step of size
@@ -802,19 +845,29 @@ def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, f
                 start[R_K + k * N_ROLL + j] = KS[k, j, ii]
         for j in range(N_ROLL):
             start[R_YNEW + j] = YN[j, ii]
+    if HP[i]:
+        H[i] = _exact_h(HQ, i, hmax)  # the step size the scalar path goes on with: core.next_step's
+        HP[i] = False
     _hand_off(mode[i], t, H[i], REJ[i], pre_err, y, e_in[i], nseg, steps[i], fs, start)
     stay[i] = False
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H, REJ,
-                 steps, LT, DIRTY):  # fmt: skip
+                 steps, LT, DIRTY, HQ, HP):  # fmt: skip
     """Lane i takes the step (column ii of the group) it was accepted for, as core._integrate_mode.
 
     gnew: its guards at the new state, (fn_new, ft_new) the contact forces there, N; after
-    a rejection the step does not grow (``REJ``).
+    a rejection the step does not grow (``REJ``).  The next step size H[i] is
+    :func:`_quick_next_step`'s; where that may be off in its last bits (HP[i]), HQ[:, i]
+    keeps what :func:`core.next_step` takes (:func:`_exact_h`).
     """
-    h_next = core.next_step(h, e, REJ[i], hmax)
+    h_next, exact = _quick_next_step(h, e, REJ[i], hmax)
+    HP[i] = not exact  # H[i] may be off in its last bits: HQ has what core.next_step takes
+    if not exact:
+        HQ[0, i] = h
+        HQ[1, i] = e
+        HQ[2, i] = 1.0 if REJ[i] else 0.0
     REJ[i] = False
     steps[i] += 1
     for j in range(N_ROLL):
@@ -877,6 +930,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     fst_o = np.zeros((nl, 2))
     mode_o = np.zeros(nl, dtype=np.int64)
     H_o = np.zeros(nl)  # the step size each lane's own rule asks for next
+    HP_o = np.zeros(nl, dtype=np.bool_)  # H may be off in its last bits (_quick_next_step) ...
+    HQ_o = np.zeros((3, nl))  # ... and core.next_step's arguments (_exact_h): step, s, error norm, rejected
     REJ_o = np.zeros(nl, dtype=np.bool_)  # the lane's last trial step was rejected
     OWN_o = np.zeros(nl)  # the step that rule takes from the lane's time (core.grid_step), s
     OWN_T_o = np.zeros(nl)  # and the grid point it ends on, s
@@ -990,6 +1045,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     fst = borrow(fst_o)
     mode = borrow(mode_o)
     H = borrow(H_o)
+    HP = borrow(HP_o)
+    HQ = borrow(HQ_o)
     REJ = borrow(REJ_o)
     OWN = borrow(OWN_o)
     OWN_T = borrow(OWN_T_o)
@@ -1135,6 +1192,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         mode[i] = m
         e_in[i] = e0
         H[i] = H_START
+        HP[i] = False
         DIRTY[i] = True
         REJ[i] = False
         for j in range(N_STATE):
@@ -1165,6 +1223,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             AT[nat] = i
             nat += 1
             if DIRTY[i]:
+                if HP[i] and _inexact_matters(H[i], hmax):
+                    H[i] = _exact_h(HQ, i, hmax)  # near a step of the grid: core.next_step's own
+                    HP[i] = False
                 OWN[i], OWN_T[i] = core.grid_step(t, H[i], hmax, t_end)
                 DIRTY[i] = False
             found = False
@@ -1243,6 +1304,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 else:
                     steps[i] += 1
                     H[i] = hn
+                    HP[i] = False
                     DIRTY[i] = True
                     REJ[i] = True
                     stats[row, S_REJECTED] += 1.0
@@ -1295,10 +1357,10 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 continue
             if leave:
                 _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats,
-                            seq, starts, y, fs, stay)  # fmt: skip
+                            seq, starts, y, fs, stay, HQ, HP, hmax)  # fmt: skip
                 continue
             _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H,
-                         REJ, steps, LT, DIRTY)  # fmt: skip
+                         REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
         if nscr > 0:
             # The screened steps: core._integrate_mode's guard samples at interior points of the step,
             # the lanes gathered into contiguous columns (one vector loop a sample, _block_samples)
@@ -1397,14 +1459,15 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     # the scalar path walks this step again: its floor crossings are its
                     n_jobs = jobs0
                     _leave_lane(i, ii, cross_why, t, h, ERR[2, ii], rows, mode, YS, H, REJ, OWN, e_in,
-                                steps, fst, KS, YN, stats, seq, starts, y, fs, stay)  # fmt: skip
+                                steps, fst, KS, YN, stats, seq, starts, y, fs, stay, HQ, HP,
+                                hmax)  # fmt: skip
                     continue
                 fst[i, 0] = fs[0]
                 fst[i, 1] = fs[1]
                 for k in range(N_GUARD):
                     gnew[k] = SGE[k, q]
                 _accept_lane(i, ii, h, ERR[2, ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew, YS, YN, F,
-                             FN, G, fst, fs, H, REJ, steps, LT, DIRTY)  # fmt: skip
+                             FN, G, fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
         # remove the lanes that left: the last live lane fills each hole (the lanes' order is free: each
         # lane's numbers are its own, and the group's step does not depend on the order), the holes from
         # the highest (gidx ascends), so that the lane moved in is always live
@@ -1419,6 +1482,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 mode[i] = mode[src]
                 e_in[i] = e_in[src]
                 H[i] = H[src]
+                HP[i] = HP[src]
+                for k in range(3):
+                    HQ[k, i] = HQ[k, src]
                 REJ[i] = REJ[src]
                 LT[i] = LT[src]
                 OWN[i] = OWN[src]
@@ -1458,7 +1524,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                       PSIDE, PWID, PDONE, PC, STS, PK, CS, GB, FB, tau, starts)  # fmt: skip
     # the owners of the borrowed views live to here (numba frees an array after its last use)
     keep_alive((
-        rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, REJ_o, OWN_o, e_in_o, steps_o,
+        rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, HP_o, HQ_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
         DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
         g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
