@@ -1805,13 +1805,13 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
         joint_reset(mode, t, y, w, basis, P, dys)  # at rest: stuck until the command beats the friction
     while True:
         t_in = t
-        if mode < FINGER_LINK_SLIDING:
-            tk, vk = mode_energy(mode, y, P)
-            e_in = tk + vk
         if resumed:
             t_in = start[R_T_IN]  # the mode was entered before the hand-off
             e_in = start[R_E_IN]
             resumed = False
+        elif mode < FINGER_LINK_SLIDING:
+            tk, vk = mode_energy(mode, y, P)
+            e_in = tk + vk
         if located:
             # the other driver's _integrate_mode ended at this event (t, y, h, fstate: the hand-off's)
             located = False
@@ -1945,7 +1945,9 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
             nrec = _record(rec, nrec, t, mode, y)
             continue
         pub = public_mode(mode)
-        t_before, _ = mode_energy(mode, y, P)
+        t_before = 0.0
+        if event == 2:
+            t_before, _ = mode_energy(mode, y, P)  # the kinetic energy an impact on the stopper takes
         new_mode = -1
         if event == 3:
             if mode < FINGER_LINK_SLIDING:
