@@ -101,7 +101,8 @@ def announce_compiles(stream=None) -> None:
     several times that), so it is never silent.
     numba's ``numba:compile`` event fires only for a real compile, not for a
     cache load.  Installed on import of :mod:`pitchbot.engine.core`; calling it
-    again does nothing.
+    again does nothing.  It also links the JIT's exp, log and pow to the C
+    library's current versions first (:mod:`pitchbot.engine.libm`).
 
     Parameters
     ----------
@@ -112,6 +113,9 @@ def announce_compiles(stream=None) -> None:
     if _compile_listener is not None:
         return
     drop_stale_numba_cache()
+    from pitchbot.engine.libm import bind_current_libm
+
+    bind_current_libm()  # exp, log, pow without glibc's compat wrappers (pitchbot.engine.libm)
     import sys
 
     from numba.core import event
