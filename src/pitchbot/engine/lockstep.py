@@ -1296,9 +1296,10 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             e = ERR[2, ii]
             leave = last
             why = np.int64(LEAVE_END)
-            if not leave and e >= 1.0:
+            if not leave and not e < 1.0:
                 # rejected: the lane retries from t with a smaller step, as core._integrate_mode
-                # (it leaves only on the step-size underflow, which the scalar path reports)
+                # (it leaves only on the step-size underflow, which the scalar path reports); its test,
+                # err < 1 accepts, so that a NaN error norm is rejected here too
                 hn = core.shrunk_step(h, e)
                 if core.step_underflow(hn, t):
                     leave = True
