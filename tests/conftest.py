@@ -41,9 +41,9 @@ def _compile_lockstep() -> None:
     seq_t = np.empty((n, MAX_SEGMENTS))
     stats = np.zeros((n, lockstep.N_STATS))
     starts = np.empty((n, core.N_RESUME))
-    lockstep.simulate_many_lockstep(
-        W, sim._table, sim._P, sim._opts, seq, seq_t, stats, starts, np.int64(lockstep.LANES), 1.0
-    )
+    basis, P, opts = sim.engine_arrays
+    lanes = np.int64(lockstep.LANES)
+    lockstep.simulate_many_lockstep(W, basis, P, opts, seq, seq_t, stats, starts, lanes, 1.0)
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -946,6 +946,18 @@ class BatchSimulator:
         self.last_stats: np.ndarray | None = None
         self._starts: np.ndarray | None = None  # the lockstep engine's hand-off buffer, reused between runs
 
+    @property
+    def engine_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(basis table, packed parameters, packed options): the arrays the compiled engine takes.
+
+        The ``basis``, ``P`` and ``opts`` arguments of :func:`pitchbot.engine.core.simulate_many`
+        and :func:`pitchbot.engine.lockstep.simulate_many_lockstep` (SI units; layouts of
+        :mod:`pitchbot.models.common` and ``core.OPT_*``), for code that calls the engine
+        directly (benchmarks, the tests' compile warm-up).  The simulator's own arrays: do
+        not modify them.
+        """
+        return self._table, self._P, self._opts
+
     def uses_lockstep(self, n: int) -> bool:
         """Whether a batch of n throws runs on the lockstep engine (see ``EngineOptions.batch_engine``)."""
         engine = self.options.batch_engine
