@@ -255,8 +255,22 @@ def grow_factor(err, after_rejection):
     The one step-size rule of every driver (:func:`_integrate_mode`, the link alone in
     :func:`_recontact`, the lockstep block), which their bit-for-bit agreement rests on.
     """
-    factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, SAFETY * err**ERR_EXP)
+    return step_factor(err, SAFETY * err**ERR_EXP if err != 0.0 else 0.0, after_rejection)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def step_factor(err, scaled, after_rejection):
+    """:func:`grow_factor` from ``scaled`` = SAFETY * err**ERR_EXP, however that power was taken
+    (not read where err = 0); the lockstep block takes it from square roots."""
+    factor = MAX_FACTOR if err == 0.0 else min(MAX_FACTOR, scaled)
     return min(1.0, factor) if after_rejection else factor
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def keeps_hmax(h, err, after_rejection, hmax):
+    """Whether the step after an accepted step h (s) of error norm err is sure to be at least hmax (s):
+    :func:`next_step` then asks for hmax itself, without the power."""
+    return err <= ERR_GROWS and not after_rejection and h * 1.005 >= hmax
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -268,7 +282,7 @@ def next_step(h, err, after_rejection, hmax):
     before): then hmax itself, without the power.  Every driver caps the step at hmax
     before it uses it (:func:`grid_step`, ``min(h, hmax)``), so the steps are the same.
     """
-    if err <= ERR_GROWS and not after_rejection and h * 1.005 >= hmax:
+    if keeps_hmax(h, err, after_rejection, hmax):
         return hmax
     return h * grow_factor(err, after_rejection)
 

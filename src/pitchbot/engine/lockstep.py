@@ -756,15 +756,10 @@ def _quick_next_step(h, err, after_rejection, hmax):
     close to a step of the grid (:func:`_inexact_matters`); there, and where the lane
     hands its step size over, the block takes ``core.next_step`` itself.
     """
-    if err <= core.ERR_GROWS and not after_rejection and h * 1.005 >= hmax:
+    if core.keeps_hmax(h, err, after_rejection, hmax):
         return hmax, True
-    if err == 0.0:
-        factor = core.MAX_FACTOR
-    else:
-        factor = min(core.MAX_FACTOR, core.SAFETY / math.sqrt(math.sqrt(math.sqrt(err))))
-    if after_rejection:
-        factor = min(1.0, factor)
-    return h * factor, err == 0.0
+    scaled = core.SAFETY / math.sqrt(math.sqrt(math.sqrt(err))) if err != 0.0 else 0.0
+    return h * core.step_factor(err, scaled, after_rejection), err == 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
