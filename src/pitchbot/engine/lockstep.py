@@ -1591,11 +1591,15 @@ def run_lockstep(
     """Simulate every row of W (N x n_weights) into out/seq/seq_t on the lockstep engine.
 
     The same contract as :func:`core.simulate_many` (and with ``share_floor`` = 1 the
-    same results bit for bit).  ``CHUNK`` rows at a time: the blocks
-    (:func:`simulate_many_lockstep`) take each throw as far as they can and leave its
-    hand-off state in ``starts``, then :func:`core.simulate_many` finishes every throw
-    from there in parallel.  ``starts``: a work buffer of at least min(N, CHUNK) x
-    core.N_RESUME float64 to reuse between calls (allocated when None or smaller);
+    same results bit for bit).  At most ``CHUNK`` rows at a time, in chunks of equal
+    size (100,000 rows: four of 25,000, not three of 32,768 and one of 1,696: the
+    second pass ran 0.63-0.65 us a row after chunks of 25,000 and 0.80-0.89 after chunks
+    of 32,768, whose hand-off states, sequences and outputs, 45 MB, outgrow this
+    machine's 32 MB cache; stop 31): the blocks (:func:`simulate_many_lockstep`) take each
+    throw as far as they can and leave its hand-off state in ``starts``, then
+    :func:`core.simulate_many` finishes every throw from there in parallel.
+    ``starts``: a work buffer of at least min(N, CHUNK) x core.N_RESUME float64 to
+    reuse between calls (allocated when None or smaller);
     returns the buffer it used, for the next call.  ``stats`` (N x N_STATS) receives
     the per-throw statistics of :func:`simulate_many_lockstep`.
     """
@@ -1605,8 +1609,9 @@ def run_lockstep(
         starts = np.empty((rows, N_RESUME))
     lanes = np.int64(lanes)
     share_floor = float(share_floor)
-    for lo in range(0, n, CHUNK):
-        hi = min(n, lo + CHUNK)
+    size = -(-n // -(-n // CHUNK)) if n else 0  # ceil(n / chunks), chunks = ceil(n / CHUNK)
+    for lo in range(0, n, max(size, 1)):
+        hi = min(n, lo + size)
         w, sq, sq_t, st = W[lo:hi], seq[lo:hi], seq_t[lo:hi], starts[: hi - lo]
         simulate_many_lockstep(w, basis, P, opts, sq, sq_t, stats[lo:hi], st, lanes, share_floor)
         core.simulate_many(w, basis, P, opts, out[lo:hi], sq, sq_t, st)
