@@ -32,8 +32,9 @@ from pitchbot.engine.tableau import E3, E5, A, B
 TARGET = Path(__file__).resolve().parents[1] / "src" / "pitchbot" / "engine" / "face_step.py"
 N_STAGES = 12  # DOP853's stages after the first (the 13th evaluation is at the solution)
 N_ROLL = 4  # the rolling modes' integrated entries (theta, l, dtheta, dl)
-PAD = " " * 12  # the indent of a sum's continuation lines in the loop body
+PAD = " " * 4  # the indent of a sum's continuation lines, under the statement's own
 STRIDE = 256  # entries a row of the work buffer (at least the block's lanes: lockstep.LANES)
+PAIR = 8  # horizontal: lanes u and u + PAIR a pass, in groups of 2 PAIR (_function)
 # the work buffer's regions, rows of STRIDE entries: (name, rows)
 REGIONS = (("YS", 8), ("KS", 13 * N_ROLL), ("TAU", 13), ("YN", N_ROLL), ("ERR", 3), ("CS", 2))
 
@@ -51,9 +52,9 @@ def _offsets() -> dict[str, int]:
 OFFSETS = _offsets()
 
 
-def _at(region: str, row: int) -> str:
-    """``WB[i + k]``: entry i (the lane) of a region's row in the flat work buffer."""
-    return f"WB[u + U({(OFFSETS[region] + row) * STRIDE})]"
+def _at(region: str, row: int, u: str = "u") -> str:
+    """``WB[u + k]``: entry u (the lane, index variable ``u``) of a region's row in the flat work buffer."""
+    return f"WB[{u} + U({(OFFSETS[region] + row) * STRIDE})]"
 
 HEADER = '''"""The lockstep block's DOP853 step on the link's face, one loop over the lanes (generated).
 
@@ -69,7 +70,9 @@ which changes no sum: the script's ``_terms``), the face's accelerations
 (:func:`pitchbot.models.finger_link.solve`; vertical: the gravity terms from
 :func:`pitchbot.models.trig.cos_sin_inline`) and the error norm.  The loop body is
 straight-line code, which the compiler vectorizes over the lanes, where
-``_block_step`` runs about 260 loops a step.
+``_block_step`` runs about 260 loops a step.  Horizontal: lanes u and u + 8 a pass
+first (in groups of 16, their statements interleaved: the two lanes' chains of
+dependent operations overlap in the processor), then the rest one a pass.
 
 Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
@@ -108,7 +111,7 @@ def _sum(terms: list[str], indent: str) -> str:
     return "(" + (f"\n{indent}+ ").join(lines) + ")"
 
 
-def _terms(name: str, coefs: np.ndarray, stage: str, j: int) -> list[str]:
+def _terms(name: str, coefs: np.ndarray, stage: str, j: int, sfx: str = "") -> list[str]:
     """The terms ``name[k] * k{k}_{j}`` of a stage sum, without those whose coefficient is 0.
 
     Bit for bit the sum with them (for finite stages): a sum that starts at +0.0 is
@@ -116,12 +119,82 @@ def _terms(name: str, coefs: np.ndarray, stage: str, j: int) -> list[str]:
     adding a term 0.0 * k = +-0.0 leaves it as it is.  DOP853's stage, solution and
     error sums have 104 terms a state entry, 30 of them zero (the loop body's
     arithmetic is ~20 % smaller without them).  ``stage``: the coefficient's index
-    prefix (``"3, "`` for ``A[3, k]``, ``""`` for ``B[k]``).
+    prefix (``"3, "`` for ``A[3, k]``, ``""`` for ``B[k]``); ``sfx``: the lane stream's
+    suffix of the stage names (:func:`_lane_step`).
     """
-    return [f"{name}[{stage}{k}] * k{k}_{j}" for k in range(len(coefs)) if coefs[k] != 0.0]
+    return [f"{name}[{stage}{k}] * k{k}_{j}{sfx}" for k in range(len(coefs)) if coefs[k] != 0.0]
+
+
+def _lane_step(vertical: bool, sfx: str = "", u: str = "u") -> list[str]:
+    """The step of one lane (index variable ``u``) as statements, its names ending in ``sfx``.
+
+    A statement may span lines (a sum, the closing if/else); :func:`_function` indents
+    them and interleaves two lanes' statements one by one.
+    """
+    body = []
+    for j in range(N_ROLL):
+        body.append(f"y{j}{sfx} = {_at('YS', j, u)}")
+    for j in range(N_ROLL):
+        body.append(f"k0_{j}{sfx} = {_at('KS', j, u)}")
+    for s in range(1, N_STAGES + 1):
+        body.append(f"# stage {s}" + (": the solution (weights B)" if s == N_STAGES else ""))
+        for j in range(N_ROLL):
+            if s == N_STAGES:
+                terms = _terms("B", B[:s], "", j, sfx)
+            else:
+                terms = _terms("A", A[s, :s], f"{s}, ", j, sfx)
+            body.append(f"z{j}{sfx} = y{j}{sfx} + h * {_sum(terms, PAD)}")
+        body.append(f"tau{sfx} = {_at('TAU', s, u)}")
+        z = [f"z{j}{sfx}" for j in range(N_ROLL)]
+        k23 = f"k{s}_2{sfx}, k{s}_3{sfx}"
+        if vertical:
+            body.append(f"c{sfx}, sn{sfx} = cos_sin_inline({z[0]})")
+            body.append(f"g1{sfx}, g2{sfx} = finger_link.gravity_cs(c{sfx}, sn{sfx}, {z[1]}, Pt)")
+            gravity = f"g1{sfx}, g2{sfx}"
+        else:
+            gravity = "0.0, 0.0"
+        body.append(f"{k23} = finger_link.solve({z[1]}, {z[2]}, {z[3]}, tau{sfx}, {gravity}, Pt)")
+        body.append(f"k{s}_0{sfx} = {z[2]}")
+        body.append(f"k{s}_1{sfx} = {z[3]}")
+        for j in range(N_ROLL):
+            body.append(f"{_at('KS', s * N_ROLL + j, u)} = k{s}_{j}{sfx}")
+    for j in range(N_ROLL):
+        body.append(f"{_at('YN', j, u)} = z{j}{sfx}")
+    if vertical:
+        body.append(f"{_at('CS', 0, u)} = c{sfx}")
+        body.append(f"{_at('CS', 1, u)} = sn{sfx}")
+    body.append("# the error norm (core._step's)")
+    body.append(f"err5{sfx} = 0.0")
+    body.append(f"err3{sfx} = 0.0")
+    for j in range(N_ROLL):
+        e5 = _sum(_terms("E5", E5[: N_STAGES + 1], "", j, sfx), PAD)
+        e3 = _sum(_terms("E3", E3[: N_STAGES + 1], "", j, sfx), PAD)
+        body.append(f"sc{sfx} = atol + rtol * max(abs(y{j}{sfx}), abs(z{j}{sfx}))")
+        body.append(f"e5{sfx} = {e5} / sc{sfx}")
+        body.append(f"e3{sfx} = {e3} / sc{sfx}")
+        body.append(f"err5{sfx} += e5{sfx} * e5{sfx}")
+        body.append(f"err3{sfx} += e3{sfx} * e3{sfx}")
+    body += [
+        f"{_at('ERR', 0, u)} = err5{sfx}",
+        f"{_at('ERR', 1, u)} = err3{sfx}",
+        "\n".join([
+            f"if err5{sfx} == 0.0 and err3{sfx} == 0.0:",
+            f"    {_at('ERR', 2, u)} = 0.0",
+            "else:",
+            f"    denom{sfx} = err5{sfx} + 0.01 * err3{sfx}",
+            f"    {_at('ERR', 2, u)} = abs(h) * err5{sfx} / math.sqrt(denom{sfx} * {N_ROLL})",
+        ]),
+    ]  # fmt: skip
+    return body
+
+
+def _indent(statements: list[str], indent: str) -> list[str]:
+    """The statements' lines, each indented by ``indent`` (a sum's continuation lines keep theirs on top)."""
+    return [indent + line for st in statements for line in st.split("\n")]
 
 
 def _function(vertical: bool) -> list[str]:
+    """The function of one plane: the loop over the lanes (horizontal: over pairs of them first)."""
     name = "face_step_vertical" if vertical else "face_step_horizontal"
     out = [
         "",
@@ -129,60 +202,28 @@ def _function(vertical: bool) -> list[str]:
         '@njit(cache=True, error_model="numpy")',
         f"def {name}(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001",
         f'    """The face step of lanes 0..nl-1, {"vertical" if vertical else "horizontal"} (the module)."""',
-        "    for i in range(nl):",
+    ]
+    first = "0"
+    if not vertical:
+        # Two lanes a pass: lane u and lane u + PAIR, in groups of 2 PAIR lanes, their statements
+        # interleaved one by one.  A lane's step is one chain of dependent operations (each stage
+        # needs the last); the two chains overlap in the processor, where one alone leaves it
+        # waiting (58 -> 48 ns a lane, stop 31).  The same operations on each lane: the same numbers.
+        one, two = _lane_step(False), _lane_step(False, "_b", "ub")
+        mixed = [st for a, b in zip(one, two, strict=True) for st in ((a,) if b.startswith("#") else (a, b))]
+        out += [
+            f"    for g in range(nl // {2 * PAIR}):",
+            f"        for i in range({PAIR}):",
+            f"            u = U(g * {2 * PAIR} + i)",
+            f"            ub = u + U({PAIR})",
+        ]
+        out += _indent(mixed, "            ")
+        first = f"nl // {2 * PAIR} * {2 * PAIR}"
+    out += [
+        f"    for i in range({first}, nl):" if first != "0" else "    for i in range(nl):",
         "        u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)",
     ]
-    body = []
-    for j in range(N_ROLL):
-        body.append(f"y{j} = {_at('YS', j)}")
-    for j in range(N_ROLL):
-        body.append(f"k0_{j} = {_at('KS', j)}")
-    for s in range(1, N_STAGES + 1):
-        body.append(f"# stage {s}" + (": the solution (weights B)" if s == N_STAGES else ""))
-        for j in range(N_ROLL):
-            if s == N_STAGES:
-                terms = _terms("B", B[:s], "", j)
-            else:
-                terms = _terms("A", A[s, :s], f"{s}, ", j)
-            body.append(f"z{j} = y{j} + h * {_sum(terms, PAD)}")
-        body.append(f"tau = {_at('TAU', s)}")
-        if vertical:
-            body.append("c, sn = cos_sin_inline(z0)")
-            body.append("g1, g2 = finger_link.gravity_cs(c, sn, z1, Pt)")
-            body.append(f"k{s}_2, k{s}_3 = finger_link.solve(z1, z2, z3, tau, g1, g2, Pt)")
-        else:
-            body.append(f"k{s}_2, k{s}_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)")
-        body.append(f"k{s}_0 = z2")
-        body.append(f"k{s}_1 = z3")
-        for j in range(N_ROLL):
-            body.append(f"{_at('KS', s * N_ROLL + j)} = k{s}_{j}")
-    s = N_STAGES
-    for j in range(N_ROLL):
-        body.append(f"{_at('YN', j)} = z{j}")
-    if vertical:
-        body.append(f"{_at('CS', 0)} = c")
-        body.append(f"{_at('CS', 1)} = sn")
-    body.append("# the error norm (core._step's)")
-    body.append("err5 = 0.0")
-    body.append("err3 = 0.0")
-    for j in range(N_ROLL):
-        e5 = _sum(_terms("E5", E5[: N_STAGES + 1], "", j), PAD)
-        e3 = _sum(_terms("E3", E3[: N_STAGES + 1], "", j), PAD)
-        body.append(f"sc = atol + rtol * max(abs(y{j}), abs(z{j}))")
-        body.append(f"e5 = {e5} / sc")
-        body.append(f"e3 = {e3} / sc")
-        body.append("err5 += e5 * e5")
-        body.append("err3 += e3 * e3")
-    body += [
-        f"{_at('ERR', 0)} = err5",
-        f"{_at('ERR', 1)} = err3",
-        "if err5 == 0.0 and err3 == 0.0:",
-        f"    {_at('ERR', 2)} = 0.0",
-        "else:",
-        "    denom = err5 + 0.01 * err3",
-        f"    {_at('ERR', 2)} = abs(h) * err5 / math.sqrt(denom * {N_ROLL})",
-    ]
-    out += ["        " + line for line in body]
+    out += _indent(_lane_step(vertical), "        ")
     return out
 
 

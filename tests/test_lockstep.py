@@ -428,14 +428,15 @@ def _both_face_steps(P, table, W, Y, K0, t, h):
 def test_face_loop_step_is_block_step_bit_for_bit(plane):
     """The face step as one loop over the lanes (lockstep._face_block_step, the generated
     pitchbot.engine.face_step) gives _block_step's stages, solution, y', error norms and cos/sin
-    exactly, for groups of 1 to 24 lanes (the small groups it takes) and a full block, at times
+    exactly, for groups of 1 to 37 lanes (the small groups it takes; horizontal: 16 and more run
+    two lanes a pass, and the rest one a pass) and a full block, at times
     inside the command, across its end and past it; for the RBF and the spline families."""
     rng = np.random.default_rng(29)
     for params in (RobotParams(), RobotParams(torque_family="spline", spline_n=6)):
         table = make_basis(params).table
         P = pack_params(params, plane)
         steps = ((0.0, 1e-3), (0.137, 0.02), (P[P_TEND] - 0.004, 0.008))
-        for nl, (t, h) in itertools.product((1, 3, 8, 16, 24, lockstep.LANES), steps):
+        for nl, (t, h) in itertools.product((1, 3, 8, 16, 24, 37, lockstep.LANES), steps):
             W = rng.uniform(-1.0, 1.0, (nl, table.shape[1]))
             Y = np.zeros((core.N_STATE, nl))
             Y[0] = rng.uniform(-1.0, 1.0, nl)

@@ -12,7 +12,9 @@ which changes no sum: the script's ``_terms``), the face's accelerations
 (:func:`pitchbot.models.finger_link.solve`; vertical: the gravity terms from
 :func:`pitchbot.models.trig.cos_sin_inline`) and the error norm.  The loop body is
 straight-line code, which the compiler vectorizes over the lanes, where
-``_block_step`` runs about 260 loops a step.
+``_block_step`` runs about 260 loops a step.  Horizontal: lanes u and u + 8 a pass
+first (in groups of 16, their statements interleaved: the two lanes' chains of
+dependent operations overlap in the processor), then the rest one a pass.
 
 Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
@@ -51,7 +53,506 @@ ROWS = 82  # rows of WB
 @njit(cache=True, error_model="numpy")
 def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
     """The face step of lanes 0..nl-1, horizontal (the module)."""
-    for i in range(nl):
+    for g in range(nl // 16):
+        for i in range(8):
+            u = U(g * 16 + i)
+            ub = u + U(8)
+            y0 = WB[u + U(0)]
+            y0_b = WB[ub + U(0)]
+            y1 = WB[u + U(256)]
+            y1_b = WB[ub + U(256)]
+            y2 = WB[u + U(512)]
+            y2_b = WB[ub + U(512)]
+            y3 = WB[u + U(768)]
+            y3_b = WB[ub + U(768)]
+            k0_0 = WB[u + U(2048)]
+            k0_0_b = WB[ub + U(2048)]
+            k0_1 = WB[u + U(2304)]
+            k0_1_b = WB[ub + U(2304)]
+            k0_2 = WB[u + U(2560)]
+            k0_2_b = WB[ub + U(2560)]
+            k0_3 = WB[u + U(2816)]
+            k0_3_b = WB[ub + U(2816)]
+            # stage 1
+            z0 = y0 + h * (0.0 + A[1, 0] * k0_0)
+            z0_b = y0_b + h * (0.0 + A[1, 0] * k0_0_b)
+            z1 = y1 + h * (0.0 + A[1, 0] * k0_1)
+            z1_b = y1_b + h * (0.0 + A[1, 0] * k0_1_b)
+            z2 = y2 + h * (0.0 + A[1, 0] * k0_2)
+            z2_b = y2_b + h * (0.0 + A[1, 0] * k0_2_b)
+            z3 = y3 + h * (0.0 + A[1, 0] * k0_3)
+            z3_b = y3_b + h * (0.0 + A[1, 0] * k0_3_b)
+            tau = WB[u + U(15616)]
+            tau_b = WB[ub + U(15616)]
+            k1_2, k1_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k1_2_b, k1_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k1_0 = z2
+            k1_0_b = z2_b
+            k1_1 = z3
+            k1_1_b = z3_b
+            WB[u + U(3072)] = k1_0
+            WB[ub + U(3072)] = k1_0_b
+            WB[u + U(3328)] = k1_1
+            WB[ub + U(3328)] = k1_1_b
+            WB[u + U(3584)] = k1_2
+            WB[ub + U(3584)] = k1_2_b
+            WB[u + U(3840)] = k1_3
+            WB[ub + U(3840)] = k1_3_b
+            # stage 2
+            z0 = y0 + h * (0.0 + A[2, 0] * k0_0 + A[2, 1] * k1_0)
+            z0_b = y0_b + h * (0.0 + A[2, 0] * k0_0_b + A[2, 1] * k1_0_b)
+            z1 = y1 + h * (0.0 + A[2, 0] * k0_1 + A[2, 1] * k1_1)
+            z1_b = y1_b + h * (0.0 + A[2, 0] * k0_1_b + A[2, 1] * k1_1_b)
+            z2 = y2 + h * (0.0 + A[2, 0] * k0_2 + A[2, 1] * k1_2)
+            z2_b = y2_b + h * (0.0 + A[2, 0] * k0_2_b + A[2, 1] * k1_2_b)
+            z3 = y3 + h * (0.0 + A[2, 0] * k0_3 + A[2, 1] * k1_3)
+            z3_b = y3_b + h * (0.0 + A[2, 0] * k0_3_b + A[2, 1] * k1_3_b)
+            tau = WB[u + U(15872)]
+            tau_b = WB[ub + U(15872)]
+            k2_2, k2_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k2_2_b, k2_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k2_0 = z2
+            k2_0_b = z2_b
+            k2_1 = z3
+            k2_1_b = z3_b
+            WB[u + U(4096)] = k2_0
+            WB[ub + U(4096)] = k2_0_b
+            WB[u + U(4352)] = k2_1
+            WB[ub + U(4352)] = k2_1_b
+            WB[u + U(4608)] = k2_2
+            WB[ub + U(4608)] = k2_2_b
+            WB[u + U(4864)] = k2_3
+            WB[ub + U(4864)] = k2_3_b
+            # stage 3
+            z0 = y0 + h * (0.0 + A[3, 0] * k0_0 + A[3, 2] * k2_0)
+            z0_b = y0_b + h * (0.0 + A[3, 0] * k0_0_b + A[3, 2] * k2_0_b)
+            z1 = y1 + h * (0.0 + A[3, 0] * k0_1 + A[3, 2] * k2_1)
+            z1_b = y1_b + h * (0.0 + A[3, 0] * k0_1_b + A[3, 2] * k2_1_b)
+            z2 = y2 + h * (0.0 + A[3, 0] * k0_2 + A[3, 2] * k2_2)
+            z2_b = y2_b + h * (0.0 + A[3, 0] * k0_2_b + A[3, 2] * k2_2_b)
+            z3 = y3 + h * (0.0 + A[3, 0] * k0_3 + A[3, 2] * k2_3)
+            z3_b = y3_b + h * (0.0 + A[3, 0] * k0_3_b + A[3, 2] * k2_3_b)
+            tau = WB[u + U(16128)]
+            tau_b = WB[ub + U(16128)]
+            k3_2, k3_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k3_2_b, k3_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k3_0 = z2
+            k3_0_b = z2_b
+            k3_1 = z3
+            k3_1_b = z3_b
+            WB[u + U(5120)] = k3_0
+            WB[ub + U(5120)] = k3_0_b
+            WB[u + U(5376)] = k3_1
+            WB[ub + U(5376)] = k3_1_b
+            WB[u + U(5632)] = k3_2
+            WB[ub + U(5632)] = k3_2_b
+            WB[u + U(5888)] = k3_3
+            WB[ub + U(5888)] = k3_3_b
+            # stage 4
+            z0 = y0 + h * (0.0 + A[4, 0] * k0_0 + A[4, 2] * k2_0 + A[4, 3] * k3_0)
+            z0_b = y0_b + h * (0.0 + A[4, 0] * k0_0_b + A[4, 2] * k2_0_b + A[4, 3] * k3_0_b)
+            z1 = y1 + h * (0.0 + A[4, 0] * k0_1 + A[4, 2] * k2_1 + A[4, 3] * k3_1)
+            z1_b = y1_b + h * (0.0 + A[4, 0] * k0_1_b + A[4, 2] * k2_1_b + A[4, 3] * k3_1_b)
+            z2 = y2 + h * (0.0 + A[4, 0] * k0_2 + A[4, 2] * k2_2 + A[4, 3] * k3_2)
+            z2_b = y2_b + h * (0.0 + A[4, 0] * k0_2_b + A[4, 2] * k2_2_b + A[4, 3] * k3_2_b)
+            z3 = y3 + h * (0.0 + A[4, 0] * k0_3 + A[4, 2] * k2_3 + A[4, 3] * k3_3)
+            z3_b = y3_b + h * (0.0 + A[4, 0] * k0_3_b + A[4, 2] * k2_3_b + A[4, 3] * k3_3_b)
+            tau = WB[u + U(16384)]
+            tau_b = WB[ub + U(16384)]
+            k4_2, k4_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k4_2_b, k4_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k4_0 = z2
+            k4_0_b = z2_b
+            k4_1 = z3
+            k4_1_b = z3_b
+            WB[u + U(6144)] = k4_0
+            WB[ub + U(6144)] = k4_0_b
+            WB[u + U(6400)] = k4_1
+            WB[ub + U(6400)] = k4_1_b
+            WB[u + U(6656)] = k4_2
+            WB[ub + U(6656)] = k4_2_b
+            WB[u + U(6912)] = k4_3
+            WB[ub + U(6912)] = k4_3_b
+            # stage 5
+            z0 = y0 + h * (0.0 + A[5, 0] * k0_0 + A[5, 3] * k3_0 + A[5, 4] * k4_0)
+            z0_b = y0_b + h * (0.0 + A[5, 0] * k0_0_b + A[5, 3] * k3_0_b + A[5, 4] * k4_0_b)
+            z1 = y1 + h * (0.0 + A[5, 0] * k0_1 + A[5, 3] * k3_1 + A[5, 4] * k4_1)
+            z1_b = y1_b + h * (0.0 + A[5, 0] * k0_1_b + A[5, 3] * k3_1_b + A[5, 4] * k4_1_b)
+            z2 = y2 + h * (0.0 + A[5, 0] * k0_2 + A[5, 3] * k3_2 + A[5, 4] * k4_2)
+            z2_b = y2_b + h * (0.0 + A[5, 0] * k0_2_b + A[5, 3] * k3_2_b + A[5, 4] * k4_2_b)
+            z3 = y3 + h * (0.0 + A[5, 0] * k0_3 + A[5, 3] * k3_3 + A[5, 4] * k4_3)
+            z3_b = y3_b + h * (0.0 + A[5, 0] * k0_3_b + A[5, 3] * k3_3_b + A[5, 4] * k4_3_b)
+            tau = WB[u + U(16640)]
+            tau_b = WB[ub + U(16640)]
+            k5_2, k5_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k5_2_b, k5_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k5_0 = z2
+            k5_0_b = z2_b
+            k5_1 = z3
+            k5_1_b = z3_b
+            WB[u + U(7168)] = k5_0
+            WB[ub + U(7168)] = k5_0_b
+            WB[u + U(7424)] = k5_1
+            WB[ub + U(7424)] = k5_1_b
+            WB[u + U(7680)] = k5_2
+            WB[ub + U(7680)] = k5_2_b
+            WB[u + U(7936)] = k5_3
+            WB[ub + U(7936)] = k5_3_b
+            # stage 6
+            z0 = y0 + h * (0.0 + A[6, 0] * k0_0 + A[6, 3] * k3_0 + A[6, 4] * k4_0
+                + A[6, 5] * k5_0)
+            z0_b = y0_b + h * (0.0 + A[6, 0] * k0_0_b + A[6, 3] * k3_0_b + A[6, 4] * k4_0_b
+                + A[6, 5] * k5_0_b)
+            z1 = y1 + h * (0.0 + A[6, 0] * k0_1 + A[6, 3] * k3_1 + A[6, 4] * k4_1
+                + A[6, 5] * k5_1)
+            z1_b = y1_b + h * (0.0 + A[6, 0] * k0_1_b + A[6, 3] * k3_1_b + A[6, 4] * k4_1_b
+                + A[6, 5] * k5_1_b)
+            z2 = y2 + h * (0.0 + A[6, 0] * k0_2 + A[6, 3] * k3_2 + A[6, 4] * k4_2
+                + A[6, 5] * k5_2)
+            z2_b = y2_b + h * (0.0 + A[6, 0] * k0_2_b + A[6, 3] * k3_2_b + A[6, 4] * k4_2_b
+                + A[6, 5] * k5_2_b)
+            z3 = y3 + h * (0.0 + A[6, 0] * k0_3 + A[6, 3] * k3_3 + A[6, 4] * k4_3
+                + A[6, 5] * k5_3)
+            z3_b = y3_b + h * (0.0 + A[6, 0] * k0_3_b + A[6, 3] * k3_3_b + A[6, 4] * k4_3_b
+                + A[6, 5] * k5_3_b)
+            tau = WB[u + U(16896)]
+            tau_b = WB[ub + U(16896)]
+            k6_2, k6_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k6_2_b, k6_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k6_0 = z2
+            k6_0_b = z2_b
+            k6_1 = z3
+            k6_1_b = z3_b
+            WB[u + U(8192)] = k6_0
+            WB[ub + U(8192)] = k6_0_b
+            WB[u + U(8448)] = k6_1
+            WB[ub + U(8448)] = k6_1_b
+            WB[u + U(8704)] = k6_2
+            WB[ub + U(8704)] = k6_2_b
+            WB[u + U(8960)] = k6_3
+            WB[ub + U(8960)] = k6_3_b
+            # stage 7
+            z0 = y0 + h * (0.0 + A[7, 0] * k0_0 + A[7, 3] * k3_0 + A[7, 4] * k4_0
+                + A[7, 5] * k5_0 + A[7, 6] * k6_0)
+            z0_b = y0_b + h * (0.0 + A[7, 0] * k0_0_b + A[7, 3] * k3_0_b + A[7, 4] * k4_0_b
+                + A[7, 5] * k5_0_b + A[7, 6] * k6_0_b)
+            z1 = y1 + h * (0.0 + A[7, 0] * k0_1 + A[7, 3] * k3_1 + A[7, 4] * k4_1
+                + A[7, 5] * k5_1 + A[7, 6] * k6_1)
+            z1_b = y1_b + h * (0.0 + A[7, 0] * k0_1_b + A[7, 3] * k3_1_b + A[7, 4] * k4_1_b
+                + A[7, 5] * k5_1_b + A[7, 6] * k6_1_b)
+            z2 = y2 + h * (0.0 + A[7, 0] * k0_2 + A[7, 3] * k3_2 + A[7, 4] * k4_2
+                + A[7, 5] * k5_2 + A[7, 6] * k6_2)
+            z2_b = y2_b + h * (0.0 + A[7, 0] * k0_2_b + A[7, 3] * k3_2_b + A[7, 4] * k4_2_b
+                + A[7, 5] * k5_2_b + A[7, 6] * k6_2_b)
+            z3 = y3 + h * (0.0 + A[7, 0] * k0_3 + A[7, 3] * k3_3 + A[7, 4] * k4_3
+                + A[7, 5] * k5_3 + A[7, 6] * k6_3)
+            z3_b = y3_b + h * (0.0 + A[7, 0] * k0_3_b + A[7, 3] * k3_3_b + A[7, 4] * k4_3_b
+                + A[7, 5] * k5_3_b + A[7, 6] * k6_3_b)
+            tau = WB[u + U(17152)]
+            tau_b = WB[ub + U(17152)]
+            k7_2, k7_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k7_2_b, k7_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k7_0 = z2
+            k7_0_b = z2_b
+            k7_1 = z3
+            k7_1_b = z3_b
+            WB[u + U(9216)] = k7_0
+            WB[ub + U(9216)] = k7_0_b
+            WB[u + U(9472)] = k7_1
+            WB[ub + U(9472)] = k7_1_b
+            WB[u + U(9728)] = k7_2
+            WB[ub + U(9728)] = k7_2_b
+            WB[u + U(9984)] = k7_3
+            WB[ub + U(9984)] = k7_3_b
+            # stage 8
+            z0 = y0 + h * (0.0 + A[8, 0] * k0_0 + A[8, 3] * k3_0 + A[8, 4] * k4_0
+                + A[8, 5] * k5_0 + A[8, 6] * k6_0 + A[8, 7] * k7_0)
+            z0_b = y0_b + h * (0.0 + A[8, 0] * k0_0_b + A[8, 3] * k3_0_b + A[8, 4] * k4_0_b
+                + A[8, 5] * k5_0_b + A[8, 6] * k6_0_b + A[8, 7] * k7_0_b)
+            z1 = y1 + h * (0.0 + A[8, 0] * k0_1 + A[8, 3] * k3_1 + A[8, 4] * k4_1
+                + A[8, 5] * k5_1 + A[8, 6] * k6_1 + A[8, 7] * k7_1)
+            z1_b = y1_b + h * (0.0 + A[8, 0] * k0_1_b + A[8, 3] * k3_1_b + A[8, 4] * k4_1_b
+                + A[8, 5] * k5_1_b + A[8, 6] * k6_1_b + A[8, 7] * k7_1_b)
+            z2 = y2 + h * (0.0 + A[8, 0] * k0_2 + A[8, 3] * k3_2 + A[8, 4] * k4_2
+                + A[8, 5] * k5_2 + A[8, 6] * k6_2 + A[8, 7] * k7_2)
+            z2_b = y2_b + h * (0.0 + A[8, 0] * k0_2_b + A[8, 3] * k3_2_b + A[8, 4] * k4_2_b
+                + A[8, 5] * k5_2_b + A[8, 6] * k6_2_b + A[8, 7] * k7_2_b)
+            z3 = y3 + h * (0.0 + A[8, 0] * k0_3 + A[8, 3] * k3_3 + A[8, 4] * k4_3
+                + A[8, 5] * k5_3 + A[8, 6] * k6_3 + A[8, 7] * k7_3)
+            z3_b = y3_b + h * (0.0 + A[8, 0] * k0_3_b + A[8, 3] * k3_3_b + A[8, 4] * k4_3_b
+                + A[8, 5] * k5_3_b + A[8, 6] * k6_3_b + A[8, 7] * k7_3_b)
+            tau = WB[u + U(17408)]
+            tau_b = WB[ub + U(17408)]
+            k8_2, k8_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k8_2_b, k8_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k8_0 = z2
+            k8_0_b = z2_b
+            k8_1 = z3
+            k8_1_b = z3_b
+            WB[u + U(10240)] = k8_0
+            WB[ub + U(10240)] = k8_0_b
+            WB[u + U(10496)] = k8_1
+            WB[ub + U(10496)] = k8_1_b
+            WB[u + U(10752)] = k8_2
+            WB[ub + U(10752)] = k8_2_b
+            WB[u + U(11008)] = k8_3
+            WB[ub + U(11008)] = k8_3_b
+            # stage 9
+            z0 = y0 + h * (0.0 + A[9, 0] * k0_0 + A[9, 3] * k3_0 + A[9, 4] * k4_0
+                + A[9, 5] * k5_0 + A[9, 6] * k6_0 + A[9, 7] * k7_0 + A[9, 8] * k8_0)
+            z0_b = y0_b + h * (0.0 + A[9, 0] * k0_0_b + A[9, 3] * k3_0_b + A[9, 4] * k4_0_b
+                + A[9, 5] * k5_0_b + A[9, 6] * k6_0_b + A[9, 7] * k7_0_b + A[9, 8] * k8_0_b)
+            z1 = y1 + h * (0.0 + A[9, 0] * k0_1 + A[9, 3] * k3_1 + A[9, 4] * k4_1
+                + A[9, 5] * k5_1 + A[9, 6] * k6_1 + A[9, 7] * k7_1 + A[9, 8] * k8_1)
+            z1_b = y1_b + h * (0.0 + A[9, 0] * k0_1_b + A[9, 3] * k3_1_b + A[9, 4] * k4_1_b
+                + A[9, 5] * k5_1_b + A[9, 6] * k6_1_b + A[9, 7] * k7_1_b + A[9, 8] * k8_1_b)
+            z2 = y2 + h * (0.0 + A[9, 0] * k0_2 + A[9, 3] * k3_2 + A[9, 4] * k4_2
+                + A[9, 5] * k5_2 + A[9, 6] * k6_2 + A[9, 7] * k7_2 + A[9, 8] * k8_2)
+            z2_b = y2_b + h * (0.0 + A[9, 0] * k0_2_b + A[9, 3] * k3_2_b + A[9, 4] * k4_2_b
+                + A[9, 5] * k5_2_b + A[9, 6] * k6_2_b + A[9, 7] * k7_2_b + A[9, 8] * k8_2_b)
+            z3 = y3 + h * (0.0 + A[9, 0] * k0_3 + A[9, 3] * k3_3 + A[9, 4] * k4_3
+                + A[9, 5] * k5_3 + A[9, 6] * k6_3 + A[9, 7] * k7_3 + A[9, 8] * k8_3)
+            z3_b = y3_b + h * (0.0 + A[9, 0] * k0_3_b + A[9, 3] * k3_3_b + A[9, 4] * k4_3_b
+                + A[9, 5] * k5_3_b + A[9, 6] * k6_3_b + A[9, 7] * k7_3_b + A[9, 8] * k8_3_b)
+            tau = WB[u + U(17664)]
+            tau_b = WB[ub + U(17664)]
+            k9_2, k9_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k9_2_b, k9_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k9_0 = z2
+            k9_0_b = z2_b
+            k9_1 = z3
+            k9_1_b = z3_b
+            WB[u + U(11264)] = k9_0
+            WB[ub + U(11264)] = k9_0_b
+            WB[u + U(11520)] = k9_1
+            WB[ub + U(11520)] = k9_1_b
+            WB[u + U(11776)] = k9_2
+            WB[ub + U(11776)] = k9_2_b
+            WB[u + U(12032)] = k9_3
+            WB[ub + U(12032)] = k9_3_b
+            # stage 10
+            z0 = y0 + h * (0.0 + A[10, 0] * k0_0 + A[10, 3] * k3_0 + A[10, 4] * k4_0
+                + A[10, 5] * k5_0 + A[10, 6] * k6_0 + A[10, 7] * k7_0 + A[10, 8] * k8_0
+                + A[10, 9] * k9_0)
+            z0_b = y0_b + h * (0.0 + A[10, 0] * k0_0_b + A[10, 3] * k3_0_b + A[10, 4] * k4_0_b
+                + A[10, 5] * k5_0_b + A[10, 6] * k6_0_b + A[10, 7] * k7_0_b + A[10, 8] * k8_0_b
+                + A[10, 9] * k9_0_b)
+            z1 = y1 + h * (0.0 + A[10, 0] * k0_1 + A[10, 3] * k3_1 + A[10, 4] * k4_1
+                + A[10, 5] * k5_1 + A[10, 6] * k6_1 + A[10, 7] * k7_1 + A[10, 8] * k8_1
+                + A[10, 9] * k9_1)
+            z1_b = y1_b + h * (0.0 + A[10, 0] * k0_1_b + A[10, 3] * k3_1_b + A[10, 4] * k4_1_b
+                + A[10, 5] * k5_1_b + A[10, 6] * k6_1_b + A[10, 7] * k7_1_b + A[10, 8] * k8_1_b
+                + A[10, 9] * k9_1_b)
+            z2 = y2 + h * (0.0 + A[10, 0] * k0_2 + A[10, 3] * k3_2 + A[10, 4] * k4_2
+                + A[10, 5] * k5_2 + A[10, 6] * k6_2 + A[10, 7] * k7_2 + A[10, 8] * k8_2
+                + A[10, 9] * k9_2)
+            z2_b = y2_b + h * (0.0 + A[10, 0] * k0_2_b + A[10, 3] * k3_2_b + A[10, 4] * k4_2_b
+                + A[10, 5] * k5_2_b + A[10, 6] * k6_2_b + A[10, 7] * k7_2_b + A[10, 8] * k8_2_b
+                + A[10, 9] * k9_2_b)
+            z3 = y3 + h * (0.0 + A[10, 0] * k0_3 + A[10, 3] * k3_3 + A[10, 4] * k4_3
+                + A[10, 5] * k5_3 + A[10, 6] * k6_3 + A[10, 7] * k7_3 + A[10, 8] * k8_3
+                + A[10, 9] * k9_3)
+            z3_b = y3_b + h * (0.0 + A[10, 0] * k0_3_b + A[10, 3] * k3_3_b + A[10, 4] * k4_3_b
+                + A[10, 5] * k5_3_b + A[10, 6] * k6_3_b + A[10, 7] * k7_3_b + A[10, 8] * k8_3_b
+                + A[10, 9] * k9_3_b)
+            tau = WB[u + U(17920)]
+            tau_b = WB[ub + U(17920)]
+            k10_2, k10_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k10_2_b, k10_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k10_0 = z2
+            k10_0_b = z2_b
+            k10_1 = z3
+            k10_1_b = z3_b
+            WB[u + U(12288)] = k10_0
+            WB[ub + U(12288)] = k10_0_b
+            WB[u + U(12544)] = k10_1
+            WB[ub + U(12544)] = k10_1_b
+            WB[u + U(12800)] = k10_2
+            WB[ub + U(12800)] = k10_2_b
+            WB[u + U(13056)] = k10_3
+            WB[ub + U(13056)] = k10_3_b
+            # stage 11
+            z0 = y0 + h * (0.0 + A[11, 0] * k0_0 + A[11, 3] * k3_0 + A[11, 4] * k4_0
+                + A[11, 5] * k5_0 + A[11, 6] * k6_0 + A[11, 7] * k7_0 + A[11, 8] * k8_0
+                + A[11, 9] * k9_0 + A[11, 10] * k10_0)
+            z0_b = y0_b + h * (0.0 + A[11, 0] * k0_0_b + A[11, 3] * k3_0_b + A[11, 4] * k4_0_b
+                + A[11, 5] * k5_0_b + A[11, 6] * k6_0_b + A[11, 7] * k7_0_b + A[11, 8] * k8_0_b
+                + A[11, 9] * k9_0_b + A[11, 10] * k10_0_b)
+            z1 = y1 + h * (0.0 + A[11, 0] * k0_1 + A[11, 3] * k3_1 + A[11, 4] * k4_1
+                + A[11, 5] * k5_1 + A[11, 6] * k6_1 + A[11, 7] * k7_1 + A[11, 8] * k8_1
+                + A[11, 9] * k9_1 + A[11, 10] * k10_1)
+            z1_b = y1_b + h * (0.0 + A[11, 0] * k0_1_b + A[11, 3] * k3_1_b + A[11, 4] * k4_1_b
+                + A[11, 5] * k5_1_b + A[11, 6] * k6_1_b + A[11, 7] * k7_1_b + A[11, 8] * k8_1_b
+                + A[11, 9] * k9_1_b + A[11, 10] * k10_1_b)
+            z2 = y2 + h * (0.0 + A[11, 0] * k0_2 + A[11, 3] * k3_2 + A[11, 4] * k4_2
+                + A[11, 5] * k5_2 + A[11, 6] * k6_2 + A[11, 7] * k7_2 + A[11, 8] * k8_2
+                + A[11, 9] * k9_2 + A[11, 10] * k10_2)
+            z2_b = y2_b + h * (0.0 + A[11, 0] * k0_2_b + A[11, 3] * k3_2_b + A[11, 4] * k4_2_b
+                + A[11, 5] * k5_2_b + A[11, 6] * k6_2_b + A[11, 7] * k7_2_b + A[11, 8] * k8_2_b
+                + A[11, 9] * k9_2_b + A[11, 10] * k10_2_b)
+            z3 = y3 + h * (0.0 + A[11, 0] * k0_3 + A[11, 3] * k3_3 + A[11, 4] * k4_3
+                + A[11, 5] * k5_3 + A[11, 6] * k6_3 + A[11, 7] * k7_3 + A[11, 8] * k8_3
+                + A[11, 9] * k9_3 + A[11, 10] * k10_3)
+            z3_b = y3_b + h * (0.0 + A[11, 0] * k0_3_b + A[11, 3] * k3_3_b + A[11, 4] * k4_3_b
+                + A[11, 5] * k5_3_b + A[11, 6] * k6_3_b + A[11, 7] * k7_3_b + A[11, 8] * k8_3_b
+                + A[11, 9] * k9_3_b + A[11, 10] * k10_3_b)
+            tau = WB[u + U(18176)]
+            tau_b = WB[ub + U(18176)]
+            k11_2, k11_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k11_2_b, k11_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k11_0 = z2
+            k11_0_b = z2_b
+            k11_1 = z3
+            k11_1_b = z3_b
+            WB[u + U(13312)] = k11_0
+            WB[ub + U(13312)] = k11_0_b
+            WB[u + U(13568)] = k11_1
+            WB[ub + U(13568)] = k11_1_b
+            WB[u + U(13824)] = k11_2
+            WB[ub + U(13824)] = k11_2_b
+            WB[u + U(14080)] = k11_3
+            WB[ub + U(14080)] = k11_3_b
+            # stage 12: the solution (weights B)
+            z0 = y0 + h * (0.0 + B[0] * k0_0 + B[5] * k5_0 + B[6] * k6_0
+                + B[7] * k7_0 + B[8] * k8_0 + B[9] * k9_0 + B[10] * k10_0
+                + B[11] * k11_0)
+            z0_b = y0_b + h * (0.0 + B[0] * k0_0_b + B[5] * k5_0_b + B[6] * k6_0_b
+                + B[7] * k7_0_b + B[8] * k8_0_b + B[9] * k9_0_b + B[10] * k10_0_b
+                + B[11] * k11_0_b)
+            z1 = y1 + h * (0.0 + B[0] * k0_1 + B[5] * k5_1 + B[6] * k6_1
+                + B[7] * k7_1 + B[8] * k8_1 + B[9] * k9_1 + B[10] * k10_1
+                + B[11] * k11_1)
+            z1_b = y1_b + h * (0.0 + B[0] * k0_1_b + B[5] * k5_1_b + B[6] * k6_1_b
+                + B[7] * k7_1_b + B[8] * k8_1_b + B[9] * k9_1_b + B[10] * k10_1_b
+                + B[11] * k11_1_b)
+            z2 = y2 + h * (0.0 + B[0] * k0_2 + B[5] * k5_2 + B[6] * k6_2
+                + B[7] * k7_2 + B[8] * k8_2 + B[9] * k9_2 + B[10] * k10_2
+                + B[11] * k11_2)
+            z2_b = y2_b + h * (0.0 + B[0] * k0_2_b + B[5] * k5_2_b + B[6] * k6_2_b
+                + B[7] * k7_2_b + B[8] * k8_2_b + B[9] * k9_2_b + B[10] * k10_2_b
+                + B[11] * k11_2_b)
+            z3 = y3 + h * (0.0 + B[0] * k0_3 + B[5] * k5_3 + B[6] * k6_3
+                + B[7] * k7_3 + B[8] * k8_3 + B[9] * k9_3 + B[10] * k10_3
+                + B[11] * k11_3)
+            z3_b = y3_b + h * (0.0 + B[0] * k0_3_b + B[5] * k5_3_b + B[6] * k6_3_b
+                + B[7] * k7_3_b + B[8] * k8_3_b + B[9] * k9_3_b + B[10] * k10_3_b
+                + B[11] * k11_3_b)
+            tau = WB[u + U(18432)]
+            tau_b = WB[ub + U(18432)]
+            k12_2, k12_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
+            k12_2_b, k12_3_b = finger_link.solve(z1_b, z2_b, z3_b, tau_b, 0.0, 0.0, Pt)
+            k12_0 = z2
+            k12_0_b = z2_b
+            k12_1 = z3
+            k12_1_b = z3_b
+            WB[u + U(14336)] = k12_0
+            WB[ub + U(14336)] = k12_0_b
+            WB[u + U(14592)] = k12_1
+            WB[ub + U(14592)] = k12_1_b
+            WB[u + U(14848)] = k12_2
+            WB[ub + U(14848)] = k12_2_b
+            WB[u + U(15104)] = k12_3
+            WB[ub + U(15104)] = k12_3_b
+            WB[u + U(18688)] = z0
+            WB[ub + U(18688)] = z0_b
+            WB[u + U(18944)] = z1
+            WB[ub + U(18944)] = z1_b
+            WB[u + U(19200)] = z2
+            WB[ub + U(19200)] = z2_b
+            WB[u + U(19456)] = z3
+            WB[ub + U(19456)] = z3_b
+            # the error norm (core._step's)
+            err5 = 0.0
+            err5_b = 0.0
+            err3 = 0.0
+            err3_b = 0.0
+            sc = atol + rtol * max(abs(y0), abs(z0))
+            sc_b = atol + rtol * max(abs(y0_b), abs(z0_b))
+            e5 = (0.0 + E5[0] * k0_0 + E5[5] * k5_0 + E5[6] * k6_0
+                + E5[7] * k7_0 + E5[8] * k8_0 + E5[9] * k9_0 + E5[10] * k10_0
+                + E5[11] * k11_0) / sc
+            e5_b = (0.0 + E5[0] * k0_0_b + E5[5] * k5_0_b + E5[6] * k6_0_b
+                + E5[7] * k7_0_b + E5[8] * k8_0_b + E5[9] * k9_0_b + E5[10] * k10_0_b
+                + E5[11] * k11_0_b) / sc_b
+            e3 = (0.0 + E3[0] * k0_0 + E3[5] * k5_0 + E3[6] * k6_0
+                + E3[7] * k7_0 + E3[8] * k8_0 + E3[9] * k9_0 + E3[10] * k10_0
+                + E3[11] * k11_0) / sc
+            e3_b = (0.0 + E3[0] * k0_0_b + E3[5] * k5_0_b + E3[6] * k6_0_b
+                + E3[7] * k7_0_b + E3[8] * k8_0_b + E3[9] * k9_0_b + E3[10] * k10_0_b
+                + E3[11] * k11_0_b) / sc_b
+            err5 += e5 * e5
+            err5_b += e5_b * e5_b
+            err3 += e3 * e3
+            err3_b += e3_b * e3_b
+            sc = atol + rtol * max(abs(y1), abs(z1))
+            sc_b = atol + rtol * max(abs(y1_b), abs(z1_b))
+            e5 = (0.0 + E5[0] * k0_1 + E5[5] * k5_1 + E5[6] * k6_1
+                + E5[7] * k7_1 + E5[8] * k8_1 + E5[9] * k9_1 + E5[10] * k10_1
+                + E5[11] * k11_1) / sc
+            e5_b = (0.0 + E5[0] * k0_1_b + E5[5] * k5_1_b + E5[6] * k6_1_b
+                + E5[7] * k7_1_b + E5[8] * k8_1_b + E5[9] * k9_1_b + E5[10] * k10_1_b
+                + E5[11] * k11_1_b) / sc_b
+            e3 = (0.0 + E3[0] * k0_1 + E3[5] * k5_1 + E3[6] * k6_1
+                + E3[7] * k7_1 + E3[8] * k8_1 + E3[9] * k9_1 + E3[10] * k10_1
+                + E3[11] * k11_1) / sc
+            e3_b = (0.0 + E3[0] * k0_1_b + E3[5] * k5_1_b + E3[6] * k6_1_b
+                + E3[7] * k7_1_b + E3[8] * k8_1_b + E3[9] * k9_1_b + E3[10] * k10_1_b
+                + E3[11] * k11_1_b) / sc_b
+            err5 += e5 * e5
+            err5_b += e5_b * e5_b
+            err3 += e3 * e3
+            err3_b += e3_b * e3_b
+            sc = atol + rtol * max(abs(y2), abs(z2))
+            sc_b = atol + rtol * max(abs(y2_b), abs(z2_b))
+            e5 = (0.0 + E5[0] * k0_2 + E5[5] * k5_2 + E5[6] * k6_2
+                + E5[7] * k7_2 + E5[8] * k8_2 + E5[9] * k9_2 + E5[10] * k10_2
+                + E5[11] * k11_2) / sc
+            e5_b = (0.0 + E5[0] * k0_2_b + E5[5] * k5_2_b + E5[6] * k6_2_b
+                + E5[7] * k7_2_b + E5[8] * k8_2_b + E5[9] * k9_2_b + E5[10] * k10_2_b
+                + E5[11] * k11_2_b) / sc_b
+            e3 = (0.0 + E3[0] * k0_2 + E3[5] * k5_2 + E3[6] * k6_2
+                + E3[7] * k7_2 + E3[8] * k8_2 + E3[9] * k9_2 + E3[10] * k10_2
+                + E3[11] * k11_2) / sc
+            e3_b = (0.0 + E3[0] * k0_2_b + E3[5] * k5_2_b + E3[6] * k6_2_b
+                + E3[7] * k7_2_b + E3[8] * k8_2_b + E3[9] * k9_2_b + E3[10] * k10_2_b
+                + E3[11] * k11_2_b) / sc_b
+            err5 += e5 * e5
+            err5_b += e5_b * e5_b
+            err3 += e3 * e3
+            err3_b += e3_b * e3_b
+            sc = atol + rtol * max(abs(y3), abs(z3))
+            sc_b = atol + rtol * max(abs(y3_b), abs(z3_b))
+            e5 = (0.0 + E5[0] * k0_3 + E5[5] * k5_3 + E5[6] * k6_3
+                + E5[7] * k7_3 + E5[8] * k8_3 + E5[9] * k9_3 + E5[10] * k10_3
+                + E5[11] * k11_3) / sc
+            e5_b = (0.0 + E5[0] * k0_3_b + E5[5] * k5_3_b + E5[6] * k6_3_b
+                + E5[7] * k7_3_b + E5[8] * k8_3_b + E5[9] * k9_3_b + E5[10] * k10_3_b
+                + E5[11] * k11_3_b) / sc_b
+            e3 = (0.0 + E3[0] * k0_3 + E3[5] * k5_3 + E3[6] * k6_3
+                + E3[7] * k7_3 + E3[8] * k8_3 + E3[9] * k9_3 + E3[10] * k10_3
+                + E3[11] * k11_3) / sc
+            e3_b = (0.0 + E3[0] * k0_3_b + E3[5] * k5_3_b + E3[6] * k6_3_b
+                + E3[7] * k7_3_b + E3[8] * k8_3_b + E3[9] * k9_3_b + E3[10] * k10_3_b
+                + E3[11] * k11_3_b) / sc_b
+            err5 += e5 * e5
+            err5_b += e5_b * e5_b
+            err3 += e3 * e3
+            err3_b += e3_b * e3_b
+            WB[u + U(19712)] = err5
+            WB[ub + U(19712)] = err5_b
+            WB[u + U(19968)] = err3
+            WB[ub + U(19968)] = err3_b
+            if err5 == 0.0 and err3 == 0.0:
+                WB[u + U(20224)] = 0.0
+            else:
+                denom = err5 + 0.01 * err3
+                WB[u + U(20224)] = abs(h) * err5 / math.sqrt(denom * 4)
+            if err5_b == 0.0 and err3_b == 0.0:
+                WB[ub + U(20224)] = 0.0
+            else:
+                denom_b = err5_b + 0.01 * err3_b
+                WB[ub + U(20224)] = abs(h) * err5_b / math.sqrt(denom_b * 4)
+    for i in range(nl // 16 * 16, nl):
         u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)
         y0 = WB[u + U(0)]
         y1 = WB[u + U(256)]
