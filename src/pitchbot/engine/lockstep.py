@@ -76,11 +76,11 @@ default robot; figures and load in the closing notes of issue 13): the lane loop
 the screened steps' samples, the pending lanes' interpolants and root iterations)
 compile to the CPU's vector code (AVX-512 where it has it; the machine of stops 28-29,
 an AMD EPYC of family 25, has AVX2: 4 doubles); the fingertip phase, the release
-look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.2-3.4x
-the scalar engine's throughput horizontal and 2.9-3.3x vertical without the re-contact
-check (stop 30, two threads, two runs: 168,000-180,000 and 111,000-118,000 throws/s; stop 29:
-3.4-3.9x and 2.9-3.2x, with a slower scalar engine: stop 30 linked its exp and pow to glibc's
-current versions, :mod:`pitchbot.engine.libm`), bit for bit.
+look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.7-4.1x
+the scalar engine's throughput horizontal and 3.35-3.4x vertical without the re-contact
+check (stop 31, ``benchmarks/engine.py``, two threads, two runs: 206,000-214,000 and
+145,000-146,000 throws/s; stop 30: 3.2-3.4x and 2.9-3.3x, before :func:`run_lockstep`'s
+chunks of equal size), bit for bit.
 ``AUTO_USES_LOCKSTEP`` is on.
 """
 
