@@ -231,7 +231,7 @@ def test_lockstep_other_robot_and_odd_block_sizes():
 
 def test_lockstep_batch_in_several_chunks_and_a_reused_buffer(monkeypatch):
     """run_lockstep's chunks (blocks, then core.simulate_many from the hand-off buffer): a batch of
-    four equal chunks (198, 198, 198, 197 rows of at most 260), run three times on one simulator (the
+    four equal chunks (197, 198, 198, 198 rows of at most 260), run three times on one simulator (the
     buffer of 260 rows reused, a batch of two chunks between), equals the scalar engine and the
     one-chunk run."""
     W = mixed_weights(3 * 260 + 11, seed=11)

@@ -1609,9 +1609,9 @@ def run_lockstep(
         starts = np.empty((rows, N_RESUME))
     lanes = np.int64(lanes)
     share_floor = float(share_floor)
-    size = -(-n // -(-n // CHUNK)) if n else 0  # ceil(n / chunks), chunks = ceil(n / CHUNK)
-    for lo in range(0, n, max(size, 1)):
-        hi = min(n, lo + size)
+    chunks = -(-n // CHUNK)  # ceil(n / CHUNK), 0 for no rows; their bounds as core.simulate_many's slices
+    for c in range(chunks):
+        lo, hi = c * n // chunks, (c + 1) * n // chunks
         w, sq, sq_t, st = W[lo:hi], seq[lo:hi], seq_t[lo:hi], starts[: hi - lo]
         simulate_many_lockstep(w, basis, P, opts, sq, sq_t, stats[lo:hi], st, lanes, share_floor)
         core.simulate_many(w, basis, P, opts, out[lo:hi], sq, sq_t, st)
