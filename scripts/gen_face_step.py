@@ -203,7 +203,7 @@ def _function(vertical: bool) -> list[str]:
         f"def {name}(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001",
         f'    """The face step of lanes 0..nl-1, {"vertical" if vertical else "horizontal"} (the module)."""',
     ]
-    first = "0"
+    rest = "    for i in range(nl):"  # the lanes one a pass (horizontal: those after the pairs)
     if not vertical:
         # Two lanes a pass: lane u and lane u + PAIR, in groups of 2 PAIR lanes, their statements
         # interleaved one by one.  A lane's step is one chain of dependent operations (each stage
@@ -218,9 +218,9 @@ def _function(vertical: bool) -> list[str]:
             f"            ub = u + U({PAIR})",
         ]
         out += _indent(mixed, "            ")
-        first = f"nl // {2 * PAIR} * {2 * PAIR}"
+        rest = f"    for i in range(nl // {2 * PAIR} * {2 * PAIR}, nl):"
     out += [
-        f"    for i in range({first}, nl):" if first != "0" else "    for i in range(nl):",
+        rest,
         "        u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)",
     ]
     out += _indent(_lane_step(vertical), "        ")
