@@ -485,7 +485,7 @@ def test_quick_step_rule_takes_the_grid_steps_of_core_next_step():
     for h, e in zip(hs, errs, strict=True):
         for rej in (False, True):
             exact = core.next_step(h, e, rej, hmax)
-            quick, is_exact = lockstep._quick_next_step(h, e, rej, hmax)
+            quick, is_exact = lockstep._quick_next_step(h, e, lockstep._error_power(e), rej, hmax)
             assert abs(quick - exact) <= 8e-16 * exact, (h, e, rej)  # ~4 ulp
             if is_exact:
                 assert quick == exact

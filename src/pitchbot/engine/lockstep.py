@@ -746,8 +746,28 @@ def _locate_pending(n, rows, W, basis, P, Pt, opts, PT, PH, PY, PK, PYN, PA, PB,
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _quick_next_step(h, err, after_rejection, hmax):
+def _error_power(err):
+    """SAFETY * err**(-1/8), the step-size rule's power of an error norm err > 0, from three square roots."""
+    return core.SAFETY / math.sqrt(math.sqrt(math.sqrt(err)))
+
+
+@njit(cache=True, error_model="numpy")
+def _error_powers(nl, ERR, SCL):
+    """SCL[ii] = :func:`_error_power` of the error norms ERR[2, ii] of lanes 0..nl-1, in one vector loop.
+
+    Lane by lane in :func:`_accept_lane` the three square roots and the division, one chain of
+    latencies, were a sixth of :func:`run_block`'s own time (stop 32's profile, vertical); the
+    numbers are the same (correctly rounded operations), inf where err = 0 (not read there).
+    """
+    for ii in range(nl):
+        SCL[ii] = _error_power(ERR[2, ii])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _quick_next_step(h, err, scaled, after_rejection, hmax):
     """:func:`core.next_step`, the power err**(-1/8) from three square roots: (h_next, exact), s.
+
+    ``scaled``: :func:`_error_power` of err (:func:`_error_powers` takes it for a pass's lanes at once).
 
     libm's pow was 4-7 % of a block's time (stop 29's profile: the call, its wrapper's
     checks and branches), where the square roots are three instructions.  Their power is
@@ -758,8 +778,7 @@ def _quick_next_step(h, err, after_rejection, hmax):
     """
     if core.keeps_hmax(h, err, after_rejection, hmax):
         return hmax, True
-    scaled = core.SAFETY / math.sqrt(math.sqrt(math.sqrt(err))) if err != 0.0 else 0.0
-    return h * core.step_factor(err, scaled, after_rejection), err == 0.0
+    return h * core.step_factor(err, scaled if err != 0.0 else 0.0, after_rejection), err == 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -850,8 +869,8 @@ def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, f
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H, REJ,
-                 steps, LT, DIRTY, HQ, HP):  # fmt: skip
+def _accept_lane(i, ii, h, e, sc, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H,
+                 REJ, steps, LT, DIRTY, HQ, HP):  # fmt: skip
     """Lane i takes the step (column ii of the group) it was accepted for, as core._integrate_mode.
 
     gnew: its guards at the new state, (fn_new, ft_new) the contact forces there, N; after
@@ -859,7 +878,7 @@ def _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, 
     :func:`_quick_next_step`'s; where that may be off in its last bits (HP[i]), HQ[:, i]
     keeps what :func:`core.next_step` takes (:func:`_exact_h`).
     """
-    h_next, exact = _quick_next_step(h, e, REJ[i], hmax)
+    h_next, exact = _quick_next_step(h, e, sc, REJ[i], hmax)
     HP[i] = not exact  # H[i] may be off in its last bits: HQ has what core.next_step takes
     if not exact:
         HQ[0, i] = h
@@ -965,6 +984,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     YN_o = WB_o[face_step.O_YN * S : (face_step.O_YN + N_ROLL) * S].reshape((N_ROLL, S))
     FN_o = np.zeros((nlp, N_STATE))
     ERR_o = WB_o[face_step.O_ERR * S : (face_step.O_ERR + 3) * S].reshape((3, S))
+    SCL_o = np.zeros(nlp)  # SAFETY * err**(-1/8) of each lane's step (_quick_next_step), from ERR[2]
     vals_o = np.zeros(max(nw, 1))
     tau_o = np.zeros(nlp)
     TAU_o = WB_o[face_step.O_TAU * S : (face_step.O_TAU + 13) * S].reshape((13, S))  # stage torques, N m
@@ -1070,6 +1090,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     YN = borrow(YN_o)
     FN = borrow(FN_o)
     ERR = borrow(ERR_o)
+    SCL = borrow(SCL_o)
     vals = borrow(vals_o)
     tau = borrow(tau_o)
     TAU = borrow(TAU_o)
@@ -1283,6 +1304,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         fast_guards = face and plain
         if fast_guards:
             _block_guards(ngp, YN, KS, s_sol, CS, Pt, GB, FB)
+        _error_powers(ngp, ERR, SCL)
         nscr = 0
         for ii in range(ng):
             i = gidx[ii]
@@ -1357,8 +1379,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats,
                             seq, starts, y, fs, stay, HQ, HP, hmax)  # fmt: skip
                 continue
-            _accept_lane(i, ii, h, e, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H,
-                         REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
+            _accept_lane(i, ii, h, e, SCL[ii], t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G,
+                         fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
         if nscr > 0:
             # The screened steps: core._integrate_mode's guard samples at interior points of the step,
             # the lanes gathered into contiguous columns (one vector loop a sample, _block_samples)
@@ -1464,8 +1486,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 fst[i, 1] = fs[1]
                 for k in range(N_GUARD):
                     gnew[k] = SGE[k, q]
-                _accept_lane(i, ii, h, ERR[2, ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew, YS, YN, F,
-                             FN, G, fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
+                _accept_lane(i, ii, h, ERR[2, ii], SCL[ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew,
+                             YS, YN, F, FN, G, fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
         # remove the lanes that left: the last live lane fills each hole (the lanes' order is free: each
         # lane's numbers are its own, and the group's step does not depend on the order), the holes from
         # the highest (gidx ascends), so that the lane moved in is always live
@@ -1524,9 +1546,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     keep_alive((
         rows_o, YS_o, F_o, G_o, fst_o, mode_o, H_o, HP_o, HQ_o, REJ_o, OWN_o, e_in_o, steps_o,
         WT_o, KS_o, OWN_T_o, LT_o, gidx_o, grows_o, gmode_o, gYS_o, gWT_o, ACC_o, TS_o, CS_o, GB_o, FB_o,
-        DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o, f_o,
-        g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o, gb_o,
-        gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
+        DIRTY_o, UV_o, UT_o, UC_o, YN_o, FN_o, ERR_o, SCL_o, vals_o, tau_o, yl_o, dyl_o, ynew_o, gnew_o, y_o,
+        f_o, g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o,
+        gb_o, gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
         PGA_o, PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o, JR_o, JT_o,
         JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o,
     ))
