@@ -778,7 +778,7 @@ def _quick_next_step(h, err, scaled, after_rejection, hmax):
     """
     if core.keeps_hmax(h, err, after_rejection, hmax):
         return hmax, True
-    return h * core.step_factor(err, scaled if err != 0.0 else 0.0, after_rejection), err == 0.0
+    return h * core.step_factor(err, scaled, after_rejection), err == 0.0  # scaled not read at err = 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
