@@ -36,7 +36,7 @@ PAD = " " * 4  # the indent of a sum's continuation lines, under the statement's
 STRIDE = 256  # entries a row of the work buffer (at least the block's lanes: lockstep.LANES)
 PAIR = 8  # horizontal: lanes u and u + PAIR a pass, in groups of 2 PAIR (_function)
 # the work buffer's regions, rows of STRIDE entries: (name, rows)
-REGIONS = (("YS", 8), ("KS", 13 * N_ROLL), ("TAU", 13), ("YN", N_ROLL), ("ERR", 3), ("CS", 2))
+REGIONS = (("YS", 8), ("KS", 13 * N_ROLL), ("TAU", 13), ("YN", N_ROLL), ("ERR", 3), ("CS", 2), ("H", 1))
 
 
 def _offsets() -> dict[str, int]:
@@ -74,15 +74,17 @@ straight-line code, which the compiler vectorizes over the lanes, where
 first (in groups of 16, their statements interleaved: the two lanes' chains of
 dependent operations overlap in the processor), then the rest one a pass.
 
-Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
+Arguments: nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
 constants O_* below (one array at fixed distances, so that the compiler sees that the rows
 do not overlap and vectorizes the loop without run-time alias checks, which it gives
 up on beyond a few arrays): YS (the states at t: rows entries), KS (13 x N_ROLL rows:
 KS[0] the y' at t on entry, every stage s at rows s N_ROLL + j on return), TAU (the
 command torque of each stage s = 1..12 at its time, N m), YN (the solution), ERR (the
-error norms: err5, err3, the norm) and CS (cos/sin of the solution's link angles,
-vertical); Pt: the parameters as a tuple; rtol, atol: the error tolerances.
+error norms: err5, err3, the norm), CS (cos/sin of the solution's link angles,
+vertical) and H (each lane's step size, s: the lanes of one pass may take steps of
+different sizes from different times, the time reaching the step only through TAU);
+Pt: the parameters as a tuple; rtol, atol: the error tolerances.
 """
 
 import math
@@ -131,7 +133,7 @@ def _lane_step(vertical: bool, sfx: str = "", u: str = "u") -> list[str]:
     A statement may span lines (a sum, the closing if/else); :func:`_function` indents
     them and interleaves two lanes' statements one by one.
     """
-    body = []
+    body = [f"h{sfx} = {_at('H', 0, u)}"]
     for j in range(N_ROLL):
         body.append(f"y{j}{sfx} = {_at('YS', j, u)}")
     for j in range(N_ROLL):
@@ -143,7 +145,7 @@ def _lane_step(vertical: bool, sfx: str = "", u: str = "u") -> list[str]:
                 terms = _terms("B", B[:s], "", j, sfx)
             else:
                 terms = _terms("A", A[s, :s], f"{s}, ", j, sfx)
-            body.append(f"z{j}{sfx} = y{j}{sfx} + h * {_sum(terms, PAD)}")
+            body.append(f"z{j}{sfx} = y{j}{sfx} + h{sfx} * {_sum(terms, PAD)}")
         body.append(f"tau{sfx} = {_at('TAU', s, u)}")
         z = [f"z{j}{sfx}" for j in range(N_ROLL)]
         k23 = f"k{s}_2{sfx}, k{s}_3{sfx}"
@@ -182,7 +184,7 @@ def _lane_step(vertical: bool, sfx: str = "", u: str = "u") -> list[str]:
             f"    {_at('ERR', 2, u)} = 0.0",
             "else:",
             f"    denom{sfx} = err5{sfx} + 0.01 * err3{sfx}",
-            f"    {_at('ERR', 2, u)} = abs(h) * err5{sfx} / math.sqrt(denom{sfx} * {N_ROLL})",
+            f"    {_at('ERR', 2, u)} = abs(h{sfx}) * err5{sfx} / math.sqrt(denom{sfx} * {N_ROLL})",
         ]),
     ]  # fmt: skip
     return body
@@ -200,7 +202,7 @@ def _function(vertical: bool) -> list[str]:
         "",
         "",
         '@njit(cache=True, error_model="numpy")',
-        f"def {name}(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001",
+        f"def {name}(nl, WB, Pt, rtol, atol):",
         f'    """The face step of lanes 0..nl-1, {"vertical" if vertical else "horizontal"} (the module)."""',
     ]
     rest = "    for i in range(nl):"  # the lanes one a pass (horizontal: those after the pairs)
@@ -231,7 +233,10 @@ def source() -> str:
     """The text of face_step.py."""
     lines = HEADER.rstrip("\n").split("\n")
     lines += ["", f"STRIDE = {STRIDE}  # entries a row of the work buffer WB (lanes at most)"]
-    lines += [f"O_{name} = {OFFSETS[name]}  # the region's first row ({rows} rows)" for name, rows in REGIONS]
+    lines += [
+        f"O_{name} = {OFFSETS[name]}  # the region's first row ({rows} row{'s' if rows > 1 else ''})"
+        for name, rows in REGIONS
+    ]
     lines += [f"ROWS = {OFFSETS['ROWS']}  # rows of WB"]
     lines += _function(vertical=False)
     lines += _function(vertical=True)

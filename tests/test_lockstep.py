@@ -322,7 +322,7 @@ def test_block_torque_is_torque_bit_for_bit(name):
         vals = np.zeros(nw)
         tau = np.zeros(len(W))
         for t in times:
-            lockstep._block_torque(t, rows, W, table, P, WT, vals, tau, len(W))
+            lockstep._block_torque(t, rows, W, table, P, WT, vals, tau, 0, len(W))
             expect = [torque(t, w, table, P[P_GAIN], P[P_TEND], P[P_HOLD]) for w in W]
             assert np.array_equal(tau, expect), (name, plane, t)
         shared = lockstep.basis_values(0.1, table, t_end, vals)
@@ -392,9 +392,15 @@ def test_block_step_is_core_step_bit_for_bit():
             assert np.all(ERR[2] > 0.0) and np.all(np.isfinite(ERR[2]))
 
 
-def _both_face_steps(P, table, W, Y, K0, t, h):
-    """(KS, YN, FN, ERR, CS) of one step of lanes on the face by _block_step and by _face_block_step."""
+def _both_face_steps(P, table, W, Y, K0, t, h, bounds=None):
+    """(KS, YN, FN, ERR, CS) of one step of lanes on the face by _block_step and by _face_block_step.
+
+    ``h``: the step, s, or one step a class of lanes, the lanes bounds[c]..bounds[c + 1] - 1
+    (_face_block_step takes them in one call, _block_step one call a class).
+    """
     nl = W.shape[0]
+    hs = np.atleast_1d(np.asarray(h, dtype=float))
+    bounds = np.array([0, nl] if bounds is None else bounds, dtype=np.int64)
     rows = np.arange(nl)
     WT = np.ascontiguousarray(W.T)
     mode = np.full(nl, core.FINGER_LINK, dtype=np.int64)
@@ -402,10 +408,17 @@ def _both_face_steps(P, table, W, Y, K0, t, h):
     KS = np.zeros((13, R, nl))
     KS[0] = K0[:R]
     YN, FN, ERR, CS = np.zeros((R, nl)), np.zeros((nl, N)), np.zeros((3, nl)), np.zeros((2, nl))
-    work = [np.zeros((R, nl)), np.zeros((R, nl))]
-    lockstep._block_step(t, h, nl, np.bool_(True), mode, rows, W, table, P, 1e-10, 1e-12, Y.copy(), KS, *work,
-                         YN, FN, ERR, WT, np.zeros(W.shape[1]), np.zeros(nl), np.zeros(N), np.zeros(N),
-                         CS)  # fmt: skip
+    for c, hc in enumerate(hs):
+        lo, hi = bounds[c], bounds[c + 1]
+        m = hi - lo
+        ks = np.ascontiguousarray(KS[:, :, lo:hi])
+        yn, fn, err, cs = np.zeros((R, m)), np.zeros((m, N)), np.zeros((3, m)), np.zeros((2, m))
+        work = [np.zeros((R, m)), np.zeros((R, m))]
+        wt = np.ascontiguousarray(WT[:, lo:hi])
+        lockstep._block_step(t, hc, m, np.bool_(True), mode[lo:hi], np.arange(m), W[lo:hi], table, P, 1e-10,
+                             1e-12, Y[:, lo:hi].copy(), ks, *work, yn, fn, err, wt, np.zeros(W.shape[1]),
+                             np.zeros(m), np.zeros(N), np.zeros(N), cs)  # fmt: skip
+        KS[:, :, lo:hi], YN[:, lo:hi], FN[lo:hi], ERR[:, lo:hi], CS[:, lo:hi] = ks, yn, fn, err, cs
     S = face_step.STRIDE
     WB = np.full(face_step.ROWS * S, np.nan)  # nothing is read that the step does not write first
 
@@ -417,8 +430,9 @@ def _both_face_steps(P, table, W, Y, K0, t, h):
     KS2[0, :, :nl] = K0[:R]
     FN2 = np.zeros((nl, N))
     Pt = tuple(float(x) for x in P)
-    lockstep._face_block_step(t, h, nl, rows, W, table, P, Pt, 1e-10, 1e-12, WB, KS2, FN2, WT,
-                              np.zeros(W.shape[1]), region(face_step.O_TAU, 13))  # fmt: skip
+    lockstep._face_block_step(t, np.int64(len(hs)), bounds[:-1].copy(), hs, nl, rows, W, table, P, Pt, 1e-10,
+                              1e-12, WB, KS2, FN2, WT, np.zeros(W.shape[1]), region(face_step.O_TAU, 13),
+                              region(face_step.O_H, 1)[0])  # fmt: skip
     two = (KS2[:, :, :nl], region(face_step.O_YN, R)[:, :nl], FN2, region(face_step.O_ERR, 3)[:, :nl],
            region(face_step.O_CS, 2)[:, :nl])  # fmt: skip
     return (KS, YN, FN, ERR, CS), two
@@ -430,7 +444,9 @@ def test_face_loop_step_is_block_step_bit_for_bit(plane):
     pitchbot.engine.face_step) gives _block_step's stages, solution, y', error norms and cos/sin
     exactly, for groups of 1 to 37 lanes (the small groups it takes; horizontal: 16 and more run
     two lanes a pass, and the rest one a pass) and a full block, at times
-    inside the command, across its end and past it; for the RBF and the spline families."""
+    inside the command, across its end and past it; for the RBF and the spline families; and
+    with the lanes in three classes taking steps h, h/2 and h/4 in one call (a pass's lanes at t
+    take the steps they ask for: lockstep.run_block)."""
     rng = np.random.default_rng(29)
     for params in (RobotParams(), RobotParams(torque_family="spline", spline_n=6)):
         table = make_basis(params).table
@@ -447,15 +463,23 @@ def test_face_loop_step_is_block_step_bit_for_bit(plane):
             K0 = np.zeros((core.N_STATE, nl))
             for i in range(nl):
                 core.rhs(core.FINGER_LINK, t, Y[:, i].copy(), K0[:, i], W[i], table, P)
-            one, two = _both_face_steps(P, table, W, Y, K0, t, h)
-            what = (plane, params.torque_family, nl, t)
-            assert np.array_equal(one[0], two[0]), what  # every stage
-            assert np.array_equal(one[1], two[1]), what  # the solution
-            assert np.array_equal(one[2][:, : core.N_ROLL], two[2][:, : core.N_ROLL]), what
-            assert np.array_equal(one[3], two[3]), what  # the error norms
-            if plane == "vertical":
-                assert np.array_equal(one[4], two[4]), what
-            assert np.all(np.isfinite(one[3][2])) and np.all(one[3][2] > 0.0)
+            splits = [None] if nl < 3 else [None, [0, nl // 3, 2 * nl // 3, nl]]
+            for bounds in splits:
+                hs = h if bounds is None else [h, h / 2, h / 4]
+                one, two = _both_face_steps(P, table, W, Y, K0, t, hs, bounds)
+                what = (plane, params.torque_family, nl, t, bounds)
+                assert np.array_equal(one[0], two[0]), what  # every stage
+                assert np.array_equal(one[1], two[1]), what  # the solution
+                assert np.array_equal(one[2][:, : core.N_ROLL], two[2][:, : core.N_ROLL]), what
+                assert np.array_equal(one[3], two[3]), what  # the error norms
+                if plane == "vertical":
+                    assert np.array_equal(one[4], two[4]), what
+                assert np.all(np.isfinite(one[3][2])) and np.all(one[3][2] > 0.0)
+                if bounds is None:
+                    single = two[1]
+                else:  # the first class took the single step's h, the others their own
+                    assert np.array_equal(two[1][:, : nl // 3], single[:, : nl // 3]), what
+                    assert not np.any(two[1][0, nl // 3 :] == single[0, nl // 3 :]), what
 
 
 def test_generated_face_step_is_up_to_date():

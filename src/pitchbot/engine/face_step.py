@@ -16,15 +16,17 @@ straight-line code, which the compiler vectorizes over the lanes, where
 first (in groups of 16, their statements interleaved: the two lanes' chains of
 dependent operations overlap in the processor), then the rest one a pass.
 
-Arguments: t, h: the step's time and size, s; nl lanes; WB: the block's work buffer,
+Arguments: nl lanes; WB: the block's work buffer,
 flat, rows of STRIDE entries (one entry a lane) in regions whose first rows are the
 constants O_* below (one array at fixed distances, so that the compiler sees that the rows
 do not overlap and vectorizes the loop without run-time alias checks, which it gives
 up on beyond a few arrays): YS (the states at t: rows entries), KS (13 x N_ROLL rows:
 KS[0] the y' at t on entry, every stage s at rows s N_ROLL + j on return), TAU (the
 command torque of each stage s = 1..12 at its time, N m), YN (the solution), ERR (the
-error norms: err5, err3, the norm) and CS (cos/sin of the solution's link angles,
-vertical); Pt: the parameters as a tuple; rtol, atol: the error tolerances.
+error norms: err5, err3, the norm), CS (cos/sin of the solution's link angles,
+vertical) and H (each lane's step size, s: the lanes of one pass may take steps of
+different sizes from different times, the time reaching the step only through TAU);
+Pt: the parameters as a tuple; rtol, atol: the error tolerances.
 """
 
 import math
@@ -47,16 +49,19 @@ O_TAU = 60  # the region's first row (13 rows)
 O_YN = 73  # the region's first row (4 rows)
 O_ERR = 77  # the region's first row (3 rows)
 O_CS = 80  # the region's first row (2 rows)
-ROWS = 82  # rows of WB
+O_H = 82  # the region's first row (1 row)
+ROWS = 83  # rows of WB
 
 
 @njit(cache=True, error_model="numpy")
-def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
+def face_step_horizontal(nl, WB, Pt, rtol, atol):
     """The face step of lanes 0..nl-1, horizontal (the module)."""
     for g in range(nl // 16):
         for i in range(8):
             u = U(g * 16 + i)
             ub = u + U(8)
+            h = WB[u + U(20992)]
+            h_b = WB[ub + U(20992)]
             y0 = WB[u + U(0)]
             y0_b = WB[ub + U(0)]
             y1 = WB[u + U(256)]
@@ -75,13 +80,13 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             k0_3_b = WB[ub + U(2816)]
             # stage 1
             z0 = y0 + h * (0.0 + A[1, 0] * k0_0)
-            z0_b = y0_b + h * (0.0 + A[1, 0] * k0_0_b)
+            z0_b = y0_b + h_b * (0.0 + A[1, 0] * k0_0_b)
             z1 = y1 + h * (0.0 + A[1, 0] * k0_1)
-            z1_b = y1_b + h * (0.0 + A[1, 0] * k0_1_b)
+            z1_b = y1_b + h_b * (0.0 + A[1, 0] * k0_1_b)
             z2 = y2 + h * (0.0 + A[1, 0] * k0_2)
-            z2_b = y2_b + h * (0.0 + A[1, 0] * k0_2_b)
+            z2_b = y2_b + h_b * (0.0 + A[1, 0] * k0_2_b)
             z3 = y3 + h * (0.0 + A[1, 0] * k0_3)
-            z3_b = y3_b + h * (0.0 + A[1, 0] * k0_3_b)
+            z3_b = y3_b + h_b * (0.0 + A[1, 0] * k0_3_b)
             tau = WB[u + U(15616)]
             tau_b = WB[ub + U(15616)]
             k1_2, k1_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
@@ -100,13 +105,13 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             WB[ub + U(3840)] = k1_3_b
             # stage 2
             z0 = y0 + h * (0.0 + A[2, 0] * k0_0 + A[2, 1] * k1_0)
-            z0_b = y0_b + h * (0.0 + A[2, 0] * k0_0_b + A[2, 1] * k1_0_b)
+            z0_b = y0_b + h_b * (0.0 + A[2, 0] * k0_0_b + A[2, 1] * k1_0_b)
             z1 = y1 + h * (0.0 + A[2, 0] * k0_1 + A[2, 1] * k1_1)
-            z1_b = y1_b + h * (0.0 + A[2, 0] * k0_1_b + A[2, 1] * k1_1_b)
+            z1_b = y1_b + h_b * (0.0 + A[2, 0] * k0_1_b + A[2, 1] * k1_1_b)
             z2 = y2 + h * (0.0 + A[2, 0] * k0_2 + A[2, 1] * k1_2)
-            z2_b = y2_b + h * (0.0 + A[2, 0] * k0_2_b + A[2, 1] * k1_2_b)
+            z2_b = y2_b + h_b * (0.0 + A[2, 0] * k0_2_b + A[2, 1] * k1_2_b)
             z3 = y3 + h * (0.0 + A[2, 0] * k0_3 + A[2, 1] * k1_3)
-            z3_b = y3_b + h * (0.0 + A[2, 0] * k0_3_b + A[2, 1] * k1_3_b)
+            z3_b = y3_b + h_b * (0.0 + A[2, 0] * k0_3_b + A[2, 1] * k1_3_b)
             tau = WB[u + U(15872)]
             tau_b = WB[ub + U(15872)]
             k2_2, k2_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
@@ -125,13 +130,13 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             WB[ub + U(4864)] = k2_3_b
             # stage 3
             z0 = y0 + h * (0.0 + A[3, 0] * k0_0 + A[3, 2] * k2_0)
-            z0_b = y0_b + h * (0.0 + A[3, 0] * k0_0_b + A[3, 2] * k2_0_b)
+            z0_b = y0_b + h_b * (0.0 + A[3, 0] * k0_0_b + A[3, 2] * k2_0_b)
             z1 = y1 + h * (0.0 + A[3, 0] * k0_1 + A[3, 2] * k2_1)
-            z1_b = y1_b + h * (0.0 + A[3, 0] * k0_1_b + A[3, 2] * k2_1_b)
+            z1_b = y1_b + h_b * (0.0 + A[3, 0] * k0_1_b + A[3, 2] * k2_1_b)
             z2 = y2 + h * (0.0 + A[3, 0] * k0_2 + A[3, 2] * k2_2)
-            z2_b = y2_b + h * (0.0 + A[3, 0] * k0_2_b + A[3, 2] * k2_2_b)
+            z2_b = y2_b + h_b * (0.0 + A[3, 0] * k0_2_b + A[3, 2] * k2_2_b)
             z3 = y3 + h * (0.0 + A[3, 0] * k0_3 + A[3, 2] * k2_3)
-            z3_b = y3_b + h * (0.0 + A[3, 0] * k0_3_b + A[3, 2] * k2_3_b)
+            z3_b = y3_b + h_b * (0.0 + A[3, 0] * k0_3_b + A[3, 2] * k2_3_b)
             tau = WB[u + U(16128)]
             tau_b = WB[ub + U(16128)]
             k3_2, k3_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
@@ -150,13 +155,13 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             WB[ub + U(5888)] = k3_3_b
             # stage 4
             z0 = y0 + h * (0.0 + A[4, 0] * k0_0 + A[4, 2] * k2_0 + A[4, 3] * k3_0)
-            z0_b = y0_b + h * (0.0 + A[4, 0] * k0_0_b + A[4, 2] * k2_0_b + A[4, 3] * k3_0_b)
+            z0_b = y0_b + h_b * (0.0 + A[4, 0] * k0_0_b + A[4, 2] * k2_0_b + A[4, 3] * k3_0_b)
             z1 = y1 + h * (0.0 + A[4, 0] * k0_1 + A[4, 2] * k2_1 + A[4, 3] * k3_1)
-            z1_b = y1_b + h * (0.0 + A[4, 0] * k0_1_b + A[4, 2] * k2_1_b + A[4, 3] * k3_1_b)
+            z1_b = y1_b + h_b * (0.0 + A[4, 0] * k0_1_b + A[4, 2] * k2_1_b + A[4, 3] * k3_1_b)
             z2 = y2 + h * (0.0 + A[4, 0] * k0_2 + A[4, 2] * k2_2 + A[4, 3] * k3_2)
-            z2_b = y2_b + h * (0.0 + A[4, 0] * k0_2_b + A[4, 2] * k2_2_b + A[4, 3] * k3_2_b)
+            z2_b = y2_b + h_b * (0.0 + A[4, 0] * k0_2_b + A[4, 2] * k2_2_b + A[4, 3] * k3_2_b)
             z3 = y3 + h * (0.0 + A[4, 0] * k0_3 + A[4, 2] * k2_3 + A[4, 3] * k3_3)
-            z3_b = y3_b + h * (0.0 + A[4, 0] * k0_3_b + A[4, 2] * k2_3_b + A[4, 3] * k3_3_b)
+            z3_b = y3_b + h_b * (0.0 + A[4, 0] * k0_3_b + A[4, 2] * k2_3_b + A[4, 3] * k3_3_b)
             tau = WB[u + U(16384)]
             tau_b = WB[ub + U(16384)]
             k4_2, k4_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
@@ -175,13 +180,13 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             WB[ub + U(6912)] = k4_3_b
             # stage 5
             z0 = y0 + h * (0.0 + A[5, 0] * k0_0 + A[5, 3] * k3_0 + A[5, 4] * k4_0)
-            z0_b = y0_b + h * (0.0 + A[5, 0] * k0_0_b + A[5, 3] * k3_0_b + A[5, 4] * k4_0_b)
+            z0_b = y0_b + h_b * (0.0 + A[5, 0] * k0_0_b + A[5, 3] * k3_0_b + A[5, 4] * k4_0_b)
             z1 = y1 + h * (0.0 + A[5, 0] * k0_1 + A[5, 3] * k3_1 + A[5, 4] * k4_1)
-            z1_b = y1_b + h * (0.0 + A[5, 0] * k0_1_b + A[5, 3] * k3_1_b + A[5, 4] * k4_1_b)
+            z1_b = y1_b + h_b * (0.0 + A[5, 0] * k0_1_b + A[5, 3] * k3_1_b + A[5, 4] * k4_1_b)
             z2 = y2 + h * (0.0 + A[5, 0] * k0_2 + A[5, 3] * k3_2 + A[5, 4] * k4_2)
-            z2_b = y2_b + h * (0.0 + A[5, 0] * k0_2_b + A[5, 3] * k3_2_b + A[5, 4] * k4_2_b)
+            z2_b = y2_b + h_b * (0.0 + A[5, 0] * k0_2_b + A[5, 3] * k3_2_b + A[5, 4] * k4_2_b)
             z3 = y3 + h * (0.0 + A[5, 0] * k0_3 + A[5, 3] * k3_3 + A[5, 4] * k4_3)
-            z3_b = y3_b + h * (0.0 + A[5, 0] * k0_3_b + A[5, 3] * k3_3_b + A[5, 4] * k4_3_b)
+            z3_b = y3_b + h_b * (0.0 + A[5, 0] * k0_3_b + A[5, 3] * k3_3_b + A[5, 4] * k4_3_b)
             tau = WB[u + U(16640)]
             tau_b = WB[ub + U(16640)]
             k5_2, k5_3 = finger_link.solve(z1, z2, z3, tau, 0.0, 0.0, Pt)
@@ -201,19 +206,19 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             # stage 6
             z0 = y0 + h * (0.0 + A[6, 0] * k0_0 + A[6, 3] * k3_0 + A[6, 4] * k4_0
                 + A[6, 5] * k5_0)
-            z0_b = y0_b + h * (0.0 + A[6, 0] * k0_0_b + A[6, 3] * k3_0_b + A[6, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[6, 0] * k0_0_b + A[6, 3] * k3_0_b + A[6, 4] * k4_0_b
                 + A[6, 5] * k5_0_b)
             z1 = y1 + h * (0.0 + A[6, 0] * k0_1 + A[6, 3] * k3_1 + A[6, 4] * k4_1
                 + A[6, 5] * k5_1)
-            z1_b = y1_b + h * (0.0 + A[6, 0] * k0_1_b + A[6, 3] * k3_1_b + A[6, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[6, 0] * k0_1_b + A[6, 3] * k3_1_b + A[6, 4] * k4_1_b
                 + A[6, 5] * k5_1_b)
             z2 = y2 + h * (0.0 + A[6, 0] * k0_2 + A[6, 3] * k3_2 + A[6, 4] * k4_2
                 + A[6, 5] * k5_2)
-            z2_b = y2_b + h * (0.0 + A[6, 0] * k0_2_b + A[6, 3] * k3_2_b + A[6, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[6, 0] * k0_2_b + A[6, 3] * k3_2_b + A[6, 4] * k4_2_b
                 + A[6, 5] * k5_2_b)
             z3 = y3 + h * (0.0 + A[6, 0] * k0_3 + A[6, 3] * k3_3 + A[6, 4] * k4_3
                 + A[6, 5] * k5_3)
-            z3_b = y3_b + h * (0.0 + A[6, 0] * k0_3_b + A[6, 3] * k3_3_b + A[6, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[6, 0] * k0_3_b + A[6, 3] * k3_3_b + A[6, 4] * k4_3_b
                 + A[6, 5] * k5_3_b)
             tau = WB[u + U(16896)]
             tau_b = WB[ub + U(16896)]
@@ -234,19 +239,19 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             # stage 7
             z0 = y0 + h * (0.0 + A[7, 0] * k0_0 + A[7, 3] * k3_0 + A[7, 4] * k4_0
                 + A[7, 5] * k5_0 + A[7, 6] * k6_0)
-            z0_b = y0_b + h * (0.0 + A[7, 0] * k0_0_b + A[7, 3] * k3_0_b + A[7, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[7, 0] * k0_0_b + A[7, 3] * k3_0_b + A[7, 4] * k4_0_b
                 + A[7, 5] * k5_0_b + A[7, 6] * k6_0_b)
             z1 = y1 + h * (0.0 + A[7, 0] * k0_1 + A[7, 3] * k3_1 + A[7, 4] * k4_1
                 + A[7, 5] * k5_1 + A[7, 6] * k6_1)
-            z1_b = y1_b + h * (0.0 + A[7, 0] * k0_1_b + A[7, 3] * k3_1_b + A[7, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[7, 0] * k0_1_b + A[7, 3] * k3_1_b + A[7, 4] * k4_1_b
                 + A[7, 5] * k5_1_b + A[7, 6] * k6_1_b)
             z2 = y2 + h * (0.0 + A[7, 0] * k0_2 + A[7, 3] * k3_2 + A[7, 4] * k4_2
                 + A[7, 5] * k5_2 + A[7, 6] * k6_2)
-            z2_b = y2_b + h * (0.0 + A[7, 0] * k0_2_b + A[7, 3] * k3_2_b + A[7, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[7, 0] * k0_2_b + A[7, 3] * k3_2_b + A[7, 4] * k4_2_b
                 + A[7, 5] * k5_2_b + A[7, 6] * k6_2_b)
             z3 = y3 + h * (0.0 + A[7, 0] * k0_3 + A[7, 3] * k3_3 + A[7, 4] * k4_3
                 + A[7, 5] * k5_3 + A[7, 6] * k6_3)
-            z3_b = y3_b + h * (0.0 + A[7, 0] * k0_3_b + A[7, 3] * k3_3_b + A[7, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[7, 0] * k0_3_b + A[7, 3] * k3_3_b + A[7, 4] * k4_3_b
                 + A[7, 5] * k5_3_b + A[7, 6] * k6_3_b)
             tau = WB[u + U(17152)]
             tau_b = WB[ub + U(17152)]
@@ -267,19 +272,19 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             # stage 8
             z0 = y0 + h * (0.0 + A[8, 0] * k0_0 + A[8, 3] * k3_0 + A[8, 4] * k4_0
                 + A[8, 5] * k5_0 + A[8, 6] * k6_0 + A[8, 7] * k7_0)
-            z0_b = y0_b + h * (0.0 + A[8, 0] * k0_0_b + A[8, 3] * k3_0_b + A[8, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[8, 0] * k0_0_b + A[8, 3] * k3_0_b + A[8, 4] * k4_0_b
                 + A[8, 5] * k5_0_b + A[8, 6] * k6_0_b + A[8, 7] * k7_0_b)
             z1 = y1 + h * (0.0 + A[8, 0] * k0_1 + A[8, 3] * k3_1 + A[8, 4] * k4_1
                 + A[8, 5] * k5_1 + A[8, 6] * k6_1 + A[8, 7] * k7_1)
-            z1_b = y1_b + h * (0.0 + A[8, 0] * k0_1_b + A[8, 3] * k3_1_b + A[8, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[8, 0] * k0_1_b + A[8, 3] * k3_1_b + A[8, 4] * k4_1_b
                 + A[8, 5] * k5_1_b + A[8, 6] * k6_1_b + A[8, 7] * k7_1_b)
             z2 = y2 + h * (0.0 + A[8, 0] * k0_2 + A[8, 3] * k3_2 + A[8, 4] * k4_2
                 + A[8, 5] * k5_2 + A[8, 6] * k6_2 + A[8, 7] * k7_2)
-            z2_b = y2_b + h * (0.0 + A[8, 0] * k0_2_b + A[8, 3] * k3_2_b + A[8, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[8, 0] * k0_2_b + A[8, 3] * k3_2_b + A[8, 4] * k4_2_b
                 + A[8, 5] * k5_2_b + A[8, 6] * k6_2_b + A[8, 7] * k7_2_b)
             z3 = y3 + h * (0.0 + A[8, 0] * k0_3 + A[8, 3] * k3_3 + A[8, 4] * k4_3
                 + A[8, 5] * k5_3 + A[8, 6] * k6_3 + A[8, 7] * k7_3)
-            z3_b = y3_b + h * (0.0 + A[8, 0] * k0_3_b + A[8, 3] * k3_3_b + A[8, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[8, 0] * k0_3_b + A[8, 3] * k3_3_b + A[8, 4] * k4_3_b
                 + A[8, 5] * k5_3_b + A[8, 6] * k6_3_b + A[8, 7] * k7_3_b)
             tau = WB[u + U(17408)]
             tau_b = WB[ub + U(17408)]
@@ -300,19 +305,19 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             # stage 9
             z0 = y0 + h * (0.0 + A[9, 0] * k0_0 + A[9, 3] * k3_0 + A[9, 4] * k4_0
                 + A[9, 5] * k5_0 + A[9, 6] * k6_0 + A[9, 7] * k7_0 + A[9, 8] * k8_0)
-            z0_b = y0_b + h * (0.0 + A[9, 0] * k0_0_b + A[9, 3] * k3_0_b + A[9, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[9, 0] * k0_0_b + A[9, 3] * k3_0_b + A[9, 4] * k4_0_b
                 + A[9, 5] * k5_0_b + A[9, 6] * k6_0_b + A[9, 7] * k7_0_b + A[9, 8] * k8_0_b)
             z1 = y1 + h * (0.0 + A[9, 0] * k0_1 + A[9, 3] * k3_1 + A[9, 4] * k4_1
                 + A[9, 5] * k5_1 + A[9, 6] * k6_1 + A[9, 7] * k7_1 + A[9, 8] * k8_1)
-            z1_b = y1_b + h * (0.0 + A[9, 0] * k0_1_b + A[9, 3] * k3_1_b + A[9, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[9, 0] * k0_1_b + A[9, 3] * k3_1_b + A[9, 4] * k4_1_b
                 + A[9, 5] * k5_1_b + A[9, 6] * k6_1_b + A[9, 7] * k7_1_b + A[9, 8] * k8_1_b)
             z2 = y2 + h * (0.0 + A[9, 0] * k0_2 + A[9, 3] * k3_2 + A[9, 4] * k4_2
                 + A[9, 5] * k5_2 + A[9, 6] * k6_2 + A[9, 7] * k7_2 + A[9, 8] * k8_2)
-            z2_b = y2_b + h * (0.0 + A[9, 0] * k0_2_b + A[9, 3] * k3_2_b + A[9, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[9, 0] * k0_2_b + A[9, 3] * k3_2_b + A[9, 4] * k4_2_b
                 + A[9, 5] * k5_2_b + A[9, 6] * k6_2_b + A[9, 7] * k7_2_b + A[9, 8] * k8_2_b)
             z3 = y3 + h * (0.0 + A[9, 0] * k0_3 + A[9, 3] * k3_3 + A[9, 4] * k4_3
                 + A[9, 5] * k5_3 + A[9, 6] * k6_3 + A[9, 7] * k7_3 + A[9, 8] * k8_3)
-            z3_b = y3_b + h * (0.0 + A[9, 0] * k0_3_b + A[9, 3] * k3_3_b + A[9, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[9, 0] * k0_3_b + A[9, 3] * k3_3_b + A[9, 4] * k4_3_b
                 + A[9, 5] * k5_3_b + A[9, 6] * k6_3_b + A[9, 7] * k7_3_b + A[9, 8] * k8_3_b)
             tau = WB[u + U(17664)]
             tau_b = WB[ub + U(17664)]
@@ -334,25 +339,25 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             z0 = y0 + h * (0.0 + A[10, 0] * k0_0 + A[10, 3] * k3_0 + A[10, 4] * k4_0
                 + A[10, 5] * k5_0 + A[10, 6] * k6_0 + A[10, 7] * k7_0 + A[10, 8] * k8_0
                 + A[10, 9] * k9_0)
-            z0_b = y0_b + h * (0.0 + A[10, 0] * k0_0_b + A[10, 3] * k3_0_b + A[10, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[10, 0] * k0_0_b + A[10, 3] * k3_0_b + A[10, 4] * k4_0_b
                 + A[10, 5] * k5_0_b + A[10, 6] * k6_0_b + A[10, 7] * k7_0_b + A[10, 8] * k8_0_b
                 + A[10, 9] * k9_0_b)
             z1 = y1 + h * (0.0 + A[10, 0] * k0_1 + A[10, 3] * k3_1 + A[10, 4] * k4_1
                 + A[10, 5] * k5_1 + A[10, 6] * k6_1 + A[10, 7] * k7_1 + A[10, 8] * k8_1
                 + A[10, 9] * k9_1)
-            z1_b = y1_b + h * (0.0 + A[10, 0] * k0_1_b + A[10, 3] * k3_1_b + A[10, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[10, 0] * k0_1_b + A[10, 3] * k3_1_b + A[10, 4] * k4_1_b
                 + A[10, 5] * k5_1_b + A[10, 6] * k6_1_b + A[10, 7] * k7_1_b + A[10, 8] * k8_1_b
                 + A[10, 9] * k9_1_b)
             z2 = y2 + h * (0.0 + A[10, 0] * k0_2 + A[10, 3] * k3_2 + A[10, 4] * k4_2
                 + A[10, 5] * k5_2 + A[10, 6] * k6_2 + A[10, 7] * k7_2 + A[10, 8] * k8_2
                 + A[10, 9] * k9_2)
-            z2_b = y2_b + h * (0.0 + A[10, 0] * k0_2_b + A[10, 3] * k3_2_b + A[10, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[10, 0] * k0_2_b + A[10, 3] * k3_2_b + A[10, 4] * k4_2_b
                 + A[10, 5] * k5_2_b + A[10, 6] * k6_2_b + A[10, 7] * k7_2_b + A[10, 8] * k8_2_b
                 + A[10, 9] * k9_2_b)
             z3 = y3 + h * (0.0 + A[10, 0] * k0_3 + A[10, 3] * k3_3 + A[10, 4] * k4_3
                 + A[10, 5] * k5_3 + A[10, 6] * k6_3 + A[10, 7] * k7_3 + A[10, 8] * k8_3
                 + A[10, 9] * k9_3)
-            z3_b = y3_b + h * (0.0 + A[10, 0] * k0_3_b + A[10, 3] * k3_3_b + A[10, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[10, 0] * k0_3_b + A[10, 3] * k3_3_b + A[10, 4] * k4_3_b
                 + A[10, 5] * k5_3_b + A[10, 6] * k6_3_b + A[10, 7] * k7_3_b + A[10, 8] * k8_3_b
                 + A[10, 9] * k9_3_b)
             tau = WB[u + U(17920)]
@@ -375,25 +380,25 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             z0 = y0 + h * (0.0 + A[11, 0] * k0_0 + A[11, 3] * k3_0 + A[11, 4] * k4_0
                 + A[11, 5] * k5_0 + A[11, 6] * k6_0 + A[11, 7] * k7_0 + A[11, 8] * k8_0
                 + A[11, 9] * k9_0 + A[11, 10] * k10_0)
-            z0_b = y0_b + h * (0.0 + A[11, 0] * k0_0_b + A[11, 3] * k3_0_b + A[11, 4] * k4_0_b
+            z0_b = y0_b + h_b * (0.0 + A[11, 0] * k0_0_b + A[11, 3] * k3_0_b + A[11, 4] * k4_0_b
                 + A[11, 5] * k5_0_b + A[11, 6] * k6_0_b + A[11, 7] * k7_0_b + A[11, 8] * k8_0_b
                 + A[11, 9] * k9_0_b + A[11, 10] * k10_0_b)
             z1 = y1 + h * (0.0 + A[11, 0] * k0_1 + A[11, 3] * k3_1 + A[11, 4] * k4_1
                 + A[11, 5] * k5_1 + A[11, 6] * k6_1 + A[11, 7] * k7_1 + A[11, 8] * k8_1
                 + A[11, 9] * k9_1 + A[11, 10] * k10_1)
-            z1_b = y1_b + h * (0.0 + A[11, 0] * k0_1_b + A[11, 3] * k3_1_b + A[11, 4] * k4_1_b
+            z1_b = y1_b + h_b * (0.0 + A[11, 0] * k0_1_b + A[11, 3] * k3_1_b + A[11, 4] * k4_1_b
                 + A[11, 5] * k5_1_b + A[11, 6] * k6_1_b + A[11, 7] * k7_1_b + A[11, 8] * k8_1_b
                 + A[11, 9] * k9_1_b + A[11, 10] * k10_1_b)
             z2 = y2 + h * (0.0 + A[11, 0] * k0_2 + A[11, 3] * k3_2 + A[11, 4] * k4_2
                 + A[11, 5] * k5_2 + A[11, 6] * k6_2 + A[11, 7] * k7_2 + A[11, 8] * k8_2
                 + A[11, 9] * k9_2 + A[11, 10] * k10_2)
-            z2_b = y2_b + h * (0.0 + A[11, 0] * k0_2_b + A[11, 3] * k3_2_b + A[11, 4] * k4_2_b
+            z2_b = y2_b + h_b * (0.0 + A[11, 0] * k0_2_b + A[11, 3] * k3_2_b + A[11, 4] * k4_2_b
                 + A[11, 5] * k5_2_b + A[11, 6] * k6_2_b + A[11, 7] * k7_2_b + A[11, 8] * k8_2_b
                 + A[11, 9] * k9_2_b + A[11, 10] * k10_2_b)
             z3 = y3 + h * (0.0 + A[11, 0] * k0_3 + A[11, 3] * k3_3 + A[11, 4] * k4_3
                 + A[11, 5] * k5_3 + A[11, 6] * k6_3 + A[11, 7] * k7_3 + A[11, 8] * k8_3
                 + A[11, 9] * k9_3 + A[11, 10] * k10_3)
-            z3_b = y3_b + h * (0.0 + A[11, 0] * k0_3_b + A[11, 3] * k3_3_b + A[11, 4] * k4_3_b
+            z3_b = y3_b + h_b * (0.0 + A[11, 0] * k0_3_b + A[11, 3] * k3_3_b + A[11, 4] * k4_3_b
                 + A[11, 5] * k5_3_b + A[11, 6] * k6_3_b + A[11, 7] * k7_3_b + A[11, 8] * k8_3_b
                 + A[11, 9] * k9_3_b + A[11, 10] * k10_3_b)
             tau = WB[u + U(18176)]
@@ -416,25 +421,25 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
             z0 = y0 + h * (0.0 + B[0] * k0_0 + B[5] * k5_0 + B[6] * k6_0
                 + B[7] * k7_0 + B[8] * k8_0 + B[9] * k9_0 + B[10] * k10_0
                 + B[11] * k11_0)
-            z0_b = y0_b + h * (0.0 + B[0] * k0_0_b + B[5] * k5_0_b + B[6] * k6_0_b
+            z0_b = y0_b + h_b * (0.0 + B[0] * k0_0_b + B[5] * k5_0_b + B[6] * k6_0_b
                 + B[7] * k7_0_b + B[8] * k8_0_b + B[9] * k9_0_b + B[10] * k10_0_b
                 + B[11] * k11_0_b)
             z1 = y1 + h * (0.0 + B[0] * k0_1 + B[5] * k5_1 + B[6] * k6_1
                 + B[7] * k7_1 + B[8] * k8_1 + B[9] * k9_1 + B[10] * k10_1
                 + B[11] * k11_1)
-            z1_b = y1_b + h * (0.0 + B[0] * k0_1_b + B[5] * k5_1_b + B[6] * k6_1_b
+            z1_b = y1_b + h_b * (0.0 + B[0] * k0_1_b + B[5] * k5_1_b + B[6] * k6_1_b
                 + B[7] * k7_1_b + B[8] * k8_1_b + B[9] * k9_1_b + B[10] * k10_1_b
                 + B[11] * k11_1_b)
             z2 = y2 + h * (0.0 + B[0] * k0_2 + B[5] * k5_2 + B[6] * k6_2
                 + B[7] * k7_2 + B[8] * k8_2 + B[9] * k9_2 + B[10] * k10_2
                 + B[11] * k11_2)
-            z2_b = y2_b + h * (0.0 + B[0] * k0_2_b + B[5] * k5_2_b + B[6] * k6_2_b
+            z2_b = y2_b + h_b * (0.0 + B[0] * k0_2_b + B[5] * k5_2_b + B[6] * k6_2_b
                 + B[7] * k7_2_b + B[8] * k8_2_b + B[9] * k9_2_b + B[10] * k10_2_b
                 + B[11] * k11_2_b)
             z3 = y3 + h * (0.0 + B[0] * k0_3 + B[5] * k5_3 + B[6] * k6_3
                 + B[7] * k7_3 + B[8] * k8_3 + B[9] * k9_3 + B[10] * k10_3
                 + B[11] * k11_3)
-            z3_b = y3_b + h * (0.0 + B[0] * k0_3_b + B[5] * k5_3_b + B[6] * k6_3_b
+            z3_b = y3_b + h_b * (0.0 + B[0] * k0_3_b + B[5] * k5_3_b + B[6] * k6_3_b
                 + B[7] * k7_3_b + B[8] * k8_3_b + B[9] * k9_3_b + B[10] * k10_3_b
                 + B[11] * k11_3_b)
             tau = WB[u + U(18432)]
@@ -551,9 +556,10 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
                 WB[ub + U(20224)] = 0.0
             else:
                 denom_b = err5_b + 0.01 * err3_b
-                WB[ub + U(20224)] = abs(h) * err5_b / math.sqrt(denom_b * 4)
+                WB[ub + U(20224)] = abs(h_b) * err5_b / math.sqrt(denom_b * 4)
     for i in range(nl // 16 * 16, nl):
         u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)
+        h = WB[u + U(20992)]
         y0 = WB[u + U(0)]
         y1 = WB[u + U(256)]
         y2 = WB[u + U(512)]
@@ -811,10 +817,11 @@ def face_step_horizontal(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
 
 
 @njit(cache=True, error_model="numpy")
-def face_step_vertical(t, h, nl, WB, Pt, rtol, atol):  # noqa: ARG001
+def face_step_vertical(nl, WB, Pt, rtol, atol):
     """The face step of lanes 0..nl-1, vertical (the module)."""
     for i in range(nl):
         u = U(i)  # unsigned: no wraparound code for negative indices (it kept the loop scalar)
+        h = WB[u + U(20992)]
         y0 = WB[u + U(0)]
         y1 = WB[u + U(256)]
         y2 = WB[u + U(512)]

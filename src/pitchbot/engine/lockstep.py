@@ -1,12 +1,14 @@
 """The lockstep batch engine: throws advance together in blocks of lanes.
 
 A block holds up to ``LANES`` throws; each pass is one DOP853 step of the
-group of its lanes that share the time t and the step size h, laid
+group of its lanes at one time t, each with the step size h its own rule asks
+for (on the face with no joint losses, the usual step; else the lanes asking for
+one h), laid
 out as a struct of arrays (rows state entries, columns lanes) so the stage sums
-run as plain loops over the lanes (on the face with no joint losses, the usual
-step, one vector loop a step: :func:`_face_block_step` and the generated
+run as plain loops over the lanes (on the face with no joint losses, one vector
+loop a step: :func:`_face_block_step` and the generated
 :mod:`pitchbot.engine.face_step`; else :func:`_block_step`), and the torque command of each stage is
-evaluated once for the group: its basis terms (:func:`basis_values`, the
+evaluated once for each class of lanes with the same h: its basis terms (:func:`basis_values`, the
 exponentials of the RBF family) at the shared stage time, then one dot
 product with each lane's weights (:func:`weighted_torque`).  The right-hand
 side is :func:`core.rhs_at_torque`, the body of :func:`core.rhs`, so the
@@ -38,10 +40,13 @@ fingertip or the release).
 
 Every lane takes the steps its own error rule asks for, on the engine's dyadic
 step grid (:func:`core.grid_step`: steps h_max / 2**k from multiples of
-themselves), so throws meet: each pass steps the group of lanes at the earliest
-lane time that ask for the step most of them ask for (a lane asking for a
-smaller step goes in a later pass and catches up with the others at a grid
-point; the block's lanes keep their own times).  With the scalar engine on the
+themselves), so throws meet: each pass steps the lanes at the earliest lane
+time, each with its own step, in classes by step size (where the pass takes one
+step size: off the face or with joint losses, the lanes that ask for the step
+most of them ask for, the others in later passes); a lane that took a smaller
+step catches up with the others at a grid point (the block's lanes keep their
+own times).  One pass for all the classes at t, not one a class (stop 33): 148
+passes a vertical block became 84, 86 horizontal 67.  With the scalar engine on the
 same grid and the same arithmetic in the same order (the basis terms are
 ``torque``'s own recurrence, summed in its order), every throw is the scalar
 engine's bit for bit (tested) on every status, mode sequence, release value,
@@ -267,31 +272,42 @@ def basis_values(t, basis, t_end, vals):
 
 
 @njit(cache=True, error_model="numpy")
-def weighted_torque(WT, vals, basis, gain, hold, tau, nl):
-    """tau[i] = gain * sum_k WT[k, i] vals[k] + hold for the lanes i < nl (``torque``'s order)."""
+def weighted_torque(WT, vals, basis, gain, hold, tau, lo, hi):
+    """tau[i] = gain * sum_k WT[k, i] vals[k] + hold for the lanes lo <= i < hi (``torque``'s order).
+
+    The lanes' indices unsigned (np.uint64): an index from lo, not provably >= 0, would
+    carry numba's wraparound code for negative indices, which keeps the loops scalar (a
+    block ran 16-20 % slower so).
+    """
     nw = vals.shape[0]
     v0 = vals[0]
+    base = np.uint64(lo)
+    n = hi - lo
     if basis[2, 0] == 1.0:
-        for i in range(nl):
+        for q in range(n):
+            i = base + np.uint64(q)
             tau[i] = WT[0, i] * v0
     else:
-        for i in range(nl):
+        for q in range(n):
+            i = base + np.uint64(q)
             tau[i] = 0.0 + WT[0, i] * v0
     for k in range(1, nw):
         vk = vals[k]
-        for i in range(nl):
+        for q in range(n):
+            i = base + np.uint64(q)
             tau[i] += WT[k, i] * vk
-    for i in range(nl):
+    for q in range(n):
+        i = base + np.uint64(q)
         tau[i] = tau[i] * gain + hold
 
 
 @njit(cache=True, error_model="numpy")
-def _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl):
-    """Command torque of lanes 0..nl-1 at the shared time ts, N m: the basis once, a dot product a lane."""
+def _block_torque(ts, rows, W, basis, P, WT, vals, tau, lo, hi):
+    """Command torque of lanes lo..hi-1 at the shared time ts, N m: the basis once, a dot product a lane."""
     if basis_values(ts, basis, P[P_TEND], vals):
-        weighted_torque(WT, vals, basis, P[P_GAIN], P[P_HOLD], tau, nl)
+        weighted_torque(WT, vals, basis, P[P_GAIN], P[P_HOLD], tau, lo, hi)
     else:
-        for i in range(nl):
+        for i in range(lo, hi):
             tau[i] = torque(ts, W[rows[i]], basis, P[P_GAIN], P[P_TEND], P[P_HOLD])
 
 
@@ -412,6 +428,7 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
     n = N_ROLL
     losses = joint.has_losses(P)
     Pt = to_fixed_tuple(P, P_SIZE)  # the parameters as values: the loops over the lanes vectorize
+    zero = np.int64(0)  # not a literal (test_compile_signatures)
     for s in range(1, 13):
         # stage s from the s stages before it; the 13th evaluation is at the solution (weights B)
         row = A[s] if s < 12 else B
@@ -426,7 +443,7 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
             for j in range(n):
                 for i in range(nl):
                     YN[j, i] = TS[j, i]
-        _block_torque(ts, rows, W, basis, P, WT, vals, tau, nl)
+        _block_torque(ts, rows, W, basis, P, WT, vals, tau, zero, nl)
         if losses:
             # joint damping: the whole right-hand side, a lane at a time
             for i in range(nl):
@@ -471,25 +488,35 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
 
 
 @njit(cache=True, error_model="numpy")
-def _face_block_step(t, h, nl, rows, W, basis, P, Pt, rtol, atol, WB, KS, FN, WT, vals, TAU):
+def _face_block_step(t, nc, CLO, CH, nl, rows, W, basis, P, Pt, rtol, atol, WB, KS, FN, WT, vals, TAU, HL):
     """:func:`_block_step` for lanes that all roll on the face with no joint losses: the same numbers.
 
-    The torques of the 12 stages first (TAU, 13 x lanes: :func:`_block_torque` at each stage's
-    time), then the step as one loop over the lanes (:mod:`pitchbot.engine.face_step`, generated:
-    straight-line code a lane, which the compiler turns into vector code, without the fixed cost
-    of ``_block_step``'s ~260 loops a step).  Measured for one step (stop 29, one thread): 73 ns a
-    lane horizontal and 136 ns vertical, against 85 and 144 ns a lane plus ~4 us for
-    ``_block_step``.  WB: the block's flat work buffer, whose regions the arrays of
-    ``_block_step``'s arguments (the states, KS, TAU, the solution YN, ERR, CS) are views of;
-    KS, TAU: those two views; FN receives the solution's y' (KS[12]) as ``_block_step`` gives it.
+    The lanes come in ``nc`` classes by step size: the lanes CLO[c] <= i < CLO[c + 1] (the
+    last class up to nl) take the step CH[c], s, from t (one pass steps every lane at t,
+    whatever step it asks for).  The torques of the 12 stages first (TAU, 13 x lanes:
+    :func:`_block_torque` at each stage's time, the basis once a class), each lane's step
+    size into HL (WB's row ``face_step.O_H``), then the step as one loop over the lanes
+    (:mod:`pitchbot.engine.face_step`, generated: straight-line code a lane, which the
+    compiler turns into vector code, without the fixed cost of ``_block_step``'s ~260 loops a
+    step).  Measured for one step (stop 29, one thread): 73 ns a lane horizontal and 136 ns
+    vertical, against 85 and 144 ns a lane plus ~4 us for ``_block_step``.  WB: the block's
+    flat work buffer, whose regions the arrays of ``_block_step``'s arguments (the states,
+    KS, TAU, the solution YN, ERR, CS) are views of; KS, TAU, HL: those views; FN receives
+    the solution's y' (KS[12]) as ``_block_step`` gives it.
     """
-    for s in range(1, 13):
-        ts = t + C[s] * h if s < 12 else t + h
-        _block_torque(ts, rows, W, basis, P, WT, vals, TAU[s], nl)
+    for c in range(nc):
+        lo = CLO[c]
+        hi = CLO[c + 1] if c + 1 < nc else nl
+        h = CH[c]
+        for i in range(lo, hi):
+            HL[i] = h
+        for s in range(1, 13):
+            ts = t + C[s] * h if s < 12 else t + h
+            _block_torque(ts, rows, W, basis, P, WT, vals, TAU[s], lo, hi)
     if Pt[P_G] == 0.0:
-        face_step_horizontal(t, h, nl, WB, Pt, rtol, atol)
+        face_step_horizontal(nl, WB, Pt, rtol, atol)
     else:
-        face_step_vertical(t, h, nl, WB, Pt, rtol, atol)
+        face_step_vertical(nl, WB, Pt, rtol, atol)
     for i in range(nl):
         for j in range(N_ROLL):
             FN[i, j] = KS[12, j, i]
@@ -512,13 +539,14 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
     """
     n = N_ROLL
     face = np.bool_(True)
+    zero = np.int64(0)  # not a literal (test_compile_signatures)
     for s in range(13, 16):
         row = A_EXTRA[s - 13]
         for j in range(n):
             _lincomb(SKS, row, s, j, ACC[j], nl)
             for i in range(nl):
                 STS[j, i] = SY[j, i] + h * ACC[j, i]
-        _block_torque(t + C_EXTRA[s - 13] * h, rows, W, basis, P, WT, vals, tau, nl)
+        _block_torque(t + C_EXTRA[s - 13] * h, rows, W, basis, P, WT, vals, tau, zero, nl)
         _block_rates(s, nl, face, mode, tau, STS, SKS, CS, Pt)
     n_d = np.int64(16)
     for j in range(n):
@@ -545,7 +573,7 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
                     else:
                         acc *= 1.0 - x
                 STS[j, i] = acc + SY[j, i]
-        _block_torque(tb, rows, W, basis, P, WT, vals, tau, nl)
+        _block_torque(tb, rows, W, basis, P, WT, vals, tau, zero, nl)
         _block_rates(s_d, nl, face, mode, tau, STS, SKS, CS, Pt)
         _block_guards(nl, STS, SKS, s_d, CS, Pt, SGB[k], SFB[k])
 
@@ -800,7 +828,7 @@ def _inexact_matters(h_next, hmax):
 
 
 @njit(cache=True, error_model="numpy")
-def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, gYS, KS, YN, e_in, steps, stats,
+def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, YS, KS, YN, e_in, steps, stats,
                stay, PR, PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE, PSTEPS):  # fmt: skip
     """Lane i (column ii of the pass's group) leaves the block at a crossing of guard ``which`` on the face
     in [ta, tb] (guard values ga >= 0 > gb there) of its step from t of size h (s), accepted: its step
@@ -815,7 +843,7 @@ def _pend_lane(i, ii, t, h, ta, tb, ga, gb, which, fs0, fs1, n_pend, rows, gYS, 
     PT[k] = t
     PH[k] = h
     for j in range(N_STATE):
-        PY[j, k] = gYS[j, ii]
+        PY[j, k] = YS[j, i]  # the lane's state at t (it does not take the step)
     for s in range(13):
         for j in range(N_ROLL):
             PK[s, j, k] = KS[s, j, ii]
@@ -907,9 +935,11 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
 
     Each lane keeps its own time and takes the steps of its own step-size rule
     (core._integrate_mode's, on the grid of :func:`core.grid_step`); each pass is
-    one DOP853 step (:func:`_block_step`) of the group of lanes at the earliest
-    lane time asking for the step most of them ask for, gathered into contiguous
-    columns.  ``share_floor`` = 1: only lanes asking for exactly that step join,
+    one DOP853 step (:func:`_face_block_step`, :func:`_block_step`) of the lanes at the
+    earliest lane time, gathered into contiguous columns class by class of the step
+    they ask for, each class with its step (on the face without joint losses, with
+    share_floor = 1; else only the lanes asking for the step most of them ask for,
+    one class).  ``share_floor`` = 1: only lanes asking for exactly that step join,
     so every throw is the scalar engine's bit for bit; below 1 a lane asking for
     a step at most 1/share_floor larger joins too and takes the shorter one (on
     the grid that needs share_floor <= 0.5).  A rejected step is retried in the
@@ -955,6 +985,12 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     UV_o = np.zeros(nl)  # the distinct steps asked for at a pass's time, s
     UT_o = np.zeros(nl)  # the grid points they end on, s
     UC_o = np.zeros(nl, dtype=np.int64)  # and how many lanes ask for each
+    HOLE_o = np.zeros(nl, dtype=np.int64)  # the lanes that left in a pass, descending
+    ACL_o = np.zeros(nl, dtype=np.int64)  # the step each lane at the pass's time asks for (its index in UV)
+    CLO_o = np.zeros(nl, dtype=np.int64)  # the group's classes by step size: the first lane of each ...
+    CPOS_o = np.zeros(nl, dtype=np.int64)  # ... (and the next free column of each, while gathering)
+    CH_o = np.zeros(nl)  # ... their step, s ...
+    CT_o = np.zeros(nl)  # ... and the grid point it ends on, s
     LT_o = np.zeros(nl)  # the lane's time, s
     # the group a pass steps (lanes gidx[0..ng-1]), gathered; a group of more than PAD lanes is padded
     # to a multiple of PAD with copies of its first lane, so the loops over the lanes run as vector code
@@ -963,12 +999,18 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     # the group's states, stages, stage torques, solutions, error norms and cos/sin: regions of one flat
     # work buffer with rows of face_step.STRIDE entries (the layout pitchbot.engine.face_step takes)
     flat = nlp <= face_step.STRIDE
+    # one pass steps every lane at its time, each with its own step (_face_block_step's classes): on the
+    # face without joint losses and with the lanes' own steps (share_floor = 1)
+    several = not losses and flat and share_floor == 1.0
     S = face_step.STRIDE if flat else nlp
     WB_o = np.zeros(face_step.ROWS * S)
     gidx_o = np.zeros(nl, dtype=np.int64)
     AT_o = np.zeros(nl, dtype=np.int64)  # the lanes at the pass's time
     grows_o = np.zeros(nlp, dtype=np.int64)
     gmode_o = np.zeros(nlp, dtype=np.int64)
+    gcl_o = np.zeros(nlp, dtype=np.int64)  # each group lane's class
+    gh_o = np.zeros(nlp)  # its step, s
+    gtn_o = np.zeros(nlp)  # and the time it ends at, s
     gYS_o = WB_o[face_step.O_YS * S : (face_step.O_YS + N_STATE) * S].reshape((N_STATE, S))
     gWT_o = np.zeros((max(nw, 1), nlp))
     e_in_o = np.zeros(nl)
@@ -988,6 +1030,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     vals_o = np.zeros(max(nw, 1))
     tau_o = np.zeros(nlp)
     TAU_o = WB_o[face_step.O_TAU * S : (face_step.O_TAU + 13) * S].reshape((13, S))  # stage torques, N m
+    HL_o = WB_o[face_step.O_H * S : (face_step.O_H + 1) * S]  # each lane's step size, s (the face step's)
     yl_o = np.zeros(N_STATE)
     dyl_o = np.zeros(N_STATE)
     ynew_o = np.zeros(N_STATE)
@@ -1071,11 +1114,20 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     UV = borrow(UV_o)
     UT = borrow(UT_o)
     UC = borrow(UC_o)
+    HOLE = borrow(HOLE_o)
+    ACL = borrow(ACL_o)
+    CLO = borrow(CLO_o)
+    CPOS = borrow(CPOS_o)
+    CH = borrow(CH_o)
+    CT = borrow(CT_o)
     LT = borrow(LT_o)
     gidx = borrow(gidx_o)
     AT = borrow(AT_o)
     grows = borrow(grows_o)
     gmode = borrow(gmode_o)
+    gcl = borrow(gcl_o)
+    gh = borrow(gh_o)
+    gtn = borrow(gtn_o)
     gYS = borrow(gYS_o)
     gWT = borrow(gWT_o)
     e_in = borrow(e_in_o)
@@ -1094,6 +1146,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     vals = borrow(vals_o)
     tau = borrow(tau_o)
     TAU = borrow(TAU_o)
+    HL = borrow(HL_o)
     WB = borrow(WB_o)
     yl = borrow(yl_o)
     dyl = borrow(dyl_o)
@@ -1226,20 +1279,25 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
 
     while n_live > 0:
         # The group this pass steps: the lanes at the earliest lane time t (laggards catch up
-        # with the others at the points of the step grid, core.grid_step) whose own rule asks
-        # for the step most of them ask for (share_floor < 1: also those asking for a step at
-        # most 1/share_floor larger; they take the group's step); the rest wait for a later pass.
+        # with the others at the points of the step grid, core.grid_step), each with the step its
+        # own rule asks for, in classes by that step (the stage torques' basis once a class); the
+        # lanes ahead wait for a later pass.  Where the pass cannot take several steps (a lane at t
+        # off the face, joint losses, share_floor < 1), only the lanes asking for the step most of
+        # them ask for (share_floor < 1: also those asking for a step at most 1/share_floor larger;
+        # they take the group's step); the rest wait for a later pass.
         t = LT[0]
         for i in range(1, n_live):
             t = min(t, LT[i])
         # the steps asked for at t, and how many lanes ask for each (a few distinct values)
         nu = 0
         nat = 0
+        allface = np.bool_(True)
         for i in range(n_live):
             if LT[i] != t:
                 continue
             AT[nat] = i
-            nat += 1
+            if mode[i] != FINGER_LINK:
+                allface = np.bool_(False)
             if DIRTY[i]:
                 if HP[i] and _inexact_matters(H[i], hmax):
                     H[i] = _exact_h(HQ, i, hmax)  # near a step of the grid: core.next_step's own
@@ -1250,40 +1308,79 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             for u in range(nu):
                 if UV[u] == OWN[i]:
                     UC[u] += 1
+                    ACL[nat] = u
                     found = True
                     break
             if not found:
                 UV[nu] = OWN[i]
                 UT[nu] = OWN_T[i]
                 UC[nu] = 1
+                ACL[nat] = nu
                 nu += 1
-        h = -1.0
-        t_new = t
-        best = 0
-        for u in range(nu):
-            if UC[u] > best or (UC[u] == best and UV[u] > h):
-                best = UC[u]
-                h = UV[u]
-                t_new = UT[u]
-        last = t_new == t_end
+            nat += 1
         ng = 0
         face = np.bool_(True)  # every lane of the group on the face (the usual case: the loops vectorize)
-        for a in range(nat):
-            i = AT[a]
-            if h <= OWN[i] and share_floor * OWN[i] <= h:
+        if allface and several:
+            # every lane at t, gathered class by class (a class's lanes in contiguous columns)
+            nc = nu
+            pos = 0
+            for u in range(nu):
+                CLO[u] = pos
+                CPOS[u] = pos
+                CH[u] = UV[u]
+                CT[u] = UT[u]
+                pos += UC[u]
+            for a in range(nat):
+                i = AT[a]
+                u = ACL[a]
+                ii = CPOS[u]
+                CPOS[u] += 1
                 stay[i] = True
-                gidx[ng] = i
-                grows[ng] = rows[i]
-                gmode[ng] = mode[i]
-                if mode[i] != FINGER_LINK:
-                    face = np.bool_(False)
-                for j in range(N_STATE):
-                    gYS[j, ng] = YS[j, i]
+                gidx[ii] = i
+                grows[ii] = rows[i]
+                gmode[ii] = mode[i]
+                gcl[ii] = u
+                gh[ii] = UV[u]
+                gtn[ii] = UT[u]
+                for j in range(N_ROLL):  # the face step's entries (the others: YS, where they are read)
+                    gYS[j, ii] = YS[j, i]
                 for j in range(N_ROLL):
-                    KS[0, j, ng] = F[j, i]
+                    KS[0, j, ii] = F[j, i]
                 for k in range(nw):
-                    gWT[k, ng] = WT[k, i]
-                ng += 1
+                    gWT[k, ii] = WT[k, i]
+            ng = nat
+        else:
+            h = -1.0
+            t_new = t
+            best = 0
+            for u in range(nu):
+                if UC[u] > best or (UC[u] == best and UV[u] > h):
+                    best = UC[u]
+                    h = UV[u]
+                    t_new = UT[u]
+            nc = 1
+            CLO[0] = 0
+            CH[0] = h
+            CT[0] = t_new
+            for a in range(nat):
+                i = AT[a]
+                if h <= OWN[i] and share_floor * OWN[i] <= h:
+                    stay[i] = True
+                    gidx[ng] = i
+                    grows[ng] = rows[i]
+                    gmode[ng] = mode[i]
+                    gcl[ng] = 0
+                    gh[ng] = h
+                    gtn[ng] = t_new
+                    if mode[i] != FINGER_LINK:
+                        face = np.bool_(False)
+                    for j in range(N_STATE):
+                        gYS[j, ng] = YS[j, i]
+                    for j in range(N_ROLL):
+                        KS[0, j, ng] = F[j, i]
+                    for k in range(nw):
+                        gWT[k, ng] = WT[k, i]
+                    ng += 1
         ngp = (ng + PAD - 1) // PAD * PAD if ng > PAD else ng
         for p in range(ng, ngp):
             grows[p] = grows[0]
@@ -1295,12 +1392,13 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             for k in range(nw):
                 gWT[k, p] = gWT[k, 0]
         if face and not losses and flat:
-            # the usual step: on the face, one vector loop over the lanes (pitchbot.engine.face_step)
-            _face_block_step(t, h, ngp, grows, W, basis, P, Pt, rtol, atol, WB, KS, FN, gWT, vals,
-                             TAU)  # fmt: skip
+            # the usual step: on the face, one vector loop over the lanes (pitchbot.engine.face_step);
+            # the padding lanes take the last class's step
+            _face_block_step(t, nc, CLO, CH, ngp, grows, W, basis, P, Pt, rtol, atol, WB, KS, FN, gWT, vals,
+                             TAU, HL)  # fmt: skip
         else:
-            _block_step(t, h, ngp, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN, ERR,
-                        gWT, vals, tau, yl, dyl, CS)  # fmt: skip
+            _block_step(t, CH[0], ngp, face, gmode, grows, W, basis, P, rtol, atol, gYS, KS, ACC, TS, YN, FN,
+                        ERR, gWT, vals, tau, yl, dyl, CS)  # fmt: skip
         fast_guards = face and plain
         if fast_guards:
             _block_guards(ngp, YN, KS, s_sol, CS, Pt, GB, FB)
@@ -1311,7 +1409,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             row = rows[i]
             m = mode[i]
             e = ERR[2, ii]
-            leave = last
+            h = gh[ii]  # the lane's step and the time it ends at (its class's)
+            t_new = gtn[ii]
+            leave = t_new == t_end
             why = np.int64(LEAVE_END)
             if not leave and not e < 1.0:
                 # rejected: the lane retries from t with a smaller step, as core._integrate_mode
@@ -1372,7 +1472,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             if why == LEAVE_CROSSING and n_cross == 1 and on_face:
                 # one guard crossed on the face: its event is located at the end of the block
                 n_pend = _pend_lane(i, ii, t, h, t, t_new, G[i, k_cross], gnew[k_cross], k_cross, fst[i, 0],
-                                    fst[i, 1], n_pend, rows, gYS, KS, YN, e_in, steps, stats, stay, PR, PT,
+                                    fst[i, 1], n_pend, rows, YS, KS, YN, e_in, steps, stats, stay, PR, PT,
                                     PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE, PSTEPS)  # fmt: skip
                 continue
             if leave:
@@ -1381,24 +1481,34 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 continue
             _accept_lane(i, ii, h, e, SCL[ii], t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G,
                          fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
-        if nscr > 0:
+        q0 = 0
+        while q0 < nscr:
             # The screened steps: core._integrate_mode's guard samples at interior points of the step,
-            # the lanes gathered into contiguous columns (one vector loop a sample, _block_samples)
-            nsp = (nscr + PAD - 1) // PAD * PAD if nscr > PAD else nscr
-            for q in range(nsp):
-                ii = SIDX[q] if q < nscr else SIDX[0]
-                srows[q] = grows[ii]
+            # the lanes of a class (one step size: SIDX ascends, so its lanes are in a run q0..q1-1)
+            # gathered into contiguous columns (one vector loop a sample, _block_samples)
+            c = gcl[SIDX[q0]]
+            q1 = q0 + 1
+            while q1 < nscr and gcl[SIDX[q1]] == c:
+                q1 += 1
+            h = CH[c]
+            t_new = CT[c]
+            nrun = q1 - q0
+            nsp = (nrun + PAD - 1) // PAD * PAD if nrun > PAD else nrun
+            for p in range(nsp):
+                ii = SIDX[q0 + p] if p < nrun else SIDX[q0]
+                srows[p] = grows[ii]
                 for j in range(N_ROLL):
-                    SY[j, q] = gYS[j, ii]
-                    SYN[j, q] = YN[j, ii]
+                    SY[j, p] = gYS[j, ii]
+                    SYN[j, p] = YN[j, ii]
                 for k in range(13):
                     for j in range(N_ROLL):
-                        SKS[k, j, q] = KS[k, j, ii]
+                        SKS[k, j, p] = KS[k, j, ii]
                 for k in range(nw):
-                    sWT[k, q] = gWT[k, ii]
+                    sWT[k, p] = gWT[k, ii]
             _block_samples(t, h, nsp, gmode, srows, W, basis, P, Pt, SY, SYN, SKS, SF, STS, ACC, CS, SGB, SFB,
                            sWT, vals, tau)  # fmt: skip
-            for q in range(nscr):
+            for p in range(nrun):
+                q = q0 + p  # the lane's entries of SIDX, SGE, SFE (p: of the gathered columns)
                 ii = SIDX[q]
                 i = gidx[ii]
                 # core._integrate_mode's walk over the sub-intervals, on a copy of the lane's force record
@@ -1416,7 +1526,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     if k <= GUARD_SAMPLES:
                         tb = t + h * k / (GUARD_SAMPLES + 1)
                         for kk in range(N_GUARD):
-                            gb[kk] = SGB[k, kk, q]
+                            gb[kk] = SGB[k, kk, p]
                     else:
                         tb = t_new
                         for kk in range(N_GUARD):
@@ -1430,7 +1540,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     if crossed:
                         break
                     if k <= GUARD_SAMPLES:
-                        core._track_forces(SFB[k, 0, q], SFB[k, 1, q], floor, fs)
+                        core._track_forces(SFB[k, 0, p], SFB[k, 1, p], floor, fs)
                     level = floor * fs[0]
                     if ga[0] >= level > gb[0] and level > 0.0:
                         # the friction ratio at the exact crossing of the floor (core._integrate_mode's)
@@ -1441,9 +1551,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                             JT[n_jobs] = t
                             JH[n_jobs] = h
                             for j in range(N_ROLL):
-                                JY[j, n_jobs] = gYS[j, ii]
+                                JY[j, n_jobs] = YS[j, i]
                                 for r in range(7):
-                                    JF[r, j, n_jobs] = SF[r, j, q]
+                                    JF[r, j, n_jobs] = SF[r, j, p]
                             JA[n_jobs] = ta
                             JB[n_jobs] = tb
                             JGA[n_jobs] = ga[0] - level
@@ -1453,10 +1563,10 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                         else:
                             # (the deferred crossings are full: here and now)
                             for j in range(N_STATE):
-                                y[j] = gYS[j, ii]
+                                y[j] = YS[j, i]
                             for r in range(7):
                                 for j in range(N_ROLL):
-                                    FL[r, j] = SF[r, j, q]
+                                    FL[r, j] = SF[r, j, p]
                             tf = core._locate(mode[i], t, h, y, FL, ta, tb, ga[0] - level, gb[0] - level,
                                               g_fn, level, W[row], basis, P, yl, dyl, gtmp)  # fmt: skip
                             core._dense_eval(t, h, y, FL, tf, yl, n_roll)
@@ -1472,7 +1582,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                         # the event is located at the end of the block, from this sub-interval and the
                         # force record of the walk up to it (core._integrate_mode's)
                         n_pend = _pend_lane(i, ii, t, h, ta, tb, ga[k_cross], gb[k_cross], k_cross, fs[0],
-                                            fs[1], n_pend, rows, gYS, KS, YN, e_in, steps, stats, stay, PR,
+                                            fs[1], n_pend, rows, YS, KS, YN, e_in, steps, stats, stay, PR,
                                             PT, PH, PY, PK, PYN, PA, PB, PGA, PGB, PWH, PFS, PE,
                                             PSTEPS)  # fmt: skip
                         continue
@@ -1488,13 +1598,24 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     gnew[k] = SGE[k, q]
                 _accept_lane(i, ii, h, ERR[2, ii], SCL[ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew,
                              YS, YN, F, FN, G, fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
+            q0 = q1
         # remove the lanes that left: the last live lane fills each hole (the lanes' order is free: each
         # lane's numbers are its own, and the group's step does not depend on the order), the holes from
-        # the highest (gidx ascends), so that the lane moved in is always live
-        for a in range(ng - 1, -1, -1):
+        # the highest, so that the lane moved in is always live (gidx is in class order: the holes, a few
+        # a pass, sorted here)
+        nh = 0
+        for a in range(ng):
             i = gidx[a]
             if stay[i]:
                 continue
+            k = nh
+            while k > 0 and HOLE[k - 1] < i:
+                HOLE[k] = HOLE[k - 1]
+                k -= 1
+            HOLE[k] = i
+            nh += 1
+        for a in range(nh):
+            i = HOLE[a]
             n_live -= 1
             src = n_live
             if src != i:
@@ -1550,7 +1671,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         f_o, g_o, fs_o, stay_o, SIDX_o, srows_o, sWT_o, SY_o, SYN_o, SKS_o, SF_o, STS_o, SGB_o, SFB_o, ga_o,
         gb_o, gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
         PGA_o, PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o, JR_o, JT_o,
-        JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o,
+        JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o, ACL_o, CLO_o, CPOS_o, CH_o, CT_o,
+        gcl_o, gh_o, gtn_o, HL_o, HOLE_o,
     ))
     return 0
 
