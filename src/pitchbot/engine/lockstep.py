@@ -45,8 +45,9 @@ time, each with its own step, in classes by step size (where the pass takes one
 step size: off the face or with joint losses, the lanes that ask for the step
 most of them ask for, the others in later passes); a lane that took a smaller
 step catches up with the others at a grid point (the block's lanes keep their
-own times).  One pass for all the classes at t, not one a class (stop 33): 148
-passes a vertical block became 84, 86 horizontal 67.  With the scalar engine on the
+own times).  One pass for all the classes at t, not one a class (stop 33; 20,000
+throws): 149 passes a vertical block became 106 (55 lanes a pass on average, now 79),
+86 horizontal 73 (90 lanes, now 107).  With the scalar engine on the
 same grid and the same arithmetic in the same order (the basis terms are
 ``torque``'s own recurrence, summed in its order), every throw is the scalar
 engine's bit for bit (tested) on every status, mode sequence, release value,
