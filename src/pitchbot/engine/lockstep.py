@@ -897,12 +897,38 @@ def _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, f
     stay[i] = False
 
 
+@njit(cache=True, error_model="numpy")
+def _force_ratios(nl, FB, RB):
+    """RB[i] = |f_t| / f_n of the contact forces FB (2 x lanes, N) for the lanes i < nl: one vector loop.
+
+    :func:`core._track_forces`'s division (the same numbers), taken out of the lanes' chains of
+    dependent operations in :func:`_accept_lane` (where f_n <= 0 the value is not read).
+    """
+    for i in range(nl):
+        RB[i] = abs(FB[1, i]) / FB[0, i]
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _accept_lane(i, ii, h, e, sc, t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G, fst, fs, H,
+def _track_forces_at(fn, ratio, floor, state):
+    """:func:`core._track_forces` with the ratio |f_t| / f_n from the caller (:func:`_force_ratios`)."""
+    if fn > state[0]:
+        state[0] = fn
+    if fn > 0.0 and fn >= floor * state[0]:
+        if ratio > state[1]:
+            state[1] = ratio
+
+
+# core.grid_step inlined (the same function, so the same numbers): a call a lane and step
+_grid_step = njit(error_model="numpy", inline="always")(core.grid_step.py_func)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _accept_lane(i, ii, h, e, sc, t_new, hmax, floor, fn_new, ratio, gnew, YS, YN, F, FN, G, fst, fs, H,
                  REJ, steps, LT, DIRTY, HQ, HP):  # fmt: skip
     """Lane i takes the step (column ii of the group) it was accepted for, as core._integrate_mode.
 
-    gnew: its guards at the new state, (fn_new, ft_new) the contact forces there, N; after
+    gnew: its guards at the new state, fn_new the normal force there, N, and ratio the
+    friction ratio |f_t| / f_n there (:func:`_force_ratios`); after
     a rejection the step does not grow (``REJ``).  The next step size H[i] is
     :func:`_quick_next_step`'s; where that may be off in its last bits (HP[i]), HQ[:, i]
     keeps what :func:`core.next_step` takes (:func:`_exact_h`).
@@ -922,7 +948,7 @@ def _accept_lane(i, ii, h, e, sc, t_new, hmax, floor, fn_new, ft_new, gnew, YS, 
         G[i, k] = gnew[k]
     for k in range(2):
         fs[k] = fst[i, k]
-    core._track_forces(fn_new, ft_new, floor, fs)  # the forces at the new state, from core.guards
+    _track_forces_at(fn_new, ratio, floor, fs)  # the forces at the new state, from core.guards
     fst[i, 0] = fs[0]
     fst[i, 1] = fs[1]
     H[i] = h_next
@@ -1028,6 +1054,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     FN_o = np.zeros((nlp, N_STATE))
     ERR_o = WB_o[face_step.O_ERR * S : (face_step.O_ERR + 3) * S].reshape((3, S))
     SCL_o = np.zeros(nlp)  # SAFETY * err**(-1/8) of each lane's step (_quick_next_step), from ERR[2]
+    RB_o = np.zeros(nlp)  # |f_t| / f_n at each lane's new state (_force_ratios)
     vals_o = np.zeros(max(nw, 1))
     tau_o = np.zeros(nlp)
     TAU_o = WB_o[face_step.O_TAU * S : (face_step.O_TAU + 13) * S].reshape((13, S))  # stage torques, N m
@@ -1144,6 +1171,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     FN = borrow(FN_o)
     ERR = borrow(ERR_o)
     SCL = borrow(SCL_o)
+    RB = borrow(RB_o)
     vals = borrow(vals_o)
     tau = borrow(tau_o)
     TAU = borrow(TAU_o)
@@ -1303,7 +1331,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 if HP[i] and _inexact_matters(H[i], hmax):
                     H[i] = _exact_h(HQ, i, hmax)  # near a step of the grid: core.next_step's own
                     HP[i] = False
-                OWN[i], OWN_T[i] = core.grid_step(t, H[i], hmax, t_end)
+                OWN[i], OWN_T[i] = _grid_step(t, H[i], hmax, t_end)
                 DIRTY[i] = False
             found = False
             for u in range(nu):
@@ -1403,6 +1431,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         fast_guards = face and plain
         if fast_guards:
             _block_guards(ngp, YN, KS, s_sol, CS, Pt, GB, FB)
+            _force_ratios(ngp, FB, RB)
         _error_powers(ngp, ERR, SCL)
         nscr = 0
         for ii in range(ng):
@@ -1480,7 +1509,8 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 _leave_lane(i, ii, why, t, h, e, rows, mode, YS, H, REJ, OWN, e_in, steps, fst, KS, YN, stats,
                             seq, starts, y, fs, stay, HQ, HP, hmax)  # fmt: skip
                 continue
-            _accept_lane(i, ii, h, e, SCL[ii], t_new, hmax, floor, fn_new, ft_new, gnew, YS, YN, F, FN, G,
+            ratio = RB[ii] if fast_guards else abs(ft_new) / fn_new
+            _accept_lane(i, ii, h, e, SCL[ii], t_new, hmax, floor, fn_new, ratio, gnew, YS, YN, F, FN, G,
                          fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
         q0 = 0
         while q0 < nscr:
@@ -1597,8 +1627,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 fst[i, 1] = fs[1]
                 for k in range(N_GUARD):
                     gnew[k] = SGE[k, q]
-                _accept_lane(i, ii, h, ERR[2, ii], SCL[ii], t_new, hmax, floor, SFE[0, q], SFE[1, q], gnew,
-                             YS, YN, F, FN, G, fst, fs, H, REJ, steps, LT, DIRTY, HQ, HP)  # fmt: skip
+                _accept_lane(i, ii, h, ERR[2, ii], SCL[ii], t_new, hmax, floor, SFE[0, q],
+                             abs(SFE[1, q]) / SFE[0, q], gnew, YS, YN, F, FN, G, fst, fs, H, REJ, steps, LT,
+                             DIRTY, HQ, HP)  # fmt: skip
             q0 = q1
         # remove the lanes that left: the last live lane fills each hole (the lanes' order is free: each
         # lane's numbers are its own, and the group's step does not depend on the order), the holes from
@@ -1673,7 +1704,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         gb_o, gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
         PGA_o, PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o, JR_o, JT_o,
         JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o, ACL_o, CLO_o, CPOS_o, CH_o, CT_o,
-        gcl_o, gh_o, gtn_o, HL_o, HOLE_o,
+        gcl_o, gh_o, gtn_o, HL_o, HOLE_o, RB_o,
     ))
     return 0
 
