@@ -87,7 +87,7 @@ the scalar engine's throughput horizontal and 3.35-3.4x vertical without the re-
 check (stop 31, ``benchmarks/engine.py``, two threads, two runs: 206,000-214,000 and
 145,000-146,000 throws/s; stop 30: 3.2-3.4x and 2.9-3.3x, before :func:`run_lockstep`'s
 chunks of equal size; stop 32, three runs on a busier host: 3.6-3.8x and 2.8-3.7x; stop 33,
-with a pass for all the classes at t, two runs at load 0.5-1.9: 2.9-3.3x and 2.9-3.2x), bit for bit.
+with a pass for all the classes at t, three runs at load 0.5-1.9: 2.9-3.3x and 2.9-3.7x), bit for bit.
 ``AUTO_USES_LOCKSTEP`` is on.
 """
 
