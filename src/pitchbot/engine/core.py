@@ -771,10 +771,19 @@ def _track_friction(mode, y, dy, P, floor, state):
 @njit(cache=True, error_model="numpy")
 def _track_forces(fn, ft, floor, state):
     """:func:`_track_friction` from the contact forces (N) of the state, already computed."""
+    _track_forces_at(fn, abs(ft) / fn, floor, state)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _track_forces_at(fn, ratio, floor, state):
+    """:func:`_track_forces` with the friction ratio |f_t| / f_n (read only where f_n > 0) given.
+
+    The lockstep engine computes the ratio for all lanes of a pass in one vector loop
+    (:func:`pitchbot.engine.lockstep._force_ratios`), the same division, so the same numbers.
+    """
     if fn > state[0]:
         state[0] = fn
     if fn > 0.0 and fn >= floor * state[0]:
-        ratio = abs(ft) / fn
         if ratio > state[1]:
             state[1] = ratio
 

@@ -314,6 +314,12 @@ def _block_torque(ts, rows, W, basis, P, WT, vals, tau, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _group_torque(ts, rows, W, basis, P, WT, vals, tau, nl):
+    """:func:`_block_torque` of the lanes 0..nl-1 (a whole group), N m."""
+    _block_torque(ts, rows, W, basis, P, WT, vals, tau, np.int64(0), nl)  # np.int64: not a literal
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _lincomb(KS, row, m, j, acc, nl):
     """acc[i] = sum of row[k] KS[k, j, i] over k < m for the lanes i < nl, summed from 0.0 in k's order.
 
@@ -430,7 +436,6 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
     n = N_ROLL
     losses = joint.has_losses(P)
     Pt = to_fixed_tuple(P, P_SIZE)  # the parameters as values: the loops over the lanes vectorize
-    zero = np.int64(0)  # not a literal (test_compile_signatures)
     for s in range(1, 13):
         # stage s from the s stages before it; the 13th evaluation is at the solution (weights B)
         row = A[s] if s < 12 else B
@@ -445,7 +450,7 @@ def _block_step(t, h, nl, face, mode, rows, W, basis, P, rtol, atol, YS, KS, ACC
             for j in range(n):
                 for i in range(nl):
                     YN[j, i] = TS[j, i]
-        _block_torque(ts, rows, W, basis, P, WT, vals, tau, zero, nl)
+        _group_torque(ts, rows, W, basis, P, WT, vals, tau, nl)
         if losses:
             # joint damping: the whole right-hand side, a lane at a time
             for i in range(nl):
@@ -541,14 +546,13 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
     """
     n = N_ROLL
     face = np.bool_(True)
-    zero = np.int64(0)  # not a literal (test_compile_signatures)
     for s in range(13, 16):
         row = A_EXTRA[s - 13]
         for j in range(n):
             _lincomb(SKS, row, s, j, ACC[j], nl)
             for i in range(nl):
                 STS[j, i] = SY[j, i] + h * ACC[j, i]
-        _block_torque(t + C_EXTRA[s - 13] * h, rows, W, basis, P, WT, vals, tau, zero, nl)
+        _group_torque(t + C_EXTRA[s - 13] * h, rows, W, basis, P, WT, vals, tau, nl)
         _block_rates(s, nl, face, mode, tau, STS, SKS, CS, Pt)
     n_d = np.int64(16)
     for j in range(n):
@@ -575,7 +579,7 @@ def _block_samples(t, h, nl, mode, rows, W, basis, P, Pt, SY, SYN, SKS, SF, STS,
                     else:
                         acc *= 1.0 - x
                 STS[j, i] = acc + SY[j, i]
-        _block_torque(tb, rows, W, basis, P, WT, vals, tau, zero, nl)
+        _group_torque(tb, rows, W, basis, P, WT, vals, tau, nl)
         _block_rates(s_d, nl, face, mode, tau, STS, SKS, CS, Pt)
         _block_guards(nl, STS, SKS, s_d, CS, Pt, SGB[k], SFB[k])
 
@@ -909,16 +913,6 @@ def _force_ratios(nl, FB, RB):
         RB[i] = abs(FB[1, i]) / FB[0, i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _track_forces_at(fn, ratio, floor, state):
-    """:func:`core._track_forces` with the ratio |f_t| / f_n from the caller (:func:`_force_ratios`)."""
-    if fn > state[0]:
-        state[0] = fn
-    if fn > 0.0 and fn >= floor * state[0]:
-        if ratio > state[1]:
-            state[1] = ratio
-
-
 # core.grid_step inlined (the same function, so the same numbers): a call a lane and step
 _grid_step = njit(error_model="numpy", inline="always")(core.grid_step.py_func)
 
@@ -949,7 +943,7 @@ def _accept_lane(i, ii, h, e, sc, t_new, hmax, floor, fn_new, ratio, gnew, YS, Y
         G[i, k] = gnew[k]
     for k in range(2):
         fs[k] = fst[i, k]
-    _track_forces_at(fn_new, ratio, floor, fs)  # the forces at the new state, from core.guards
+    core._track_forces_at(fn_new, ratio, floor, fs)  # the forces at the new state, from core.guards
     fst[i, 0] = fs[0]
     fst[i, 1] = fs[1]
     H[i] = h_next
@@ -1036,9 +1030,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     AT_o = np.zeros(nl, dtype=np.int64)  # the lanes at the pass's time
     grows_o = np.zeros(nlp, dtype=np.int64)
     gmode_o = np.zeros(nlp, dtype=np.int64)
-    gcl_o = np.zeros(nlp, dtype=np.int64)  # each group lane's class
-    gh_o = np.zeros(nlp)  # its step, s
-    gtn_o = np.zeros(nlp)  # and the time it ends at, s
+    gcl_o = np.zeros(nlp, dtype=np.int64)  # each group lane's class (its step and end time: CH, CT)
     gYS_o = WB_o[face_step.O_YS * S : (face_step.O_YS + N_STATE) * S].reshape((N_STATE, S))
     gWT_o = np.zeros((max(nw, 1), nlp))
     e_in_o = np.zeros(nl)
@@ -1155,8 +1147,6 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
     grows = borrow(grows_o)
     gmode = borrow(gmode_o)
     gcl = borrow(gcl_o)
-    gh = borrow(gh_o)
-    gtn = borrow(gtn_o)
     gYS = borrow(gYS_o)
     gWT = borrow(gWT_o)
     e_in = borrow(e_in_o)
@@ -1370,8 +1360,6 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                 grows[ii] = rows[i]
                 gmode[ii] = mode[i]
                 gcl[ii] = u
-                gh[ii] = UV[u]
-                gtn[ii] = UT[u]
                 for j in range(N_ROLL):  # the face step's entries (the others: YS, where they are read)
                     gYS[j, ii] = YS[j, i]
                 for j in range(N_ROLL):
@@ -1400,8 +1388,6 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
                     grows[ng] = rows[i]
                     gmode[ng] = mode[i]
                     gcl[ng] = 0
-                    gh[ng] = h
-                    gtn[ng] = t_new
                     if mode[i] != FINGER_LINK:
                         face = np.bool_(False)
                     for j in range(N_STATE):
@@ -1440,8 +1426,9 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
             row = rows[i]
             m = mode[i]
             e = ERR[2, ii]
-            h = gh[ii]  # the lane's step and the time it ends at (its class's)
-            t_new = gtn[ii]
+            c = gcl[ii]
+            h = CH[c]  # the lane's step and the time it ends at (its class's)
+            t_new = CT[c]
             leave = t_new == t_end
             why = np.int64(LEAVE_END)
             if not leave and not e < 1.0:
@@ -1705,7 +1692,7 @@ def run_block(rows_in, W, basis, P, opts, seq, seq_t, stats, starts, share_floor
         gb_o, gtmp_o, FL_o, SGE_o, SFE_o, AT_o, TAU_o, WB_o, PR_o, PT_o, PH_o, PY_o, PK_o, PYN_o, PA_o, PB_o,
         PGA_o, PGB_o, PWH_o, PFS_o, PE_o, PSTEPS_o, PSIDE_o, PWID_o, PDONE_o, PC_o, PF_o, TT_o, JR_o, JT_o,
         JH_o, JY_o, JF_o, JA_o, JB_o, JGA_o, JGB_o, JWH_o, JOFF_o, POFF_o, ACL_o, CLO_o, CPOS_o, CH_o, CT_o,
-        gcl_o, gh_o, gtn_o, HL_o, HOLE_o, RB_o,
+        gcl_o, HL_o, HOLE_o, RB_o,
     ))
     return 0
 
