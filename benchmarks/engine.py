@@ -4,7 +4,10 @@ Prints, for each plane, mu and re-contact setting: throws per second on N random
 from the paper's weight ranges (after a warm-up that also compiles) of the lockstep
 engine (``lock/s``, ``batch_engine="lockstep"``, what ``"auto"`` takes for batches of
 512 or more) and of the scalar one (``scalar/s``, ``core.simulate_many``), their ratio
-(``lk/sc``), the throws per CPU-second (``lk/cpu``, ``sc/cpu``: process CPU time over
+(``lk/sc``, from each engine's best run), the median of the ratios of the rounds
+(``pair``: in each round the two engines run one after the other, so a burst of load
+from another tenant that slows one round does not make the ratio; the two figures
+differ by the noise of the run), the throws per CPU-second (``lk/cpu``, ``sc/cpu``: process CPU time over
 all threads, the per-core figure, which the machine's load inflates much less than the
 wall clock), the fraction of integrator steps taken inside blocks (``inblk``), and
 ``same``: whether the lockstep and scalar rows are bit-identical on all N throws (every
@@ -39,7 +42,7 @@ from pitchbot import simulate_batch
 from pitchbot.engine import core
 from pitchbot.engine.lockstep import S_BLOCK_STEPS
 from pitchbot.engine.reference import reference_batch
-from pitchbot.params import default_params
+from pitchbot.params import ParameterError, default_params
 from pitchbot.simulate import BatchSimulator, EngineOptions
 
 
@@ -57,11 +60,19 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=100000, help="throws timed on the batch engine (default 100000)")
     ap.add_argument("--sample", type=int, default=200, help="throws run on the scipy reference (default 200)")
     ap.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs of each engine (alternating): the best")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="timed rounds, each engine once a round (default 3): best runs, rounds' ratio")
     ap.add_argument("--mu", type=float, default=1.0, help="friction of the sliding run (default 1)")
     args = ap.parse_args()
+    for name in ("n", "sample", "repeat"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name} must be at least 1, got {getattr(args, name)}")
+    try:
+        dataclasses.replace(default_params("horizontal"), mu=args.mu)
+    except ParameterError as err:
+        ap.error(f"--mu: {err}")
     rng = np.random.default_rng(args.seed)
-    print(f"{'plane':<11}{'mu':>5}{'check':>6}{'lock/s':>9}{'scalar/s':>9}{'lk/sc':>6}{'lk/cpu':>8}{'sc/cpu':>8}"
+    print(f"{'plane':<11}{'mu':>5}{'check':>6}{'lock/s':>9}{'scalar/s':>9}{'lk/sc':>6}{'pair':>6}{'lk/cpu':>8}{'sc/cpu':>8}"
           f"{'inblk':>6}{'same':>5}{'scipy/s':>8}{'ratio':>7}{'max|dv|':>9}{'max|dd|':>9}{'max|dw|':>9}"
           f"{'max|dt|':>9}{'status=':>8}{'modes=':>7}{'load':>6}")  # fmt: skip
     for plane in ("horizontal", "vertical"):
@@ -84,6 +95,7 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
     rows = {}
     wall = {}
     cpu = {}
+    rounds: dict[str, list[float]] = {e: [] for e in engines}
     for engine, sim in sims.items():
         sim.run(W[:600])  # warm-up (compile or load the cache)
         wall[engine] = cpu[engine] = np.inf
@@ -93,13 +105,15 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
             t0 = time.perf_counter()
             c0 = time.process_time()
             rows[engine] = sim.run(W)
-            wall[engine] = min(wall[engine], time.perf_counter() - t0)
+            rounds[engine].append(time.perf_counter() - t0)
+            wall[engine] = min(wall[engine], rounds[engine][-1])
             cpu[engine] = min(cpu[engine], time.process_time() - c0)
     stats = sims["lockstep"].last_stats
     blk = stats[:, S_BLOCK_STEPS].sum() / rows["lockstep"][1][:, core.O_N_STEPS].sum()
     pairs = zip(rows["lockstep"][1:], rows["scalar"][1:], strict=True)
     same = all(np.array_equal(a, b, equal_nan=True) for a, b in pairs)
     rate = args.n / wall["lockstep"]
+    pair = float(np.median(np.array(rounds["scalar"]) / np.array(rounds["lockstep"])))
     ref_cols = f"{'-':>8}{'-':>7}{'-':>9}{'-':>9}{'-':>9}{'-':>9}{'-':>8}{'-':>7}"
     if check:
         Ws = W[: args.sample]
@@ -121,7 +135,7 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
         )
     print(
         f"{plane:<11}{mu:>5g}{'on' if check else 'off':>6}{rate:>9.0f}{args.n / wall['scalar']:>9.0f}"
-        f"{wall['scalar'] / wall['lockstep']:>6.2f}"
+        f"{wall['scalar'] / wall['lockstep']:>6.2f}{pair:>6.2f}"
         f"{args.n / cpu['lockstep']:>8.0f}{args.n / cpu['scalar']:>8.0f}"
         f"{blk:>6.0%}{'yes' if same else 'NO':>5}{ref_cols}{os.getloadavg()[0]:>6.2f}",
         flush=True,

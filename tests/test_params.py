@@ -61,6 +61,15 @@ def test_validation_names_the_value(changes, word):
         RobotParams().replace(**changes)
 
 
+def test_nan_friction_names_what_is_allowed_inf_included():
+    # mu and mu_static may be inf (rolling only): a NaN there is told the range with inf, not "finite"
+    for name in ("mu", "mu_static"):
+        with pytest.raises(ParameterError, match=rf"^{name} = nan .*allowed: a number from 0 .*, or inf$"):
+            RobotParams().replace(**{name: float("nan")})
+    with pytest.raises(ParameterError, match=r"^r = nan .*allowed: a finite number$"):
+        RobotParams().replace(r=float("nan"))
+
+
 def test_unknown_name():
     with pytest.raises(ParameterError, match="unknown parameter 'length'"):
         load_params(assignments=["length=0.2"])
