@@ -7,9 +7,14 @@ engine (``lock/s``, ``batch_engine="lockstep"``, what ``"auto"`` takes for batch
 (``lk/sc``, from each engine's best run), the median of the ratios of the rounds
 (``pair``: in each round the two engines run one after the other, so a burst of load
 from another tenant that slows one round does not make the ratio; the two figures
-differ by the noise of the run), the throws per CPU-second (``lk/cpu``, ``sc/cpu``: process CPU time over
-all threads, the per-core figure, which the machine's load inflates much less than the
-wall clock), the fraction of integrator steps taken inside blocks (``inblk``), and
+differ by the noise of the run), the share of the lockstep engine's best run spent in
+its second pass (``tail``: the scalar path finishing each throw from its hand-off,
+:func:`pitchbot.engine.lockstep.run_lockstep`) and the ratio with the blocks alone
+(``bl/sc``: the scalar engine's best run over the blocks' time in the lockstep engine's
+best run, what the ratio would be if the second pass cost nothing), the throws per
+CPU-second (``lk/cpu``, ``sc/cpu``: process CPU time over all threads, the per-core
+figure, which the machine's load inflates much less than the wall clock), the fraction
+of integrator steps taken inside blocks (``inblk``), and
 ``same``: whether the lockstep and scalar rows are bit-identical on all N throws (every
 output column, mode sequence and entry time).  ``check``: ``off`` is a search's setting
 (no post-release re-contact check; ``search --recontact`` and the second pass add it),
@@ -72,7 +77,7 @@ def main() -> None:
     except ParameterError as err:
         ap.error(f"--mu: {err}")
     rng = np.random.default_rng(args.seed)
-    print(f"{'plane':<11}{'mu':>5}{'check':>6}{'lock/s':>9}{'scalar/s':>9}{'lk/sc':>6}{'pair':>6}{'lk/cpu':>8}{'sc/cpu':>8}"
+    print(f"{'plane':<11}{'mu':>5}{'check':>6}{'lock/s':>9}{'scalar/s':>9}{'lk/sc':>6}{'pair':>6}{'tail':>5}{'bl/sc':>6}{'lk/cpu':>8}{'sc/cpu':>8}"
           f"{'inblk':>6}{'same':>5}{'scipy/s':>8}{'ratio':>7}{'max|dv|':>9}{'max|dd|':>9}{'max|dw|':>9}"
           f"{'max|dt|':>9}{'status=':>8}{'modes=':>7}{'load':>6}")  # fmt: skip
     for plane in ("horizontal", "vertical"):
@@ -96,6 +101,7 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
     wall = {}
     cpu = {}
     rounds: dict[str, list[float]] = {e: [] for e in engines}
+    passes: list[np.ndarray] = []  # the lockstep rounds' (blocks, second pass) wall times, s
     for engine, sim in sims.items():
         sim.run(W[:600])  # warm-up (compile or load the cache)
         wall[engine] = cpu[engine] = np.inf
@@ -106,6 +112,8 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
             c0 = time.process_time()
             rows[engine] = sim.run(W)
             rounds[engine].append(time.perf_counter() - t0)
+            if engine == "lockstep":
+                passes.append(np.array(sim.last_pass_times))
             wall[engine] = min(wall[engine], rounds[engine][-1])
             cpu[engine] = min(cpu[engine], time.process_time() - c0)
     stats = sims["lockstep"].last_stats
@@ -114,6 +122,9 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
     same = all(np.array_equal(a, b, equal_nan=True) for a, b in pairs)
     rate = args.n / wall["lockstep"]
     pair = float(np.median(np.array(rounds["scalar"]) / np.array(rounds["lockstep"])))
+    split = passes[int(np.argmin(rounds["lockstep"]))]  # the best lockstep round's two passes
+    tail = split[1] / split.sum()
+    blocks_ratio = wall["scalar"] / split[0]
     ref_cols = f"{'-':>8}{'-':>7}{'-':>9}{'-':>9}{'-':>9}{'-':>9}{'-':>8}{'-':>7}"
     if check:
         Ws = W[: args.sample]
@@ -135,7 +146,7 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
         )
     print(
         f"{plane:<11}{mu:>5g}{'on' if check else 'off':>6}{rate:>9.0f}{args.n / wall['scalar']:>9.0f}"
-        f"{wall['scalar'] / wall['lockstep']:>6.2f}{pair:>6.2f}"
+        f"{wall['scalar'] / wall['lockstep']:>6.2f}{pair:>6.2f}{tail:>5.0%}{blocks_ratio:>6.2f}"
         f"{args.n / cpu['lockstep']:>8.0f}{args.n / cpu['scalar']:>8.0f}"
         f"{blk:>6.0%}{'yes' if same else 'NO':>5}{ref_cols}{os.getloadavg()[0]:>6.2f}",
         flush=True,

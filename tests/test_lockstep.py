@@ -233,15 +233,22 @@ def test_lockstep_batch_in_several_chunks_and_a_reused_buffer(monkeypatch):
     """run_lockstep's chunks (blocks, then core.simulate_many from the hand-off buffer): a batch of
     four equal chunks (197, 198, 198, 198 rows of at most 260), run three times on one simulator (the
     buffer of 260 rows reused, a batch of two chunks between), equals the scalar engine and the
-    one-chunk run."""
+    one-chunk run, and records the wall time of its two passes."""
     W = mixed_weights(3 * 260 + 11, seed=11)
     params = RobotParams()
     whole = run(W, params, "horizontal", "lockstep")
     monkeypatch.setattr(lockstep, "CHUNK", 260)
     sim = BatchSimulator(params, "horizontal", EngineOptions(batch_engine="lockstep"))
+    previous = None
     for batch in (W, W[:400], W):
         _, out, seq, seq_t = sim.run(batch)
         assert sim._starts is not None and sim._starts.shape[0] == 260
+        # the wall times of the run's two passes (blocks, second pass), s: each run's own, not summed
+        times = sim.last_pass_times
+        assert times is not None and times.shape == (2,)
+        assert np.all(np.isfinite(times)) and np.all(times > 0.0)
+        assert times is not previous
+        previous = times
         scalar = run(batch, params, "horizontal", "scalar")
         assert_same((out, seq, seq_t, None), scalar)
     assert_same((out, seq, seq_t, None), whole)

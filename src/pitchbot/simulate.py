@@ -944,6 +944,8 @@ class BatchSimulator:
         self.n_throws = 0
         # lockstep per-throw statistics of the last run (N x lockstep.N_STATS)
         self.last_stats: np.ndarray | None = None
+        # and the wall time of its two passes, s: the blocks and the second pass (lockstep.run_lockstep)
+        self.last_pass_times: np.ndarray | None = None
         self._starts: np.ndarray | None = None  # the lockstep engine's hand-off buffer, reused between runs
 
     @property
@@ -997,9 +999,10 @@ class BatchSimulator:
                     shared = engine == "shared" or (engine == "auto" and lockstep.AUTO_SHARES_STEPS)
                     floor = lockstep.SHARE_FLOOR if shared else 1.0
                     stats = self.last_stats
+                    self.last_pass_times = np.zeros(2)
                     self._starts = lockstep.run_lockstep(
                         W, self._table, self._P, self._opts, out, seq, seq_t, stats, lockstep.LANES, floor,
-                        self._starts,
+                        self._starts, self.last_pass_times,
                     )  # fmt: skip
                 else:
                     core.simulate_many(W, self._table, self._P, self._opts, out, seq, seq_t, _NO_STARTS)

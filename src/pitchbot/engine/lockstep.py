@@ -94,6 +94,7 @@ with a pass for all the classes at t, three runs at load 0.5-1.9: 2.9-3.3x and 2
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from numba import njit, prange
@@ -1751,6 +1752,7 @@ def run_lockstep(
     lanes: int = LANES,
     share_floor: float = 1.0,
     starts: np.ndarray | None = None,
+    pass_times: np.ndarray | None = None,
 ) -> np.ndarray:
     """Simulate every row of W (N x n_weights) into out/seq/seq_t on the lockstep engine.
 
@@ -1765,7 +1767,8 @@ def run_lockstep(
     ``starts``: a work buffer of at least min(N, CHUNK) x core.N_RESUME float64 to
     reuse between calls (allocated when None or smaller);
     returns the buffer it used, for the next call.  ``stats`` (N x N_STATS) receives
-    the per-throw statistics of :func:`simulate_many_lockstep`.
+    the per-throw statistics of :func:`simulate_many_lockstep`.  ``pass_times`` (2 float64,
+    or None): the wall time of the blocks and of the second pass, s, added to its entries.
     """
     n = W.shape[0]
     rows = min(n, CHUNK)
@@ -1777,6 +1780,11 @@ def run_lockstep(
     for c in range(chunks):
         lo, hi = c * n // chunks, (c + 1) * n // chunks
         w, sq, sq_t, st = W[lo:hi], seq[lo:hi], seq_t[lo:hi], starts[: hi - lo]
+        t0 = time.perf_counter()
         simulate_many_lockstep(w, basis, P, opts, sq, sq_t, stats[lo:hi], st, lanes, share_floor)
+        t1 = time.perf_counter()
         core.simulate_many(w, basis, P, opts, out[lo:hi], sq, sq_t, st)
+        if pass_times is not None:
+            pass_times[0] += t1 - t0
+            pass_times[1] += time.perf_counter() - t1
     return starts
