@@ -306,8 +306,9 @@ class RobotParams:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise bad(name, value, "a number")
-            if math.isnan(value) or (math.isinf(value) and name not in ("mu", "mu_static")):
-                raise bad(name, value, range_text(name) if name in ("mu", "mu_static") else "a finite number")
+            inf_ok = name in ("mu", "mu_static")  # inf: a rolling disk that never slides
+            if math.isnan(value) or (math.isinf(value) and not inf_ok):
+                raise bad(name, value, range_text(name) if inf_ok else "a finite number")
             rng = PARAM_RANGES.get(name)
             if rng is not None and not _in_range(rng, value):
                 raise ParameterError(f"{name} = {show(value)} is out of range; allowed: {range_text(name)}")
