@@ -67,7 +67,8 @@ def drop_stale_numba_cache(root: Path | None = None) -> bool:
     try:
         sources = set(_engine_sources(root))
         for path in root.rglob("*.py"):
-            if "njit(" in path.read_text(encoding="utf-8", errors="replace"):
+            text = path.read_text(encoding="utf-8", errors="replace")
+            if "njit(" in text or "@intrinsic" in text:  # compiled code, or code generated into it
                 sources.add(path)
         digest = _digest(sorted(sources))
         marker = root / "engine" / "__pycache__" / CACHE_MARKER

@@ -29,6 +29,7 @@ import numpy as np
 from numba import njit, prange
 
 from pitchbot.engine.borrow import borrow, keep_alive
+from pitchbot.engine.prefetch import prefetch
 from pitchbot.engine.tableau import A_EXTRA, C_EXTRA, E3, E5, A, B, C, D
 from pitchbot.models import (
     finger_link,
@@ -1826,8 +1827,13 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
     else:
         y[J_STATE] = 1.0
         joint_reset(mode, t, y, w, basis, P, dys)  # at rest: stuck until the command beats the friction
+    # (tk, vk) = mode_energy(mode, y, P) of the current mode and state while energy_at_y holds (a rolling
+    # segment's end, until the state or the mode changes): the energies of a state are computed once
+    tk = vk = 0.0
+    energy_at_y = False
     while True:
         t_in = t
+        entered = False  # (tk, vk) are the energies of the entry state
         if resumed:
             t_in = start[R_T_IN]  # the mode was entered before the hand-off
             e_in = start[R_E_IN]
@@ -1835,6 +1841,7 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
         elif mode < FINGER_LINK_SLIDING:
             tk, vk = mode_energy(mode, y, P)
             e_in = tk + vk
+            entered = True
         if located:
             # the other driver's _integrate_mode ended at this event (t, y, h, fstate: the hand-off's)
             located = False
@@ -1850,10 +1857,15 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
         pre_err = -1.0
         total_steps += nsteps
         if mode < FINGER_LINK_SLIDING:
-            tk, vk = mode_energy(mode, y, P)
+            if not (entered and nsteps == 0):
+                # (with no step _integrate_mode left y as it was: its energies are the entry's, and the
+                # release at the fingertip's entry check, most of a vertical batch's, needs them once)
+                tk, vk = mode_energy(mode, y, P)
             y[5] += tk + vk - e_in  # rolling: no loss, work = change of T + V
+            energy_at_y = True
         else:
             slide_time += t - t_in
+            energy_at_y = False
         if event == -1:
             status = ST_NO_RELEASE
             break
@@ -1921,6 +1933,7 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
             if not go_on:
                 status = ST_NO_CLEAN_RELEASE
                 break
+            energy_at_y = False  # the impact below changes the state
             # the link meets the disk again: plastic impact, contact resumes
             sh = t_hit - t_rel
             g = P[P_G]
@@ -1970,7 +1983,9 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
         pub = public_mode(mode)
         t_before = 0.0
         if event == 2:
-            t_before, _ = mode_energy(mode, y, P)  # the kinetic energy an impact on the stopper takes
+            # the kinetic energy an impact on the stopper takes
+            t_before = tk if energy_at_y else mode_energy(mode, y, P)[0]
+        energy_at_y = False  # the switch below changes the state
         new_mode = -1
         if event == 3:
             if mode < FINGER_LINK_SLIDING:
@@ -2023,7 +2038,7 @@ def simulate_in(w, basis, P, opts, out, seq, seq_t, rec, start, work_owner, fsta
     out[O_PEAK_RATIO] = fstate[1]
     out[O_FN_MAX] = fstate[0]
     out[O_T_RELEASE] = t
-    t_fin, v_fin = mode_energy(mode, y, P)
+    t_fin, v_fin = (tk, vk) if energy_at_y else mode_energy(mode, y, P)
     out[O_WORK] = y[5]
     out[O_KINETIC] = t_fin
     out[O_POTENTIAL] = v_fin - v_start
@@ -2074,15 +2089,48 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
     # SLICES slices of rows, each with its work arrays (simulate_in zeroes them for each throw); not
     # numba.get_num_threads(): a ctypes global in a jitted function stops numba caching it
     nslices = min(n, SLICES)
+    # ownerless views (pitchbot.engine.borrow): the rows handed to simulate_in are then views without a
+    # reference count, not atomic increments and decrements a throw.  With the next row's prefetch below
+    # and simulate_in's energies computed once a state, the lockstep engine's second pass ran 14-18 %
+    # faster vertical and 19-20 % horizontal, the same numbers (stop 35, 20,000 throws, one thread)
+    Wb = borrow(W)
+    bb = borrow(basis)
+    Pb = borrow(P)
+    ob = borrow(opts)
+    outb = borrow(out)
+    sqb = borrow(seq)
+    stb = borrow(seq_t)
+    stsb = borrow(starts)
     for c in prange(nslices):
         rec = np.zeros((0, 7))
         fresh = np.zeros(0)
         work = np.empty((N_WORK, N_STATE))
         fstate = np.empty(2)
         y = np.empty(N_STATE)
+        recb = borrow(rec)
+        freshb = borrow(fresh)
+        workb = borrow(work)
+        fsb = borrow(fstate)
+        yb = borrow(y)
         for k in range(c * n // nslices, (c + 1) * n // nslices):
             i = (k * stride) % n
-            if starts.shape[0] > 0 and starts[i, R_MODE] >= 0.0:
-                simulate_in(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, starts[i], work, fstate, y)
+            # the next row's cache lines, asked for now (pitchbot.engine.prefetch): a throw released at
+            # the hand-off does little more than read and write its row
+            i_next = ((k + 1) * stride) % n
+            if stsb.shape[0] > 0:
+                prefetch(stsb, i_next, R_MODE)
+                prefetch(stsb, i_next, R_MODE + 8)
+                prefetch(stsb, i_next, R_MODE + 16)
+                prefetch(stsb, i_next, R_EVENT)
+            for j in range(0, N_OUT, 8):
+                prefetch(outb, i_next, j)
+            prefetch(outb, i_next, N_OUT - 1)
+            prefetch(sqb, i_next, 0)
+            prefetch(stb, i_next, 0)
+            prefetch(Wb, i_next, 0)
+            if stsb.shape[0] > 0 and stsb[i, R_MODE] >= 0.0:
+                simulate_in(Wb[i], bb, Pb, ob, outb[i], sqb[i], stb[i], recb, stsb[i], workb, fsb, yb)
             else:
-                simulate_in(W[i], basis, P, opts, out[i], seq[i], seq_t[i], rec, fresh, work, fstate, y)
+                simulate_in(Wb[i], bb, Pb, ob, outb[i], sqb[i], stb[i], recb, freshb, workb, fsb, yb)
+        keep_alive((rec, fresh, work, fstate, y))
+    keep_alive((W, basis, P, opts, out, seq, seq_t, starts))
