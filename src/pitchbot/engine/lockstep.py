@@ -82,7 +82,15 @@ default robot; figures and load in the closing notes of issue 13): the lane loop
 the screened steps' samples, the pending lanes' interpolants and root iterations)
 compile to the CPU's vector code (AVX-512 where it has it; the machine of stops 28-29,
 an AMD EPYC of family 25, has AVX2: 4 doubles); the fingertip phase, the release
-look-ahead and the re-contact check stay on the scalar path.  A batch runs 3.7-4.1x
+look-ahead and the re-contact check stay on the scalar path.  What the second pass does
+(stop 35, 20,000 paper-range throws, mu = inf, check off): most throws need no step there.
+87 % of a vertical batch leave the block at the face's end and are released at the
+fingertip's entry check (the switch, the entry's right-hand side and guards, the
+separation test, the ball state, the energies: about 1.0 us a throw on one thread since
+stop 35, 1.45-1.6 before); the 7 % that roll back onto the stopper (an impact, then steps
+from a time off the grid) take most of the rest.  A horizontal batch: 51 % released at the
+hand-off on the face, 48 % at the fingertip's entry check, almost no steps.  So the second
+pass is a throw's fixed cost, not its integration.  A batch runs 3.7-4.1x
 the scalar engine's throughput horizontal and 3.35-3.4x vertical without the re-contact
 check (stop 31, ``benchmarks/engine.py``, two threads, two runs: 206,000-214,000 and
 145,000-146,000 throws/s; stop 30: 3.2-3.4x and 2.9-3.3x, before :func:`run_lockstep`'s
