@@ -1,7 +1,7 @@
 """Throughput and accuracy of the batch engines against the scipy reference, in one run.
 
 Prints, for each plane, mu and re-contact setting: throws per second on N random throws
-from the paper's weight ranges (after a warm-up that also compiles) of the lockstep
+from the paper's weight ranges (after an untimed warm-up run of all N: see below) of the lockstep
 engine (``lock/s``, ``batch_engine="lockstep"``, what ``"auto"`` takes for batches of
 512 or more) and of the scalar one (``scalar/s``, ``core.simulate_many``), their ratio
 (``lk/sc``, from each engine's best run), the median of the ratios of the rounds
@@ -29,6 +29,16 @@ the vertical robot), so its "check on" rows timed mostly impacts and contact res
 the scalar path.  Each plane runs at mu = inf (the paper's rolling disk) and at ``--mu``
 (default 1: the sliding modes).  The load average is printed next to the figures.  Timings depend on the
 machine's load; run it on a quiet machine.
+
+The warm-up runs each engine once on the whole batch, untimed: it compiles (or loads the
+cache) and it makes each engine's buffers (its outputs, the lockstep engine's hand-off
+buffer, 16 MB) reuse memory the process has touched before.  On this machine's VM a
+page of memory the guest has never touched costs about 15 us on its first touch (400 MB
+first touched: 1.5 s; touched again: 0.3-0.4 us a page), and a warm-up of 600 throws left
+that to the first timed round: the lockstep engine's first round ran 0.64-0.77 s against
+0.44-0.61 s after it (100,000 throws, stop 36), and that round was one of the three whose
+median is the ``pair`` column (stop 36's first runs: ``pair`` 2.83 and 3.08 horizontal where
+the best runs gave 4.09 and 4.13).
 
     python benchmarks/engine.py [--n 100000] [--sample 200] [--seed 0] [--mu 1] [--repeat 3]
 """
@@ -103,7 +113,7 @@ def run_one(plane: str, mu: float, check: bool, W: np.ndarray, args: argparse.Na
     rounds: dict[str, list[float]] = {e: [] for e in engines}
     passes: list[np.ndarray] = []  # the lockstep rounds' (blocks, second pass) wall times, s
     for engine, sim in sims.items():
-        sim.run(W[:600])  # warm-up (compile or load the cache)
+        sim.run(W)  # warm-up: compile or load the cache, and touch the engine's buffers (docstring)
         wall[engine] = cpu[engine] = np.inf
     # the engines' timed runs alternate, so that a burst of load on this shared machine hits both alike
     for _ in range(args.repeat):
