@@ -2101,6 +2101,7 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
     sqb = borrow(seq)
     stb = borrow(seq_t)
     stsb = borrow(starts)
+    resuming = stsb.shape[0] > 0  # hand-off states given (the lockstep engine's second pass)
     for c in prange(nslices):
         rec = np.zeros((0, 7))
         fresh = np.zeros(0)
@@ -2117,7 +2118,7 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
             # the next row's cache lines, asked for now (pitchbot.engine.prefetch): a throw released at
             # the hand-off does little more than read and write its row
             i_next = ((k + 1) * stride) % n
-            if stsb.shape[0] > 0:
+            if resuming:
                 prefetch(stsb, i_next, R_MODE)
                 prefetch(stsb, i_next, R_MODE + 8)
                 prefetch(stsb, i_next, R_MODE + 16)
@@ -2128,7 +2129,7 @@ def simulate_many(W, basis, P, opts, out, seq, seq_t, starts):
             prefetch(sqb, i_next, 0)
             prefetch(stb, i_next, 0)
             prefetch(Wb, i_next, 0)
-            if stsb.shape[0] > 0 and stsb[i, R_MODE] >= 0.0:
+            if resuming and stsb[i, R_MODE] >= 0.0:
                 simulate_in(Wb[i], bb, Pb, ob, outb[i], sqb[i], stb[i], recb, stsb[i], workb, fsb, yb)
             else:
                 simulate_in(Wb[i], bb, Pb, ob, outb[i], sqb[i], stb[i], recb, freshb, workb, fsb, yb)
