@@ -32,7 +32,7 @@ machine's load; run it on a quiet machine.
 
 The warm-up runs each engine once on the whole batch, untimed: it compiles (or loads the
 cache) and it makes each engine's buffers (its outputs, the lockstep engine's hand-off
-buffer, 16 MB) reuse memory the process has touched before.  On this machine's VM a
+buffer, 15 MB) reuse memory the process has touched before.  On this machine's VM a
 page of memory the guest has never touched costs about 15 us on its first touch (400 MB
 first touched: 1.5 s; touched again: 0.3-0.4 us a page), and a warm-up of 600 throws left
 that to the first timed round: the lockstep engine's first round ran 0.64-0.77 s against
